@@ -1,0 +1,35 @@
+# The two commands a newcomer runs: `make paper` (the figures) and `make test` (the suite).
+# Every target builds its own virtual environment from nothing on first use.
+PYTHON ?= $(shell command -v python3.11 || command -v python3)
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed-stamp
+
+.PHONY: all test derive paper bench clean
+
+all: test
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip==25.3
+	$(BIN)/python -m pip install --quiet -e '.[dev]'
+	touch $@
+
+## derive: re-derive every model (SymPy) and rewrite generated/
+derive: $(STAMP)
+	$(BIN)/python -m derive
+
+## test: the whole pytest suite, including "generated/ is current"
+test: $(STAMP)
+	$(BIN)/python -m pytest
+
+## paper: the paper's figures (PNG + CSV) into figures/
+paper: $(STAMP)
+	$(BIN)/bounding figures --out figures
+
+## bench: time the toolkit against a plain SciPy baseline, in one process
+bench: $(STAMP)
+	$(BIN)/python -m bench
+
+clean:
+	rm -rf $(VENV) figures .pytest_cache
