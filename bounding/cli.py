@@ -1,2 +1,138 @@
-def main(argv=None):
-    raise SystemExit("not yet")
+"""`bounding`: the command line. Exit 0 on success, 2 on invalid input, 3 when a solver did not converge."""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+
+from bounding.parameters import Parameters
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # argparse's own errors: exit 2 with one line, like ours
+        print(f"bounding: error: {message}", file=sys.stderr)
+        raise SystemExit(2)
+
+
+def _add_params(p):
+    g = p.add_argument_group("model parameters (default: the paper's, Sec. II-A)")
+    for name, unit in (("m", "kg"), ("J", "kg m^2"), ("L", "m"), ("l", "m"), ("g", "m/s^2")):
+        g.add_argument(f"--{name}", type=float, default=None, help=f"{name} [{unit}]")
+    p.add_argument("--json", action="store_true", help="print JSON")
+
+
+def _params(args) -> Parameters:
+    return Parameters().replace(m=args.m, J=args.J, L=args.L, l=args.l, g=args.g)
+
+
+def parser() -> argparse.ArgumentParser:
+    ap = _Parser(prog="bounding", description=__doc__)
+    sub = ap.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    p = sub.add_parser("approx", help="the approximate periodic solution (17) for (k_t, n, phi)")
+    p.add_argument("--kt", type=float, required=True)
+    p.add_argument("--n", type=int, default=1)
+    p.add_argument("--phi", type=float, required=True)
+    _add_params(p)
+
+    p = sub.add_parser("orbit", help="a periodic orbit of the nonlinear model (1)-(3)")
+    p.add_argument("--kt", type=float, required=True)
+    p.add_argument("--n", type=int, default=1)
+    anchor = p.add_mutually_exclusive_group(required=True)
+    anchor.add_argument("--phi", type=float)
+    anchor.add_argument("--energy", type=float)
+    anchor.add_argument("--apex-height", type=float, dest="apex_height")
+    anchor.add_argument("--period", type=float)
+    p.add_argument("--impact", choices=("paper", "lagrangian"), default="paper")
+    p.add_argument("--sensitivities", action="store_true", help="add d(output)/d(parameter) at the fixed anchor")
+    _add_params(p)
+
+    p = sub.add_parser("thresholds", help="phi_E (22) and phi_Gamma (25)")
+    _add_params(p)
+
+    p = sub.add_parser("family", help="nonlinear orbits along k_t at fixed energy (Fig. 4)")
+    p.add_argument("--n", type=int, default=1)
+    p.add_argument("--energy", type=float, required=True)
+    p.add_argument("--kt-min", type=float, required=True, dest="kt_min")
+    p.add_argument("--kt-max", type=float, required=True, dest="kt_max")
+    p.add_argument("--points", type=int, default=50)
+    p.add_argument("--impact", choices=("paper", "lagrangian"), default="paper")
+    _add_params(p)
+
+    p = sub.add_parser("figures", help="Figs. 2-5 as PNG with the CSV behind each")
+    p.add_argument("--out", default="figures")
+    _add_params(p)
+    return ap
+
+
+def _clean(obj):
+    """JSON has no NaN or infinity: those become null."""
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    if isinstance(obj, dict):
+        return {k: _clean(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_clean(v) for v in obj]
+    return obj
+
+
+def _print(obj, as_json):
+    if as_json:
+        print(json.dumps(_clean(obj), indent=2))
+    else:
+        items = obj if isinstance(obj, list) else [obj]
+        for item in items:
+            print("  ".join(f"{k}={v}" for k, v in item.items()))
+
+
+def run(args) -> int:
+    from bounding import approx as AP
+    from bounding.orbit import solve_orbit, sensitivities
+
+    params = _params(args)
+    if args.command == "approx":
+        _print(AP.approx(args.kt, args.n, args.phi, params).as_dict(), args.json)
+    elif args.command == "orbit":
+        orbit = solve_orbit(args.kt, args.n, phi=args.phi, energy=args.energy, apex_height=args.apex_height,
+                            period=args.period, impact=args.impact, params=params)
+        out = orbit.as_dict()
+        if args.sensitivities:
+            out["sensitivities"] = sensitivities(orbit)
+        _print(out, args.json)
+    elif args.command == "thresholds":
+        _print(AP.thresholds(params), args.json)
+    elif args.command == "family":
+        from bounding.family import family
+
+        fam = family(args.n, energy=args.energy, kt_min=args.kt_min, kt_max=args.kt_max, points=args.points,
+                     impact=args.impact, params=params)
+        rows = [dict(o.as_dict(), branch=o.branch) for o in fam.orbits]
+        if fam.missing:
+            print(f"bounding: no orbit of n = {args.n} at energy {args.energy} for {len(fam.missing)} of "
+                  f"{args.points} k_t values (first {fam.missing[0]:.6g})", file=sys.stderr)
+        _print(rows, args.json)
+    elif args.command == "figures":
+        from bounding.figures import make_all
+
+        for path in make_all(args.out, params):
+            print(path)
+    return 0
+
+
+def main(argv=None) -> int:
+    from bounding.orbit import ConvergenceError
+
+    args = parser().parse_args(argv)
+    try:
+        return run(args)
+    except ValueError as exc:
+        print(f"bounding: invalid input: {exc}", file=sys.stderr)
+        return 2
+    except ConvergenceError as exc:
+        print(f"bounding: not converged: {exc}", file=sys.stderr)
+        return 3
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,142 @@
+"""Closed-form analysis of the flexible body model (Sec. III, IV-A, IV-B), from generated/.
+
+The approximate periodic solution (17) of the linearized model for (k_t, n, phi), with its energy
+(18), apex height (19), impulse (20) and Gamma (24); the thresholds phi_E (22) and phi_Gamma (25)
+found by root-finding on the derived conditions; and the inverse problem behind Fig. 4: every phi
+with a given energy.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+import generated.flexible_body as F
+import generated.rigid_body as R
+from bounding.parameters import PAPER, Parameters, require_n, require_phi, require_positive
+
+
+@dataclass(frozen=True)
+class ApproxSolution:
+    """The approximate periodic solution (17) and its derived quantities."""
+
+    kt: float
+    n: int
+    phi: float
+    params: Parameters
+    omega: float  # sqrt(2 k_t / J)
+    a: float  # (14)
+    b: float  # (16)
+    A: float  # (15); negative on 0 < phi < pi
+    period: float  # T (17c)
+    q0: np.ndarray  # post-impact state [y, theta, ydot, thetadot] at t = 0
+    energy: float  # E (18)
+    apex_height: float  # h (19)
+    impulse: float  # Delta p (20), whole body
+    gamma: float  # Gamma (24): > 0 where the rigid body's impulse is the larger
+
+    def sample(self, t) -> np.ndarray:
+        """States of (17) at the times t (0 <= t <= T), shape (len(t), 4)."""
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        fn = F.approx_state.map(t.size)
+        p = self.params.vector(self.kt)
+        out = fn(t[None, :], self.n, self.phi, p)
+        return np.array(out).T
+
+    def as_dict(self) -> dict:
+        return {
+            "kt": self.kt, "n": self.n, "phi": self.phi, "omega": self.omega, "period": self.period,
+            "energy": self.energy, "apex_height": self.apex_height, "impulse": self.impulse,
+            "gamma": self.gamma, "a": self.a, "b": self.b, "A": self.A, "q0": self.q0.tolist(),
+        }
+
+
+def approx(kt: float, n: int, phi: float, params: Parameters = PAPER) -> ApproxSolution:
+    """The approximate periodic solution (17) for (k_t, n, phi)."""
+    kt, n, phi = require_positive("k_t", kt), require_n(n), require_phi(phi)
+    out = F.approx(n=n, phi=phi, p=params.vector(kt))
+    f = {k: float(v) if v.numel() == 1 else np.array(v).ravel() for k, v in out.items()}
+    return ApproxSolution(kt, n, phi, params, f["omega"], f["a"], f["b"], f["A"], f["T"], f["q0"], f["E"],
+                          f["h"], f["impulse"], f["Gamma"])
+
+
+def _roots_on_grid(fun, lo, hi, points=2001, tol=1e-14):
+    """Every root of a smooth scalar function on (lo, hi): sign changes on a grid, then regula falsi.
+
+    fun takes an array of abscissae and returns the values there (one vectorized call for the grid).
+    """
+    xs = np.linspace(lo, hi, points)
+    vs = fun(xs)
+    scalar = lambda x: float(fun(np.array([x]))[0])  # noqa: E731
+    roots = []
+    for i in np.nonzero(np.sign(vs[:-1]) * np.sign(vs[1:]) < 0)[0]:
+        a, b, fa, fb = xs[i], xs[i + 1], vs[i], vs[i + 1]
+        c = b
+        for _ in range(200):  # Illinois regula falsi: keeps the bracket, converges superlinearly
+            c = b - fb * (b - a) / (fb - fa)
+            fc = scalar(c)
+            if fc == 0 or abs(b - a) < tol:
+                break
+            if np.sign(fc) == np.sign(fb):
+                fa *= 0.5
+            else:
+                a, fa = b, fb
+            b, fb = c, fc
+        roots.append(float(c))
+    return roots
+
+
+_MAPPED = {}
+
+
+def _phi_fn(key, kt, n, params):
+    """phi -> the approximate solution's `key`, vectorized over an array of phi."""
+    p = params.vector(kt)
+
+    def f(phis):
+        size = phis.size
+        if size not in _MAPPED:
+            _MAPPED[size] = F.approx.map(size)
+        out = _MAPPED[size](n=n, phi=phis[None, :], p=p)
+        return np.array(out[key]).ravel()
+
+    return f
+
+
+EPS = 1e-6  # distance kept from the ends of (0, pi), where (17) is singular
+
+
+def thresholds(params: Parameters = PAPER) -> dict:
+    """phi_E (22, n = 1: where dE/dk_t changes sign) and phi_Gamma (25: Gamma(1, phi) = 0)."""
+    phi_E = _roots_on_grid(_phi_fn("phi_E_condition", 1.0, 1, params), EPS, math.pi - EPS)
+    phi_G = _roots_on_grid(_phi_fn("Gamma_sign", 1.0, 1, params), EPS, math.pi - EPS)
+    if len(phi_E) != 1 or len(phi_G) != 1:
+        raise RuntimeError(f"expected one phi_E and one phi_Gamma on (0, pi), found {phi_E} and {phi_G}")
+    return {"phi_E": phi_E[0], "phi_Gamma": phi_G[0]}
+
+
+def phis_at(key: str, value: float, kt: float, n: int, params: Parameters = PAPER) -> list[float]:
+    """Every phi in (0, pi) at which the approximate solution's `key` ("E", "h") equals value."""
+    f = _phi_fn(key, require_positive("k_t", kt), require_n(n), params)
+    return _roots_on_grid(lambda phi: f(phi) - value, EPS, math.pi - EPS)
+
+
+def require_energy(E: float, params: Parameters = PAPER) -> float:
+    """E must exceed 2 m g l, the energy of the model standing on straight legs."""
+    E = require_positive("energy", E)
+    if E <= params.ground_energy:
+        raise ValueError(f"energy must be in (2 m g l, inf) = ({params.ground_energy:.6g}, inf) J, got {E!r}")
+    return E
+
+
+def at_energy(E: float, kt: float, n: int, params: Parameters = PAPER) -> list[ApproxSolution]:
+    """Fig. 4's inverse problem: every approximate solution with energy E at (k_t, n), by phi."""
+    E = require_energy(E, params)
+    return [approx(kt, n, phi, params) for phi in phis_at("E", E, kt, n, params)]
+
+
+def rigid_impulse(E: float, params: Parameters = PAPER) -> float:
+    """Delta p_r = 4 m ydot_r(0) of the rigid body model's periodic hop at energy E (Sec. IV-B)."""
+    E = require_energy(E, params)
+    return float(R.periodic(E=E, p=params.vector(1.0))["impulse"])

@@ -1,0 +1,378 @@
+"""Periodic orbits of the nonlinear flexible body model (eqs. 1-3): the paper's "Num. Sim.".
+
+One flight and one impact per cycle. Unknowns z = [q0, tau]: the post-impact state
+q0 = [y, theta, ydot, thetadot] and the flight duration. Residuals G(z) (6 of them):
+
+    impact(q(tau)) - q0 = 0     periodicity (4)
+    r(q(tau)) = 0               touchdown guard (2)
+    anchor(z) = value           which member of the one-parameter family
+
+The family is one-dimensional (reversibility; with the Lagrangian impact also energy), so the
+periodicity rows are rank-deficient by one and the anchor restores full column rank; Gauss-Newton
+on the consistent 6 x 5 system converges quadratically. Jacobians come from CasADi AD through the
+fixed-step flow of bounding.integrate.
+"""
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass, field
+from typing import NamedTuple
+
+import casadi as ca
+import numpy as np
+
+import generated.flexible_body as F
+from bounding import approx as AP
+from bounding.integrate import flow
+from bounding.parameters import PAPER, Parameters, require_finite, require_n, require_phi, require_positive
+
+IMPACTS = {"paper": F.impact_paper, "lagrangian": F.impact_lagrangian}
+ANCHORS = ("phi", "energy", "apex_height", "period")
+TOLERANCE = 1e-10
+SENSITIVITY_PARAMETERS = ("k_t", "m", "J", "L", "l", "g")
+_P_INDEX = {name: i for i, name in enumerate(("k_t", "m", "J", "L", "l", "k_leg", "g"))}
+
+
+class ConvergenceError(RuntimeError):
+    """A solver stopped without meeting its tolerance; carries its last residual and iterations."""
+
+    def __init__(self, message, residual, iterations):
+        super().__init__(message)
+        self.residual, self.iterations = residual, iterations
+
+
+def steps_for(n: int) -> int:
+    return 32 * n
+
+
+def _anchor_expr(kind, z, p, c):
+    q0, tau = z[:4], z[4]
+    J, g = p[2], p[6]
+    if kind == "phi":  # theta(0) = A cos(phi), thetadot(0) = -A omega sin(phi)   (9b)
+        omega = ca.sqrt(2 * p[0] / J)
+        return q0[3] * ca.cos(c) / omega + q0[1] * ca.sin(c)
+    if kind == "energy":
+        return (F.energy(q0, p) - c) / c
+    if kind == "apex_height":  # y is ballistic in flight (1a)
+        return q0[0] + q0[2] ** 2 / (2 * g) - c
+    return tau - c
+
+
+def _outputs(z, p, qminus):
+    """Period, impulse 2m(ydot+ - ydot-), apex height, flight energy, q0."""
+    q0, tau = z[:4], z[4]
+    m, g = p[1], p[6]
+    return ca.vertcat(tau, 2 * m * (q0[2] - qminus[2]), q0[0] + q0[2] ** 2 / (2 * g), F.energy(q0, p), q0)
+
+
+OUTPUT_NAMES = ("period", "impulse", "apex_height", "energy", "y0", "theta0", "ydot0", "thetadot0")
+
+
+class Shooting(NamedTuple):
+    newton: ca.Function  # (z, p, c) -> G, G_z
+    continuation: ca.Function  # (z, p, c) -> G, G_z, dG/dk_t
+    sens: ca.Function  # (z, p, c) -> G_z, G_p, G_c, Y, Y_z, Y_p
+    monodromy: ca.Function  # (z, p) -> Jacobian of the return map
+    outputs: ca.Function  # (z, p) -> Y, q(tau-), f(q(tau-))
+    dense: ca.Function  # (z, p) -> states and r on a fine grid of the flight
+
+
+@functools.lru_cache(maxsize=None)
+def _functions(impact: str, kind: str, n: int):
+    """SX functions of the shooting problem for one impact map, anchor kind and n (built once)."""
+    z, p, c = ca.SX.sym("z", 5), ca.SX.sym("p", 7), ca.SX.sym("c")
+    rhs = lambda x: F.flight_rhs(x, p)  # noqa: E731
+    qminus = flow(rhs, z[:4], z[4], steps_for(n))
+    qplus = IMPACTS[impact](qminus, p)[0]
+    G = ca.vertcat(qplus - z[:4], F.contact(qminus, p), _anchor_expr(kind, z, p, c))
+    G_z = ca.jacobian(G, z)
+    newton = ca.Function("newton", [z, p, c], [G, G_z], ["z", "p", "c"], ["G", "G_z"])
+    continuation = ca.Function("continuation", [z, p, c], [G, G_z, ca.jacobian(G, p[0])], ["z", "p", "c"],
+                               ["G", "G_z", "G_kt"])
+    Y = _outputs(z, p, qminus)
+    sens = ca.Function("sens", [z, p, c], [ca.jacobian(G, z), ca.jacobian(G, p), ca.jacobian(G, c), Y,
+                                           ca.jacobian(Y, z), ca.jacobian(Y, p)],
+                       ["z", "p", "c"], ["G_z", "G_p", "G_c", "Y", "Y_z", "Y_p"])
+    # Return map P(q0) = impact(flow(q0, tau(q0))), tau from the guard: its Jacobian with the saltation term.
+    q0 = z[:4]
+    Phi = ca.jacobian(qminus, q0)
+    dr = F.contact_gradient(qminus, p)
+    f_minus = rhs(qminus)
+    dtau = -ca.mtimes(dr, Phi) / ca.mtimes(dr, f_minus)
+    v = ca.SX.sym("v", 4)
+    DR = ca.Function("DR", [v, p], [ca.jacobian(IMPACTS[impact](v, p)[0], v)])(qminus, p)
+    monodromy = ca.Function("monodromy", [z, p], [ca.mtimes(DR, Phi + ca.mtimes(f_minus, dtau))], ["z", "p"], ["DP"])
+    outputs = ca.Function("outputs", [z, p], [Y, qminus, f_minus], ["z", "p"], ["Y", "q_minus", "f_minus"])
+    # Dense record of the flight for the admissibility check (64 macro steps per oscillation).
+    path = flow(rhs, z[:4], z[4], 4 * steps_for(n), record=True)
+    r_path = ca.vertcat(*[F.contact(path[:, i], p) for i in range(path.shape[1])]).T
+    dense = ca.Function("dense", [z, p], [path, r_path], ["z", "p"], ["q", "r"])
+    return Shooting(newton, continuation, sens, monodromy, outputs, dense)
+
+
+@functools.lru_cache(maxsize=None)
+def _event_functions(n: int):
+    """Short flows from a grid point, and the first two time derivatives of r along the flight."""
+    x, s, p = ca.SX.sym("x", 4), ca.SX.sym("s"), ca.SX.sym("p", 7)
+    rhs = lambda v: F.flight_rhs(v, p)  # noqa: E731
+    xs = flow(rhs, x, s, 2)
+    v = ca.SX.sym("v", 4)
+    rdot_v = ca.mtimes(F.contact_gradient(v, p), rhs(v))
+    rdots = ca.Function("rdots", [v, p], [rdot_v, ca.mtimes(ca.jacobian(rdot_v, v), rhs(v))])
+    rdot, rddot = rdots(xs, p)
+    return ca.Function("local", [x, s, p], [xs, F.contact(xs, p), rdot, rddot], ["x", "s", "p"],
+                       ["q", "r", "rdot", "rddot"])
+
+
+@functools.lru_cache(maxsize=None)
+def _sampler(n: int):
+    x, s, p = ca.SX.sym("x", 4), ca.SX.sym("s"), ca.SX.sym("p", 7)
+    return ca.Function("sample", [x, s, p], [flow(lambda v: F.flight_rhs(v, p), x, s, steps_for(n))])
+
+
+@dataclass
+class Orbit:
+    """A periodic orbit of the nonlinear flexible body model, with the evidence that it is one."""
+
+    kt: float
+    n: int
+    impact: str
+    anchor: str
+    anchor_value: float
+    params: Parameters
+    z: np.ndarray  # [q0, tau]
+    residual: float  # max |G| over periodicity, guard and anchor
+    iterations: int
+    converged: bool
+    period: float = math.nan
+    impulse: float = math.nan
+    apex_height: float = math.nan
+    energy: float = math.nan
+    phi: float = math.nan
+    q_minus: np.ndarray = field(default_factory=lambda: np.full(4, math.nan))
+    margin: float | None = None  # highest interior local maximum of r; < 0: the feet stay clear
+    touchdown_speed: float = math.nan  # dr/dt at touchdown; > 0 is a real descent
+    admissible: bool = False
+    floquet: np.ndarray = field(default_factory=lambda: np.zeros(0, complex))
+    family_multiplier: int | None = None  # index of the trivial multiplier 1 (the family direction)
+    section_multiplier: int | None = None  # index of the trivial multiplier 0 (the guard surface)
+    stability: str = "unknown"
+    n_observed: int | None = None  # body oscillations seen in the flight: (sign changes of thetadot + 1) / 2
+    message: str = "converged"
+    branch: int = 0  # in a family: which branch of the traced curve (folds start new ones)
+
+    @property
+    def q0(self) -> np.ndarray:
+        return self.z[:4]
+
+    @property
+    def p(self) -> np.ndarray:
+        return self.params.vector(self.kt)
+
+    def sample(self, t) -> np.ndarray:
+        """States at the times t in [0, period], shape (len(t), 4), by the flow the solver used."""
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        fn = _sampler(self.n).map(t.size)
+        return np.array(fn(np.tile(self.q0[:, None], (1, t.size)), t[None, :], self.p)).T
+
+    def as_dict(self) -> dict:
+        """The JSON form of the CLI (`bounding orbit --json`)."""
+        return {
+            "period": self.period, "impulse": self.impulse, "energy": self.energy, "apex_height": self.apex_height,
+            "q0": self.q0.tolist(), "phi": self.phi, "n": self.n, "kt": self.kt, "residual": self.residual,
+            "converged": self.converged, "iterations": self.iterations, "admissible": self.admissible,
+            "margin": self.margin, "floquet": [[float(v.real), float(v.imag)] for v in self.floquet],
+            "impact": self.impact, "anchor": {"kind": self.anchor, "value": self.anchor_value},
+            "stability": self.stability, "touchdown_speed": self.touchdown_speed, "n_observed": self.n_observed,
+        }
+
+
+def phase_of(q0, kt: float, params: Parameters) -> float:
+    """phi read from a post-impact state as in (9b): theta(0) = A cos(phi), thetadot(0) = -A omega sin(phi), A < 0."""
+    omega = math.sqrt(2 * kt / params.J)
+    return math.atan2(q0[3] / omega, -q0[1])
+
+
+def initial_guess(kt, n, anchor, value, params, phi_guess=None):
+    """[q0, T] from the approximate solution (17) of the same family member."""
+    if anchor == "phi":
+        phi = value
+    elif anchor == "period":
+        phi = n * math.pi - math.sqrt(2 * kt / params.J) * value / 2  # (17c)
+        if not 0 < phi < math.pi:
+            raise ValueError(f"period must be in ({2 * (n - 1) * math.pi / math.sqrt(2 * kt / params.J):.6g}, "
+                             f"{2 * n * math.pi / math.sqrt(2 * kt / params.J):.6g}) s at k_t = {kt}, n = {n}, "
+                             f"got {value!r}")
+    else:
+        key = "E" if anchor == "energy" else "h"
+        phis = AP.phis_at(key, value, kt, n, params)
+        if not phis:
+            raise ValueError(f"no periodic solution with {anchor} = {value!r} at k_t = {kt}, n = {n}: "
+                             "the approximate solution (17) never reaches it on 0 < phi < pi")
+        phi = phis[0] if phi_guess is None else min(phis, key=lambda x: abs(x - phi_guess))
+    a = AP.approx(kt, n, phi, params)
+    return np.concatenate([a.q0, [a.period]])
+
+
+def _validate_anchor(anchor, value, params):
+    if anchor not in ANCHORS:
+        raise ValueError(f"anchor must be one of {ANCHORS}, got {anchor!r}")
+    if anchor == "phi":
+        return require_phi(value)
+    if anchor == "energy":
+        return AP.require_energy(value, params)
+    if anchor == "apex_height":
+        v = require_positive("apex_height", value)
+        if v <= params.l:
+            raise ValueError(f"apex_height must be in (l, inf) = ({params.l:.6g}, inf) m, got {value!r}")
+        return v
+    return require_positive("period", value)
+
+
+def gauss_newton(newton, z, p, c, tol=TOLERANCE, max_iter=40):
+    """Solve G(z) = 0 (consistent, full column rank) by Gauss-Newton with backtracking."""
+    G, Gz = (np.array(v) for v in newton(z, p, c))
+    G = G.ravel()
+    res = float(np.max(np.abs(G)))
+    it = 0
+    while res > tol and it < max_iter:
+        it += 1
+        dz = np.linalg.lstsq(Gz, -G, rcond=None)[0]
+        step = 1.0
+        while True:
+            z_new = z + step * dz
+            if z_new[4] > 0:
+                G_new, Gz_new = (np.array(v) for v in newton(z_new, p, c))
+                G_new = G_new.ravel()
+                res_new = float(np.max(np.abs(G_new)))
+                if np.isfinite(res_new) and (res_new < res or step < 1e-3):
+                    break
+            step *= 0.5
+            if step < 1e-4:
+                return z, res, it
+        z, G, Gz, res = z_new, G_new, Gz_new, res_new
+    return z, res, it
+
+
+def solve_orbit(kt: float, n: int = 1, *, phi=None, energy=None, apex_height=None, period=None,
+                impact: str = "paper", params: Parameters = PAPER, guess=None, phi_guess=None,
+                raise_on_failure: bool = True) -> Orbit:
+    """The periodic orbit of (1)-(3) at (k_t, n) picked by exactly one anchor (phi, energy, apex height, period).
+
+    guess: an initial [q0, tau] (for instance a neighbouring orbit's z); by default from (17).
+    """
+    kt, n = require_positive("k_t", kt), require_n(n)
+    if impact not in IMPACTS:
+        raise ValueError(f"impact must be one of {tuple(IMPACTS)}, got {impact!r}")
+    given = {k: v for k, v in dict(phi=phi, energy=energy, apex_height=apex_height, period=period).items()
+             if v is not None}
+    if len(given) != 1:
+        raise ValueError(f"give exactly one anchor of {ANCHORS}, got {sorted(given) or 'none'}")
+    (anchor, value), = given.items()
+    value = _validate_anchor(anchor, require_finite(anchor, value), params)
+    p = params.vector(kt)
+    z0 = np.asarray(guess, dtype=float) if guess is not None else initial_guess(kt, n, anchor, value, params, phi_guess)
+    newton = _functions(impact, anchor, n).newton
+    z, res, it = gauss_newton(newton, z0, p, value)
+    orbit = Orbit(kt, n, impact, anchor, value, params, z, res, it, converged=res <= TOLERANCE)
+    where = f"orbit at k_t = {kt}, n = {n}, {anchor} = {value}"
+    if not orbit.converged:
+        orbit.message = f"{where} did not converge: residual {res:.3e} > {TOLERANCE:g} after {it} iterations"
+    elif z[4] <= 1e-6 * z0[4]:
+        orbit.converged = False
+        orbit.message = f"{where} collapsed onto a flight of zero duration (tau = {z[4]:.3e} s)"
+    else:
+        _complete(orbit)
+        if orbit.n_observed != n:
+            orbit.converged = False
+            orbit.message = (f"{where} converged to an orbit with {orbit.n_observed} body oscillations per flight, "
+                             f"not n = {n}")
+    if not orbit.converged and raise_on_failure:
+        raise ConvergenceError(orbit.message, res, it)
+    return orbit
+
+
+def _complete(orbit: Orbit):
+    """Derived quantities, admissibility, Floquet multipliers."""
+    fns = _functions(orbit.impact, orbit.anchor, orbit.n)
+    monodromy, outputs, dense = fns.monodromy, fns.outputs, fns.dense
+    p, z = orbit.p, orbit.z
+    Y, qminus, fminus = (np.array(v).ravel() for v in outputs(z, p))
+    orbit.period, orbit.impulse, orbit.apex_height, orbit.energy = map(float, Y[:4])
+    orbit.q_minus = qminus
+    orbit.phi = phase_of(z[:4], orbit.kt, orbit.params)
+    orbit.touchdown_speed = float(np.array(F.contact_gradient(qminus, p)).ravel() @ fminus)
+    orbit.margin, orbit.n_observed = flight_margin(orbit, dense)
+    orbit.admissible = bool(orbit.touchdown_speed > 0 and (orbit.margin is None or orbit.margin < 0))
+    DP = np.array(monodromy(z, p))
+    classify_multipliers(orbit, DP)
+
+
+def flight_margin(orbit: Orbit, dense=None):
+    """(margin, oscillations) of the flight, from a dense record of it.
+
+    margin: max of r over its interior local maxima in (0, tau), each located by Newton on
+    dr/dt = 0 from the grid point before it; None if r has none. oscillations: the n that the
+    flight shows, (sign changes of thetadot + 1) / 2, as for (17) where thetadot has 2n - 1 zeros.
+    """
+    dense = dense or _functions(orbit.impact, orbit.anchor, orbit.n).dense
+    path, r = (np.array(v) for v in dense(orbit.z, orbit.p))
+    r = r.ravel()
+    thd = path[3, 1:-1]
+    oscillations = (int(np.count_nonzero(np.sign(thd[1:]) * np.sign(thd[:-1]) < 0)) + 1) // 2
+    loc = _event_functions(orbit.n)
+    h = orbit.period / (r.size - 1)
+    best = None
+    for i in range(1, r.size - 1):
+        if not (r[i] >= r[i - 1] and r[i] >= r[i + 1]):
+            continue
+        x, s = path[:, i - 1], h  # Newton on rdot(s) = 0 from the grid point before the peak
+        for _ in range(20):
+            out = loc(x=x, s=s, p=orbit.p)
+            ds = -float(out["rdot"]) / float(out["rddot"])
+            s = min(max(s + ds, 0.0), 2 * h)
+            if abs(ds) < 1e-15 * max(1.0, orbit.period):
+                break
+        value = float(loc(x=x, s=s, p=orbit.p)["r"])
+        best = value if best is None else max(best, value)
+    return best, oscillations
+
+
+def classify_multipliers(orbit: Orbit, DP: np.ndarray):
+    """Eigenvalues of the return map's Jacobian; the trivial 0 (guard surface) and 1 (family) named."""
+    lam, vec = np.linalg.eig(DP)
+    orbit.floquet = lam
+    orbit.section_multiplier = int(np.argmin(np.abs(lam)))
+    rest = [i for i in range(lam.size) if i != orbit.section_multiplier]
+    orbit.family_multiplier = min(rest, key=lambda i: abs(lam[i] - 1))
+    others = [lam[i] for i in rest if i != orbit.family_multiplier]
+    mags = np.abs(others)
+    if np.all(mags < 1 - 1e-6):
+        orbit.stability = "asymptotically stable"
+    elif np.any(mags > 1 + 1e-6):
+        orbit.stability = "unstable"
+    else:
+        orbit.stability = "neutrally stable"
+
+
+def return_map_jacobian(orbit: Orbit) -> np.ndarray:
+    return np.array(_functions(orbit.impact, orbit.anchor, orbit.n).monodromy(orbit.z, orbit.p))
+
+
+def sensitivities(orbit: Orbit) -> dict:
+    """d(output)/d(parameter) at a fixed anchor value, by the implicit function theorem.
+
+    dz/dtheta = -G_z^+ G_theta (the system is consistent, so the least-squares solve is exact), then
+    dY/dtheta = Y_z dz/dtheta + Y_theta. Parameters: k_t, m, J, L, l, g and the anchor value itself.
+    Returns {output: {parameter: derivative}} for the outputs of OUTPUT_NAMES.
+    """
+    sens = _functions(orbit.impact, orbit.anchor, orbit.n).sens
+    Gz, Gp, Gc, Y, Yz, Yp = (np.array(v) for v in sens(orbit.z, orbit.p, orbit.anchor_value))
+    cols = [_P_INDEX[name] for name in SENSITIVITY_PARAMETERS]
+    Gtheta = np.hstack([Gp[:, cols], Gc])
+    Ytheta = np.hstack([Yp[:, cols], np.zeros((Y.size, 1))])
+    dz = -np.linalg.lstsq(Gz, Gtheta, rcond=None)[0]
+    dY = Yz @ dz + Ytheta
+    names = list(SENSITIVITY_PARAMETERS) + [orbit.anchor]
+    return {out: {name: float(dY[i, j]) for j, name in enumerate(names)} for i, out in enumerate(OUTPUT_NAMES)}

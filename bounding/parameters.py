@@ -1,0 +1,83 @@
+"""Physical parameters and input validation.
+
+The parameter vector of every generated function is ``(k_t, m, J, L, l, k_leg, g)``
+(``generated.parameters.NAMES``); the paper's values (Sec. II-A) are the defaults.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from generated.parameters import DEFAULTS, NAMES
+
+
+def require_positive(name: str, value) -> float:
+    """A finite number > 0, or a ValueError that names the parameter and the valid range."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number in (0, inf), got {value!r}") from None
+    if not math.isfinite(v) or v <= 0:
+        raise ValueError(f"{name} must be in (0, inf), got {value!r}")
+    return v
+
+
+def require_finite(name: str, value) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a finite number, got {value!r}") from None
+    if not math.isfinite(v):
+        raise ValueError(f"{name} must be a finite number, got {value!r}")
+    return v
+
+
+def require_n(n) -> int:
+    """n, the number of body-spring oscillations per cycle (13): a positive integer."""
+    if isinstance(n, bool) or not (isinstance(n, (int, np.integer)) or (isinstance(n, float) and n.is_integer())):
+        raise ValueError(f"n must be a positive integer (1, 2, ...), got {n!r}")
+    if int(n) < 1:
+        raise ValueError(f"n must be a positive integer (1, 2, ...), got {n!r}")
+    return int(n)
+
+
+def require_phi(phi) -> float:
+    """phi, the phase of the body oscillation at take-off (9b): in the open interval (0, pi)."""
+    v = require_finite("phi", phi)
+    if not 0.0 < v < math.pi:
+        raise ValueError(f"phi must be in (0, pi) = (0, 3.14159...), got {phi!r}")
+    return v
+
+
+@dataclass(frozen=True)
+class Parameters:
+    """The paper's model parameters (Sec. II-A); k_t is passed separately, it is what varies."""
+
+    m: float = DEFAULTS["m"]
+    J: float = DEFAULTS["J"]
+    L: float = DEFAULTS["L"]
+    l: float = DEFAULTS["l"]  # noqa: E741 (the paper's name)
+    k_leg: float = DEFAULTS["k_leg"]
+    g: float = DEFAULTS["g"]
+
+    def __post_init__(self):
+        for name, value in asdict(self).items():
+            object.__setattr__(self, name, require_positive(name, value))
+
+    def vector(self, kt: float) -> np.ndarray:
+        """The parameter vector p in the order of generated.parameters.NAMES."""
+        values = dict(asdict(self), k_t=require_positive("k_t", kt))
+        return np.array([values[name] for name in NAMES], dtype=float)
+
+    def replace(self, **changes) -> "Parameters":
+        return Parameters(**(asdict(self) | {k: v for k, v in changes.items() if v is not None}))
+
+    @property
+    def ground_energy(self) -> float:
+        """2 m g l: the energy of the model standing on straight legs, the floor of every hop."""
+        return 2 * self.m * self.g * self.l
+
+
+PAPER = Parameters()
