@@ -61,7 +61,7 @@ def approx(kt: float, n: int, phi: float, params: Parameters = PAPER) -> ApproxS
                           f["h"], f["impulse"], f["Gamma"])
 
 
-def _roots_on_grid(fun, lo, hi, points=2001, tol=1e-14):
+def _roots_on_grid(fun, lo, hi, points=801, tol=1e-14):
     """Every root of a smooth scalar function on (lo, hi): sign changes on a grid, then regula falsi.
 
     fun takes an array of abscissae and returns the values there (one vectorized call for the grid).

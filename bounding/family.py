@@ -20,8 +20,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from bounding import approx as AP
-from bounding.orbit import (IMPACTS, TOLERANCE, Orbit, _complete, _functions, _validate_anchor,
-                            flight_margin, gauss_newton, initial_guess)
+from bounding.orbit import (IMPACTS, MAX_LEVEL, TOLERANCE, _functions, _validate_anchor, initial_guess,
+                            refine)
 from bounding.parameters import PAPER, Parameters, require_n, require_positive
 
 
@@ -36,13 +36,14 @@ class Family:
     kts: np.ndarray
     orbits: list = field(default_factory=list)  # Orbit objects, each with .branch set
     missing: list = field(default_factory=list)  # grid k_t with no orbit found
-    curve: np.ndarray = field(default_factory=lambda: np.zeros((0, 6)))
+    curve: np.ndarray = field(default_factory=lambda: np.zeros((0, 7)))  # rows [z, log k_t, step level]
 
 
-def _G_and_jac(impact, kind, n, X, params, value):
+def _G_and_jac(impact, kind, n, X, params, value, level=0):
     """G and [G_z, dG/dlog k_t] at X = [z, log k_t]."""
     kt = math.exp(X[5])
-    G, Gz, Gkt = (np.array(v) for v in _functions(impact, kind, n).continuation(X[:5], params.vector(kt), value))
+    fn = _functions(impact, kind, n, level).continuation
+    G, Gz, Gkt = (np.array(v) for v in fn(X[:5], params.vector(kt), value))
     return G.ravel(), np.hstack([Gz, Gkt * kt])
 
 
@@ -54,13 +55,17 @@ def _tangent(J, prev=None):
 
 
 def trace(n, anchor, value, start_z, kt_start, kt_lo, kt_hi, impact="paper", params=PAPER, ds=0.05,
-          max_steps=2000, direction=+1):
-    """Pseudo-arclength continuation from an orbit at kt_start until log k_t leaves [kt_lo, kt_hi]."""
+          max_steps=2000, direction=+1, level=0):
+    """Pseudo-arclength continuation from an orbit at kt_start until log k_t leaves [kt_lo, kt_hi].
+
+    Where the corrector fails even with small steps, the flow's step level is raised (up to MAX_LEVEL)
+    before giving up: strongly nonlinear members need a finer flow for the system to stay consistent.
+    """
     scale = np.concatenate([np.maximum(np.abs(start_z), 1e-2), [1.0]])
     X = np.concatenate([start_z, [math.log(kt_start)]])
     lo, hi = math.log(kt_lo), math.log(kt_hi)
-    curve = [X.copy()]
-    G, J = _G_and_jac(impact, anchor, n, X, params, value)
+    curve, levels = [X.copy()], [level]
+    G, J = _G_and_jac(impact, anchor, n, X, params, value, level)
     t = _tangent(J * scale)
     if t[5] * direction < 0:
         t = -t
@@ -70,7 +75,7 @@ def trace(n, anchor, value, start_z, kt_start, kt_lo, kt_hi, impact="paper", par
         Xp = X + ds * t * scale
         Y, ok = Xp.copy(), False
         for it in range(12):
-            G, J = _G_and_jac(impact, anchor, n, Y, params, value)
+            G, J = _G_and_jac(impact, anchor, n, Y, params, value, level)
             H = np.concatenate([G, [t @ ((Y - Xp) / scale)]])
             if np.max(np.abs(H)) <= TOLERANCE:
                 ok = True
@@ -82,38 +87,36 @@ def trace(n, anchor, value, start_z, kt_start, kt_lo, kt_hi, impact="paper", par
                 break
         if not ok:
             ds *= 0.5
-            if ds < 1e-6:
+            if ds < 1e-4 and level < MAX_LEVEL:
+                level, ds = level + 1, 0.05
+            elif ds < 1e-6:
                 break
             continue
         t = _tangent(J * scale, t)
         X = Y
         curve.append(X.copy())
+        levels.append(level)
         if it <= 3:
             ds = min(ds * 1.5, 0.2)
-    return np.array(curve)
+    return np.column_stack([np.array(curve), levels])
 
 
 def _cut(curve, kts, n, anchor, value, impact, params):
     """Orbits where the traced curve crosses each grid k_t, corrected at that k_t."""
     us = np.log(kts)
     out, found = [], set()
-    newton = _functions(impact, anchor, n).newton
     seg_dir = np.sign(np.diff(curve[:, 5]))
     # a branch changes where log k_t turns back (a fold)
     branch_of_seg = np.concatenate([[0], np.cumsum(seg_dir[1:] * seg_dir[:-1] < 0)])
     for i in range(len(curve) - 1):
         a, b = curve[i, 5], curve[i + 1, 5]
         for j, u in enumerate(us):
-            if min(a, b) <= u < max(a, b) or (u == b and i == len(curve) - 2):
+            if min(a, b) <= u <= max(a, b):
                 w = (u - a) / (b - a) if b != a else 0.0
                 z0 = (1 - w) * curve[i, :5] + w * curve[i + 1, :5]
-                kt = float(kts[j])
-                z, res, it = gauss_newton(newton, z0, params.vector(kt), value)
-                orbit = Orbit(kt, n, impact, anchor, value, params, z, res, it, converged=res <= TOLERANCE)
-                if not orbit.converged:
-                    continue
-                _complete(orbit)
-                if orbit.n_observed != n:  # the curve has left the family of n oscillations per flight
+                level = int(max(curve[i, 6], curve[i + 1, 6]))
+                orbit = refine(float(kts[j]), n, impact, anchor, value, params, z0, level=level)
+                if not orbit.converged:  # includes orbits that left the family of n oscillations
                     continue
                 orbit.branch = int(branch_of_seg[i])
                 out.append((j, orbit))
@@ -146,9 +149,10 @@ def family(n: int, *, energy=None, phi=None, kt_min: float, kt_max: float, point
         if j in tried or any(_covers(c, kts[j]) for c in curves):
             continue
         tried.add(j)
-        for z in _starts(n, anchor, value, kts[j], params, impact):
-            if not any(_on_curve(z, kts[j], c) for c in curves):
-                curves.append(trace(n, anchor, value, z, kts[j], kt_min, kt_max, impact, params, direction=-1))
+        for o in _starts(n, anchor, value, kts[j], params, impact):
+            if not any(_on_curve(o.z, kts[j], c) for c in curves):
+                curves.append(trace(n, anchor, value, o.z, kts[j], kt_min, kt_max, impact, params, direction=-1,
+                                    level=o.level))
     fam.curve = np.vstack(curves) if curves else fam.curve
     seen = []
     for k, c in enumerate(curves):
@@ -168,18 +172,16 @@ def _covers(curve, kt):
 
 
 def _starts(n, anchor, value, kt, params, impact):
-    newton = _functions(impact, anchor, n).newton
+    """Converged orbits of the family at kt, from every approximate solution (17) there."""
     if anchor == "phi":
         guesses = [initial_guess(kt, n, anchor, value, params)]
     else:
         guesses = [np.concatenate([a.q0, [a.period]]) for a in AP.at_energy(value, kt, n, params)]
     out = []
     for z0 in guesses:
-        z, res, it = gauss_newton(newton, z0, params.vector(kt), value)
-        if res <= TOLERANCE:
-            orbit = Orbit(kt, n, impact, anchor, value, params, z, res, it, converged=True)
-            if flight_margin(orbit)[1] == n:
-                out.append(z)
+        orbit = refine(kt, n, impact, anchor, value, params, z0)
+        if orbit.converged:
+            out.append(orbit)
     return out
 
 

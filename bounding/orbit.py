@@ -42,8 +42,24 @@ class ConvergenceError(RuntimeError):
         self.residual, self.iterations = residual, iterations
 
 
-def steps_for(n: int) -> int:
-    return 32 * n
+def steps_for(n: int, level: int = 0) -> int:
+    """Macro steps of the flight flow: 16 n at level 0, doubled at each level."""
+    return 16 * n * 2**level
+
+
+MAX_LEVEL = 3
+INTEGRATION_TOLERANCE = 1e-11  # a flight whose flow changes by more when its steps double is refined
+
+
+def flight_flow(q0, tau, p, steps, record=False):
+    """q(tau) from q(0) = q0: y in closed form (1a), the pitch (1b) by the fixed-step flow."""
+    x = flow(lambda v: F.pitch_rhs(v, p), ca.vertcat(q0[1], q0[3]), tau, steps, record=record)
+    if not record:
+        yy = F.ballistic(q0, tau, p)
+        return ca.vertcat(yy[0], x[0], yy[1], x[1])
+    ts = [tau * k / steps for k in range(steps + 1)]
+    yy = ca.horzcat(*[F.ballistic(q0, t, p) for t in ts])
+    return ca.vertcat(yy[0, :], x[0, :], yy[1, :], x[1, :])
 
 
 def _anchor_expr(kind, z, p, c):
@@ -70,45 +86,43 @@ OUTPUT_NAMES = ("period", "impulse", "apex_height", "energy", "y0", "theta0", "y
 
 
 class Shooting(NamedTuple):
-    newton: ca.Function  # (z, p, c) -> G, G_z
+    newton: ca.Function  # (z, p, c) -> G, G_z, q(tau-)
     continuation: ca.Function  # (z, p, c) -> G, G_z, dG/dk_t
     sens: ca.Function  # (z, p, c) -> G_z, G_p, G_c, Y, Y_z, Y_p
-    monodromy: ca.Function  # (z, p) -> Jacobian of the return map
-    outputs: ca.Function  # (z, p) -> Y, q(tau-), f(q(tau-))
-    dense: ca.Function  # (z, p) -> states and r on a fine grid of the flight
+    check: ca.Function  # (z, p) -> q(tau-) with twice the steps; states and r at every macro step
 
 
 @functools.lru_cache(maxsize=None)
-def _functions(impact: str, kind: str, n: int):
-    """SX functions of the shooting problem for one impact map, anchor kind and n (built once)."""
+def _functions(impact: str, kind: str, n: int, level: int = 0):
+    """SX functions of the shooting problem for one impact map, anchor kind, n and step level (built once)."""
     z, p, c = ca.SX.sym("z", 5), ca.SX.sym("p", 7), ca.SX.sym("c")
-    rhs = lambda x: F.flight_rhs(x, p)  # noqa: E731
-    qminus = flow(rhs, z[:4], z[4], steps_for(n))
+    steps = steps_for(n, level)
+    qminus = flight_flow(z[:4], z[4], p, steps)
     qplus = IMPACTS[impact](qminus, p)[0]
     G = ca.vertcat(qplus - z[:4], F.contact(qminus, p), _anchor_expr(kind, z, p, c))
     G_z = ca.jacobian(G, z)
-    newton = ca.Function("newton", [z, p, c], [G, G_z], ["z", "p", "c"], ["G", "G_z"])
+    newton = ca.Function("newton", [z, p, c], [G, G_z, qminus], ["z", "p", "c"], ["G", "G_z", "q_minus"])
     continuation = ca.Function("continuation", [z, p, c], [G, G_z, ca.jacobian(G, p[0])], ["z", "p", "c"],
                                ["G", "G_z", "G_kt"])
     Y = _outputs(z, p, qminus)
-    sens = ca.Function("sens", [z, p, c], [ca.jacobian(G, z), ca.jacobian(G, p), ca.jacobian(G, c), Y,
+    sens = ca.Function("sens", [z, p, c], [G_z, ca.jacobian(G, p), ca.jacobian(G, c), Y,
                                            ca.jacobian(Y, z), ca.jacobian(Y, p)],
                        ["z", "p", "c"], ["G_z", "G_p", "G_c", "Y", "Y_z", "Y_p"])
-    # Return map P(q0) = impact(flow(q0, tau(q0))), tau from the guard: its Jacobian with the saltation term.
-    q0 = z[:4]
-    Phi = ca.jacobian(qminus, q0)
-    dr = F.contact_gradient(qminus, p)
-    f_minus = rhs(qminus)
-    dtau = -ca.mtimes(dr, Phi) / ca.mtimes(dr, f_minus)
-    v = ca.SX.sym("v", 4)
-    DR = ca.Function("DR", [v, p], [ca.jacobian(IMPACTS[impact](v, p)[0], v)])(qminus, p)
-    monodromy = ca.Function("monodromy", [z, p], [ca.mtimes(DR, Phi + ca.mtimes(f_minus, dtau))], ["z", "p"], ["DP"])
-    outputs = ca.Function("outputs", [z, p], [Y, qminus, f_minus], ["z", "p"], ["Y", "q_minus", "f_minus"])
-    # Dense record of the flight for the admissibility check (64 macro steps per oscillation).
-    path = flow(rhs, z[:4], z[4], 4 * steps_for(n), record=True)
-    r_path = ca.vertcat(*[F.contact(path[:, i], p) for i in range(path.shape[1])]).T
-    dense = ca.Function("dense", [z, p], [path, r_path], ["z", "p"], ["q", "r"])
-    return Shooting(newton, continuation, sens, monodromy, outputs, dense)
+    path = flight_flow(z[:4], z[4], p, steps, record=True)
+    r_path = ca.horzcat(*[F.contact(path[:, i], p) for i in range(path.shape[1])])
+    finer = flight_flow(z[:4], z[4], p, 2 * steps)
+    check = ca.Function("check", [z, p], [finer, path, r_path], ["z", "p"], ["q_minus_fine", "q", "r"])
+    return Shooting(newton, continuation, sens, check)
+
+
+def return_map_jacobian_from(G_z: np.ndarray) -> np.ndarray:
+    """Jacobian of P(q0) = impact(flow(q0, tau(q0))), tau from the guard, out of the shooting Jacobian.
+
+    With A = d impact/dq0 at fixed tau (= G_z[:4, :4] + I), b = d impact/dtau (= G_z[:4, 4]) and the
+    guard row c = G_z[4]: d tau/dq0 = -c[:4] / c[4] (implicit function theorem), so DP = A + b dtau.
+    """
+    A = G_z[:4, :4] + np.eye(4)
+    return A + np.outer(G_z[:4, 4], -G_z[4, :4] / G_z[4, 4])
 
 
 @functools.lru_cache(maxsize=None)
@@ -126,9 +140,9 @@ def _event_functions(n: int):
 
 
 @functools.lru_cache(maxsize=None)
-def _sampler(n: int):
+def _sampler(n: int, level: int):
     x, s, p = ca.SX.sym("x", 4), ca.SX.sym("s"), ca.SX.sym("p", 7)
-    return ca.Function("sample", [x, s, p], [flow(lambda v: F.flight_rhs(v, p), x, s, steps_for(n))])
+    return ca.Function("sample", [x, s, p], [flight_flow(x, s, p, steps_for(n, level))])
 
 
 @dataclass
@@ -160,6 +174,8 @@ class Orbit:
     stability: str = "unknown"
     n_observed: int | None = None  # body oscillations seen in the flight: (sign changes of thetadot + 1) / 2
     message: str = "converged"
+    level: int = 0  # step level of the flow: steps_for(n, level) macro steps
+    integration_error: float = math.nan  # change of q(tau-) when the steps are doubled, relative
     branch: int = 0  # in a family: which branch of the traced curve (folds start new ones)
 
     @property
@@ -173,7 +189,7 @@ class Orbit:
     def sample(self, t) -> np.ndarray:
         """States at the times t in [0, period], shape (len(t), 4), by the flow the solver used."""
         t = np.atleast_1d(np.asarray(t, dtype=float))
-        fn = _sampler(self.n).map(t.size)
+        fn = _sampler(self.n, self.level).map(t.size)
         return np.array(fn(np.tile(self.q0[:, None], (1, t.size)), t[None, :], self.p)).T
 
     def as_dict(self) -> dict:
@@ -185,6 +201,7 @@ class Orbit:
             "margin": self.margin, "floquet": [[float(v.real), float(v.imag)] for v in self.floquet],
             "impact": self.impact, "anchor": {"kind": self.anchor, "value": self.anchor_value},
             "stability": self.stability, "touchdown_speed": self.touchdown_speed, "n_observed": self.n_observed,
+            "integration_error": self.integration_error,
         }
 
 
@@ -215,9 +232,13 @@ def initial_guess(kt, n, anchor, value, params, phi_guess=None):
     return np.concatenate([a.q0, [a.period]])
 
 
+VALID = {"phi": "(0, pi)", "energy": "(2 m g l, inf)", "apex_height": "(l, inf)", "period": "(0, inf)"}
+
+
 def _validate_anchor(anchor, value, params):
     if anchor not in ANCHORS:
         raise ValueError(f"anchor must be one of {ANCHORS}, got {anchor!r}")
+    value = require_finite(anchor, value, VALID[anchor])
     if anchor == "phi":
         return require_phi(value)
     if anchor == "energy":
@@ -231,28 +252,76 @@ def _validate_anchor(anchor, value, params):
 
 
 def gauss_newton(newton, z, p, c, tol=TOLERANCE, max_iter=40):
-    """Solve G(z) = 0 (consistent, full column rank) by Gauss-Newton with backtracking."""
-    G, Gz = (np.array(v) for v in newton(z, p, c))
+    """Solve G(z) = 0 (consistent, full column rank) by Gauss-Newton with backtracking.
+
+    Stops early when a small residual stalls (less than halved over three iterations): the discretized
+    system is then inconsistent at that level, and a finer flow is needed.
+    Returns (z, max |G|, iterations, G_z, q(tau-)) at the last accepted point.
+    """
+    G, Gz, qm = (np.array(v) for v in newton(z, p, c))
     G = G.ravel()
     res = float(np.max(np.abs(G)))
-    it = 0
+    it, history = 0, [res]
     while res > tol and it < max_iter:
+        if res < 1e-6 and len(history) > 3 and history[-1] > 0.5 * history[-4]:
+            break
         it += 1
         dz = np.linalg.lstsq(Gz, -G, rcond=None)[0]
         step = 1.0
         while True:
             z_new = z + step * dz
             if z_new[4] > 0:
-                G_new, Gz_new = (np.array(v) for v in newton(z_new, p, c))
+                G_new, Gz_new, qm_new = (np.array(v) for v in newton(z_new, p, c))
                 G_new = G_new.ravel()
                 res_new = float(np.max(np.abs(G_new)))
                 if np.isfinite(res_new) and (res_new < res or step < 1e-3):
                     break
             step *= 0.5
             if step < 1e-4:
-                return z, res, it
-        z, G, Gz, res = z_new, G_new, Gz_new, res_new
-    return z, res, it
+                return z, res, it, Gz, qm.ravel()
+        z, G, Gz, qm, res = z_new, G_new, Gz_new, qm_new, res_new
+        history.append(res)
+    return z, res, it, Gz, qm.ravel()
+
+
+def refine(kt, n, impact, anchor, value, params, z0, level=0) -> Orbit:
+    """Gauss-Newton from z0, doubling the flow's steps until doubling them changes q(tau-) by at most
+    INTEGRATION_TOLERANCE (relative to max(1, |q|)); then the checks of _complete. Never raises."""
+    p = params.vector(kt)
+    z, its = np.asarray(z0, dtype=float), 0
+    while True:
+        fns = _functions(impact, anchor, n, level)
+        z_try, res, it, Gz, qm = gauss_newton(fns.newton, z, p, value)
+        its += it
+        if res > TOLERANCE:
+            if res < 1e-6 and level < MAX_LEVEL:  # stalled close to a solution: refine the flow
+                z, level = z_try, level + 1
+                continue
+            z = z_try
+            break
+        z = z_try
+        fine, path, r = (np.array(v) for v in fns.check(z, p))
+        err = float(np.max(np.abs(fine.ravel() - qm)) / max(1.0, np.max(np.abs(qm))))
+        if err <= INTEGRATION_TOLERANCE or level == MAX_LEVEL:
+            break
+        level += 1
+    orbit = Orbit(kt, n, impact, anchor, value, params, z, res, its, converged=res <= TOLERANCE, level=level)
+    where = f"orbit at k_t = {kt}, n = {n}, {anchor} = {value}"
+    if not orbit.converged:
+        orbit.message = f"{where} did not converge: residual {res:.3e} > {TOLERANCE:g} after {its} iterations"
+        return orbit
+    orbit.integration_error = err
+    if z[4] <= 1e-6 * float(z0[4]):
+        orbit.converged = False
+        orbit.message = f"{where} collapsed onto a flight of zero duration (tau = {z[4]:.3e} s)"
+        return orbit
+    _complete(orbit, Gz, qm, path, r)
+    if orbit.n_observed != n:
+        orbit.converged = False
+        orbit.message = f"{where} converged to an orbit with {orbit.n_observed} body oscillations per flight, not n = {n}"
+    elif err > INTEGRATION_TOLERANCE:
+        orbit.message = f"converged; the flow's error estimate {err:.1e} stays above {INTEGRATION_TOLERANCE:g}"
+    return orbit
 
 
 def solve_orbit(kt: float, n: int = 1, *, phi=None, energy=None, apex_height=None, period=None,
@@ -270,55 +339,37 @@ def solve_orbit(kt: float, n: int = 1, *, phi=None, energy=None, apex_height=Non
     if len(given) != 1:
         raise ValueError(f"give exactly one anchor of {ANCHORS}, got {sorted(given) or 'none'}")
     (anchor, value), = given.items()
-    value = _validate_anchor(anchor, require_finite(anchor, value), params)
-    p = params.vector(kt)
+    value = _validate_anchor(anchor, value, params)
     z0 = np.asarray(guess, dtype=float) if guess is not None else initial_guess(kt, n, anchor, value, params, phi_guess)
-    newton = _functions(impact, anchor, n).newton
-    z, res, it = gauss_newton(newton, z0, p, value)
-    orbit = Orbit(kt, n, impact, anchor, value, params, z, res, it, converged=res <= TOLERANCE)
-    where = f"orbit at k_t = {kt}, n = {n}, {anchor} = {value}"
-    if not orbit.converged:
-        orbit.message = f"{where} did not converge: residual {res:.3e} > {TOLERANCE:g} after {it} iterations"
-    elif z[4] <= 1e-6 * z0[4]:
-        orbit.converged = False
-        orbit.message = f"{where} collapsed onto a flight of zero duration (tau = {z[4]:.3e} s)"
-    else:
-        _complete(orbit)
-        if orbit.n_observed != n:
-            orbit.converged = False
-            orbit.message = (f"{where} converged to an orbit with {orbit.n_observed} body oscillations per flight, "
-                             f"not n = {n}")
+    orbit = refine(kt, n, impact, anchor, value, params, z0)
     if not orbit.converged and raise_on_failure:
-        raise ConvergenceError(orbit.message, res, it)
+        raise ConvergenceError(orbit.message, orbit.residual, orbit.iterations)
     return orbit
 
 
-def _complete(orbit: Orbit):
-    """Derived quantities, admissibility, Floquet multipliers."""
-    fns = _functions(orbit.impact, orbit.anchor, orbit.n)
-    monodromy, outputs, dense = fns.monodromy, fns.outputs, fns.dense
-    p, z = orbit.p, orbit.z
-    Y, qminus, fminus = (np.array(v).ravel() for v in outputs(z, p))
-    orbit.period, orbit.impulse, orbit.apex_height, orbit.energy = map(float, Y[:4])
+def _complete(orbit: Orbit, G_z, qminus, path, r):
+    """Derived quantities, admissibility (from the recorded flight), Floquet multipliers."""
+    p, z, prm = orbit.p, orbit.z, orbit.params
     orbit.q_minus = qminus
-    orbit.phi = phase_of(z[:4], orbit.kt, orbit.params)
+    orbit.period = float(z[4])
+    orbit.impulse = 2 * prm.m * float(z[2] - qminus[2])  # (20): 2m (ydot+ - ydot-)
+    orbit.apex_height = float(z[0] + z[2] ** 2 / (2 * prm.g))
+    orbit.energy = float(F.energy(z[:4], p))
+    orbit.phi = phase_of(z[:4], orbit.kt, prm)
+    fminus = np.array(F.flight_rhs(qminus, p)).ravel()
     orbit.touchdown_speed = float(np.array(F.contact_gradient(qminus, p)).ravel() @ fminus)
-    orbit.margin, orbit.n_observed = flight_margin(orbit, dense)
+    orbit.margin, orbit.n_observed = flight_margin(orbit, path, r.ravel())
     orbit.admissible = bool(orbit.touchdown_speed > 0 and (orbit.margin is None or orbit.margin < 0))
-    DP = np.array(monodromy(z, p))
-    classify_multipliers(orbit, DP)
+    classify_multipliers(orbit, return_map_jacobian_from(G_z))
 
 
-def flight_margin(orbit: Orbit, dense=None):
-    """(margin, oscillations) of the flight, from a dense record of it.
+def flight_margin(orbit: Orbit, path, r):
+    """(margin, oscillations) of the flight, from its record at every macro step.
 
     margin: max of r over its interior local maxima in (0, tau), each located by Newton on
-    dr/dt = 0 from the grid point before it; None if r has none. oscillations: the n that the
+    dr/dt = 0 from the macro step before it; None if r has none. oscillations: the n that the
     flight shows, (sign changes of thetadot + 1) / 2, as for (17) where thetadot has 2n - 1 zeros.
     """
-    dense = dense or _functions(orbit.impact, orbit.anchor, orbit.n).dense
-    path, r = (np.array(v) for v in dense(orbit.z, orbit.p))
-    r = r.ravel()
     thd = path[3, 1:-1]
     oscillations = (int(np.count_nonzero(np.sign(thd[1:]) * np.sign(thd[:-1]) < 0)) + 1) // 2
     loc = _event_functions(orbit.n)
@@ -327,7 +378,7 @@ def flight_margin(orbit: Orbit, dense=None):
     for i in range(1, r.size - 1):
         if not (r[i] >= r[i - 1] and r[i] >= r[i + 1]):
             continue
-        x, s = path[:, i - 1], h  # Newton on rdot(s) = 0 from the grid point before the peak
+        x, s = path[:, i - 1], h
         for _ in range(20):
             out = loc(x=x, s=s, p=orbit.p)
             ds = -float(out["rdot"]) / float(out["rddot"])
@@ -357,7 +408,9 @@ def classify_multipliers(orbit: Orbit, DP: np.ndarray):
 
 
 def return_map_jacobian(orbit: Orbit) -> np.ndarray:
-    return np.array(_functions(orbit.impact, orbit.anchor, orbit.n).monodromy(orbit.z, orbit.p))
+    """Jacobian of the impact-to-impact map at the orbit's post-impact state (its Floquet matrix)."""
+    fns = _functions(orbit.impact, orbit.anchor, orbit.n, orbit.level)
+    return return_map_jacobian_from(np.array(fns.newton(orbit.z, orbit.p, orbit.anchor_value)[1]))
 
 
 def sensitivities(orbit: Orbit) -> dict:
@@ -367,7 +420,7 @@ def sensitivities(orbit: Orbit) -> dict:
     dY/dtheta = Y_z dz/dtheta + Y_theta. Parameters: k_t, m, J, L, l, g and the anchor value itself.
     Returns {output: {parameter: derivative}} for the outputs of OUTPUT_NAMES.
     """
-    sens = _functions(orbit.impact, orbit.anchor, orbit.n).sens
+    sens = _functions(orbit.impact, orbit.anchor, orbit.n, orbit.level).sens
     Gz, Gp, Gc, Y, Yz, Yp = (np.array(v) for v in sens(orbit.z, orbit.p, orbit.anchor_value))
     cols = [_P_INDEX[name] for name in SENSITIVITY_PARAMETERS]
     Gtheta = np.hstack([Gp[:, cols], Gc])

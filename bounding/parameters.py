@@ -24,13 +24,14 @@ def require_positive(name: str, value) -> float:
     return v
 
 
-def require_finite(name: str, value) -> float:
+def require_finite(name: str, value, valid: str = "(-inf, inf)") -> float:
+    """A finite number, or a ValueError that names the parameter and its valid range."""
     try:
         v = float(value)
     except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a finite number, got {value!r}") from None
+        raise ValueError(f"{name} must be a finite number in {valid}, got {value!r}") from None
     if not math.isfinite(v):
-        raise ValueError(f"{name} must be a finite number, got {value!r}")
+        raise ValueError(f"{name} must be a finite number in {valid}, got {value!r}")
     return v
 
 
@@ -45,7 +46,7 @@ def require_n(n) -> int:
 
 def require_phi(phi) -> float:
     """phi, the phase of the body oscillation at take-off (9b): in the open interval (0, pi)."""
-    v = require_finite("phi", phi)
+    v = require_finite("phi", phi, "(0, pi)")
     if not 0.0 < v < math.pi:
         raise ValueError(f"phi must be in (0, pi) = (0, 3.14159...), got {phi!r}")
     return v
@@ -68,8 +69,8 @@ class Parameters:
 
     def vector(self, kt: float) -> np.ndarray:
         """The parameter vector p in the order of generated.parameters.NAMES."""
-        values = dict(asdict(self), k_t=require_positive("k_t", kt))
-        return np.array([values[name] for name in NAMES], dtype=float)
+        kt = require_positive("k_t", kt)
+        return np.array([kt if name == "k_t" else getattr(self, name) for name in NAMES], dtype=float)
 
     def replace(self, **changes) -> "Parameters":
         return Parameters(**(asdict(self) | {k: v for k, v in changes.items() if v is not None}))

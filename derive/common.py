@@ -61,6 +61,9 @@ class Fn:
     def emit(self, prefix: str) -> str:
         lines = [f"def _{self.name}():", f'    """{self.doc}"""']
         for name, syms in self.inputs:
+            if len(syms) == 1 and str(syms[0]) == name:
+                lines.append(f"    {name} = SX.sym({name!r})")
+                continue
             lines.append(f"    {name} = SX.sym({name!r}, {len(syms)})")
             for i, s in enumerate(syms):
                 lines.append(f"    {s} = {name}[{i}]")

@@ -63,6 +63,14 @@ MASS_MATRIX = sp.simplify(to_state(_lm.mass_matrix))
 FORCING = sp.simplify(to_state(_lm.forcing))
 QDDOT = sp.simplify(MASS_MATRIX.LUsolve(FORCING))
 FLIGHT_RHS = sp.Matrix([ydot, thetadot, QDDOT[0], QDDOT[1]])  # (1a), (1b)
+# In flight the two equations decouple: (1a) involves neither theta nor thetadot, (1b) neither y nor ydot.
+assert not FLIGHT_RHS[2].free_symbols & {theta, thetadot} and not FLIGHT_RHS[3].free_symbols & {y, ydot}
+PITCH_RHS = sp.Matrix([thetadot, QDDOT[1]])  # (1b) alone
+# (1a) solved in closed form: the COM is ballistic.
+_tf, _y = sp.Symbol("t", real=True), sp.Function("y_c")
+_ball = sp.dsolve(sp.Eq(_y(_tf).diff(_tf, 2), FLIGHT_RHS[2]), _y(_tf), ics={_y(0): y, _y(_tf).diff(_tf).subs(_tf, 0): ydot})
+BALLISTIC = sp.Matrix([_ball.rhs, _ball.rhs.diff(_tf)])  # y(t), ydot(t) from y(0) = y, ydot(0) = ydot
+BALLISTIC_T = _tf
 
 # --- Contact condition (2) -----------------------------------------------------------------------
 CONTACT = l - HIP_HEIGHT
@@ -192,6 +200,10 @@ def functions():
     return [
         Fn("flight_rhs", "Flight dynamics (1a), (1b): qdot = f(q).", [_state_in, ("p", P)],
            [("qdot", FLIGHT_RHS)]),
+        Fn("pitch_rhs", "Pitch dynamics (1b) alone, x = [theta, thetadot]: in flight it decouples from y.",
+           [("x", [theta, thetadot]), ("p", P)], [("xdot", PITCH_RHS)]),
+        Fn("ballistic", "y(t), ydot(t) in flight: (1a) solved in closed form from q(0) = q.",
+           [_state_in, ("t", [BALLISTIC_T]), ("p", P)], [("y_ydot", BALLISTIC)]),
         Fn("mass_matrix", "M(q) and forcing f(q, qdot) of M qddot = f in flight.", [_state_in, ("p", P)],
            [("M", MASS_MATRIX), ("f", FORCING)]),
         Fn("contact", "Contact function r(q) = l - hip height (2); touchdown at r = 0.", [_state_in, ("p", P)],

@@ -25,6 +25,49 @@ def _flight_rhs():
 
 flight_rhs = _flight_rhs()
 
+def _pitch_rhs():
+    """Pitch dynamics (1b) alone, x = [theta, thetadot]: in flight it decouples from y."""
+    x = SX.sym('x', 2)
+    theta = x[0]
+    thetadot = x[1]
+    p = SX.sym('p', 7)
+    k_t = p[0]
+    m = p[1]
+    J = p[2]
+    L = p[3]
+    l = p[4]
+    k_leg = p[5]
+    g = p[6]
+    t_0 = m*L**2
+    t_1 = 2*theta
+    xdot = SX(vertcat(thetadot, (-t_1*k_t - t_0*thetadot**2*sin(t_1)/2)/(J + t_0*sin(theta)**2)))
+    return Function('flexible_pitch_rhs', [x, p], [xdot], ['x', 'p'], ['xdot'])
+
+
+pitch_rhs = _pitch_rhs()
+
+def _ballistic():
+    """y(t), ydot(t) in flight: (1a) solved in closed form from q(0) = q."""
+    q = SX.sym('q', 4)
+    y = q[0]
+    theta = q[1]
+    ydot = q[2]
+    thetadot = q[3]
+    t = SX.sym('t')
+    p = SX.sym('p', 7)
+    k_t = p[0]
+    m = p[1]
+    J = p[2]
+    L = p[3]
+    l = p[4]
+    k_leg = p[5]
+    g = p[6]
+    y_ydot = SX(vertcat(y + t*ydot - g*t**2/2, ydot - t*g))
+    return Function('flexible_ballistic', [q, t, p], [y_ydot], ['q', 't', 'p'], ['y_ydot'])
+
+
+ballistic = _ballistic()
+
 def _mass_matrix():
     """M(q) and forcing f(q, qdot) of M qddot = f in flight."""
     q = SX.sym('q', 4)
@@ -267,10 +310,8 @@ impact_matrix = _impact_matrix()
 
 def _approx():
     """Approximate periodic solution (14)-(20), (22), (24) for (n, phi)."""
-    n = SX.sym('n', 1)
-    n = n[0]
-    phi = SX.sym('phi', 1)
-    phi = phi[0]
+    n = SX.sym('n')
+    phi = SX.sym('phi')
     p = SX.sym('p', 7)
     k_t = p[0]
     m = p[1]
@@ -345,12 +386,9 @@ approx = _approx()
 
 def _approx_state():
     """State of the approximate periodic solution (17) at time t."""
-    t = SX.sym('t', 1)
-    t = t[0]
-    n = SX.sym('n', 1)
-    n = n[0]
-    phi = SX.sym('phi', 1)
-    phi = phi[0]
+    t = SX.sym('t')
+    n = SX.sym('n')
+    phi = SX.sym('phi')
     p = SX.sym('p', 7)
     k_t = p[0]
     m = p[1]
@@ -383,12 +421,9 @@ approx_state = _approx_state()
 
 def _stiff_limit():
     """Limit k_t, n -> oo with n/omega -> alpha: (27), E of (18) and (29)."""
-    t = SX.sym('t', 1)
-    t = t[0]
-    alpha = SX.sym('alpha', 1)
-    alpha = alpha[0]
-    phi = SX.sym('phi', 1)
-    phi = phi[0]
+    t = SX.sym('t')
+    alpha = SX.sym('alpha')
+    phi = SX.sym('phi')
     p = SX.sym('p', 7)
     k_t = p[0]
     m = p[1]

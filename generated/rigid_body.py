@@ -43,8 +43,7 @@ impact = _impact()
 
 def _periodic():
     """Periodic hop at energy E: ydot_r(0), period, impulse 4 m ydot_r(0), apex."""
-    E = SX.sym('E', 1)
-    E = E[0]
+    E = SX.sym('E')
     p = SX.sym('p', 7)
     k_t = p[0]
     m = p[1]

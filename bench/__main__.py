@@ -1,0 +1,70 @@
+"""`make bench`: times, in one process and on the same orbits, the toolkit and the SciPy baseline.
+
+Not a test: it prints a table of medians and ratios. Goals (issue 3): one orbit <= 1 ms and >= 50x the
+baseline; a Fig. 4 family of 200 k_t values <= 0.3 s; `import bounding` <= 0.5 s.
+"""
+import math
+import statistics
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+from bench import baseline as B
+
+
+def median_time(fn, repeat):
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
+
+
+def row(name, t, goal="", base=None):
+    ratio = f"{base / t:8.1f}x" if base else " " * 9
+    print(f"{name:<52} {t * 1e3:10.3f} ms {ratio}  {goal}")
+
+
+def main():
+    t0 = time.perf_counter()
+    from bounding import approx as AP
+    from bounding.family import family
+    from bounding.orbit import solve_orbit
+
+    print(f"{'':<52} {'median':>13} {'vs SciPy':>9}  goal")
+    cases = [("orbit k_t=500 n=1 phi=pi/2", dict(kt=500.0, phi=math.pi / 2)),
+             ("orbit k_t=200 n=1 E=300 J", dict(kt=200.0, energy=300.0))]
+    for name, kw in cases:
+        kt = kw["kt"]
+        anchor = {k: v for k, v in kw.items() if k != "kt"}
+        solve_orbit(kt, 1, **anchor)  # build the CasADi functions once (reported below)
+        ours = median_time(lambda: solve_orbit(kt, 1, **anchor), 50)
+        o = solve_orbit(kt, 1, **anchor)
+        a = AP.approx(kt, 1, o.phi)
+        guess = a.q0
+        if "phi" in anchor:
+            run = lambda: B.orbit_at_phi(kt, anchor["phi"], guess, 3 * a.period)  # noqa: E731
+        else:
+            run = lambda: B.orbit_at_energy(kt, anchor["energy"], guess, 3 * a.period)  # noqa: E731
+        q0, T, res = run()
+        base = median_time(run, 5)
+        row(f"{name} (toolkit, residual {o.residual:.0e})", ours, "<= 1 ms, >= 50x", base)
+        row(f"{name} (SciPy baseline, residual {res:.0e})", base)
+        print(f"{'':<4}same orbit: |q0 - q0_scipy| = {np.max(np.abs(q0 - o.q0)):.1e}, "
+              f"|T - T_scipy| = {abs(T - o.period):.1e} s")
+    family(1, energy=300.0, kt_min=50.0, kt_max=1000.0, points=10)
+    t_fam = median_time(lambda: family(1, energy=300.0, kt_min=50.0, kt_max=1000.0, points=200), 3)
+    row("Fig. 4 family, n=1, E=300 J, 200 k_t in [50, 1000]", t_fam, "<= 300 ms")
+    imp = [float(subprocess.run([sys.executable, "-X", "importtime", "-c", "import bounding.orbit"],
+                                capture_output=True, text=True).stderr.strip().splitlines()[-1].split("|")[1])
+           for _ in range(5)]
+    row("import bounding.orbit (cumulative, -X importtime)", statistics.median(imp) / 1e6, "<= 500 ms")
+    print(f"(whole benchmark: {time.perf_counter() - t0:.1f} s; first solve of each kind builds its CasADi "
+          "functions, excluded above)")
+
+
+if __name__ == "__main__":
+    main()

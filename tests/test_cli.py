@@ -1,0 +1,84 @@
+"""The command line: JSON keys and exit codes are a public contract (issue text)."""
+import json
+import math
+import subprocess
+import sys
+
+import pytest
+
+from bounding.cli import main
+
+ORBIT_KEYS = {"period", "impulse", "energy", "apex_height", "q0", "phi", "n", "kt", "residual", "converged",
+              "iterations", "admissible", "margin", "floquet"}
+
+
+def run(capsys, *argv):
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_approx_json(capsys):
+    code, out, _ = run(capsys, "approx", "--kt", "500", "--n", "1", "--phi", "1.5707963267948966", "--json")
+    d = json.loads(out)
+    assert code == 0 and d["n"] == 1 and d["period"] == pytest.approx(math.pi / math.sqrt(2 * 500 / 0.18), rel=1e-12)
+
+
+@pytest.mark.parametrize("anchor", [["--phi", "1.5"], ["--energy", "250"], ["--apex-height", "0.6"], ["--period", "0.03"]])
+def test_orbit_json_keys(capsys, anchor):
+    code, out, _ = run(capsys, "orbit", "--kt", "500", "--n", "1", *anchor, "--json")
+    d = json.loads(out)
+    assert code == 0 and ORBIT_KEYS <= set(d)
+    assert d["converged"] is True and d["residual"] <= 1e-10 and len(d["q0"]) == 4
+    assert all(len(f) == 2 for f in d["floquet"])
+
+
+def test_orbit_lagrangian_impact_and_parameter_override(capsys):
+    code, out, _ = run(capsys, "orbit", "--kt", "500", "--phi", "1.5", "--impact", "lagrangian", "--m", "20",
+                       "--J", "0.2", "--L", "0.2", "--l", "0.6", "--g", "9.8", "--json")
+    d = json.loads(out)
+    assert code == 0 and d["impulse"] == pytest.approx(2 * 20 * 9.8 * d["period"], rel=1e-10)
+
+
+def test_thresholds_json(capsys):
+    code, out, _ = run(capsys, "thresholds", "--json")
+    d = json.loads(out)
+    assert code == 0 and set(d) == {"phi_E", "phi_Gamma"}
+    assert 2.2 < d["phi_E"] < 2.35 and 2.15 < d["phi_Gamma"] < 2.25
+
+
+def test_family_json(capsys):
+    code, out, _ = run(capsys, "family", "--n", "1", "--energy", "300", "--kt-min", "200", "--kt-max", "400",
+                       "--points", "5", "--json")
+    rows = json.loads(out)
+    assert code == 0 and len(rows) == 5 and all(ORBIT_KEYS <= set(r) for r in rows)
+    assert all(r["energy"] == pytest.approx(300, rel=1e-10) for r in rows)
+
+
+@pytest.mark.parametrize("argv,name", [
+    (["orbit", "--kt", "0", "--phi", "1"], "k_t"), (["orbit", "--kt", "100", "--n", "0", "--phi", "1"], "n"),
+    (["orbit", "--kt", "100", "--phi", "4"], "phi"), (["orbit", "--kt", "100", "--energy", "100"], "energy"),
+    (["approx", "--kt", "nan", "--phi", "1"], "k_t"), (["approx", "--kt", "100", "--phi", "1", "--m", "-2"], "m"),
+    (["orbit", "--kt", "100", "--phi", "1", "--J", "inf"], "J"),
+])
+def test_invalid_input_exits_2_with_one_line(capsys, argv, name):
+    code, out, err = run(capsys, *argv)
+    assert code == 2 and out == ""
+    assert len(err.strip().splitlines()) == 1 and name in err and "(" in err
+
+
+def test_argparse_errors_exit_2(capsys):
+    with pytest.raises(SystemExit) as e:
+        main(["orbit", "--kt", "100"])
+    assert e.value.code == 2
+
+
+def test_no_convergence_exits_3_with_the_residual_or_reason(capsys):
+    code, _, err = run(capsys, "orbit", "--kt", "200", "--n", "1", "--phi", "0.3", "--json")
+    assert code == 3 and "not converged" in err
+
+
+def test_console_script_runs():
+    out = subprocess.run([sys.executable, "-m", "bounding.cli", "thresholds", "--json"], capture_output=True, text=True,
+                         check=True).stdout
+    assert "phi_Gamma" in out

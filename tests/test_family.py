@@ -1,0 +1,52 @@
+"""Continuation along k_t: folds followed, every member a converged orbit of the requested family."""
+import numpy as np
+import pytest
+
+from bounding import approx as AP
+from bounding.family import family, sweep
+
+
+def test_n2_family_at_fixed_energy_follows_the_fold():
+    fam = family(2, energy=300.0, kt_min=150.0, kt_max=1000.0, points=25)
+    assert fam.orbits
+    for o in fam.orbits:
+        assert o.converged and o.residual <= 1e-10 and o.n_observed == 2
+        assert o.energy == pytest.approx(300.0, rel=1e-10)
+    kts = [o.kt for o in fam.orbits]
+    doubles = [k for k in set(kts) if kts.count(k) == 2]
+    assert len(doubles) >= 10, "both branches of the fold"
+    assert len({o.branch for o in fam.orbits}) >= 2
+    # at the stiff end both branches sit near the two roots of (18)
+    top = sorted((o for o in fam.orbits if o.kt == max(kts)), key=lambda o: o.phi)
+    roots = [s.phi for s in AP.at_energy(300.0, max(kts), 2)]
+    assert np.allclose([o.phi for o in top], roots, atol=0.05)
+
+
+def test_n1_family_impulse_falls_with_kt_and_matches_the_approximation_when_stiff():
+    fam = family(1, energy=300.0, kt_min=80.0, kt_max=1000.0, points=20)
+    assert not fam.missing
+    dp = [o.impulse for o in fam.orbits]
+    assert np.all(np.diff(dp) < 0)
+    stiff = fam.orbits[-1]
+    assert stiff.impulse == pytest.approx(AP.at_energy(300.0, stiff.kt, 1)[0].impulse, rel=0.03)
+
+
+def test_fixed_phi_family():
+    fam = family(1, phi=1.2, kt_min=100.0, kt_max=1000.0, points=10)
+    assert len(fam.orbits) == 10 and all(abs(o.phi - 1.2) < 1e-9 for o in fam.orbits)
+    assert np.all(np.diff([o.period for o in fam.orbits]) < 0)  # T falls as k_t grows (Fig. 3)
+
+
+def test_sweep_runs_families_in_parallel_and_returns_them_in_order():
+    tasks = [("family", dict(n=1, phi=phi, kt_min=300.0, kt_max=600.0, points=4)) for phi in (1.0, 1.5)]
+    out = sweep(tasks, workers=2)
+    assert [round(f.value, 6) for f in out] == [1.0, 1.5]
+    assert all(len(f.orbits) == 4 for f in out)
+
+
+@pytest.mark.parametrize("kw,name", [(dict(kt_min=100.0, kt_max=50.0, points=5), "kt_max"),
+                                     (dict(kt_min=-1.0, kt_max=50.0, points=5), "kt_min"),
+                                     (dict(kt_min=10.0, kt_max=50.0, points=1), "points")])
+def test_bad_family_input(kw, name):
+    with pytest.raises(ValueError, match=name):
+        family(1, energy=300.0, **kw)

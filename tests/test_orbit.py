@@ -1,0 +1,168 @@
+"""Nonlinear periodic orbits: convergence, cross-checks with a SciPy model, stability, sensitivities."""
+import math
+
+import numpy as np
+import pytest
+
+from bounding import approx as AP
+from bounding.orbit import (ConvergenceError, return_map_jacobian, sensitivities, solve_orbit)
+from bounding.parameters import PAPER, Parameters
+from tests import reference as REF
+
+FIG2 = [(500.0, 1, math.pi / 2), (500.0, 1, 3 * math.pi / 4), (1000.0, 2, math.pi / 2), (1000.0, 2, 3 * math.pi / 4)]
+
+
+@pytest.mark.parametrize("kt,n,phi", FIG2)
+def test_fig2_orbits_converge_and_are_periodic_in_an_independent_scipy_model(kt, n, phi):
+    o = solve_orbit(kt, n, phi=phi)
+    assert o.converged and o.residual <= 1e-10
+    assert o.phi == pytest.approx(phi, abs=1e-10)
+    q_next, t_td, _ = REF.return_map(o.q0, kt, 2 * o.period, t_min=0.8 * o.period)
+    assert t_td == pytest.approx(o.period, rel=1e-9)
+    assert np.allclose(q_next, o.q0, rtol=0, atol=1e-8)
+    a = AP.approx(kt, n, phi)
+    assert o.period == pytest.approx(a.period, rel=0.02)  # Fig. 2: approximation and simulation agree
+    assert o.impulse == pytest.approx(2 * PAPER.m * PAPER.g * o.period, rel=1e-10)  # (20) holds exactly
+
+
+@pytest.mark.parametrize("kt,n,phi", FIG2)
+def test_admissibility_and_margin_match_a_dense_scipy_flight(kt, n, phi):
+    o = solve_orbit(kt, n, phi=phi)
+    _, _, sol = REF.return_map(o.q0, kt, 2 * o.period, t_min=0.8 * o.period)
+    t = np.linspace(0, o.period, 20001)[1:-1]
+    r = np.array([REF.contact(q, kt) for q in sol.sol(t).T])
+    interior_max = [r[i] for i in range(1, r.size - 1) if r[i] >= r[i - 1] and r[i] >= r[i + 1]]
+    if o.margin is None:
+        assert not interior_max and np.all(r < 0)
+    else:
+        assert max(interior_max) == pytest.approx(o.margin, abs=1e-9)
+    assert o.admissible == bool(np.all(r < 0))
+    assert o.touchdown_speed > 0
+    assert o.admissible == (n == 1)  # the paper's n = 2 orbits put the feet through the ground mid-flight
+
+
+def test_anchors_pick_the_member_they_name():
+    for kw, check in ((dict(energy=250.0), lambda o: o.energy), (dict(apex_height=0.6), lambda o: o.apex_height),
+                      (dict(period=0.03), lambda o: o.period)):
+        o = solve_orbit(500.0, 1, **kw)
+        assert check(o) == pytest.approx(next(iter(kw.values())), rel=1e-11)
+        assert o.n_observed == 1
+
+
+def test_lagrangian_impact_orbits_conserve_the_flight_energy_and_differ_from_the_papers():
+    import generated.flexible_body as F
+
+    for kt, n, phi in FIG2[:2]:
+        a = solve_orbit(kt, n, phi=phi, impact="paper")
+        b = solve_orbit(kt, n, phi=phi, impact="lagrangian")
+        Eb = [float(F.energy(q, b.p)) for q in (b.q0, b.q_minus)]
+        assert Eb[0] == pytest.approx(Eb[1], rel=1e-11)
+        Ea = [float(F.energy(q, a.p)) for q in (a.q0, a.q_minus)]
+        assert Ea[0] == pytest.approx(Ea[1], rel=1e-11)  # flight conserves E; (3) returns to the same level
+        if phi == math.pi / 2:  # theta = 0 at impact: cos(theta) = 1, sin(theta) = 0, the two maps coincide
+            assert abs(a.period - b.period) / a.period < 1e-12
+        else:  # theta- = 0.027 rad: they differ by m L^2 sin^2(theta) against J, ~1e-5 on the orbit
+            assert 1e-6 < abs(a.period - b.period) / a.period < 1e-4
+
+
+@pytest.mark.parametrize("kt,n,phi", [(500.0, 1, 1.2), (1000.0, 2, 2.0), (200.0, 1, 2.5)])
+def test_return_map_jacobian_matches_finite_differences_of_the_scipy_model(kt, n, phi):
+    o = solve_orbit(kt, n, phi=phi)
+    DP = return_map_jacobian(o)
+    h = 1e-6
+    FD = np.zeros((4, 4))
+    for j in range(4):
+        e = np.zeros(4)
+        e[j] = h * max(1.0, abs(o.q0[j]))
+        plus = REF.return_map(o.q0 + e, kt, 2 * o.period, t_min=0.8 * o.period)[0]
+        minus = REF.return_map(o.q0 - e, kt, 2 * o.period, t_min=0.8 * o.period)[0]
+        FD[:, j] = (plus - minus) / (2 * e[j])
+    assert np.allclose(DP, FD, rtol=1e-5, atol=1e-5 * np.abs(DP).max())
+    lam = np.sort_complex(o.floquet)
+    assert abs(o.floquet[o.family_multiplier] - 1) < 1e-7
+    assert abs(o.floquet[o.section_multiplier]) < 1e-7
+    assert np.allclose(lam, np.sort_complex(np.linalg.eigvals(FD)), atol=1e-4)
+
+
+def test_stability_verdicts():
+    neutral = solve_orbit(500.0, 1, phi=math.pi / 2)
+    assert neutral.stability == "neutrally stable"  # a complex pair on the unit circle
+    others = [v for i, v in enumerate(neutral.floquet) if i not in (neutral.family_multiplier, neutral.section_multiplier)]
+    assert np.allclose(np.abs(others), 1, atol=1e-8)
+    unstable = solve_orbit(1000.0, 2, phi=3 * math.pi / 4)
+    assert unstable.stability == "unstable" and np.max(np.abs(unstable.floquet)) > 1.5
+
+
+def _fd(fun, x, rel=1e-5):
+    h = rel * abs(x)
+    return (fun(x + h) - fun(x - h)) / (2 * h)
+
+
+@pytest.mark.parametrize("anchor,value", [("energy", 260.0), ("phi", 1.3), ("apex_height", 0.6)])
+def test_sensitivities_match_central_finite_differences(anchor, value):
+    kt, params = 300.0, PAPER
+    o = solve_orbit(kt, 1, **{anchor: value})
+    S = sensitivities(o)
+    outputs = {"period": lambda x: x.period, "impulse": lambda x: x.impulse, "apex_height": lambda x: x.apex_height,
+               "energy": lambda x: x.energy, "thetadot0": lambda x: x.q0[3]}
+    base = dict(kt=kt, **{anchor: value})
+
+    def solve(**change):
+        kw = dict(base, **{k: v for k, v in change.items() if k in ("kt", anchor)})
+        prm = params.replace(**{k: v for k, v in change.items() if k in ("m", "J", "L", "l", "g")})
+        return solve_orbit(kw.pop("kt"), 1, params=prm, guess=o.z, **kw)
+
+    cases = {"k_t": ("kt", kt), "m": ("m", params.m), "J": ("J", params.J), "L": ("L", params.L),
+             "l": ("l", params.l), "g": ("g", params.g), anchor: (anchor, value)}
+    for out, get in outputs.items():
+        for name, (key, x0) in cases.items():
+            fd = _fd(lambda x: get(solve(**{key: x})), x0)
+            assert S[out][name] == pytest.approx(fd, rel=2e-5, abs=1e-7 * (abs(fd) + 1)), (out, name)
+
+
+def test_central_question_impulse_falls_with_kt_at_fixed_energy():
+    o = solve_orbit(300.0, 1, energy=300.0)
+    assert sensitivities(o)["impulse"]["k_t"] < 0
+
+
+# --- bad input and failures ---------------------------------------------------------------------
+BAD = [
+    (dict(kt=0.0, n=1, phi=1.0), "k_t"), (dict(kt=-1.0, n=1, phi=1.0), "k_t"), (dict(kt=math.nan, n=1, phi=1.0), "k_t"),
+    (dict(kt=math.inf, n=1, phi=1.0), "k_t"), (dict(kt=100.0, n=0, phi=1.0), "n"), (dict(kt=100.0, n=1.5, phi=1.0), "n"),
+    (dict(kt=100.0, n=1, phi=0.0), "phi"), (dict(kt=100.0, n=1, phi=math.pi), "phi"), (dict(kt=100.0, n=1, phi=math.nan), "phi"),
+    (dict(kt=100.0, n=1, energy=200.0), "energy"), (dict(kt=100.0, n=1, energy=math.inf), "energy"),
+    (dict(kt=100.0, n=1, apex_height=0.5), "apex_height"), (dict(kt=100.0, n=1, period=-0.1), "period"),
+    (dict(kt=100.0, n=1, period=10.0), "period"), (dict(kt=100.0, n=1), "anchor"),
+    (dict(kt=100.0, n=1, phi=1.0, energy=300.0), "anchor"), (dict(kt=100.0, n=1, phi=1.0, impact="foo"), "impact"),
+]
+
+
+@pytest.mark.parametrize("kwargs,name", BAD, ids=[f"{b[1]}-{i}" for i, b in enumerate(BAD)])
+def test_bad_input_names_the_parameter_and_its_range(kwargs, name):
+    kw = dict(kwargs)
+    with pytest.raises(ValueError, match=name) as err:
+        solve_orbit(kw.pop("kt"), kw.pop("n"), **kw)
+    assert "(" in str(err.value) or "one of" in str(err.value) or "exactly one" in str(err.value)
+
+
+@pytest.mark.parametrize("field,value", [("m", 0.0), ("J", -1.0), ("L", math.nan), ("l", math.inf), ("g", 0.0)])
+def test_bad_physical_parameters(field, value):
+    with pytest.raises(ValueError, match=f"^{field} must be in"):
+        Parameters(**{field: value})
+
+
+def test_energy_without_an_orbit_says_so():
+    with pytest.raises(ValueError, match="no periodic solution with energy"):
+        solve_orbit(1000.0, 2, energy=206.0)
+
+
+def test_a_failed_solve_reports_its_residual():
+    with pytest.raises(ConvergenceError) as err:
+        solve_orbit(500.0, 1, phi=1.5, guess=[0.9, 1.0, -3.0, 40.0, 0.5])
+    assert err.value.residual > 1e-10 and err.value.iterations >= 1
+    assert "residual" in str(err.value) or "oscillations" in str(err.value) or "zero duration" in str(err.value)
+
+
+def test_collapsed_or_foreign_orbits_are_not_reported_as_converged():
+    with pytest.raises(ConvergenceError, match="zero duration|oscillations"):
+        solve_orbit(200.0, 1, phi=0.3)
