@@ -106,7 +106,7 @@ def run(args) -> int:
         from bounding.family import family
 
         fam = family(args.n, energy=args.energy, kt_min=args.kt_min, kt_max=args.kt_max, points=args.points,
-                     impact=args.impact, params=params)
+                     impact=args.impact, params=params, progress=True)
         rows = [dict(o.as_dict(), branch=o.branch) for o in fam.orbits]
         if fam.missing:
             print(f"bounding: no orbit of n = {args.n} at energy {args.energy} for {len(fam.missing)} of "

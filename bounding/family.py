@@ -101,7 +101,7 @@ def trace(n, anchor, value, start_z, kt_start, kt_lo, kt_hi, impact="paper", par
     return np.column_stack([np.array(curve), levels])
 
 
-def _cut(curve, kts, n, anchor, value, impact, params):
+def _cut(curve, kts, n, anchor, value, impact, params, bar=None):
     """Orbits where the traced curve crosses each grid k_t, corrected at that k_t."""
     us = np.log(kts)
     out, found = [], set()
@@ -121,13 +121,18 @@ def _cut(curve, kts, n, anchor, value, impact, params):
                 orbit.branch = int(branch_of_seg[i])
                 out.append((j, orbit))
                 found.add(j)
+                if bar is not None:
+                    bar.update(1)
     out.sort(key=lambda x: (x[0], x[1].branch))
     return [o for _, o in out], [float(kts[j]) for j in range(len(kts)) if j not in found]
 
 
 def family(n: int, *, energy=None, phi=None, kt_min: float, kt_max: float, points: int, impact="paper",
-           params: Parameters = PAPER) -> Family:
-    """The nonlinear family at fixed energy (Fig. 4) or fixed phi (Fig. 3) on a geometric k_t grid."""
+           params: Parameters = PAPER, progress: bool = False) -> Family:
+    """The nonlinear family at fixed energy (Fig. 4) or fixed phi (Fig. 3) on a geometric k_t grid.
+
+    progress: show a bar of the orbits found (on a terminal only).
+    """
     n = require_n(n)
     kt_min, kt_max = require_positive("kt_min", kt_min), require_positive("kt_max", kt_max)
     if kt_max <= kt_min:
@@ -155,11 +160,14 @@ def family(n: int, *, energy=None, phi=None, kt_min: float, kt_max: float, point
                                     level=o.level))
     fam.curve = np.vstack(curves) if curves else fam.curve
     seen = []
+    bar = _progress(len(kts), f"family n={n} {anchor}={value:g}") if progress else None
     for k, c in enumerate(curves):
-        for o in _cut(c, kts, n, anchor, value, impact, params)[0]:
+        for o in _cut(c, kts, n, anchor, value, impact, params, bar)[0]:
             o.branch += 100 * k
             if not any(abs(o.kt - s.kt) <= 1e-12 * o.kt and np.allclose(o.z, s.z, rtol=1e-7, atol=1e-9) for s in seen):
                 seen.append(o)
+    if bar is not None:
+        bar.close()
     fam.orbits = sorted(seen, key=lambda o: (o.kt, o.branch))
     got = {o.kt for o in fam.orbits}
     fam.missing = [float(k) for k in kts if float(k) not in got]
