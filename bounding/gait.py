@@ -1,0 +1,580 @@
+"""The bounding gait model of Fig. 1(a) (Sec. IV-C): hybrid simulation and periodic gaits.
+
+State X = [x, foot1, foot2, I]: the model's state x = [q, qdot] (q = [x_c, y_c, theta1, theta2], or
+[x_c, y_c, theta] for the rigid counterpart), the feet's x while in stance, and six quadratures of
+the ground reaction forces (I = integral of [F1x, F1y, F2x, F2y, |F1|, |F2|] dt). A phase is a pair of
+stance flags (hind, fore); its events are the touchdown of a swinging leg (hip height falls to
+l cos(gamma_i)), the liftoff of a loaded leg (its length returns to l) and the apex of the COM in
+flight (ydot_c falls through 0), the Poincare section of the paper.
+
+Periodic gaits (Sec. IV-C). At the apex the posture is (31): theta2 = -theta1, thetadot2 = thetadot1,
+with E_0, xdot_c and thetadot1 fixed, so the apex state has one free number (theta1; y_c follows from
+E_0) and the touchdown angles u = [gamma1, gamma2] two more. Conditions: the apex state after one
+cycle equals the initial one (6 numbers: y_c, theta1, theta2, xdot_c, thetadot1, thetadot2). These
+are not independent: energy is conserved, and (31) is the fixed set of the model's reversing
+symmetry R (fore-aft mirror with time reversal), so every orbit that leaves Fix(R) and returns to it
+is periodic and such orbits come in one-parameter families (Jacobian rank 2 + K for 3 + K unknowns,
+K phase durations: checked by `rank_report`). The paper's one equation y* = P(y*, u) leaves the member
+open; this toolkit makes the problem well posed with one more condition, by default equal touchdown
+angles gamma1 = gamma2 (for hopping it picks the member with vertical legs, as in the paper).
+"""
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+import generated.bounding_gait as GF
+import generated.bounding_gait_rigid as GR
+from bounding.integrate import gbs_step
+from bounding.orbit import ConvergenceError
+from bounding.parameters import PAPER, Parameters, require_finite, require_positive
+
+MODELS = {"flexible": GF, "rigid": GR}
+EVENTS = ("hind_touchdown", "fore_touchdown", "hind_liftoff", "fore_liftoff", "apex")
+TOLERANCE = 1e-9
+NQUAD = 6
+
+
+class FallError(RuntimeError):
+    """The simulated model fell: its COM or a hip reached the ground."""
+
+
+@functools.lru_cache(maxsize=None)
+def _model(kind: str):
+    """SX functions of one model: the phase right-hand side, one GBS step, guards, GRF, energy."""
+    mod = MODELS[kind]
+    nx = mod.dynamics.size1_in(0)
+    nq = nx // 2
+    X, p, stance, gam, h = ca.SX.sym("X", nx + 2 + NQUAD), ca.SX.sym("p", 7), ca.SX.sym("stance", 2), \
+        ca.SX.sym("gamma", 2), ca.SX.sym("h")
+    x, feet = X[:nx], X[nx:nx + 2]
+    M, f = mod.dynamics(x, p, feet, stance)
+    F = mod.grf(x, p, feet, stance)
+    _, _, lengths, length_rates = mod.legs(x, p, feet)
+    mags = ca.vertcat(stance[0] * p[5] * (p[4] - lengths[0]), stance[1] * p[5] * (p[4] - lengths[1]))
+    rhs = ca.vertcat(x[nq:], ca.solve(M, f), ca.SX.zeros(2), F, mags)
+    rhs_fn = ca.Function("rhs", [X, p, stance], [rhs])
+    step = ca.Function("step", [X, h, p, stance], [gbs_step(lambda z: rhs_fn(z, p, stance), X, h)],
+                       ["X", "h", "p", "stance"], ["X_next"])
+    td, td_feet = mod.touchdown(x, p, gam)
+    hips, hip_vel, _, _ = mod.legs(x, p, feet)
+    guards = ca.vertcat(td, lengths - p[4], x[nq + 1])
+    guard_fn = ca.Function("guards", [X, p, gam], [guards, td_feet, hips, hip_vel, length_rates],
+                           ["X", "p", "gamma"], ["g", "feet", "hips", "hip_velocities", "length_rates"])
+    grf_fn = ca.Function("grf", [X, p, stance], [F])
+    energy_fn = ca.Function("energy", [X, p, stance], [mod.energy(x, p, feet, stance)])
+    return dict(nx=nx, nq=nq, rhs=rhs_fn, step=step, guards=guard_fn, grf=grf_fn, energy=energy_fn,
+                apex=mod.apex_state, coms=mod.coms)
+
+
+# ---- event-located hybrid simulation ---------------------------------------------------------
+@dataclass
+class Simulation:
+    """A hybrid trajectory: samples, the phases passed and the events that ended them."""
+
+    t: np.ndarray
+    X: np.ndarray  # rows: augmented states
+    stance: np.ndarray  # rows: the stance flags in force at each sample
+    events: list  # (time, event name)
+    phases: list  # stance flags of each phase, in order
+    durations: list
+    status: str  # "apex", "t_max", "fell"
+    grf: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))
+
+
+def _crossings(g_old, g_new, stance, flight_apex):
+    """Events whose guard changed sign in the right direction over a step."""
+    hits = []
+    for i in range(2):
+        if stance[i] == 0 and g_old[i] > 0 >= g_new[i]:
+            hits.append(i)  # touchdown i: hip height falls to l cos(gamma_i)
+        if stance[i] == 1 and g_old[2 + i] < 0 <= g_new[2 + i]:
+            hits.append(2 + i)  # liftoff i: length returns to l
+    if flight_apex and stance[0] == 0 and stance[1] == 0 and g_old[4] > 0 >= g_new[4]:
+        hits.append(4)
+    return hits
+
+
+def simulate(x0, gamma, kt, params: Parameters = PAPER, model="flexible", stance=(0, 0), feet=(0.0, 0.0),
+             t_max=2.0, h=2e-3, stop_at_apex=True, min_time=1e-6):
+    """Event-located simulation from x0 with touchdown angles gamma, until the next apex (or t_max).
+
+    Each step is one order-12 extrapolated midpoint step; where a guard changes sign the event time is
+    found by the Illinois method on the step length to 1e-13 s, and the reset applied (touchdown: the
+    foot is pinned at hip_x + l sin(gamma_i); liftoff: the leg swings back to gamma_i).
+    """
+    mdl = _model(model)
+    p = params.vector(kt)
+    gamma = np.asarray(gamma, float)
+    for i, gi in enumerate(gamma):
+        if not -math.pi / 2 < gi < math.pi / 2:
+            raise ValueError(f"touchdown angle gamma{i + 1} must be in (-pi/2, pi/2), got {gi!r}")
+    nx = mdl["nx"]
+    X = np.concatenate([np.asarray(x0, float), feet, np.zeros(NQUAD)])
+    st = np.array(stance, float)
+    g = np.array(mdl["guards"](X, p, gamma)[0]).ravel()
+    for i in range(2):
+        hip_y = float(np.array(mdl["guards"](X, p, gamma)[2]).ravel()[2 * i + 1])
+        if st[i] == 0 and hip_y - params.l * math.cos(gamma[i]) < -1e-12:
+            raise ValueError(f"the {'hind' if i == 0 else 'fore'} swing foot starts below the ground "
+                             f"(hip height {hip_y:.4g} m < l cos(gamma) = {params.l * math.cos(gamma[i]):.4g} m)")
+    ts, Xs, sts, events, phases, durations = [0.0], [X.copy()], [st.copy()], [], [tuple(st)], []
+    t, t_phase = 0.0, 0.0
+    status = "t_max"
+    while t < t_max:
+        Xn = np.array(mdl["step"](X, h, p, st)).ravel()
+        gn = np.array(mdl["guards"](Xn, p, gamma)[0]).ravel()
+        hits = _crossings(g, gn, st, stop_at_apex and t - t_phase >= 0) if t + h - t_phase > min_time else []
+        if hits:
+            # earliest event in (0, h]; others at the same instant (within 1e-12 s) go with it
+            located = sorted((_locate(mdl, X, p, st, gamma, e, h, g[e], gn[e]), e) for e in hits)
+            s = located[0][0]
+            together = [e for se, e in located if se - s <= 1e-9]
+            X = np.array(mdl["step"](X, s, p, st)).ravel()
+            t += s
+            ts.append(t)
+            Xs.append(X.copy())
+            sts.append(st.copy())
+            durations.append(t - t_phase)
+            t_phase = t
+            if 4 in together:
+                events.append((t, EVENTS[4]))
+                status = "apex"
+                break
+            for e in together:
+                events.append((t, EVENTS[e]))
+                if e < 2:  # touchdown: pin the foot
+                    X[nx + e] = float(np.array(mdl["guards"](X, p, gamma)[1]).ravel()[e])
+                    st[e] = 1.0
+                else:
+                    st[e - 2] = 0.0
+            phases.append(tuple(st))
+            g = np.array(mdl["guards"](X, p, gamma)[0]).ravel()
+            ts.append(t)
+            Xs.append(X.copy())
+            sts.append(st.copy())
+            continue
+        X, g, t = Xn, gn, t + h
+        ts.append(t)
+        Xs.append(X.copy())
+        sts.append(st.copy())
+        hips = np.array(mdl["guards"](X, p, gamma)[2]).ravel()
+        if X[1] <= 0 or hips[1] <= 0 or hips[3] <= 0:
+            status = "fell"
+            break
+    if status != "apex":
+        durations.append(t - t_phase)
+    Xs, sts = np.array(Xs), np.array(sts)
+    grf = np.array([np.array(mdl["grf"](Xi, p, si)).ravel() for Xi, si in zip(Xs, sts)])
+    return Simulation(np.array(ts), Xs, sts, events, phases, durations, status, grf)
+
+
+def _locate(mdl, X, p, st, gamma, e, h, g0, g1):
+    """Illinois regula falsi for the step length s in (0, h] at which guard e vanishes."""
+    a, b, fa, fb = 0.0, h, g0, g1
+    c = b
+    for _ in range(100):
+        c = b - fb * (b - a) / (fb - fa)
+        fc = float(np.array(mdl["guards"](np.array(mdl["step"](X, c, p, st)).ravel(), p, gamma)[0]).ravel()[e])
+        if abs(fc) < 1e-15 or abs(b - a) < 1e-14:
+            break
+        if np.sign(fc) == np.sign(fb):
+            fa *= 0.5
+        else:
+            a, fa = b, fb
+        b, fb = c, fc
+    return c
+
+
+# ---- periodic gaits: multi-segment shooting over the phase sequence -----------------------------
+@dataclass
+class Gait:
+    """A periodic gait of the bounding model with the evidence that it is one."""
+
+    kt: float
+    E0: float
+    xdot: float
+    thetadot: float
+    model: str
+    params: Parameters
+    w: np.ndarray  # unknowns [theta1(0), gamma1, gamma2, tau_1..tau_K]
+    phases: list
+    ends: list  # event that ends each segment
+    residual: float
+    iterations: int
+    converged: bool
+    message: str = "converged"
+    period: float = math.nan
+    jump_height: float = math.nan
+    apex: dict = field(default_factory=dict)
+    duty_factors: list = field(default_factory=list)
+    peak_grf: list = field(default_factory=list)
+    impulse: dict = field(default_factory=dict)
+    energy_b: float = math.nan
+    admissible: bool = False
+    checks: dict = field(default_factory=dict)
+    floquet: np.ndarray = field(default_factory=lambda: np.zeros(0, complex))
+    simulation: Simulation | None = None
+
+    @property
+    def touchdown_angles(self):
+        return [float(self.w[1]), float(self.w[2])]
+
+    def as_dict(self) -> dict:
+        """The JSON form of `bounding gait --json`."""
+        return {
+            "period": self.period, "jump_height": self.jump_height, "touchdown_angles": self.touchdown_angles,
+            "apex": self.apex, "phase_sequence": [EVENTS[e] for group in self.ends for e in group],
+            "duty_factors": self.duty_factors, "peak_grf": self.peak_grf,
+            "impulse": self.impulse, "energy_b": self.energy_b, "residual": self.residual,
+            "converged": self.converged, "admissible": self.admissible,
+            "floquet": [[float(v.real), float(v.imag)] for v in self.floquet], "kt": self.kt, "E0": self.E0,
+            "xdot": self.xdot, "thetadot": self.thetadot, "model": self.model, "checks": self.checks,
+            "iterations": self.iterations, "message": self.message,
+        }
+
+
+APEX_KEYS = {"flexible": ("y_c", "theta1", "theta2", "xdot_c", "thetadot1", "thetadot2"),
+             "rigid": ("y_c", "theta", "xdot_c", "thetadot")}
+
+
+def _section(x, nq):
+    """The apex state without x_c and ydot_c (zero on the section)."""
+    keep = [1] + list(range(2, nq)) + [nq] + list(range(nq + 2, 2 * nq))
+    return x[keep]
+
+
+def _end_segment(X, g, feet, events, residuals, nx):
+    """Guards of the events that end a segment become residuals; touchdowns pin their feet."""
+    for e in events:
+        residuals.append(g[e])
+    for e in events:
+        if e < 2:
+            X = ca.vertcat(X[:nx + e], feet[e], X[nx + e + 1:])
+    return X
+
+
+def _grouped(events):
+    """Event indices grouped by instant: the events that end each phase."""
+    groups = []
+    for t_e, name in events:
+        if groups and groups[-1][0] == t_e:
+            groups[-1][1].append(EVENTS.index(name))
+        else:
+            groups.append((t_e, [EVENTS.index(name)]))
+    return tuple(tuple(sorted(g)) for _, g in groups)
+
+
+@functools.lru_cache(maxsize=None)
+def _shooting(model: str, sequence: tuple, ends: tuple, steps: int):
+    """MX residual G(w; E0, xdot, thetadot1, p) of the multi-segment shooting problem and its Jacobian."""
+    mdl = _model(model)
+    nx, nq = mdl["nx"], mdl["nq"]
+    K = len(sequence)
+    w = ca.MX.sym("w", 3 + K)
+    cond = ca.MX.sym("cond", 3)  # E0, xdot_c, thetadot1
+    p = ca.MX.sym("p", 7)
+    x0 = mdl["apex"](w[0], cond[0], cond[1], cond[2], p)
+    X = ca.vertcat(x0, ca.MX.zeros(2 + NQUAD))
+    gam = w[1:3]
+    res = []
+    for k in range(K):
+        st = ca.DM(sequence[k])
+        h = w[3 + k] / steps
+        for _ in range(steps):
+            X = mdl["step"](X, h, p, st)
+        g, feet = mdl["guards"](X, p, gam)[:2]
+        X = _end_segment(X, g, feet, ends[k], res, nx)
+    res.append(_section(X[:nx], nq) - _section(x0, nq))
+    G = ca.vertcat(*res)
+    fn = ca.Function("gait_shooting", [w, cond, p], [G, ca.jacobian(G, w), X], ["w", "cond", "p"],
+                     ["G", "G_w", "X_end"])
+    # The apex-to-apex map on the section with the angles fixed: its Jacobian by the implicit function theorem.
+    s0, tau, gm = ca.MX.sym("s0", nx), ca.MX.sym("tau", K), ca.MX.sym("gamma", 2)
+    Xs = ca.vertcat(s0, ca.MX.zeros(2 + NQUAD))
+    guards = []
+    for k in range(K):
+        h = tau[k] / steps
+        for _ in range(steps):
+            Xs = mdl["step"](Xs, h, p, ca.DM(sequence[k]))
+        g, feet = mdl["guards"](Xs, p, gm)[:2]
+        Xs = _end_segment(Xs, g, feet, ends[k], guards, nx)
+    Gd = ca.vertcat(*guards)
+    S = _section(Xs[:nx], nq)
+    poincare = ca.Function("poincare", [s0, gm, tau, p], [ca.jacobian(S, s0), ca.jacobian(S, tau),
+                                                          ca.jacobian(Gd, s0), ca.jacobian(Gd, tau)])
+    return fn, poincare
+
+
+def initial_guess(kt, E0, xdot, thetadot, params: Parameters, model="flexible"):
+    """A start for the shooting: the (theta1(0), gamma1, gamma2) on a coarse grid whose simulation, with
+    one touchdown per leg, comes back to the apex section closest to where it started.
+
+    Hopping scans theta1 with vertical legs; bounding also scans both touchdown angles. The rigid body's
+    apex pitch is 0 by (31) (theta1 = theta2 = -theta1).
+    """
+    mdl = _model(model)
+    nx, nq = mdl["nx"], mdl["nq"]
+    p = params.vector(kt)
+    hopping = xdot == 0 and thetadot == 0
+    thetas = [0.0] if model == "rigid" else np.linspace(-0.4, 0.2, 13 if hopping else 7)
+    gammas = [0.0] if hopping else np.linspace(-0.3, 0.5, 9)
+    best = None
+    for theta1 in thetas:
+        x0 = np.array(mdl["apex"](theta1, E0, xdot, thetadot, p)).ravel()
+        if x0[1] <= params.l:
+            continue
+        for g1 in gammas:
+            for g2 in gammas:
+                if hopping and g1 != g2:
+                    continue
+                try:
+                    sim = simulate(x0, [g1, g2], kt, params, model, t_max=1.5, h=5e-3)
+                except ValueError:
+                    continue
+                names = [n for _, n in sim.events]
+                if sim.status != "apex" or names.count("hind_touchdown") != 1 or names.count("fore_touchdown") != 1:
+                    continue
+                err = float(np.max(np.abs(_section(sim.X[-1][:nx], nq) - _section(x0, nq))))
+                if best is None or err < best[0]:
+                    best = (err, float(theta1), float(g1), float(g2))
+    if best is None:
+        raise ConvergenceError(f"no start found: no simulation from the apex grid at k_t = {kt}, E0 = {E0} came "
+                               "back to an apex with one stance per leg", math.inf, 0)
+    return best[1:]
+
+
+def _least_squares(fn, w, cond, p, tol, max_iter=60, verbose=False):
+    """Levenberg-Marquardt on the consistent system G(w) = 0 (feasible durations and angles kept),
+    switching to plain Gauss-Newton steps once they are accepted. Returns (w, max |G|, iterations, G_w)."""
+    def evaluate(v):
+        G, Gw, _ = fn(v, cond, p)
+        return np.array(G).ravel(), np.array(Gw)
+
+    G, Gw = evaluate(w)
+    res, cost, mu, it = float(np.max(np.abs(G))), float(G @ G), 1e-6, 0
+    while res > tol and it < max_iter:
+        it += 1
+        A, b = Gw.T @ Gw, Gw.T @ G
+        accepted = False
+        for _ in range(30):
+            dw = np.linalg.solve(A + mu * np.diag(np.diag(A) + 1e-12), -b)
+            wn = w + dw
+            if np.all(wn[3:] > 0) and np.all(np.abs(wn[1:3]) < math.pi / 2):
+                Gn, Gwn = evaluate(wn)
+                cn = float(Gn @ Gn)
+                if np.isfinite(cn) and cn < cost:
+                    accepted = True
+                    break
+            mu *= 4
+        if not accepted:
+            break
+        w, G, Gw, cost, res = wn, Gn, Gwn, cn, float(np.max(np.abs(Gn)))
+        mu = max(mu / 5, 1e-15)
+        if verbose:
+            print(f"  levenberg-marquardt {it}: residual {res:.3e} (mu {mu:.1e})")
+    return w, res, it, Gw
+
+
+def _validate(kt, E0, xdot, thetadot, params, model):
+    kt = require_positive("k_t", kt)
+    E0 = require_finite("E0", E0, "(2 m g l, inf)")
+    xdot = require_finite("xdot", xdot)
+    thetadot = require_finite("thetadot", thetadot)
+    if model not in MODELS:
+        raise ValueError(f"model must be one of {tuple(MODELS)}, got {model!r}")
+    if E0 <= params.ground_energy:
+        raise ValueError(f"E0 must be in (2 m g l, inf) = ({params.ground_energy:.6g}, inf) J: below it the legs "
+                         f"cannot leave the ground, got {E0!r}")
+    return kt, E0, xdot, thetadot
+
+
+def solve_gait(kt, E0, xdot, thetadot, *, params: Parameters = PAPER, model="flexible", guess=None,
+               steps=16, raise_on_failure=True, verbose=False) -> Gait:
+    """The periodic gait at (k_t, E0, xdot_c(0), thetadot1(0)), by multi-segment shooting (module doc).
+
+    Bounding (xdot or thetadot non-zero) is an isolated solution; hopping is a one-parameter family and
+    gets the extra condition gamma1 = gamma2, which picks the member with vertical legs.
+    guess: (theta1(0), gamma1, gamma2) or a neighbouring Gait to start from; by default a scan.
+    """
+    kt, E0, xdot, thetadot = _validate(kt, E0, xdot, thetadot, params, model)
+    hopping = xdot == 0 and thetadot == 0
+    p = params.vector(kt)
+    cond = np.array([E0, xdot, thetadot])
+    mdl = _model(model)
+    if isinstance(guess, Gait):
+        theta1, g1, g2 = guess.w[:3]
+    else:
+        theta1, g1, g2 = guess if guess is not None else initial_guess(kt, E0, xdot, thetadot, params, model)
+    attempts = []
+    if isinstance(guess, Gait) and guess.phases:  # a neighbour: its own phase sequence first
+        attempts.append((tuple(guess.phases), tuple(guess.ends), list(guess.w[3:])))
+    x0 = np.array(mdl["apex"](theta1, E0, xdot, thetadot, p)).ravel()
+    sim = simulate(x0, [g1, g2], kt, params, model, t_max=3.0)
+    if sim.status == "apex":
+        attempts.append((tuple(sim.phases), _grouped(sim.events), list(sim.durations)))
+        sym = _symmetric_sequence(sim)
+        if sym is not None and all(sym[1] != a[1] for a in attempts):
+            attempts.append(sym)
+    if not attempts:
+        msg = f"the initial guess does not return to an apex ({sim.status}) at k_t = {kt}"
+        if raise_on_failure:
+            raise ConvergenceError(msg, math.inf, 0)
+        return Gait(kt, E0, xdot, thetadot, model, params, np.zeros(3), [], [], math.inf, 0, False, msg)
+    best = None
+    for seq, ends, durations in attempts:
+        w = np.concatenate([[theta1, g1, g2], durations])
+        fn, poincare = _shooting(model, seq, ends, steps)
+        system = _with_rows(fn, hopping, model == "rigid")
+        w, res, it, Gw = _least_squares(system, w, cond, p, TOLERANCE, verbose=verbose)
+        if best is None or res < best[1]:
+            best = (w, res, it, seq, ends, poincare)
+        if res <= TOLERANCE:
+            break
+    w, res, it, seq, ends, poincare = best
+    gait = Gait(kt, E0, xdot, thetadot, model, params, w, list(seq), list(ends), res, it, res <= TOLERANCE)
+    if not gait.converged:
+        gait.message = f"gait at k_t = {kt} did not converge: residual {res:.3e} > {TOLERANCE:g} after {it} iterations"
+        if raise_on_failure:
+            raise ConvergenceError(gait.message, res, it)
+        return gait
+    _complete_gait(gait, poincare)
+    return gait
+
+
+def _symmetric_sequence(sim):
+    """The phase sequence of a gait symmetric under the reversor R (fore-aft mirror, time reversal).
+
+    R maps each touchdown at t to the other leg's liftoff at T - t, so the leg that lands first lifts off
+    first: t_LO(a) = T - t_TD(b), t_LO(b) = T - t_TD(a). Built from the touchdown times of a simulation
+    that reached the apex with one touchdown per leg; None otherwise.
+    """
+    if sim.status != "apex":
+        return None
+    td = {name: t for t, name in sim.events if name.endswith("touchdown")}
+    if len(td) != 2 or len([1 for _, n in sim.events if n.endswith("touchdown")]) != 2:
+        return None
+    T = sim.t[-1]
+    (a, ta), (b, tb) = sorted(td.items(), key=lambda kv: kv[1])
+    leg = {"hind": 0, "fore": 1}
+    la, lb = a.split("_")[0], b.split("_")[0]
+    times = [(ta, f"{la}_touchdown"), (tb, f"{lb}_touchdown"), (T - tb, f"{la}_liftoff"), (T - ta, f"{lb}_liftoff"),
+             (T, "apex")]
+    times.sort(key=lambda x: x[0])
+    st, phases, events, t_prev, durations = [0.0, 0.0], [(0.0, 0.0)], [], 0.0, []
+    for t_e, name in times:
+        if t_e - t_prev < 1e-6 and durations:
+            return None
+        durations.append(t_e - t_prev)
+        t_prev = t_e
+        events.append((t_e, name))
+        if name != "apex":
+            st[leg[name.split("_")[0]]] = 1.0 if name.endswith("touchdown") else 0.0
+            phases.append(tuple(st))
+    return tuple(phases), _grouped(events), durations
+
+
+def _with_rows(fn, equal_angles: bool, level_pitch: bool):
+    """The shooting system plus the rows that make it well posed: gamma1 = gamma2 (hopping) and, for
+    the rigid body, theta1(0) = 0 (its apex pitch under (31); the unknown has no other effect)."""
+    def wrapped(w, cond, p):
+        G, Gw, X = fn(w, cond, p)
+        G, Gw = [np.array(G).ravel()], [np.array(Gw)]
+        if equal_angles:
+            row = np.zeros((1, len(w)))
+            row[0, 1], row[0, 2] = 1.0, -1.0
+            G.append([w[1] - w[2]])
+            Gw.append(row)
+        if level_pitch:
+            row = np.zeros((1, len(w)))
+            row[0, 0] = 1.0
+            G.append([w[0]])
+            Gw.append(row)
+        return np.concatenate(G), np.vstack(Gw), X
+    return wrapped
+
+
+def rank_report(gait: Gait) -> dict:
+    """Unknowns, conditions and the numerical rank of the shooting Jacobian without gamma1 = gamma2.
+
+    family_dimension = unknowns - rank: 1 for hopping (the family the extra condition cuts), 0 for
+    bounding (isolated gaits)."""
+    fn, _ = _shooting(gait.model, tuple(gait.phases), tuple(gait.ends), 16)
+    fn = _with_rows(fn, False, gait.model == "rigid")
+    cond = np.array([gait.E0, gait.xdot, gait.thetadot])
+    _, Gw, _ = fn(gait.w, cond, gait.params.vector(gait.kt))
+    sv = np.linalg.svd(np.array(Gw), compute_uv=False)
+    rank = int(np.sum(sv > 1e-8 * sv[0]))
+    return {"unknowns": len(gait.w), "conditions": int(np.array(Gw).shape[0]), "rank": rank,
+            "singular_values": sv.tolist(), "family_dimension": len(gait.w) - rank}
+
+
+def _complete_gait(gait: Gait, poincare):
+    """Confirm with the event-located simulation and measure the gait."""
+    mdl = _model(gait.model)
+    nx, nq = mdl["nx"], mdl["nq"]
+    p = gait.params.vector(gait.kt)
+    x0 = np.array(mdl["apex"](gait.w[0], gait.E0, gait.xdot, gait.thetadot, p)).ravel()
+    sim = simulate(x0, gait.w[1:3], gait.kt, gait.params, gait.model, t_max=3.0, h=5e-3)
+    gait.simulation = sim
+    T = float(np.sum(gait.w[3:]))
+    gait.period = T
+    checks = {}
+    checks["same_phase_sequence"] = list(_grouped(sim.events)) == list(gait.ends)
+    checks["period_match"] = abs(sim.t[-1] - T) if sim.status == "apex" else math.inf
+    Xend = sim.X[-1]
+    checks["apex_return"] = float(np.max(np.abs(_section(Xend[:nx], nq) - _section(x0, nq))))
+    # stance legs never longer than l inside a stance; swing foot clearance right after each liftoff
+    lengths = []
+    clearance = []
+    for i in range(1, len(sim.t)):
+        st = sim.stance[i]
+        hips = np.array(mdl["guards"](sim.X[i], p, gait.w[1:3])[2]).ravel()
+        for leg in range(2):
+            if st[leg] == 1 and sim.stance[i - 1][leg] == 1:
+                dx, dy = hips[2 * leg] - sim.X[i][nx + leg], hips[2 * leg + 1]
+                lengths.append(math.hypot(dx, dy) - gait.params.l)
+    for (t_e, name) in sim.events:
+        if name.endswith("liftoff"):
+            leg = 0 if name.startswith("hind") else 1
+            i = int(np.searchsorted(sim.t, t_e))
+            hips = np.array(mdl["guards"](sim.X[i], p, gait.w[1:3])[2]).ravel()
+            clearance.append(hips[2 * leg + 1] - gait.params.l * math.cos(gait.w[1 + leg]))
+    checks["max_stance_overextension"] = max(lengths) if lengths else None
+    checks["swing_clearance_after_liftoff"] = clearance
+    checks["energy_drift"] = _energy_drift(mdl, sim, p)
+    gait.checks = checks
+    gait.admissible = bool(checks["same_phase_sequence"] and checks["period_match"] < 1e-8
+                           and (checks["max_stance_overextension"] or 0) <= 1e-9
+                           and all(c >= -1e-12 for c in clearance))
+    yc = sim.X[:, 1]
+    gait.jump_height = float(x0[1] - yc.min())
+    keys = APEX_KEYS[gait.model]
+    gait.apex = dict(zip(keys, map(float, _section(x0, nq))))
+    stance_time = [0.0, 0.0]
+    for ph, d in zip(sim.phases, sim.durations):
+        stance_time[0] += ph[0] * d
+        stance_time[1] += ph[1] * d
+    gait.duty_factors = [s / T for s in stance_time]
+    F = sim.grf
+    gait.peak_grf = [float(np.max(np.hypot(F[:, 0], F[:, 1]))), float(np.max(np.hypot(F[:, 2], F[:, 3])))]
+    I = sim.X[-1, nx + 2:]
+    gait.impulse = {"hind_vertical": float(I[1]), "fore_vertical": float(I[3]), "hind_horizontal": float(I[0]),
+                    "fore_horizontal": float(I[2]), "total_vertical": float(I[1] + I[3]),
+                    "total_magnitude": float(I[4] + I[5]),
+                    "definition": "integrals over one cycle of each leg's GRF; total_vertical = 2 m g T by momentum balance"}
+    gait.energy_b = float(mdl["energy"](sim.X[0], p, sim.stance[0]))
+    # Floquet multipliers of the apex-to-apex map (angles fixed, event times implicit)
+    S_s, S_t, G_s, G_t = (np.array(v) for v in poincare(x0, gait.w[1:3], gait.w[3:], p))
+    DP_full = S_s - S_t @ np.linalg.lstsq(G_t, G_s, rcond=None)[0]
+    keep = [1] + list(range(2, nq)) + [nq] + list(range(nq + 2, 2 * nq))
+    gait.floquet = np.linalg.eigvals(DP_full[:, keep])
+
+
+def _energy_drift(mdl, sim, p):
+    E = np.array([float(mdl["energy"](X, p, s)) for X, s in zip(sim.X, sim.stance)])
+    return float(np.max(np.abs(E - E[0])) / abs(E[0]))

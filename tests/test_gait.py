@@ -1,0 +1,144 @@
+"""The bounding gait model (Fig. 1(a)): derivation checks, hybrid simulation, periodic hopping."""
+import math
+
+import casadi as ca
+import numpy as np
+import pytest
+import sympy as sp
+
+import generated.bounding_gait as GG
+from bounding import gait as GT
+from bounding.parameters import PAPER
+from derive import gait as DG
+from tests import paper as P
+
+RNG = np.random.default_rng(31)
+
+
+def qdd(x, p, feet=(0.0, 0.0), stance=(0, 0)):
+    M, f = GG.dynamics(x, p, feet, stance)
+    return np.linalg.solve(np.array(M), np.array(f).ravel())
+
+
+def test_flight_reduces_to_eq1_under_the_constraint_of_sec2b():
+    f1b = sp.lambdify((P.y, P.theta, P.ydot, P.thetadot, P.k_t, P.m, P.J, P.L, P.l, P.g), sp.solve(P.eq1b, P.thetaddot)[0])
+    for _ in range(100):
+        kt, th, thd, yd = RNG.uniform(50, 1000), RNG.uniform(-0.8, 0.8), RNG.uniform(-10, 10), RNG.uniform(-2, 2)
+        p = PAPER.vector(kt)
+        x = [0.0, 0.8, -th, th, 0.0, yd, -thd, thd]  # theta1 = -theta2 = -theta, xdot_c = 0
+        a = qdd(x, p)
+        assert a[0] == pytest.approx(0, abs=1e-10)  # the COM stays on its vertical
+        assert a[1] == pytest.approx(-PAPER.g, rel=1e-12)  # (1a)
+        assert a[2] == pytest.approx(-a[3], rel=1e-12, abs=1e-10)  # the constraint is invariant
+        assert a[3] == pytest.approx(f1b(0.8, th, yd, thd, kt, *[PAPER.m, PAPER.J, PAPER.L, PAPER.l, PAPER.g]), rel=1e-12)
+
+
+def test_kinetic_energy_reduces_to_the_flexible_models():
+    th, thd, yd = sp.symbols("theta thetadot ydot", real=True)
+    subs = {DG.FLEX["qs"][2]: -th, DG.FLEX["qs"][3]: th, DG.FLEX["qds"][0]: 0, DG.FLEX["qds"][1]: yd,
+            DG.FLEX["qds"][2]: -thd, DG.FLEX["qds"][3]: thd}
+    T = DG.FLEX["kinetic"].subs(subs)
+    paper = P.m * (P.L**2 * P.thetadot**2 * sp.sin(P.theta) ** 2 + P.ydot**2) + P.J * P.thetadot**2
+    assert sp.simplify(T - paper.subs({P.thetadot: thd, P.theta: th, P.ydot: yd})) == 0
+
+
+def test_eq32_energy_at_the_apex():
+    E0, xd, th1, thd1 = DG.E0, DG.xdot_a, DG.th1a, DG.thd1_a
+    printed = E0 + P.m * xd**2 + (P.J + P.m * P.L**2 * sp.cos(th1) ** 2) * thd1**2  # (32)
+    assert sp.simplify(DG.ENERGY_AT_APEX - printed) == 0
+
+
+def test_rigid_counterpart_inertia():
+    assert sp.simplify(DG.RIGID["M"][2, 2] - (2 * P.J + 2 * P.m * P.L**2)) == 0
+
+
+@pytest.mark.parametrize("stance", [(0, 0), (1, 0), (0, 1), (1, 1)])
+def test_every_phase_conserves_E_b(stance):
+    mdl = GT._model("flexible")
+    X, p, st = ca.SX.sym("X", 16), ca.SX.sym("p", 7), ca.SX.sym("s", 2)
+    dE = ca.Function("dE", [X, p, st], [ca.mtimes(ca.jacobian(mdl["energy"](X, p, st), X), mdl["rhs"](X, p, st))])
+    for _ in range(50):
+        p_ = PAPER.vector(RNG.uniform(50, 1000))
+        x = np.concatenate([RNG.uniform(-1, 1, 1), RNG.uniform(0.5, 0.7, 1), RNG.uniform(-0.5, 0.5, 2),
+                            RNG.uniform(-2, 2, 4), RNG.uniform(-0.5, 0.5, 2), np.zeros(6)])
+        E = float(mdl["energy"](x, p_, stance))
+        assert abs(float(dE(x, p_, stance))) <= 1e-9 * abs(E) * 10
+
+
+@pytest.fixture(scope="module")
+def hop():
+    return GT.solve_gait(250.0, 300.0, 0.0, 0.0)
+
+
+def test_hopping_gait_converges_and_is_confirmed(hop):
+    assert hop.converged and hop.residual <= 1e-9 and hop.admissible
+    assert hop.checks["same_phase_sequence"] and hop.checks["period_match"] < 1e-8
+    assert hop.checks["energy_drift"] <= 1e-9
+    assert hop.touchdown_angles == pytest.approx([0.0, 0.0], abs=1e-9)  # the paper's member: vertical legs
+    assert hop.impulse["total_vertical"] == pytest.approx(2 * PAPER.m * PAPER.g * hop.period, rel=1e-8)
+    assert hop.impulse["hind_vertical"] == pytest.approx(hop.impulse["fore_vertical"], rel=1e-8)
+    assert hop.duty_factors[0] == pytest.approx(hop.duty_factors[1], rel=1e-8)
+    d = hop.as_dict()
+    for key in ("period", "jump_height", "touchdown_angles", "apex", "phase_sequence", "duty_factors", "peak_grf",
+                "impulse", "energy_b", "residual", "converged", "admissible", "floquet"):
+        assert key in d
+    assert set(d["apex"]) == {"y_c", "theta1", "theta2", "xdot_c", "thetadot1", "thetadot2"}
+    assert {"hind_vertical", "fore_vertical", "hind_horizontal", "fore_horizontal", "total_vertical",
+            "total_magnitude"} <= set(d["impulse"])
+
+
+def test_hopping_is_a_one_parameter_family(hop):
+    r = GT.rank_report(hop)
+    assert r["family_dimension"] == 1 and r["singular_values"][-1] < 1e-8 * r["singular_values"][0]
+
+
+def test_energy_b_matches_eq32(hop):
+    a = hop.apex
+    E32 = 300.0 + PAPER.m * a["xdot_c"] ** 2 + (PAPER.J + PAPER.m * PAPER.L**2 * math.cos(a["theta1"]) ** 2) * a["thetadot1"] ** 2
+    assert hop.energy_b == pytest.approx(E32, rel=1e-12)
+
+
+def test_warm_start_from_a_neighbour(hop):
+    g = GT.solve_gait(260.0, 300.0, 0.0, 0.0, guess=hop)
+    assert g.converged and g.admissible and g.iterations <= 8
+
+
+def test_simulation_falls_and_says_so():
+    mdl = GT._model("flexible")
+    x0 = np.array(mdl["apex"](0.0, 260.0, 0.0, 0.0, PAPER.vector(5.0))).ravel()
+    sim = GT.simulate(x0, [1.2, -1.2], 5.0, t_max=3.0)  # legs splayed almost flat: the body reaches the ground
+    assert sim.status == "fell"
+
+
+@pytest.mark.parametrize("kwargs,name", [(dict(E0=200.0), "E0"), (dict(kt=-1.0), "k_t"), (dict(xdot=math.nan), "xdot")])
+def test_bad_gait_input(kwargs, name):
+    kw = dict(kt=250.0, E0=300.0, xdot=0.0, thetadot=0.0) | kwargs
+    with pytest.raises(ValueError, match=name):
+        GT.solve_gait(kw["kt"], kw["E0"], kw["xdot"], kw["thetadot"])
+
+
+def test_bad_touchdown_angle_and_foot_below_ground():
+    mdl = GT._model("flexible")
+    x0 = np.array(mdl["apex"](0.0, 300.0, 0.0, 0.0, PAPER.vector(250.0))).ravel()
+    with pytest.raises(ValueError, match="gamma1"):
+        GT.simulate(x0, [2.0, 0.0], 250.0)
+    low = x0.copy()
+    low[1] = 0.3  # hips below l: the swing feet would start in the ground
+    with pytest.raises(ValueError, match="below the ground"):
+        GT.simulate(low, [0.0, 0.0], 250.0)
+
+
+def test_generated_gait_functions_match_the_sympy_derivation():
+    mdl = DG.FLEX
+    syms = list(mdl["x"]) + list(DG.P) + [DG.f1, DG.f2, DG.s1, DG.s2]
+    E = sp.lambdify(syms, mdl["energy"], "mpmath")
+    f = sp.lambdify(syms, mdl["f"], "mpmath")
+    for _ in range(30):
+        x = np.concatenate([RNG.uniform(-1, 1, 2), RNG.uniform(-0.7, 0.7, 2), RNG.uniform(-3, 3, 4)])
+        p = PAPER.vector(RNG.uniform(50, 1000))
+        feet, st = RNG.uniform(-0.5, 0.5, 2), RNG.integers(0, 2, 2).astype(float)
+        args = list(x) + list(p) + list(feet) + list(st)
+        assert float(GG.energy(x, p, feet, st)) == pytest.approx(float(E(*args)), rel=1e-12)
+        got = np.array(GG.dynamics(x, p, feet, st)[1]).ravel()
+        want = np.array([float(v) for v in f(*args)]).ravel()
+        assert np.allclose(got, want, rtol=1e-12, atol=1e-9)
