@@ -15,15 +15,24 @@ class _Parser(argparse.ArgumentParser):
         raise SystemExit(2)
 
 
-def _add_params(p):
+def _add_params(p, leg=False):
     g = p.add_argument_group("model parameters (default: the paper's, Sec. II-A)")
     for name, unit in (("m", "kg"), ("J", "kg m^2"), ("L", "m"), ("l", "m"), ("g", "m/s^2")):
         g.add_argument(f"--{name}", type=float, default=None, help=f"{name} [{unit}]")
+    if leg:
+        g.add_argument("--k-leg", type=float, default=None, dest="k_leg", help="k_leg [N/m]")
     p.add_argument("--json", action="store_true", help="print JSON")
 
 
+def _gait_args(p):
+    p.add_argument("--E0", type=float, required=True, help="E_0 = 2 m g y_c(0) + 2 k_t theta1(0)^2 [J]")
+    p.add_argument("--xdot", type=float, required=True, help="xdot_c(0) at the apex [m/s]")
+    p.add_argument("--thetadot", type=float, required=True, help="thetadot1(0) at the apex [rad/s]")
+    p.add_argument("--model", choices=("flexible", "rigid"), default="flexible")
+
+
 def _params(args) -> Parameters:
-    return Parameters().replace(m=args.m, J=args.J, L=args.L, l=args.l, g=args.g)
+    return Parameters().replace(m=args.m, J=args.J, L=args.L, l=args.l, g=args.g, k_leg=getattr(args, "k_leg", None))
 
 
 def parser() -> argparse.ArgumentParser:
@@ -60,7 +69,19 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--impact", choices=("paper", "lagrangian"), default="paper")
     _add_params(p)
 
-    p = sub.add_parser("figures", help="Figs. 2-5 as PNG with the CSV behind each")
+    p = sub.add_parser("gait", help="a periodic gait of the bounding gait model (Sec. IV-C)")
+    p.add_argument("--kt", type=float, required=True)
+    _gait_args(p)
+    _add_params(p, leg=True)
+
+    p = sub.add_parser("gait-family", help="periodic gaits along a k_t grid (Fig. 7)")
+    p.add_argument("--kt-min", type=float, required=True, dest="kt_min")
+    p.add_argument("--kt-max", type=float, required=True, dest="kt_max")
+    p.add_argument("--points", type=int, default=10)
+    _gait_args(p)
+    _add_params(p, leg=True)
+
+    p = sub.add_parser("figures", help="Figs. 2-7 as PNG with the CSV behind each")
     p.add_argument("--out", default="figures")
     _add_params(p)
     return ap
@@ -112,6 +133,20 @@ def run(args) -> int:
             print(f"bounding: no orbit of n = {args.n} at energy {args.energy} for {len(fam.missing)} of "
                   f"{args.points} k_t values (first {fam.missing[0]:.6g})", file=sys.stderr)
         _print(rows, args.json)
+    elif args.command == "gait":
+        from bounding.gait import solve_gait
+
+        gait = solve_gait(args.kt, args.E0, args.xdot, args.thetadot, params=params, model=args.model)
+        _print(gait.as_dict(), args.json)
+    elif args.command == "gait-family":
+        from bounding.gait import gait_family
+
+        gaits = gait_family(args.E0, args.xdot, args.thetadot, kt_min=args.kt_min, kt_max=args.kt_max,
+                            points=args.points, params=params, model=args.model, progress=True)
+        for g in gaits:
+            if not g.converged:
+                print(f"bounding: no periodic gait at k_t = {g.kt:.6g}: {g.message}", file=sys.stderr)
+        _print([g.as_dict() for g in gaits], args.json)
     elif args.command == "figures":
         from bounding.figures import make_all
 

@@ -578,3 +578,38 @@ def _complete_gait(gait: Gait, poincare):
 def _energy_drift(mdl, sim, p):
     E = np.array([float(mdl["energy"](X, p, s)) for X, s in zip(sim.X, sim.stance)])
     return float(np.max(np.abs(E - E[0])) / abs(E[0]))
+
+
+def gait_family(E0, xdot, thetadot, *, kt_min, kt_max, points, params: Parameters = PAPER, model="flexible",
+                progress=False) -> list:
+    """Gaits along a geometric k_t grid by natural continuation (each solve starts from the last converged
+    neighbour). Grid points without a periodic gait are kept, with converged False and the reason."""
+    kt_min, kt_max = require_positive("kt_min", kt_min), require_positive("kt_max", kt_max)
+    if kt_max <= kt_min:
+        raise ValueError(f"kt_max must be in (kt_min, inf) = ({kt_min}, inf), got {kt_max}")
+    if int(points) != points or points < 1:
+        raise ValueError(f"points must be an integer in [1, inf), got {points!r}")
+    _validate(kt_min, E0, xdot, thetadot, params, model)
+    from bounding.family import _progress
+
+    bar = _progress(int(points), f"gaits E0={E0:g} xdot={xdot:g}") if progress else None
+    out, last = [], None
+    for kt in np.geomspace(kt_min, kt_max, int(points)):
+        gait = None
+        try:
+            if last is not None:
+                gait = solve_gait(kt, E0, xdot, thetadot, params=params, model=model, guess=last,
+                                  raise_on_failure=False)
+            if gait is None or not gait.converged:
+                gait = solve_gait(kt, E0, xdot, thetadot, params=params, model=model, raise_on_failure=False)
+        except ConvergenceError as exc:
+            gait = Gait(float(kt), E0, xdot, thetadot, model, params, np.zeros(3), [], [], exc.residual, 0, False,
+                        str(exc))
+        if gait.converged:
+            last = gait
+        out.append(gait)
+        if bar is not None:
+            bar.update(1)
+    if bar is not None:
+        bar.close()
+    return out

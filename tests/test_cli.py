@@ -82,3 +82,32 @@ def test_console_script_runs():
     out = subprocess.run([sys.executable, "-m", "bounding.cli", "thresholds", "--json"], capture_output=True, text=True,
                          check=True).stdout
     assert "phi_Gamma" in out
+
+
+GAIT_KEYS = {"period", "jump_height", "touchdown_angles", "apex", "phase_sequence", "duty_factors", "peak_grf",
+             "impulse", "energy_b", "residual", "converged", "admissible", "floquet"}
+
+
+def test_gait_json(capsys):
+    code, out, _ = run(capsys, "gait", "--kt", "250", "--E0", "300", "--xdot", "0", "--thetadot", "0", "--json")
+    d = json.loads(out)
+    assert code == 0 and GAIT_KEYS <= set(d) and d["converged"] and d["admissible"]
+    assert set(d["apex"]) == {"y_c", "theta1", "theta2", "xdot_c", "thetadot1", "thetadot2"}
+    assert d["impulse"]["total_vertical"] == pytest.approx(2 * 18.4 * 9.81 * d["period"], rel=1e-8)
+
+
+def test_gait_family_json(capsys):
+    code, out, _ = run(capsys, "gait-family", "--E0", "300", "--xdot", "0", "--thetadot", "0", "--kt-min", "250",
+                       "--kt-max", "280", "--points", "2", "--json")
+    rows = json.loads(out)
+    assert code == 0 and len(rows) == 2 and all("kt" in r and "converged" in r for r in rows)
+
+
+@pytest.mark.parametrize("argv,name", [
+    (["gait", "--kt", "250", "--E0", "150", "--xdot", "0", "--thetadot", "0"], "E0"),
+    (["gait", "--kt", "0", "--E0", "300", "--xdot", "0", "--thetadot", "0"], "k_t"),
+    (["gait", "--kt", "250", "--E0", "300", "--xdot", "nan", "--thetadot", "0"], "xdot"),
+])
+def test_gait_invalid_input_exits_2(capsys, argv, name):
+    code, out, err = run(capsys, *argv)
+    assert code == 2 and name in err and len(err.strip().splitlines()) == 1
