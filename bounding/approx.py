@@ -15,6 +15,7 @@ import numpy as np
 import generated.flexible_body as F
 import generated.rigid_body as R
 from bounding.parameters import PAPER, Parameters, require_n, require_phi, require_positive
+from bounding.roots import illinois
 
 
 @dataclass(frozen=True)
@@ -69,22 +70,8 @@ def _roots_on_grid(fun, lo, hi, points=801, tol=1e-14):
     xs = np.linspace(lo, hi, points)
     vs = fun(xs)
     scalar = lambda x: float(fun(np.array([x]))[0])  # noqa: E731
-    roots = []
-    for i in np.nonzero(np.sign(vs[:-1]) * np.sign(vs[1:]) < 0)[0]:
-        a, b, fa, fb = xs[i], xs[i + 1], vs[i], vs[i + 1]
-        c = b
-        for _ in range(200):  # Illinois regula falsi: keeps the bracket, converges superlinearly
-            c = b - fb * (b - a) / (fb - fa)
-            fc = scalar(c)
-            if fc == 0 or abs(b - a) < tol:
-                break
-            if np.sign(fc) == np.sign(fb):
-                fa *= 0.5
-            else:
-                a, fa = b, fb
-            b, fb = c, fc
-        roots.append(float(c))
-    return roots
+    return [illinois(scalar, xs[i], xs[i + 1], vs[i], vs[i + 1], xtol=tol)
+            for i in np.nonzero(np.sign(vs[:-1]) * np.sign(vs[1:]) < 0)[0]]
 
 
 _MAPPED = {}

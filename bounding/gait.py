@@ -32,6 +32,7 @@ import generated.bounding_gait_rigid as GR
 from bounding.integrate import gbs_step
 from bounding.orbit import ConvergenceError
 from bounding.parameters import PAPER, Parameters, require_finite, require_positive
+from bounding.roots import illinois
 
 MODELS = {"flexible": GF, "rigid": GR}
 EVENTS = ("hind_touchdown", "fore_touchdown", "hind_liftoff", "fore_liftoff", "apex")
@@ -175,19 +176,10 @@ def simulate(x0, gamma, kt, params: Parameters = PAPER, model="flexible", stance
 
 def _locate(mdl, X, p, st, gamma, e, h, g0, g1):
     """Illinois regula falsi for the step length s in (0, h] at which guard e vanishes."""
-    a, b, fa, fb = 0.0, h, g0, g1
-    c = b
-    for _ in range(100):
-        c = b - fb * (b - a) / (fb - fa)
-        fc = float(np.array(mdl["guards"](np.array(mdl["step"](X, c, p, st)).ravel(), p, gamma)[0]).ravel()[e])
-        if abs(fc) < 1e-15 or abs(b - a) < 1e-14:
-            break
-        if np.sign(fc) == np.sign(fb):
-            fa *= 0.5
-        else:
-            a, fa = b, fb
-        b, fb = c, fc
-    return c
+    def guard(s):
+        return float(np.array(mdl["guards"](np.array(mdl["step"](X, s, p, st)).ravel(), p, gamma)[0]).ravel()[e])
+
+    return illinois(guard, 0.0, h, g0, g1, xtol=1e-14, ftol=1e-15, max_iter=100)
 
 
 # ---- periodic gaits: multi-segment shooting over the phase sequence -----------------------------
