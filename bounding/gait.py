@@ -386,7 +386,7 @@ def _validate(kt, E0, xdot, thetadot, params, model):
 
 
 def solve_gait(kt, E0, xdot, thetadot, *, params: Parameters = PAPER, model="flexible", guess=None,
-               steps=16, raise_on_failure=True, verbose=False) -> Gait:
+               steps=32, raise_on_failure=True, verbose=False) -> Gait:
     """The periodic gait at (k_t, E0, xdot_c(0), thetadot1(0)), by multi-segment shooting (module doc).
 
     Bounding (xdot or thetadot non-zero) is an isolated solution; hopping is a one-parameter family and
@@ -406,7 +406,10 @@ def solve_gait(kt, E0, xdot, thetadot, *, params: Parameters = PAPER, model="fle
     if isinstance(guess, Gait) and guess.phases:  # a neighbour: its own phase sequence first
         attempts.append((tuple(guess.phases), tuple(guess.ends), list(guess.w[3:])))
     x0 = np.array(mdl["apex"](theta1, E0, xdot, thetadot, p)).ravel()
-    sim = simulate(x0, [g1, g2], kt, params, model, t_max=3.0)
+    try:
+        sim = simulate(x0, [g1, g2], kt, params, model, t_max=3.0)
+    except ValueError as exc:  # the guess puts a swing foot below the ground
+        sim = Simulation(np.zeros(1), x0[None, :], np.zeros((1, 2)), [], [], [], f"invalid start: {exc}")
     if sim.status == "apex":
         attempts.append((tuple(sim.phases), _grouped(sim.events), list(sim.durations)))
         sym = _symmetric_sequence(sim)
@@ -495,7 +498,7 @@ def rank_report(gait: Gait) -> dict:
 
     family_dimension = unknowns - rank: 1 for hopping (the family the extra condition cuts), 0 for
     bounding (isolated gaits)."""
-    fn, _ = _shooting(gait.model, tuple(gait.phases), tuple(gait.ends), 16)
+    fn, _ = _shooting(gait.model, tuple(gait.phases), tuple(gait.ends), 32)
     fn = _with_rows(fn, False, gait.model == "rigid")
     cond = np.array([gait.E0, gait.xdot, gait.thetadot])
     _, Gw, _ = fn(gait.w, cond, gait.params.vector(gait.kt))
@@ -572,6 +575,18 @@ def _energy_drift(mdl, sim, p):
     return float(np.max(np.abs(E - E[0])) / abs(E[0]))
 
 
+def _continue_to(kt, last, E0, xdot, thetadot, params, model, depth=4):
+    """From a converged gait to k_t, halving the step in log k_t (up to `depth` times) where a warm start fails."""
+    gait = solve_gait(kt, E0, xdot, thetadot, params=params, model=model, guess=last, raise_on_failure=False)
+    if gait.converged or depth == 0:
+        return gait
+    mid = math.sqrt(kt * last.kt)
+    half = _continue_to(mid, last, E0, xdot, thetadot, params, model, depth - 1)
+    if not half.converged:
+        return gait
+    return _continue_to(kt, half, E0, xdot, thetadot, params, model, depth - 1)
+
+
 def gait_family(E0, xdot, thetadot, *, kt_min, kt_max, points, params: Parameters = PAPER, model="flexible",
                 progress=False) -> list:
     """Gaits along a geometric k_t grid by natural continuation (each solve starts from the last converged
@@ -590,10 +605,11 @@ def gait_family(E0, xdot, thetadot, *, kt_min, kt_max, points, params: Parameter
         gait = None
         try:
             if last is not None:
-                gait = solve_gait(kt, E0, xdot, thetadot, params=params, model=model, guess=last,
-                                  raise_on_failure=False)
+                gait = _continue_to(kt, last, E0, xdot, thetadot, params, model)
             if gait is None or not gait.converged:
                 gait = solve_gait(kt, E0, xdot, thetadot, params=params, model=model, raise_on_failure=False)
+                if gait.converged and last is not None:
+                    gait.message = "converged from a cold start: may lie on another branch than its neighbour"
         except ConvergenceError as exc:
             gait = Gait(float(kt), E0, xdot, thetadot, model, params, np.zeros(3), [], [], exc.residual, 0, False,
                         str(exc))
