@@ -211,17 +211,22 @@ def approx_family(n: int, *, energy=None, phi=None, kts, params: Parameters = PA
 
 # ---- sweeps over many families: all cores, a progress bar --------------------------------------
 def _run(task):
+    """One task of a sweep: ("family", kwargs), ("gait", kwargs) or ("gait_family", kwargs)."""
     kind, kwargs = task
     if kind == "family":
-        fam = family(**kwargs)
-        for o in fam.orbits:  # CasADi objects stay in the worker; the result travels as numbers
-            o.floquet = np.asarray(o.floquet)
-        return fam
-    raise ValueError(kind)
+        return family(**kwargs)
+    from bounding import gait
+
+    if kind == "gait":
+        return gait.solve_gait(raise_on_failure=False, **kwargs)
+    if kind == "gait_family":
+        return gait.gait_family(**kwargs)
+    raise ValueError(f"unknown sweep task {kind!r}")
 
 
 def sweep(tasks, workers=None, desc="families"):
-    """Run independent tasks [("family", kwargs), ...] in a process pool, showing progress on a terminal."""
+    """Run independent tasks [(kind, kwargs), ...] (see _run) in a process pool over all cores, showing
+    progress on a terminal; results come back in the order of the tasks."""
     workers = workers or os.cpu_count() or 1
     bar = _progress(len(tasks), desc)
     results = [None] * len(tasks)

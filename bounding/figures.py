@@ -216,10 +216,120 @@ def family_tasks(params: Parameters):
     return tasks
 
 
+def gait_tasks(params: Parameters):
+    """The gaits behind Fig. 6 (k_t = 250, E0 = 300 J) and the hopping families of Fig. 7."""
+    tasks = [(("fig6", xd, thd), ("gait", dict(kt=250.0, E0=300.0, xdot=xd, thetadot=thd, params=params)))
+             for xd, thd, _, _ in GAIT_CASES]
+    for E0 in (300.0, 400.0):
+        for model, points in (("flexible", 24), ("rigid", 4)):
+            tasks.append(((E0, 0.0, 0.0, model), ("gait_family", dict(E0=E0, xdot=0.0, thetadot=0.0, kt_min=FIG7_KT[0],
+                                                                      kt_max=FIG7_KT[1], points=points, params=params,
+                                                                      model=model))))
+    return tasks
+
+
 def make_all(out_dir, params: Parameters = PAPER):
     out = pathlib.Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    tasks = family_tasks(params)
-    results = sweep([("family", kw) for _, kw in tasks], desc="nonlinear families")
-    families = {key: fam for (key, _), fam in zip(tasks, results)}
-    return [fig2(out, params), fig3(out, params, families), fig4(out, params, families), fig5(out, params)]
+    tasks = [(key, ("family", kw)) for key, kw in family_tasks(params)] + gait_tasks(params)
+    results = sweep([task for _, task in tasks], desc="families and gaits")
+    found = {key: res for (key, _), res in zip(tasks, results)}
+    fig6_gaits = [found[("fig6", xd, thd)] for xd, thd, _, _ in GAIT_CASES]
+    return [fig2(out, params), fig3(out, params, found), fig4(out, params, found), fig5(out, params),
+            fig6(out, params, fig6_gaits), fig7(out, params, found)]
+
+
+# ---- the bounding gait model: Figs. 6 and 7 --------------------------------------------------------
+GAIT_CASES = ((0.0, 0.0, GREEN, "Case 1: hopping"), (0.5, -0.2, BLUE, "Case 2: bounding (0.5 m/s, -0.2 rad/s)"),
+              (1.0, -0.4, RED, "Case 3: bounding (1.0 m/s, -0.4 rad/s)"))
+FIG7_KT = (50.0, 1000.0)
+
+
+def fig6(out: pathlib.Path, params: Parameters, gaits):
+    """Periodic gaits at k_t = 250, E0 = 300 J over the normalized cycle (50 %: the apex): y_c, theta2 - theta1, GRF."""
+    plt = _plt()
+    fig, axes = plt.subplots(3, 1, figsize=(7, 9), sharex=True)
+    rows, notes = [], []
+    for (xd, thd, color, label), g in zip(GAIT_CASES, gaits):
+        if not (g.converged and g.admissible and g.simulation is not None):
+            notes.append(f"{label}: no admissible periodic gait found ({g.message[:120]})")
+            continue
+        sim, T = g.simulation, g.period
+        phase = ((sim.t + T / 2) % T) / T * 100
+        order = np.argsort(phase, kind="stable")
+        y, bend = sim.X[:, 1], sim.X[:, 3] - sim.X[:, 2]
+        axes[0].plot(phase[order], y[order], color=color, label=label)
+        axes[1].plot(phase[order], bend[order], color=color)
+        axes[2].plot(phase[order], sim.grf[order, 1], color=color, ls="-", label=f"{label}, hind")
+        axes[2].plot(phase[order], sim.grf[order, 3], color=color, ls="--", label=f"{label}, fore")
+        rows += [[xd, thd, ph, yy, bb, f[1], f[3], f[0], f[2]] for ph, yy, bb, f in
+                 zip(phase[order], y[order], bend[order], sim.grf[order])]
+    axes[0].set_ylabel("y_c [m]")
+    axes[1].set_ylabel("θ2 - θ1 [rad]")
+    axes[2].set_ylabel("vertical GRF [N]")
+    axes[2].set_xlabel("gait cycle [%] (50 %: apex)")
+    axes[0].set_title("(a), (b) k_t = 250 N m/rad, E0 = 300 J", fontsize=9)
+    axes[0].legend(fontsize=7)
+    axes[2].legend(fontsize=6)
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    if notes:
+        fig.text(0.01, 0.005, "\n".join(notes), fontsize=6, va="bottom")
+    fig.tight_layout(rect=(0, 0.05 if notes else 0, 1, 1))
+    png = out / "fig6.png"
+    fig.savefig(png, dpi=120)
+    plt.close(fig)
+    _write_csv(out / "fig6.csv", ["xdot", "thetadot", "cycle_percent", "y_c", "theta2_minus_theta1", "grf_hind_y",
+                                  "grf_fore_y", "grf_hind_x", "grf_fore_x"], rows)
+    return png
+
+
+def fig7(out: pathlib.Path, params: Parameters, families):
+    """Impulse per cycle against k_t and against the jump height, E0 = 300 and 400 J, with the rigid body dotted."""
+    plt = _plt()
+    fig, axes = plt.subplots(2, 2, figsize=(10, 8))
+    rows = []
+    for r, E0 in enumerate((300.0, 400.0)):
+        for xd, thd, color, label in GAIT_CASES:
+            for model, ls in (("flexible", "-"), ("rigid", ":")):
+                gs = families.get((E0, xd, thd, model), [])
+                ok = [g for g in gs if g.converged and g.admissible]
+                branch = 0
+                for g in gs:
+                    branch += "cold start" in g.message
+                    rows.append([E0, xd, thd, model, g.kt, g.impulse.get("total_vertical", math.nan) if g.impulse else
+                                 math.nan, g.jump_height, g.converged, g.admissible, branch])
+                if not ok:
+                    continue
+                kt = [g.kt for g in ok]
+                imp = [g.impulse["total_vertical"] for g in ok]
+                jump = [g.jump_height for g in ok]
+                name = f"{label.split(':')[0]}{' rigid' if model == 'rigid' else ''}"
+                # lines join neighbours of one continuation; a cold start (another branch) starts a new line
+                breaks = [i for i, g in enumerate(ok) if i == 0 or "cold start" in g.message
+                          or gs.index(g) != gs.index(ok[i - 1]) + 1]
+                for k, start in enumerate(breaks):
+                    stop = breaks[k + 1] if k + 1 < len(breaks) else len(ok)
+                    axes[r, 0].plot(kt[start:stop], imp[start:stop], ls, marker="o" if model == "flexible" else None,
+                                    ms=3, color=color, label=name if k == 0 else None)
+                if model == "flexible":
+                    axes[r, 1].plot(jump, imp, "o", ms=3, color=color, label=name)
+                else:
+                    axes[r, 1].axhline(imp[0], ls=":", color=color, label=name)
+        axes[r, 0].set_xscale("log")
+        axes[r, 0].set_xlabel("k_t [N m/rad]")
+        axes[r, 1].set_xlabel("jump height y_c(0) - min y_c [m]")
+        for c in range(2):
+            axes[r, c].set_ylabel("impulse per cycle ∫(F_hind,y + F_fore,y) dt [N s]")
+            axes[r, c].set_title(f"({'ab'[r]}) E0 = {E0:g} J", fontsize=9)
+            axes[r, c].grid(alpha=0.3)
+            axes[r, c].legend(fontsize=7)
+    fig.suptitle("Admissible periodic gaits only (lines: one continuation branch); bounding cases appear where a "
+                 "gait was found", fontsize=9)
+    fig.tight_layout()
+    png = out / "fig7.png"
+    fig.savefig(png, dpi=120)
+    plt.close(fig)
+    _write_csv(out / "fig7.csv", ["E0", "xdot", "thetadot", "model", "kt", "impulse_total_vertical", "jump_height",
+                                  "converged", "admissible", "branch"], rows)
+    return png

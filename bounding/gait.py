@@ -227,6 +227,7 @@ class Gait:
             "floquet": [[float(v.real), float(v.imag)] for v in self.floquet], "kt": self.kt, "E0": self.E0,
             "xdot": self.xdot, "thetadot": self.thetadot, "model": self.model, "checks": self.checks,
             "iterations": self.iterations, "message": self.message,
+            "joint_oscillations": self.checks.get("joint_oscillations"),
         }
 
 
@@ -403,20 +404,19 @@ def solve_gait(kt, E0, xdot, thetadot, *, params: Parameters = PAPER, model="fle
     else:
         theta1, g1, g2 = guess if guess is not None else initial_guess(kt, E0, xdot, thetadot, params, model)
     attempts = []
-    if isinstance(guess, Gait) and guess.phases:  # a neighbour: its own phase sequence first
+    if isinstance(guess, Gait) and guess.phases:  # a neighbour: its own phase sequence, nothing else
         attempts.append((tuple(guess.phases), tuple(guess.ends), list(guess.w[3:])))
-    x0 = np.array(mdl["apex"](theta1, E0, xdot, thetadot, p)).ravel()
-    try:
-        sim = simulate(x0, [g1, g2], kt, params, model, t_max=3.0)
-    except ValueError as exc:  # the guess puts a swing foot below the ground
-        sim = Simulation(np.zeros(1), x0[None, :], np.zeros((1, 2)), [], [], [], f"invalid start: {exc}")
-    if sim.status == "apex":
+    sim = None
+    if not attempts:
+        x0 = np.array(mdl["apex"](theta1, E0, xdot, thetadot, p)).ravel()
+        sim = _start_simulation(x0, g1, g2, kt, params, model)
+    if sim is not None and sim.status == "apex":
         attempts.append((tuple(sim.phases), _grouped(sim.events), list(sim.durations)))
         sym = _symmetric_sequence(sim)
         if sym is not None and all(sym[1] != a[1] for a in attempts):
             attempts.append(sym)
     if not attempts:
-        msg = f"the initial guess does not return to an apex ({sim.status}) at k_t = {kt}"
+        msg = f"the initial guess does not return to an apex ({sim.status if sim else 'no simulation'}) at k_t = {kt}"
         if raise_on_failure:
             raise ConvergenceError(msg, math.inf, 0)
         return Gait(kt, E0, xdot, thetadot, model, params, np.zeros(3), [], [], math.inf, 0, False, msg)
@@ -439,6 +439,15 @@ def solve_gait(kt, E0, xdot, thetadot, *, params: Parameters = PAPER, model="fle
         return gait
     _complete_gait(gait, poincare)
     return gait
+
+
+def _start_simulation(x0, g1, g2, kt, params, model):
+    """The simulation of a guess whose phase sequence the shooting takes; a guess that starts with a
+    swing foot below the ground gives none."""
+    try:
+        return simulate(x0, [g1, g2], kt, params, model, t_max=3.0)
+    except ValueError:
+        return None
 
 
 def _symmetric_sequence(sim):
@@ -514,10 +523,16 @@ def _complete_gait(gait: Gait, poincare):
     nx, nq = mdl["nx"], mdl["nq"]
     p = gait.params.vector(gait.kt)
     x0 = np.array(mdl["apex"](gait.w[0], gait.E0, gait.xdot, gait.thetadot, p)).ravel()
-    sim = simulate(x0, gait.w[1:3], gait.kt, gait.params, gait.model, t_max=3.0, h=5e-3)
-    gait.simulation = sim
     T = float(np.sum(gait.w[3:]))
     gait.period = T
+    try:
+        sim = simulate(x0, gait.w[1:3], gait.kt, gait.params, gait.model, t_max=3.0, h=5e-3)
+    except ValueError as exc:  # the shooting solution starts with a swing foot in the ground
+        gait.admissible = False
+        gait.message = f"converged, but not physical: {exc}"
+        gait.checks = {"start": str(exc)}
+        return
+    gait.simulation = sim
     checks = {}
     checks["same_phase_sequence"] = list(_grouped(sim.events)) == list(gait.ends)
     checks["period_match"] = abs(sim.t[-1] - T) if sim.status == "apex" else math.inf
@@ -543,9 +558,18 @@ def _complete_gait(gait: Gait, poincare):
     checks["swing_clearance_after_liftoff"] = clearance
     checks["energy_drift"] = _energy_drift(mdl, sim, p)
     gait.checks = checks
-    gait.admissible = bool(checks["same_phase_sequence"] and checks["period_match"] < 1e-8
-                           and (checks["max_stance_overextension"] or 0) <= 1e-9
-                           and all(c >= -1e-12 for c in clearance))
+    if nq == 4:  # body-joint oscillations per cycle: sign changes of the joint rate, halved
+        rate = sim.X[:, 7] - sim.X[:, 6]
+        checks["joint_oscillations"] = int(np.count_nonzero(np.sign(rate[1:]) * np.sign(rate[:-1]) < 0)) // 2
+    failed = [name for name, bad in (
+        ("phase sequence differs from the shooting's (an extra or missing guard crossing)",
+         not checks["same_phase_sequence"]),
+        ("period differs from the simulation's", not checks["period_match"] < 1e-8),
+        ("a stance leg longer than l", (checks["max_stance_overextension"] or 0) > 1e-9),
+        ("a swing foot below the ground right after liftoff", any(c < -1e-12 for c in clearance))) if bad]
+    gait.admissible = not failed
+    if failed:
+        gait.message = "converged, but the event-located simulation rejects it: " + "; ".join(failed)
     yc = sim.X[:, 1]
     gait.jump_height = float(x0[1] - yc.min())
     keys = APEX_KEYS[gait.model]
@@ -575,9 +599,15 @@ def _energy_drift(mdl, sim, p):
     return float(np.max(np.abs(E - E[0])) / abs(E[0]))
 
 
+MAX_PITCH_JUMP = 0.08  # rad of theta1(0) between neighbours before a continuation step is halved
+
+
 def _continue_to(kt, last, E0, xdot, thetadot, params, model, depth=4):
     """From a converged gait to k_t, halving the step in log k_t (up to `depth` times) where a warm start fails."""
     gait = solve_gait(kt, E0, xdot, thetadot, params=params, model=model, guess=last, raise_on_failure=False)
+    if gait.converged and abs(gait.w[0] - last.w[0]) > MAX_PITCH_JUMP:  # landed on another branch
+        gait.converged = False
+        gait.message = f"the warm start jumped to another branch (theta1(0) {last.w[0]:.3f} -> {gait.w[0]:.3f})"
     if gait.converged or depth == 0:
         return gait
     mid = math.sqrt(kt * last.kt)
