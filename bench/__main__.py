@@ -58,6 +58,20 @@ def main():
     family(1, energy=300.0, kt_min=50.0, kt_max=1000.0, points=10)
     t_fam = median_time(lambda: family(1, energy=300.0, kt_min=50.0, kt_max=1000.0, points=200), 3)
     row("Fig. 4 family, n=1, E=300 J, 200 k_t in [50, 1000]", t_fam, "<= 300 ms")
+    from bench import gait_baseline as GB
+    from bounding.gait import solve_gait
+    from bounding.parameters import PAPER
+
+    hop = solve_gait(250.0, 300.0, 0.0, 0.0)
+    cold = median_time(lambda: solve_gait(250.0, 300.0, 0.0, 0.0), 3)
+    warm = median_time(lambda: solve_gait(255.0, 300.0, 0.0, 0.0, guess=hop), 5)
+    guess = hop.w[0] + 0.01
+    th1, T, res = GB.hop(250.0, 300.0, guess, PAPER)
+    base = median_time(lambda: GB.hop(250.0, 300.0, guess, PAPER), 2)
+    row(f"hopping gait k_t=250 E0=300, warm (residual {hop.residual:.0e})", warm, "<= 20 ms, >= 20x", base)
+    row("hopping gait, cold (scan of starts, then shooting)", cold)
+    row(f"hopping gait, SciPy baseline from theta1 +0.01 (apex mismatch {res:.0e})", base)
+    print(f"{'':<4}same gait: |theta1 - theta1_scipy| = {abs(th1 - hop.w[0]):.1e}, |T - T_scipy| = {abs(T - hop.period):.1e} s")
     imp = [float(subprocess.run([sys.executable, "-X", "importtime", "-c", "import bounding.orbit"],
                                 capture_output=True, text=True).stderr.strip().splitlines()[-1].split("|")[1])
            for _ in range(5)]

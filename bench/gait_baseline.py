@@ -1,0 +1,79 @@
+"""SciPy baseline of the paper's method for the bounding gait model (Sec. IV-C): solve_ivp (DOP853,
+rtol 1e-12) phase by phase with event location, and fsolve on the apex map. For hopping with vertical
+legs the unknown is theta1(0) (y_c(0) follows from E0): one equation, one unknown, as in the paper's
+y* = P(y*, u). The equations of motion are the derived ones (generated/), evaluated through NumPy."""
+import numpy as np
+from scipy.integrate import solve_ivp
+from scipy.optimize import fsolve
+
+import generated.bounding_gait as G
+
+
+def _rhs(t, x, p, feet, stance):
+    M, f = G.dynamics(x, p, feet, stance)
+    return np.concatenate([x[4:], np.linalg.solve(np.array(M), np.array(f).ravel())])
+
+
+def _events(p, feet, stance, gamma):
+    evs = []
+    for i in range(2):
+        if stance[i] == 0:
+            def td(t, x, *a, i=i):
+                return float(np.array(G.touchdown(x, p, gamma)[0])[i, 0])
+            td.terminal, td.direction = True, -1
+            evs.append((td, ("td", i)))
+        else:
+            def lo(t, x, *a, i=i):
+                return float(np.array(G.legs(x, p, feet)[2])[i, 0]) - p[4]
+            lo.terminal, lo.direction = True, 1
+            evs.append((lo, ("lo", i)))
+    if stance[0] == 0 and stance[1] == 0:
+        def apex(t, x, *a):
+            return x[5] if t > 1e-3 else 1.0
+        apex.terminal, apex.direction = True, -1
+        evs.append((apex, ("apex", None)))
+    return evs
+
+
+def next_apex(x0, p, gamma, t_max=3.0):
+    x, t, feet, stance, left = np.array(x0, float), 0.0, [0.0, 0.0], [0, 0], False
+    while t < t_max:
+        evs = _events(p, feet, stance, gamma)
+        sol = solve_ivp(_rhs, (0, t_max - t), x, method="DOP853", rtol=1e-12, atol=1e-12,
+                        events=[e for e, _ in evs], args=(p, list(feet), list(stance)))
+        hit = [k for k, te in enumerate(sol.t_events) if len(te)]
+        if not hit:
+            raise RuntimeError("no event")
+        k = min(hit, key=lambda j: sol.t_events[j][0])
+        x, t = sol.y_events[k][0], t + sol.t_events[k][0]
+        if evs[k][1][0] == "apex":
+            if left:
+                return x, t
+            continue
+        # events of the same instant (the symmetric hop lands both legs at once) are applied together
+        for j, (ev, (kind, i)) in enumerate(evs):
+            if j == k or (kind != "apex" and abs(ev(0.0, x)) < 1e-9):
+                if kind == "td":
+                    feet[i] = float(np.array(G.touchdown(x, p, gamma)[1])[i, 0])
+                    stance[i] = 1
+                elif kind == "lo":
+                    stance[i] = 0
+                    left = True
+    raise RuntimeError("no apex")
+
+
+def hop(kt, E0, theta1_guess, params):
+    p = params.vector(kt)
+
+    def apex_state(th1):
+        return np.array([0, (E0 - 2 * kt * th1**2) / (2 * params.m * params.g), th1, -th1, 0, 0, 0, 0], float)
+
+    def residual(v):
+        x1, _ = next_apex(apex_state(v[0]), p, [0.0, 0.0])
+        return [x1[2] - v[0]]
+
+    th1 = fsolve(residual, [theta1_guess], xtol=1e-12)[0]
+    x1, T = next_apex(apex_state(th1), p, [0.0, 0.0])
+    return th1, T, float(np.max(np.abs(x1[1:] - apex_state(th1)[1:])))
+
+
