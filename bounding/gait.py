@@ -262,6 +262,9 @@ def _grouped(events):
     return tuple(tuple(sorted(g)) for _, g in groups)
 
 
+_SENS = {}
+
+
 @functools.lru_cache(maxsize=None)
 def _shooting(model: str, sequence: tuple, ends: tuple, steps: int):
     """MX residual G(w; E0, xdot, thetadot1, p) of the multi-segment shooting problem and its Jacobian."""
@@ -286,6 +289,11 @@ def _shooting(model: str, sequence: tuple, ends: tuple, steps: int):
     G = ca.vertcat(*res)
     fn = ca.Function("gait_shooting", [w, cond, p], [G, ca.jacobian(G, w), X], ["w", "cond", "p"],
                      ["G", "G_w", "X_end"])
+    quad = X[nx + 2:]
+    sens = ca.Function("gait_sensitivity", [w, cond, p], [ca.jacobian(G, w), ca.jacobian(G, p), quad,
+                                                          ca.jacobian(quad, w), ca.jacobian(quad, p)],
+                       ["w", "cond", "p"], ["G_w", "G_p", "I", "I_w", "I_p"])
+    _SENS[(model, sequence, ends, steps)] = sens
     # The apex-to-apex map on the section with the angles fixed: its Jacobian by the implicit function theorem.
     s0, tau, gm = ca.MX.sym("s0", nx), ca.MX.sym("tau", K), ca.MX.sym("gamma", 2)
     Xs = ca.vertcat(s0, ca.MX.zeros(2 + NQUAD))
@@ -500,6 +508,42 @@ def _with_rows(fn, equal_angles: bool, level_pitch: bool):
             Gw.append(row)
         return np.concatenate(G), np.vstack(Gw), X
     return wrapped
+
+
+GAIT_SENSITIVITY_PARAMETERS = ("k_t", "k_leg", "m", "J", "L")
+_P_INDEX = {"k_t": 0, "m": 1, "J": 2, "L": 3, "l": 4, "k_leg": 5, "g": 6}
+
+
+def gait_sensitivities(gait: Gait, steps=32) -> dict:
+    """d(period, impulses)/d(k_t, k_leg, m, J, L) at fixed E0, xdot_c(0), thetadot1(0), by the implicit
+    function theorem on the shooting system (with its well-posedness rows, which do not depend on p):
+    dw/dp = -G_w^+ G_p; the impulses are quadratures carried by the flow, I(w, p)."""
+    _shooting(gait.model, tuple(gait.phases), tuple(gait.ends), steps)
+    sens = _SENS[(gait.model, tuple(gait.phases), tuple(gait.ends), steps)]
+    cond = np.array([gait.E0, gait.xdot, gait.thetadot])
+    Gw, Gp, I, Iw, Ip = (np.array(v) for v in sens(gait.w, cond, gait.params.vector(gait.kt)))
+    hopping = gait.xdot == 0 and gait.thetadot == 0
+    extra = []
+    if hopping:
+        row = np.zeros(len(gait.w))
+        row[1], row[2] = 1.0, -1.0
+        extra.append(row)
+    if gait.model == "rigid":
+        row = np.zeros(len(gait.w))
+        row[0] = 1.0
+        extra.append(row)
+    if extra:
+        Gw = np.vstack([Gw] + [r[None, :] for r in extra])
+        Gp = np.vstack([Gp, np.zeros((len(extra), Gp.shape[1]))])
+    cols = [_P_INDEX[n] for n in GAIT_SENSITIVITY_PARAMETERS]
+    dw = -np.linalg.lstsq(Gw, Gp[:, cols], rcond=None)[0]
+    dI = Iw @ dw + Ip[:, cols]
+    dT = dw[3:].sum(axis=0)
+    names = ("hind_horizontal", "hind_vertical", "fore_horizontal", "fore_vertical", "hind_magnitude", "fore_magnitude")
+    out = {"period": dict(zip(GAIT_SENSITIVITY_PARAMETERS, map(float, dT)))}
+    for k, name in enumerate(names):
+        out[f"impulse_{name}"] = dict(zip(GAIT_SENSITIVITY_PARAMETERS, map(float, dI[k])))
+    return out
 
 
 def rank_report(gait: Gait) -> dict:

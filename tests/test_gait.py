@@ -142,3 +142,20 @@ def test_generated_gait_functions_match_the_sympy_derivation():
         got = np.array(GG.dynamics(x, p, feet, st)[1]).ravel()
         want = np.array([float(v) for v in f(*args)]).ravel()
         assert np.allclose(got, want, rtol=1e-12, atol=1e-9)
+
+
+@pytest.mark.parametrize("name,key,x0", [("k_t", "kt", 250.0), ("k_leg", "k_leg", 8000.0), ("m", "m", 18.4),
+                                         ("J", "J", 0.18), ("L", "L", 0.19)])
+def test_gait_sensitivities_match_central_finite_differences(hop, name, key, x0):
+    S = GT.gait_sensitivities(hop)
+
+    def solve(x):
+        kt = x if key == "kt" else 250.0
+        prm = PAPER if key == "kt" else PAPER.replace(**{key: x})
+        return GT.solve_gait(kt, 300.0, 0.0, 0.0, params=prm, guess=hop)
+
+    h = 1e-5 * x0
+    a, b = solve(x0 + h), solve(x0 - h)
+    assert S["period"][name] == pytest.approx((a.period - b.period) / (2 * h), rel=1e-5, abs=1e-12)
+    fd = (a.impulse["hind_vertical"] - b.impulse["hind_vertical"]) / (2 * h)
+    assert S["impulse_hind_vertical"][name] == pytest.approx(fd, rel=1e-5, abs=1e-9)
