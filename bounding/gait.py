@@ -10,13 +10,14 @@ flight (ydot_c falls through 0), the Poincare section of the paper.
 Periodic gaits (Sec. IV-C). At the apex the posture is (31): theta2 = -theta1, thetadot2 = thetadot1,
 with E_0, xdot_c and thetadot1 fixed, so the apex state has one free number (theta1; y_c follows from
 E_0) and the touchdown angles u = [gamma1, gamma2] two more. Conditions: the apex state after one
-cycle equals the initial one (6 numbers: y_c, theta1, theta2, xdot_c, thetadot1, thetadot2). These
-are not independent: energy is conserved, and (31) is the fixed set of the model's reversing
-symmetry R (fore-aft mirror with time reversal), so every orbit that leaves Fix(R) and returns to it
-is periodic and such orbits come in one-parameter families (Jacobian rank 2 + K for 3 + K unknowns,
-K phase durations: checked by `rank_report`). The paper's one equation y* = P(y*, u) leaves the member
-open; this toolkit makes the problem well posed with one more condition, by default equal touchdown
-angles gamma1 = gamma2 (for hopping it picks the member with vertical legs, as in the paper).
+cycle equals the initial one (6 numbers: y_c, theta1, theta2, xdot_c, thetadot1, thetadot2), with the
+phase durations as further unknowns and the guards as further conditions. These are not independent:
+energy is conserved, and (31) is the fixed set of the model's reversing symmetry R (fore-aft mirror
+with time reversal), so orbits that leave Fix(R) and return to it are periodic. Measured with
+`rank_report`: bounding gaits are isolated (full column rank), while hopping, which also has the
+plain fore-aft mirror symmetry, is a one-parameter family (rank one short). The paper's one
+equation y* = P(y*, u) leaves that member open; here hopping gets the extra condition gamma1 = gamma2,
+which picks the member with vertical legs, as in the paper.
 """
 from __future__ import annotations
 
@@ -262,9 +263,6 @@ def _grouped(events):
     return tuple(tuple(sorted(g)) for _, g in groups)
 
 
-_SENS = {}
-
-
 @functools.lru_cache(maxsize=None)
 def _shooting(model: str, sequence: tuple, ends: tuple, steps: int):
     """MX residual G(w; E0, xdot, thetadot1, p) of the multi-segment shooting problem and its Jacobian."""
@@ -293,7 +291,6 @@ def _shooting(model: str, sequence: tuple, ends: tuple, steps: int):
     sens = ca.Function("gait_sensitivity", [w, cond, p], [ca.jacobian(G, w), ca.jacobian(G, p), quad,
                                                           ca.jacobian(quad, w), ca.jacobian(quad, p)],
                        ["w", "cond", "p"], ["G_w", "G_p", "I", "I_w", "I_p"])
-    _SENS[(model, sequence, ends, steps)] = sens
     # The apex-to-apex map on the section with the angles fixed: its Jacobian by the implicit function theorem.
     s0, tau, gm = ca.MX.sym("s0", nx), ca.MX.sym("tau", K), ca.MX.sym("gamma", 2)
     Xs = ca.vertcat(s0, ca.MX.zeros(2 + NQUAD))
@@ -308,7 +305,7 @@ def _shooting(model: str, sequence: tuple, ends: tuple, steps: int):
     S = _section(Xs[:nx], nq)
     poincare = ca.Function("poincare", [s0, gm, tau, p], [ca.jacobian(S, s0), ca.jacobian(S, tau),
                                                           ca.jacobian(Gd, s0), ca.jacobian(Gd, tau)])
-    return fn, poincare
+    return fn, poincare, sens
 
 
 def initial_guess(kt, E0, xdot, thetadot, params: Parameters, model="flexible"):
@@ -431,7 +428,7 @@ def solve_gait(kt, E0, xdot, thetadot, *, params: Parameters = PAPER, model="fle
     best = None
     for seq, ends, durations in attempts:
         w = np.concatenate([[theta1, g1, g2], durations])
-        fn, poincare = _shooting(model, seq, ends, steps)
+        fn, poincare, _ = _shooting(model, seq, ends, steps)
         system = _with_rows(fn, hopping, model == "rigid")
         w, res, it, Gw = _least_squares(system, w, cond, p, TOLERANCE, verbose=verbose)
         if best is None or res < best[1]:
@@ -518,8 +515,7 @@ def gait_sensitivities(gait: Gait, steps=32) -> dict:
     """d(period, impulses)/d(k_t, k_leg, m, J, L) at fixed E0, xdot_c(0), thetadot1(0), by the implicit
     function theorem on the shooting system (with its well-posedness rows, which do not depend on p):
     dw/dp = -G_w^+ G_p; the impulses are quadratures carried by the flow, I(w, p)."""
-    _shooting(gait.model, tuple(gait.phases), tuple(gait.ends), steps)
-    sens = _SENS[(gait.model, tuple(gait.phases), tuple(gait.ends), steps)]
+    sens = _shooting(gait.model, tuple(gait.phases), tuple(gait.ends), steps)[2]
     cond = np.array([gait.E0, gait.xdot, gait.thetadot])
     Gw, Gp, I, Iw, Ip = (np.array(v) for v in sens(gait.w, cond, gait.params.vector(gait.kt)))
     hopping = gait.xdot == 0 and gait.thetadot == 0
@@ -551,7 +547,7 @@ def rank_report(gait: Gait) -> dict:
 
     family_dimension = unknowns - rank: 1 for hopping (the family the extra condition cuts), 0 for
     bounding (isolated gaits)."""
-    fn, _ = _shooting(gait.model, tuple(gait.phases), tuple(gait.ends), 32)
+    fn = _shooting(gait.model, tuple(gait.phases), tuple(gait.ends), 32)[0]
     fn = _with_rows(fn, False, gait.model == "rigid")
     cond = np.array([gait.E0, gait.xdot, gait.thetadot])
     _, Gw, _ = fn(gait.w, cond, gait.params.vector(gait.kt))
