@@ -321,8 +321,12 @@ def initial_guess(kt, E0, xdot, thetadot, params: Parameters, model="flexible"):
     hopping = xdot == 0 and thetadot == 0
     thetas = [0.0] if model == "rigid" else np.linspace(-0.4, 0.2, 13 if hopping else 7)
     gammas = [0.0] if hopping else np.linspace(-0.3, 0.5, 9)
+    from bounding.family import _progress
+
     best = None
+    bar = _progress(len(thetas), "scanning gait starts")
     for theta1 in thetas:
+        bar.update(1)
         x0 = np.array(mdl["apex"](theta1, E0, xdot, thetadot, p)).ravel()
         if x0[1] <= params.l:
             continue
@@ -340,6 +344,7 @@ def initial_guess(kt, E0, xdot, thetadot, params: Parameters, model="flexible"):
                 err = float(np.max(np.abs(_section(sim.X[-1][:nx], nq) - _section(x0, nq))))
                 if best is None or err < best[0]:
                     best = (err, float(theta1), float(g1), float(g2))
+    bar.close()
     if best is None:
         raise ConvergenceError(f"no start found: no simulation from the apex grid at k_t = {kt}, E0 = {E0} came "
                                "back to an apex with one stance per leg", math.inf, 0)
