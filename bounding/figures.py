@@ -36,6 +36,15 @@ def _write_csv(path, header, rows):
         w.writerows(rows)
 
 
+def _save(plt, fig, out, name, header, rows):
+    """Write the figure as name.png and the data behind it as name.csv; return the PNG's path."""
+    png = out / f"{name}.png"
+    fig.savefig(png, dpi=120)
+    plt.close(fig)
+    _write_csv(out / f"{name}.csv", header, rows)
+    return png
+
+
 def _marker(ax, x, y, color, admissible, label=None, **kw):
     x, y, adm = np.asarray(x), np.asarray(y), np.asarray(admissible, bool)
     ax.plot(x[adm], y[adm], "o", color=color, ms=3.5, label=label, **kw)
@@ -67,11 +76,7 @@ def fig2(out: pathlib.Path, params: Parameters):
     axes[0, 0].legend(fontsize=7)
     axes[0, 1].legend(fontsize=7)
     fig.tight_layout()
-    png = out / "fig2.png"
-    fig.savefig(png, dpi=120)
-    plt.close(fig)
-    _write_csv(out / "fig2.csv", ["kt", "n", "phi", "source", "t", "y", "theta", "ydot", "thetadot"], rows)
-    return png
+    return _save(plt, fig, out, "fig2", ["kt", "n", "phi", "source", "t", "y", "theta", "ydot", "thetadot"], rows)
 
 
 FIG3_KT = (50.0, 1000.0)
@@ -114,11 +119,8 @@ def fig3(out: pathlib.Path, params: Parameters, families):
     fig.suptitle("Lines: approximate solution (17); dots: nonlinear orbits (hollow: feet below ground in flight)",
                  fontsize=9)
     fig.tight_layout()
-    png = out / "fig3.png"
-    fig.savefig(png, dpi=120)
-    plt.close(fig)
-    _write_csv(out / "fig3.csv", ["n", "phi", "source", "kt", "E", "T", "h_minus_y0", "impulse", "admissible"], rows)
-    return png
+    return _save(plt, fig, out, "fig3", ["n", "phi", "source", "kt", "E", "T", "h_minus_y0", "impulse", "admissible"],
+                 rows)
 
 
 PHIS_FIG3 = {1: (math.pi / 4, math.pi / 2, 3 * math.pi / 4), 2: (math.pi / 4, math.pi / 2, 3 * math.pi / 4)}
@@ -156,11 +158,7 @@ def fig4(out: pathlib.Path, params: Parameters, families):
         ax.legend(fontsize=7)
     fig.suptitle("Hollow markers: nonlinear orbits whose feet pass below the ground during the flight", fontsize=9)
     fig.tight_layout()
-    png = out / "fig4.png"
-    fig.savefig(png, dpi=120)
-    plt.close(fig)
-    _write_csv(out / "fig4.csv", ["E", "n", "source", "kt", "phi", "impulse", "admissible"], rows)
-    return png
+    return _save(plt, fig, out, "fig4", ["E", "n", "source", "kt", "phi", "impulse", "admissible"], rows)
 
 
 def fig5(out: pathlib.Path, params: Parameters):
@@ -195,11 +193,7 @@ def fig5(out: pathlib.Path, params: Parameters):
     ax.legend(fontsize=7)
     ax.grid(alpha=0.3)
     fig.tight_layout()
-    png = out / "fig5.png"
-    fig.savefig(png, dpi=120)
-    plt.close(fig)
-    _write_csv(out / "fig5.csv", ["n", "source", "phi", "Gamma", "admissible"], rows)
-    return png
+    return _save(plt, fig, out, "fig5", ["n", "source", "phi", "Gamma", "admissible"], rows)
 
 
 def family_tasks(params: Parameters):
@@ -276,12 +270,8 @@ def fig6(out: pathlib.Path, params: Parameters, gaits):
     if notes:
         fig.text(0.01, 0.005, "\n".join(notes), fontsize=6, va="bottom")
     fig.tight_layout(rect=(0, 0.05 if notes else 0, 1, 1))
-    png = out / "fig6.png"
-    fig.savefig(png, dpi=120)
-    plt.close(fig)
-    _write_csv(out / "fig6.csv", ["xdot", "thetadot", "cycle_percent", "y_c", "theta2_minus_theta1", "grf_hind_y",
+    return _save(plt, fig, out, "fig6", ["xdot", "thetadot", "cycle_percent", "y_c", "theta2_minus_theta1", "grf_hind_y",
                                   "grf_fore_y", "grf_hind_x", "grf_fore_x"], rows)
-    return png
 
 
 def fig7(out: pathlib.Path, params: Parameters, families):
@@ -327,9 +317,5 @@ def fig7(out: pathlib.Path, params: Parameters, families):
     fig.suptitle("Admissible periodic gaits only (lines: one continuation branch); bounding cases appear where a "
                  "gait was found", fontsize=9)
     fig.tight_layout()
-    png = out / "fig7.png"
-    fig.savefig(png, dpi=120)
-    plt.close(fig)
-    _write_csv(out / "fig7.csv", ["E0", "xdot", "thetadot", "model", "kt", "impulse_total_vertical", "jump_height",
+    return _save(plt, fig, out, "fig7", ["E0", "xdot", "thetadot", "model", "kt", "impulse_total_vertical", "jump_height",
                                   "converged", "admissible", "branch"], rows)
-    return png
