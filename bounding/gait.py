@@ -39,6 +39,7 @@ MODELS = {"flexible": GF, "rigid": GR}
 EVENTS = ("hind_touchdown", "fore_touchdown", "hind_liftoff", "fore_liftoff", "apex")
 TOLERANCE = 1e-9
 NQUAD = 6
+COLD_STARTS = 4  # scan starts a cold solve tries before it gives up
 
 
 class FallError(RuntimeError):
@@ -125,12 +126,14 @@ def simulate(x0, gamma, kt, params: Parameters = PAPER, model="flexible", stance
             raise ValueError(f"the {'hind' if i == 0 else 'fore'} swing foot starts below the ground "
                              f"(hip height {hip_y:.4g} m < l cos(gamma) = {params.l * math.cos(gamma[i]):.4g} m)")
     ts, Xs, sts, events, phases, durations = [0.0], [X.copy()], [st.copy()], [], [tuple(st)], []
+    touched = {i for i in range(2) if st[i] == 1}
     t, t_phase = 0.0, 0.0
     status = "t_max"
     while t < t_max:
         Xn = np.array(mdl["step"](X, h, p, st)).ravel()
         gn = np.array(mdl["guards"](Xn, p, gamma)[0]).ravel()
-        hits = _crossings(g, gn, st, stop_at_apex and t - t_phase >= 0) if t + h - t_phase > min_time else []
+        # the section counts only once both legs have had their stance (Sec. IV-C)
+        hits = _crossings(g, gn, st, stop_at_apex and touched == {0, 1}) if t + h - t_phase > min_time else []
         if hits:
             # earliest event in (0, h]; others at the same instant (within 1e-12 s) go with it
             located = sorted((_locate(mdl, X, p, st, gamma, e, h, g[e], gn[e]), e) for e in hits)
@@ -152,6 +155,7 @@ def simulate(x0, gamma, kt, params: Parameters = PAPER, model="flexible", stance
                 if e < 2:  # touchdown: pin the foot
                     X[nx + e] = float(np.array(mdl["guards"](X, p, gamma)[1]).ravel()[e])
                     st[e] = 1.0
+                    touched.add(e)
                 else:
                     st[e - 2] = 0.0
             phases.append(tuple(st))
@@ -308,9 +312,10 @@ def _shooting(model: str, sequence: tuple, ends: tuple, steps: int):
     return fn, poincare, sens
 
 
-def initial_guess(kt, E0, xdot, thetadot, params: Parameters, model="flexible"):
-    """A start for the shooting: the (theta1(0), gamma1, gamma2) on a coarse grid whose simulation, with
-    one touchdown per leg, comes back to the apex section closest to where it started.
+def initial_guess(kt, E0, xdot, thetadot, params: Parameters, model="flexible", count=1):
+    """Starts for the shooting: the (theta1(0), gamma1, gamma2) on a coarse grid whose simulations, with
+    one touchdown per leg, come back to the apex section closest to where they started (the best
+    `count` of them, best first; one tuple when count is 1).
 
     Hopping scans theta1 with vertical legs; bounding also scans both touchdown angles. The rigid body's
     apex pitch is 0 by (31) (theta1 = theta2 = -theta1).
@@ -323,7 +328,7 @@ def initial_guess(kt, E0, xdot, thetadot, params: Parameters, model="flexible"):
     gammas = [0.0] if hopping else np.linspace(-0.3, 0.5, 9)
     from bounding.family import _progress
 
-    best = None
+    found = []
     bar = _progress(len(thetas), "scanning gait starts")
     for theta1 in thetas:
         bar.update(1)
@@ -342,13 +347,13 @@ def initial_guess(kt, E0, xdot, thetadot, params: Parameters, model="flexible"):
                 if sim.status != "apex" or names.count("hind_touchdown") != 1 or names.count("fore_touchdown") != 1:
                     continue
                 err = float(np.max(np.abs(_section(sim.X[-1][:nx], nq) - _section(x0, nq))))
-                if best is None or err < best[0]:
-                    best = (err, float(theta1), float(g1), float(g2))
+                found.append((err, float(theta1), float(g1), float(g2)))
     bar.close()
-    if best is None:
+    if not found:
         raise ConvergenceError(f"no start found: no simulation from the apex grid at k_t = {kt}, E0 = {E0} came "
                                "back to an apex with one stance per leg", math.inf, 0)
-    return best[1:]
+    found.sort()
+    return found[0][1:] if count == 1 else [c[1:] for c in found[:count]]
 
 
 def _least_squares(fn, w, cond, p, tol, max_iter=60, verbose=False):
@@ -405,6 +410,19 @@ def solve_gait(kt, E0, xdot, thetadot, *, params: Parameters = PAPER, model="fle
     guess: (theta1(0), gamma1, gamma2) or a neighbouring Gait to start from; by default a scan.
     """
     kt, E0, xdot, thetadot = _validate(kt, E0, xdot, thetadot, params, model)
+    if guess is None:  # cold: the best few starts of a scan, until one gives an admissible gait
+        best = None
+        for start in initial_guess(kt, E0, xdot, thetadot, params, model, count=COLD_STARTS):
+            gait = solve_gait(kt, E0, xdot, thetadot, params=params, model=model, guess=start, steps=steps,
+                              raise_on_failure=False, verbose=verbose)
+            if gait.converged and gait.admissible:
+                return gait
+            if best is None or (gait.converged, gait.residual <= TOLERANCE, -gait.residual) > \
+                    (best.converged, best.residual <= TOLERANCE, -best.residual):
+                best = gait
+        if not best.converged and raise_on_failure:
+            raise ConvergenceError(best.message, best.residual, best.iterations)
+        return best
     hopping = xdot == 0 and thetadot == 0
     p = params.vector(kt)
     cond = np.array([E0, xdot, thetadot])
@@ -412,7 +430,7 @@ def solve_gait(kt, E0, xdot, thetadot, *, params: Parameters = PAPER, model="fle
     if isinstance(guess, Gait):
         theta1, g1, g2 = guess.w[:3]
     else:
-        theta1, g1, g2 = guess if guess is not None else initial_guess(kt, E0, xdot, thetadot, params, model)
+        theta1, g1, g2 = guess
     attempts = []
     if isinstance(guess, Gait) and guess.phases:  # a neighbour: its own phase sequence, nothing else
         attempts.append((tuple(guess.phases), tuple(guess.ends), list(guess.w[3:])))
