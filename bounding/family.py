@@ -22,7 +22,7 @@ import numpy as np
 from bounding import approx as AP
 from bounding.orbit import (IMPACTS, MAX_LEVEL, TOLERANCE, _functions, _validate_anchor, initial_guess,
                             refine)
-from bounding.parameters import PAPER, Parameters, require_n, require_positive
+from bounding.parameters import PAPER, Parameters, require_kt_grid, require_n
 
 
 @dataclass
@@ -104,7 +104,7 @@ def trace(n, anchor, value, start_z, kt_start, kt_lo, kt_hi, impact="paper", par
 def _cut(curve, kts, n, anchor, value, impact, params, bar=None):
     """Orbits where the traced curve crosses each grid k_t, corrected at that k_t."""
     us = np.log(kts)
-    out, found = [], set()
+    out = []
     seg_dir = np.sign(np.diff(curve[:, 5]))
     # a branch changes where log k_t turns back (a fold)
     branch_of_seg = np.concatenate([[0], np.cumsum(seg_dir[1:] * seg_dir[:-1] < 0)])
@@ -120,11 +120,10 @@ def _cut(curve, kts, n, anchor, value, impact, params, bar=None):
                     continue
                 orbit.branch = int(branch_of_seg[i])
                 out.append((j, orbit))
-                found.add(j)
                 if bar is not None:
                     bar.update(1)
     out.sort(key=lambda x: (x[0], x[1].branch))
-    return [o for _, o in out], [float(kts[j]) for j in range(len(kts)) if j not in found]
+    return [o for _, o in out]
 
 
 def family(n: int, *, energy=None, phi=None, kt_min: float, kt_max: float, points: int, impact="paper",
@@ -134,18 +133,14 @@ def family(n: int, *, energy=None, phi=None, kt_min: float, kt_max: float, point
     progress: show a bar of the orbits found (on a terminal only).
     """
     n = require_n(n)
-    kt_min, kt_max = require_positive("kt_min", kt_min), require_positive("kt_max", kt_max)
-    if kt_max <= kt_min:
-        raise ValueError(f"kt_max must be in (kt_min, inf) = ({kt_min}, inf), got {kt_max}")
-    if int(points) != points or points < 2:
-        raise ValueError(f"points must be an integer in [2, inf), got {points!r}")
+    kt_min, kt_max, points = require_kt_grid(kt_min, kt_max, points, least=2)
     if impact not in IMPACTS:
         raise ValueError(f"impact must be one of {tuple(IMPACTS)}, got {impact!r}")
     if (energy is None) == (phi is None):
         raise ValueError("give exactly one of energy, phi")
     anchor, value = ("energy", energy) if energy is not None else ("phi", phi)
     value = _validate_anchor(anchor, value, params)
-    kts = np.geomspace(kt_min, kt_max, int(points))
+    kts = np.geomspace(kt_min, kt_max, points)
     fam = Family(n, anchor, value, impact, kts)
     # Start at the stiff end, where (17) is closest to the nonlinear model, and trace towards kt_min;
     # then restart from (17) at the first grid k_t that no curve reached, until every one was tried.
@@ -162,7 +157,7 @@ def family(n: int, *, energy=None, phi=None, kt_min: float, kt_max: float, point
     seen = []
     bar = _progress(len(kts), f"family n={n} {anchor}={value:g}") if progress else None
     for k, c in enumerate(curves):
-        for o in _cut(c, kts, n, anchor, value, impact, params, bar)[0]:
+        for o in _cut(c, kts, n, anchor, value, impact, params, bar):
             o.branch += 100 * k
             if not any(abs(o.kt - s.kt) <= 1e-12 * o.kt and np.allclose(o.z, s.z, rtol=1e-7, atol=1e-9) for s in seen):
                 seen.append(o)

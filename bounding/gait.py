@@ -32,7 +32,7 @@ import generated.bounding_gait as GF
 import generated.bounding_gait_rigid as GR
 from bounding.integrate import gbs_step
 from bounding.orbit import ConvergenceError
-from bounding.parameters import PAPER, Parameters, require_finite, require_positive
+from bounding.parameters import PAPER, Parameters, require_finite, require_kt_grid, require_positive
 from bounding.roots import illinois
 
 MODELS = {"flexible": GF, "rigid": GR}
@@ -119,9 +119,9 @@ def simulate(x0, gamma, kt, params: Parameters = PAPER, model="flexible", stance
     nx = mdl["nx"]
     X = np.concatenate([np.asarray(x0, float), feet, np.zeros(NQUAD)])
     st = np.array(stance, float)
-    g = np.array(mdl["guards"](X, p, gamma)[0]).ravel()
+    g, _, hips0 = (np.array(v).ravel() for v in mdl["guards"](X, p, gamma)[:3])
     for i in range(2):
-        hip_y = float(np.array(mdl["guards"](X, p, gamma)[2]).ravel()[2 * i + 1])
+        hip_y = float(hips0[2 * i + 1])
         if st[i] == 0 and hip_y - params.l * math.cos(gamma[i]) < -1e-12:
             raise ValueError(f"the {'hind' if i == 0 else 'fore'} swing foot starts below the ground "
                              f"(hip height {hip_y:.4g} m < l cos(gamma) = {params.l * math.cos(gamma[i]):.4g} m)")
@@ -267,6 +267,20 @@ def _grouped(events):
     return tuple(tuple(sorted(g)) for _, g in groups)
 
 
+def _through_phases(mdl, x0, tau, gam, p, sequence, ends, steps, residuals):
+    """The augmented state after every phase of the sequence from x0 (durations tau, `steps` steps
+    each); the guards ending each phase are appended to residuals, touchdowns pin their feet."""
+    nx = mdl["nx"]
+    X = ca.vertcat(x0, ca.MX.zeros(2 + NQUAD))
+    for k in range(len(sequence)):
+        st, h = ca.DM(sequence[k]), tau[k] / steps
+        for _ in range(steps):
+            X = mdl["step"](X, h, p, st)
+        g, feet = mdl["guards"](X, p, gam)[:2]
+        X = _end_segment(X, g, feet, ends[k], residuals, nx)
+    return X
+
+
 @functools.lru_cache(maxsize=None)
 def _shooting(model: str, sequence: tuple, ends: tuple, steps: int):
     """MX residual G(w; E0, xdot, thetadot1, p) of the multi-segment shooting problem and its Jacobian."""
@@ -277,16 +291,8 @@ def _shooting(model: str, sequence: tuple, ends: tuple, steps: int):
     cond = ca.MX.sym("cond", 3)  # E0, xdot_c, thetadot1
     p = ca.MX.sym("p", 7)
     x0 = mdl["apex"](w[0], cond[0], cond[1], cond[2], p)
-    X = ca.vertcat(x0, ca.MX.zeros(2 + NQUAD))
-    gam = w[1:3]
     res = []
-    for k in range(K):
-        st = ca.DM(sequence[k])
-        h = w[3 + k] / steps
-        for _ in range(steps):
-            X = mdl["step"](X, h, p, st)
-        g, feet = mdl["guards"](X, p, gam)[:2]
-        X = _end_segment(X, g, feet, ends[k], res, nx)
+    X = _through_phases(mdl, x0, w[3:], w[1:3], p, sequence, ends, steps, res)
     res.append(_section(X[:nx], nq) - _section(x0, nq))
     G = ca.vertcat(*res)
     fn = ca.Function("gait_shooting", [w, cond, p], [G, ca.jacobian(G, w), X], ["w", "cond", "p"],
@@ -297,14 +303,8 @@ def _shooting(model: str, sequence: tuple, ends: tuple, steps: int):
                        ["w", "cond", "p"], ["G_w", "G_p", "I", "I_w", "I_p"])
     # The apex-to-apex map on the section with the angles fixed: its Jacobian by the implicit function theorem.
     s0, tau, gm = ca.MX.sym("s0", nx), ca.MX.sym("tau", K), ca.MX.sym("gamma", 2)
-    Xs = ca.vertcat(s0, ca.MX.zeros(2 + NQUAD))
     guards = []
-    for k in range(K):
-        h = tau[k] / steps
-        for _ in range(steps):
-            Xs = mdl["step"](Xs, h, p, ca.DM(sequence[k]))
-        g, feet = mdl["guards"](Xs, p, gm)[:2]
-        Xs = _end_segment(Xs, g, feet, ends[k], guards, nx)
+    Xs = _through_phases(mdl, s0, tau, gm, p, sequence, ends, steps, guards)
     Gd = ca.vertcat(*guards)
     S = _section(Xs[:nx], nq)
     poincare = ca.Function("poincare", [s0, gm, tau, p], [ca.jacobian(S, s0), ca.jacobian(S, tau),
@@ -684,17 +684,13 @@ def gait_family(E0, xdot, thetadot, *, kt_min, kt_max, points, params: Parameter
                 progress=False) -> list:
     """Gaits along a geometric k_t grid by natural continuation (each solve starts from the last converged
     neighbour). Grid points without a periodic gait are kept, with converged False and the reason."""
-    kt_min, kt_max = require_positive("kt_min", kt_min), require_positive("kt_max", kt_max)
-    if kt_max <= kt_min:
-        raise ValueError(f"kt_max must be in (kt_min, inf) = ({kt_min}, inf), got {kt_max}")
-    if int(points) != points or points < 1:
-        raise ValueError(f"points must be an integer in [1, inf), got {points!r}")
+    kt_min, kt_max, points = require_kt_grid(kt_min, kt_max, points, least=1)
     _validate(kt_min, E0, xdot, thetadot, params, model)
     from bounding.family import _progress
 
-    bar = _progress(int(points), f"gaits E0={E0:g} xdot={xdot:g}") if progress else None
+    bar = _progress(points, f"gaits E0={E0:g} xdot={xdot:g}") if progress else None
     out, last = [], None
-    for kt in np.geomspace(kt_min, kt_max, int(points)):
+    for kt in np.geomspace(kt_min, kt_max, points):
         gait = None
         try:
             if last is not None:

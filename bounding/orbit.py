@@ -83,6 +83,8 @@ def _outputs(z, p, qminus):
 
 
 OUTPUT_NAMES = ("period", "impulse", "apex_height", "energy", "y0", "theta0", "ydot0", "thetadot0")
+_z, _p, _qm = ca.SX.sym("z", 5), ca.SX.sym("p", 7), ca.SX.sym("q_minus", 4)
+OUTPUTS = ca.Function("outputs", [_z, _p, _qm], [_outputs(_z, _p, _qm)], ["z", "p", "q_minus"], ["Y"])
 
 
 class Shooting(NamedTuple):
@@ -126,7 +128,7 @@ def return_map_jacobian_from(G_z: np.ndarray) -> np.ndarray:
 
 
 @functools.lru_cache(maxsize=None)
-def _event_functions(n: int):
+def _event_functions():
     """Short flows from a grid point, and the first two time derivatives of r along the flight."""
     x, s, p = ca.SX.sym("x", 4), ca.SX.sym("s"), ca.SX.sym("p", 7)
     rhs = lambda v: F.flight_rhs(v, p)  # noqa: E731
@@ -351,10 +353,8 @@ def _complete(orbit: Orbit, G_z, qminus, path, r):
     """Derived quantities, admissibility (from the recorded flight), Floquet multipliers."""
     p, z, prm = orbit.p, orbit.z, orbit.params
     orbit.q_minus = qminus
-    orbit.period = float(z[4])
-    orbit.impulse = 2 * prm.m * float(z[2] - qminus[2])  # (20): 2m (ydot+ - ydot-)
-    orbit.apex_height = float(z[0] + z[2] ** 2 / (2 * prm.g))
-    orbit.energy = float(F.energy(z[:4], p))
+    orbit.period, orbit.impulse, orbit.apex_height, orbit.energy = \
+        (float(v) for v in np.array(OUTPUTS(z, p, qminus)).ravel()[:4])
     orbit.phi = phase_of(z[:4], orbit.kt, prm)
     fminus = np.array(F.flight_rhs(qminus, p)).ravel()
     orbit.touchdown_speed = float(np.array(F.contact_gradient(qminus, p)).ravel() @ fminus)
@@ -372,7 +372,7 @@ def flight_margin(orbit: Orbit, path, r):
     """
     thd = path[3, 1:-1]
     oscillations = (int(np.count_nonzero(np.sign(thd[1:]) * np.sign(thd[:-1]) < 0)) + 1) // 2
-    loc = _event_functions(orbit.n)
+    loc = _event_functions()
     h = orbit.period / (r.size - 1)
     best = None
     for i in range(1, r.size - 1):

@@ -52,6 +52,16 @@ def require_phi(phi) -> float:
     return v
 
 
+def require_kt_grid(kt_min, kt_max, points, least: int):
+    """A k_t grid: 0 < kt_min < kt_max and an integer number of points >= least."""
+    kt_min, kt_max = require_positive("kt_min", kt_min), require_positive("kt_max", kt_max)
+    if kt_max <= kt_min:
+        raise ValueError(f"kt_max must be in (kt_min, inf) = ({kt_min}, inf), got {kt_max}")
+    if isinstance(points, bool) or int(points) != points or points < least:
+        raise ValueError(f"points must be an integer in [{least}, inf), got {points!r}")
+    return kt_min, kt_max, int(points)
+
+
 @dataclass(frozen=True)
 class Parameters:
     """The paper's model parameters (Sec. II-A); k_t is passed separately, it is what varies."""
