@@ -69,9 +69,19 @@ def main():
     th1, T, res = GB.hop(250.0, 300.0, guess, PAPER)
     base = median_time(lambda: GB.hop(250.0, 300.0, guess, PAPER), 2)
     row(f"hopping gait k_t=250 E0=300, warm (residual {hop.residual:.0e})", warm, "<= 20 ms, >= 20x", base)
-    row("hopping gait, cold (scan of starts, then shooting)", cold)
+    row("hopping gait, cold (scan of hops, then shooting)", cold)
     row(f"hopping gait, SciPy baseline from theta1 +0.01 (apex mismatch {res:.0e})", base)
     print(f"{'':<4}same gait: |theta1 - theta1_scipy| = {abs(th1 - hop.w[0]):.1e}, |T - T_scipy| = {abs(T - hop.period):.1e} s")
+    bound = solve_gait(250.0, 300.0, 0.5, -0.2)
+    cold = median_time(lambda: solve_gait(250.0, 300.0, 0.5, -0.2), 1)
+    warm = median_time(lambda: solve_gait(255.0, 300.0, 0.5, -0.2, guess=bound), 3)
+    guess = bound.w[:3] + 0.01
+    u, T, res = GB.bound(250.0, 300.0, 0.5, -0.2, guess, PAPER)
+    base = median_time(lambda: GB.bound(250.0, 300.0, 0.5, -0.2, guess, PAPER), 1)
+    row(f"bounding (0.5 m/s, -0.2 rad/s), warm (residual {bound.residual:.0e})", warm, "<= 20 ms, >= 20x", base)
+    row("bounding, cold (hops scan, branch from hopping, continuation)", cold)
+    row(f"bounding, SciPy fsolve on [theta1, gamma1, gamma2] +0.01 (mismatch {res:.0e})", base)
+    print(f"{'':<4}same gait: |u - u_scipy| = {np.max(np.abs(u - bound.w[:3])):.1e}, |T - T_scipy| = {abs(T - bound.period):.1e} s")
     imp = [float(subprocess.run([sys.executable, "-X", "importtime", "-c", "import bounding.orbit"],
                                 capture_output=True, text=True).stderr.strip().splitlines()[-1].split("|")[1])
            for _ in range(5)]

@@ -136,7 +136,7 @@ def run(args) -> int:
     elif args.command == "gait":
         from bounding.gait import solve_gait
 
-        gait = solve_gait(args.kt, args.E0, args.xdot, args.thetadot, params=params, model=args.model)
+        gait = solve_gait(args.kt, args.E0, args.xdot, args.thetadot, params=params, model=args.model, progress=True)
         _print(gait.as_dict(), args.json)
     elif args.command == "gait-family":
         from bounding.gait import gait_family

@@ -211,14 +211,16 @@ def family_tasks(params: Parameters):
 
 
 def gait_tasks(params: Parameters):
-    """The gaits behind Fig. 6 (k_t = 250, E0 = 300 J) and the hopping families of Fig. 7."""
+    """The gaits behind Fig. 6 (k_t = 250, E0 = 300 J) and the k_t families of Fig. 7 (the rigid body's gait
+    does not depend on k_t: one per case and energy)."""
     tasks = [(("fig6", xd, thd), ("gait", dict(kt=250.0, E0=300.0, xdot=xd, thetadot=thd, params=params)))
              for xd, thd, _, _ in GAIT_CASES]
     for E0 in (300.0, 400.0):
-        for model, points in (("flexible", 24), ("rigid", 4)):
-            tasks.append(((E0, 0.0, 0.0, model), ("gait_family", dict(E0=E0, xdot=0.0, thetadot=0.0, kt_min=FIG7_KT[0],
-                                                                      kt_max=FIG7_KT[1], points=points, params=params,
-                                                                      model=model))))
+        for xd, thd, _, _ in GAIT_CASES:
+            tasks.append(((E0, xd, thd, "flexible"), ("gait_family", dict(
+                E0=E0, xdot=xd, thetadot=thd, kt_min=FIG7_KT[0], kt_max=FIG7_KT[1], points=FIG7_POINTS, params=params))))
+            tasks.append(((E0, xd, thd, "rigid"), ("gait", dict(kt=FIG7_KT[0], E0=E0, xdot=xd, thetadot=thd,
+                                                                params=params, model="rigid"))))
     return tasks
 
 
@@ -237,6 +239,7 @@ def make_all(out_dir, params: Parameters = PAPER):
 GAIT_CASES = ((0.0, 0.0, GREEN, "Case 1: hopping"), (0.5, -0.2, BLUE, "Case 2: bounding (0.5 m/s, -0.2 rad/s)"),
               (1.0, -0.4, RED, "Case 3: bounding (1.0 m/s, -0.4 rad/s)"))
 FIG7_KT = (50.0, 1000.0)
+FIG7_POINTS = 11
 
 
 def fig6(out: pathlib.Path, params: Parameters, gaits):
@@ -248,11 +251,15 @@ def fig6(out: pathlib.Path, params: Parameters, gaits):
         if not (g.converged and g.admissible and g.simulation is not None):
             notes.append(f"{label}: no admissible periodic gait found ({g.message[:120]})")
             continue
+        if g.swing_foot_below_ground:
+            depth = -min(g.checks["swing_clearance_after_liftoff"]) * 100
+            notes.append(f"{label}: flagged, a swing foot is {depth:.1f} cm below the ground right after its liftoff "
+                         "(the swing leg takes its touchdown angle at once, as in the paper)")
         sim, T = g.simulation, g.period
         phase = ((sim.t + T / 2) % T) / T * 100
         order = np.argsort(phase, kind="stable")
         y, bend = sim.X[:, 1], sim.X[:, 3] - sim.X[:, 2]
-        axes[0].plot(phase[order], y[order], color=color, label=label)
+        axes[0].plot(phase[order], y[order], color=color, label=f"{label}, T = {T * 1000:.1f} ms")
         axes[1].plot(phase[order], bend[order], color=color)
         axes[2].plot(phase[order], sim.grf[order, 1], color=color, ls="-", label=f"{label}, hind")
         axes[2].plot(phase[order], sim.grf[order, 3], color=color, ls="--", label=f"{label}, fore")
@@ -274,38 +281,30 @@ def fig6(out: pathlib.Path, params: Parameters, gaits):
                                   "grf_fore_y", "grf_hind_x", "grf_fore_x"], rows)
 
 
-def fig7(out: pathlib.Path, params: Parameters, families):
+def fig7(out: pathlib.Path, params: Parameters, found):
     """Impulse per cycle against k_t and against the jump height, E0 = 300 and 400 J, with the rigid body dotted."""
     plt = _plt()
     fig, axes = plt.subplots(2, 2, figsize=(10, 8))
     rows = []
     for r, E0 in enumerate((300.0, 400.0)):
         for xd, thd, color, label in GAIT_CASES:
-            for model, ls in (("flexible", "-"), ("rigid", ":")):
-                gs = families.get((E0, xd, thd, model), [])
-                ok = [g for g in gs if g.converged and g.admissible]
-                branch = 0
-                for g in gs:
-                    branch += "cold start" in g.message
-                    rows.append([E0, xd, thd, model, g.kt, g.impulse.get("total_vertical", math.nan) if g.impulse else
-                                 math.nan, g.jump_height, g.converged, g.admissible, branch])
-                if not ok:
-                    continue
-                kt = [g.kt for g in ok]
-                imp = [g.impulse["total_vertical"] for g in ok]
-                jump = [g.jump_height for g in ok]
-                name = f"{label.split(':')[0]}{' rigid' if model == 'rigid' else ''}"
-                # lines join neighbours of one continuation; a cold start (another branch) starts a new line
-                breaks = [i for i, g in enumerate(ok) if i == 0 or "cold start" in g.message
-                          or gs.index(g) != gs.index(ok[i - 1]) + 1]
-                for k, start in enumerate(breaks):
-                    stop = breaks[k + 1] if k + 1 < len(breaks) else len(ok)
-                    axes[r, 0].plot(kt[start:stop], imp[start:stop], ls, marker="o" if model == "flexible" else None,
-                                    ms=3, color=color, label=name if k == 0 else None)
-                if model == "flexible":
-                    axes[r, 1].plot(jump, imp, "o", ms=3, color=color, label=name)
-                else:
-                    axes[r, 1].axhline(imp[0], ls=":", color=color, label=name)
+            name = label.split(":")[0]
+            gs = found[(E0, xd, thd, "flexible")]
+            rigid = found[(E0, xd, thd, "rigid")]
+            for model, g in [("flexible", g) for g in gs] + [("rigid", rigid)]:
+                rows.append([E0, xd, thd, model, g.kt if model == "flexible" else "any",
+                             g.impulse.get("total_vertical", math.nan), g.impulse.get("total_magnitude", math.nan),
+                             g.jump_height, g.period, g.converged, g.admissible, g.swing_foot_below_ground])
+            ok = [g for g in gs if g.converged and g.admissible]
+            kt = [g.kt for g in ok]
+            imp = [g.impulse["total_vertical"] for g in ok]
+            style = dict(color=color, label=name, marker="os^"[GAIT_CASES.index((xd, thd, color, label))],
+                         ms=4, mfc="none", ls="-")
+            axes[r, 0].plot(kt, imp, **style)
+            axes[r, 1].plot([g.jump_height for g in ok], imp, **style)
+            if rigid.converged and rigid.admissible:
+                for c in range(2):
+                    axes[r, c].axhline(rigid.impulse["total_vertical"], ls=":", color=color, label=f"{name} rigid")
         axes[r, 0].set_xscale("log")
         axes[r, 0].set_xlabel("k_t [N m/rad]")
         axes[r, 1].set_xlabel("jump height y_c(0) - min y_c [m]")
@@ -314,8 +313,9 @@ def fig7(out: pathlib.Path, params: Parameters, families):
             axes[r, c].set_title(f"({'ab'[r]}) E0 = {E0:g} J", fontsize=9)
             axes[r, c].grid(alpha=0.3)
             axes[r, c].legend(fontsize=7)
-    fig.suptitle("Admissible periodic gaits only (lines: one continuation branch); bounding cases appear where a "
-                 "gait was found", fontsize=9)
+    fig.suptitle("Admissible periodic gaits of the paper's branch (the body joint oscillates once a cycle); "
+                 "dotted: rigid body (any k_t)", fontsize=9)
     fig.tight_layout()
-    return _save(plt, fig, out, "fig7", ["E0", "xdot", "thetadot", "model", "kt", "impulse_total_vertical", "jump_height",
-                                  "converged", "admissible", "branch"], rows)
+    return _save(plt, fig, out, "fig7", ["E0", "xdot", "thetadot", "model", "kt", "impulse_total_vertical",
+                                  "impulse_total_magnitude", "jump_height", "period", "converged", "admissible",
+                                  "swing_foot_below_ground"], rows)

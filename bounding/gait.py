@@ -12,12 +12,20 @@ with E_0, xdot_c and thetadot1 fixed, so the apex state has one free number (the
 E_0) and the touchdown angles u = [gamma1, gamma2] two more. Conditions: the apex state after one
 cycle equals the initial one (6 numbers: y_c, theta1, theta2, xdot_c, thetadot1, thetadot2), with the
 phase durations as further unknowns and the guards as further conditions. These are not independent:
-energy is conserved, and (31) is the fixed set of the model's reversing symmetry R (fore-aft mirror
-with time reversal), so orbits that leave Fix(R) and return to it are periodic. Measured with
-`rank_report`: bounding gaits are isolated (full column rank), while hopping, which also has the
-plain fore-aft mirror symmetry, is a one-parameter family (rank one short). The paper's one
-equation y* = P(y*, u) leaves that member open; here hopping gets the extra condition gamma1 = gamma2,
-which picks the member with vertical legs, as in the paper.
+energy is conserved, and (31) is the fixed set Fix(R) of the model's reversing symmetry R (fore-aft
+mirror with time reversal), so an orbit that leaves Fix(R) and meets it again half a cycle later (in
+double stance, the feet mirror images) is periodic. Measured with `rank_report`: bounding gaits are
+isolated (full column rank), while hopping, which also has the plain fore-aft mirror symmetry, is a
+one-parameter family (rank one short: gamma1 = -sigma, gamma2 = sigma). The paper's one equation
+y* = P(y*, u) leaves that member open; here hopping gets the extra condition gamma1 = gamma2, which
+picks the member with vertical legs, as in the paper.
+
+Finding them (`symmetric_start`): the half cycle apex -> Fix(R) is a square system. Hops with vertical
+legs come from a scan of theta1(0) (`hops`; several exist, and the paper's is the one whose body joint
+oscillates once a cycle, the shortest); bounding gaits branch off the hopping family where the
+Lyapunov-Schmidt condition psi^T dG/d(xdot, thetadot) = 0 holds (psi: the left null vector of the half
+cycle's Jacobian), and are continued from there to the requested speed. The full cycle is then solved
+by the multi-segment shooting above and confirmed by the event-located simulation.
 """
 from __future__ import annotations
 
@@ -30,6 +38,7 @@ import numpy as np
 
 import generated.bounding_gait as GF
 import generated.bounding_gait_rigid as GR
+from bounding.family import _progress
 from bounding.integrate import gbs_step
 from bounding.orbit import ConvergenceError
 from bounding.parameters import PAPER, Parameters, require_finite, require_kt_grid, require_positive
@@ -39,7 +48,7 @@ MODELS = {"flexible": GF, "rigid": GR}
 EVENTS = ("hind_touchdown", "fore_touchdown", "hind_liftoff", "fore_liftoff", "apex")
 TOLERANCE = 1e-9
 NQUAD = 6
-COLD_STARTS = 4  # scan starts a cold solve tries before it gives up
+MAX_REFINEMENTS = 2  # doublings of the steps per phase when a nearly converged shooting stalls
 
 
 class FallError(RuntimeError):
@@ -205,6 +214,7 @@ class Gait:
     iterations: int
     converged: bool
     message: str = "converged"
+    steps: int = 32  # integration steps per phase
     period: float = math.nan
     jump_height: float = math.nan
     apex: dict = field(default_factory=dict)
@@ -212,7 +222,8 @@ class Gait:
     peak_grf: list = field(default_factory=list)
     impulse: dict = field(default_factory=dict)
     energy_b: float = math.nan
-    admissible: bool = False
+    admissible: bool = False  # confirmed by the event-located simulation
+    swing_foot_below_ground: bool = False  # flag: a swing foot in the ground right after a liftoff
     checks: dict = field(default_factory=dict)
     floquet: np.ndarray = field(default_factory=lambda: np.zeros(0, complex))
     simulation: Simulation | None = None
@@ -229,6 +240,7 @@ class Gait:
             "duty_factors": self.duty_factors, "peak_grf": self.peak_grf,
             "impulse": self.impulse, "energy_b": self.energy_b, "residual": self.residual,
             "converged": self.converged, "admissible": self.admissible,
+            "swing_foot_below_ground": self.swing_foot_below_ground,
             "floquet": [[float(v.real), float(v.imag)] for v in self.floquet], "kt": self.kt, "E0": self.E0,
             "xdot": self.xdot, "thetadot": self.thetadot, "model": self.model, "checks": self.checks,
             "iterations": self.iterations, "message": self.message,
@@ -312,48 +324,232 @@ def _shooting(model: str, sequence: tuple, ends: tuple, steps: int):
     return fn, poincare, sens
 
 
-def initial_guess(kt, E0, xdot, thetadot, params: Parameters, model="flexible", count=1):
-    """Starts for the shooting: the (theta1(0), gamma1, gamma2) on a coarse grid whose simulations, with
-    one touchdown per leg, come back to the apex section closest to where they started (the best
-    `count` of them, best first; one tuple when count is 1).
+# ---- the reversor R: half cycles, the hopping family and its bounding branches -------------------
+# Phases from the apex to the mid-stance point in Fix(R) (both legs down), and the events that end all
+# but the last. R maps touchdown of one leg to liftoff of the other, so the full cycle follows.
+HALF = {
+    "together": (((0, 0), (1, 1)), ((0, 1),)),
+    "fore_first": (((0, 0), (0, 1), (1, 1)), ((1,), (0,))),
+    "hind_first": (((0, 0), (1, 0), (1, 1)), ((0,), (1,))),
+}
+FULL = {  # the full cycle's phases and events, and which half durations make each phase (doubled: the middle)
+    "together": (((0, 0), (1, 1), (0, 0)), ((0, 1), (2, 3), (4,)), (0, 1, 0)),
+    "fore_first": (((0, 0), (0, 1), (1, 1), (1, 0), (0, 0)), ((1,), (0,), (3,), (2,), (4,)), (0, 1, 2, 1, 0)),
+    "hind_first": (((0, 0), (1, 0), (1, 1), (0, 1), (0, 0)), ((0,), (1,), (2,), (3,), (4,)), (0, 1, 2, 1, 0)),
+}
+MAX_SPLAY = 0.8  # rad: how far along the hopping family (gamma1 = -sigma, gamma2 = sigma) a branch is sought
 
-    Hopping scans theta1 with vertical legs; bounding also scans both touchdown angles. The rigid body's
-    apex pitch is 0 by (31) (theta1 = theta2 = -theta1).
-    """
+
+@functools.lru_cache(maxsize=None)
+def _half_shooting(model: str, key: str, steps: int):
+    """G(w; cond, p) of a gait symmetric under R, w = [theta1(0), gamma1, gamma2, tau_1..tau_K]: from the
+    apex (31) through the phases HALF[key] to a double-stance point in Fix(R): ydot_c = 0, the posture
+    mirror-symmetric (theta1 + theta2 = 0; theta = 0 for the rigid body), thetadot1 = thetadot2, and
+    the feet mirror images about x_c. R maps this half cycle onto the other half: a root is periodic."""
     mdl = _model(model)
     nx, nq = mdl["nx"], mdl["nq"]
-    p = params.vector(kt)
-    hopping = xdot == 0 and thetadot == 0
-    thetas = [0.0] if model == "rigid" else np.linspace(-0.4, 0.2, 13 if hopping else 7)
-    gammas = [0.0] if hopping else np.linspace(-0.3, 0.5, 9)
-    from bounding.family import _progress
+    seq, ends = HALF[key]
+    w, cond, p = ca.MX.sym("w", 3 + len(seq)), ca.MX.sym("cond", 3), ca.MX.sym("p", 7)
+    x0 = mdl["apex"](w[0], cond[0], cond[1], cond[2], p)
+    res = []
+    X = _through_phases(mdl, x0, w[3:], w[1:3], p, seq, ends + ((),), steps, res)
+    if nq == 4:
+        res += [X[nq + 1], X[2] + X[3], X[nq + 2] - X[nq + 3]]
+    else:
+        res += [X[nq + 1], X[2]]
+    res.append(X[nx] + X[nx + 1] - 2 * X[0])
+    G = ca.vertcat(*res)
+    return (ca.Function("half_cycle", [w, cond, p], [G], ["w", "cond", "p"], ["G"]),
+            ca.Function("half_cycle_jacobian", [w, cond, p], [G, ca.jacobian(G, w), ca.jacobian(G, cond)],
+                        ["w", "cond", "p"], ["G", "G_w", "G_cond"]))
 
-    found = []
-    bar = _progress(len(thetas), "scanning gait starts")
+
+def _newton(fns, w, cond, p, free, tol=1e-11, max_iter=30):
+    """Gauss-Newton with backtracking on the unknowns `free` (durations kept positive, angles in
+    (-pi/2, pi/2)); fns = (G, [G, G_w, ...]). Gives up early when six steps leave |G| > 1e-3.
+    Returns (w, max |G|)."""
+    residual, jacobian = fns
+    w, free = np.array(w, float), list(free)
+    res = math.inf
+    for it in range(max_iter):
+        G, Gw = (np.array(v) for v in jacobian(w, cond, p)[:2])
+        G = G.ravel()
+        res = float(np.max(np.abs(G)))
+        if res <= tol or (it >= 6 and res > 1e-3):
+            break
+        dw = np.linalg.lstsq(Gw[:, free], -G, rcond=None)[0]
+        lam = 1.0
+        while lam > 1e-4:
+            wn = w.copy()
+            wn[free] += lam * dw
+            if np.all(wn[3:] > 0) and np.all(np.abs(wn[1:3]) < math.pi / 2):
+                rn = float(np.max(np.abs(np.array(residual(wn, cond, p)))))
+                if np.isfinite(rn) and rn < res:
+                    break
+            lam /= 2
+        else:
+            break
+        w = wn
+    return w, res
+
+
+def _free(model, *, angles):
+    """Unknowns of the half cycle: theta1(0) (not for the rigid body, whose apex pitch is 0), the angles
+    if they are free, the durations."""
+    return ([] if model == "rigid" else [0]) + ([1, 2] if angles else [])
+
+
+def hops(kt, E0, params: Parameters = PAPER, model="flexible", progress=False) -> list:
+    """Every hop with vertical legs found from a scan of theta1(0), as half cycles [theta1(0), 0, 0,
+    tau_flight, tau_half_stance], shortest period first. Such a hop is also mirror-symmetric, so theta1(0)
+    is its one unknown and thetadot1 = 0 at the bottom of the stance its one condition: the scan brackets
+    sign changes of that rate along event-located simulations (so each touchdown is the first one), and
+    Newton on the half cycle refines each."""
+    mdl = _model(model)
+    nq = mdl["nq"]
+    p, cond = params.vector(kt), np.array([E0, 0.0, 0.0])
+    fn = _half_shooting(model, "together", 32)
+    free = _free(model, angles=False) + [3, 4]
+    starts, previous = [], None
+    thetas = [0.0] if model == "rigid" else np.linspace(-0.9, 0.9, 91)
+    bar = _progress(len(thetas), "scanning hops") if progress else None
     for theta1 in thetas:
-        bar.update(1)
-        x0 = np.array(mdl["apex"](theta1, E0, xdot, thetadot, p)).ravel()
-        if x0[1] <= params.l:
+        if bar is not None:
+            bar.update(1)
+        x0 = np.array(mdl["apex"](theta1, E0, 0.0, 0.0, p)).ravel()
+        bottom = None
+        try:
+            sim = simulate(x0, [0.0, 0.0], kt, params, model, t_max=0.5, h=5e-3, stop_at_apex=False)
+            td = [t for t, name in sim.events if name.endswith("touchdown")]
+            for i in range(1, len(sim.t)):
+                if td and sim.t[i] > td[0] and sim.X[i - 1, nq + 1] < 0 <= sim.X[i, nq + 1]:
+                    a = sim.X[i - 1, nq + 1] / (sim.X[i - 1, nq + 1] - sim.X[i, nq + 1])
+                    rate = (1 - a) * sim.X[i - 1, nq] + a * sim.X[i, nq]
+                    bottom = (rate, [theta1, 0.0, 0.0, td[0], sim.t[i - 1] + a * (sim.t[i] - sim.t[i - 1]) - td[0]])
+                    break
+        except ValueError:
+            pass
+        if model == "rigid" and bottom is not None:
+            starts.append(bottom[1])
+        elif bottom is not None and previous is not None and bottom[0] * previous[0] <= 0:
+            start = bottom[1] if abs(bottom[0]) < abs(previous[0]) else previous[1]
+            if not starts or starts[-1] is not start:
+                starts.append(start)
+        previous = bottom
+    if bar is not None:
+        bar.close()
+    found = []
+    for start in starts:
+        w, res = _newton(fn, start, cond, p, free, max_iter=12)
+        if res <= 1e-10 and not any(np.allclose(w, v, atol=1e-6) for v in found):
+            found.append(w)
+    return sorted(found, key=lambda v: v[3] + v[4])
+
+
+def _orientation(fn, w, cond, p, free, target, psi_prev):
+    """b = psi^T dG/dcond . target on the hopping family, psi the left null vector of G_w (oriented like
+    psi_prev): bounding branches leave the family where b = 0 (Lyapunov-Schmidt)."""
+    _, Gw, Gc = (np.array(v) for v in fn[1](w, cond, p))
+    U = np.linalg.svd(Gw[:, free])[0]
+    psi = U[:, -1]
+    if psi_prev is not None and psi @ psi_prev < 0:
+        psi = -psi
+    return float(psi @ (Gc @ target)), psi
+
+
+def _branch_point(kt, E0, xdot, thetadot, params, model, hop):
+    """The member of the hopping family (gamma1 = -sigma, gamma2 = sigma) from which the bounding gaits of
+    direction (xdot_c, thetadot1) branch: the zero of b(sigma) nearest the hop with vertical legs."""
+    p, cond = params.vector(kt), np.array([E0, 0.0, 0.0])
+    together = _half_shooting(model, "together", 32)
+    fore = _half_shooting(model, "fore_first", 32)
+    target = np.array([0.0, xdot, thetadot])
+    on_family = _free(model, angles=False) + [3, 4]
+    free = _free(model, angles=True) + [3, 4, 5]
+    best = None
+    for sign in (1.0, -1.0):
+        w, b_prev, psi, s_prev = np.array(hop, float), None, None, 0.0
+        for sigma in sign * np.arange(0.0, MAX_SPLAY + 1e-9, 0.04):
+            w[1], w[2] = -sigma, sigma
+            w, res = _newton(together, w, cond, p, on_family)
+            if res > 1e-10:
+                break
+            wf = np.r_[w[:4], 0.0, w[4]]
+            b, psi = _orientation(fore, wf, cond, p, free, target, psi)
+            if b_prev is not None and b * b_prev <= 0:
+                root = s_prev - b_prev * (sigma - s_prev) / (b - b_prev)
+                if best is None or abs(root) < abs(best[0]):
+                    best = (root, w.copy())
+                break
+            b_prev, s_prev = b, sigma
+    if best is None:
+        return None
+    sigma, w = best
+    w[1], w[2] = -sigma, sigma
+    w, res = _newton(together, w, cond, p, on_family)
+    return w if res <= 1e-10 else None
+
+
+def _continue_in_speed(kt, E0, xdot, thetadot, params, model, w_branch, key, progress=False):
+    """Natural continuation of the half cycle HALF[key] along (xdot_c, thetadot1) = s (xdot, thetadot),
+    s from 0 (the branch point on the hopping family) to 1, with a secant predictor."""
+    p = params.vector(kt)
+    fn = _half_shooting(model, key, 32)
+    free = _free(model, angles=True) + [3, 4, 5]
+    w = np.r_[w_branch[:4], 1e-6, w_branch[4]]
+    path = [(0.0, w)]
+    s, ds = 0.0, 0.05
+    bar = _progress(100, "bounding from hopping") if progress else None
+    while s < 1.0 and ds >= 1e-3:
+        s_new = min(s + ds, 1.0)
+        guess = path[-1][1] if len(path) < 2 else \
+            path[-1][1] + (path[-1][1] - path[-2][1]) * (s_new - s) / (s - path[-2][0])
+        guess[4] = max(guess[4], 1e-6)
+        wn, res = _newton(fn, guess, np.array([E0, s_new * xdot, s_new * thetadot]), p, free)
+        if res > 1e-10:
+            ds /= 2
             continue
-        for g1 in gammas:
-            for g2 in gammas:
-                if hopping and g1 != g2:
-                    continue
-                try:
-                    sim = simulate(x0, [g1, g2], kt, params, model, t_max=1.5, h=5e-3)
-                except ValueError:
-                    continue
-                names = [n for _, n in sim.events]
-                if sim.status != "apex" or names.count("hind_touchdown") != 1 or names.count("fore_touchdown") != 1:
-                    continue
-                err = float(np.max(np.abs(_section(sim.X[-1][:nx], nq) - _section(x0, nq))))
-                found.append((err, float(theta1), float(g1), float(g2)))
-    bar.close()
+        if bar is not None:
+            bar.update(int(100 * s_new) - int(100 * s))
+        s = s_new
+        path.append((s, wn))
+        ds = min(1.5 * ds, 0.2)
+    if bar is not None:
+        bar.close()
+    return path[-1][1] if s >= 1.0 else None
+
+
+def _full_cycle(key, w_half):
+    """The full cycle's phases, events and w = [theta1, gamma1, gamma2, durations] from a half cycle."""
+    phases, ends, parts = FULL[key]
+    tau = w_half[3:]
+    durations = [tau[k] * (2 if k == len(tau) - 1 else 1) for k in parts]
+    return list(phases), list(ends), np.r_[w_half[:3], durations]
+
+
+def symmetric_start(kt, E0, xdot, thetadot, params: Parameters = PAPER, model="flexible", progress=False):
+    """The cold start of the paper's gaits, from the model's reversing symmetry R: the hop whose body
+    joint oscillates once per cycle (the shortest-period hop with vertical legs, Sec. IV-C's assumption);
+    for bounding, the member of its family (gamma1 = -sigma, gamma2 = sigma) from which gaits of direction
+    (xdot_c, thetadot1) branch, continued to the requested speed. Returns (phases, ends, w) of a full
+    cycle; ConvergenceError where a step finds nothing."""
+    found = hops(kt, E0, params, model, progress)
     if not found:
-        raise ConvergenceError(f"no start found: no simulation from the apex grid at k_t = {kt}, E0 = {E0} came "
-                               "back to an apex with one stance per leg", math.inf, 0)
-    found.sort()
-    return found[0][1:] if count == 1 else [c[1:] for c in found[:count]]
+        raise ConvergenceError(f"no hop found at k_t = {kt:g}, E0 = {E0:g} J from a scan of theta1(0)", math.inf, 0)
+    hop = found[0]
+    if xdot == 0 and thetadot == 0:
+        return _full_cycle("together", hop)
+    w = _branch_point(kt, E0, xdot, thetadot, params, model, hop)
+    if w is None:
+        raise ConvergenceError(f"no bounding branch of direction (xdot, thetadot) = ({xdot:g}, {thetadot:g}) leaves the "
+                               f"hopping family within |sigma| <= {MAX_SPLAY} at k_t = {kt:g}, E0 = {E0:g} J",
+                               math.inf, 0)
+    for key in ("fore_first", "hind_first"):
+        half = _continue_in_speed(kt, E0, xdot, thetadot, params, model, w, key, progress)
+        if half is not None:
+            return _full_cycle(key, half)
+    raise ConvergenceError(f"the bounding branch from the hopping family (sigma = {w[2]:.3f}) could not be followed to "
+                           f"(xdot, thetadot) = ({xdot:g}, {thetadot:g}) at k_t = {kt:g}", math.inf, 0)
 
 
 def _least_squares(fn, w, cond, p, tol, max_iter=60, verbose=False):
@@ -402,64 +598,52 @@ def _validate(kt, E0, xdot, thetadot, params, model):
 
 
 def solve_gait(kt, E0, xdot, thetadot, *, params: Parameters = PAPER, model="flexible", guess=None,
-               steps=32, raise_on_failure=True, verbose=False) -> Gait:
-    """The periodic gait at (k_t, E0, xdot_c(0), thetadot1(0)), by multi-segment shooting (module doc).
+               steps=32, raise_on_failure=True, verbose=False, progress=False) -> Gait:
+    """The periodic gait at (k_t, E0, xdot_c(0), thetadot1(0)), by multi-segment shooting over the full
+    cycle (module doc), converged to a periodicity residual <= TOLERANCE and confirmed by simulation.
 
     Bounding (xdot or thetadot non-zero) is an isolated solution; hopping is a one-parameter family and
     gets the extra condition gamma1 = gamma2, which picks the member with vertical legs.
-    guess: (theta1(0), gamma1, gamma2) or a neighbouring Gait to start from; by default a scan.
+    guess: a neighbouring Gait, or (theta1(0), gamma1, gamma2) whose simulation gives the phase
+    sequence; by default `symmetric_start` (the paper's branch: the body joint oscillates once a cycle).
     """
     kt, E0, xdot, thetadot = _validate(kt, E0, xdot, thetadot, params, model)
-    if guess is None:  # cold: the best few starts of a scan, until one gives an admissible gait
-        best = None
-        for start in initial_guess(kt, E0, xdot, thetadot, params, model, count=COLD_STARTS):
-            gait = solve_gait(kt, E0, xdot, thetadot, params=params, model=model, guess=start, steps=steps,
-                              raise_on_failure=False, verbose=verbose)
-            if gait.converged and gait.admissible:
-                return gait
-            if best is None or (gait.converged, gait.residual <= TOLERANCE, -gait.residual) > \
-                    (best.converged, best.residual <= TOLERANCE, -best.residual):
-                best = gait
-        if not best.converged and raise_on_failure:
-            raise ConvergenceError(best.message, best.residual, best.iterations)
-        return best
     hopping = xdot == 0 and thetadot == 0
     p = params.vector(kt)
     cond = np.array([E0, xdot, thetadot])
     mdl = _model(model)
-    if isinstance(guess, Gait):
-        theta1, g1, g2 = guess.w[:3]
-    else:
+    if isinstance(guess, Gait) and guess.phases:  # a neighbour: its own phase sequence
+        start = (tuple(guess.phases), tuple(guess.ends), np.array(guess.w, float))
+    elif guess is not None:
         theta1, g1, g2 = guess
-    attempts = []
-    if isinstance(guess, Gait) and guess.phases:  # a neighbour: its own phase sequence, nothing else
-        attempts.append((tuple(guess.phases), tuple(guess.ends), list(guess.w[3:])))
-    sim = None
-    if not attempts:
         x0 = np.array(mdl["apex"](theta1, E0, xdot, thetadot, p)).ravel()
         sim = _start_simulation(x0, g1, g2, kt, params, model)
-    if sim is not None and sim.status == "apex":
-        attempts.append((tuple(sim.phases), _grouped(sim.events), list(sim.durations)))
-        sym = _symmetric_sequence(sim)
-        if sym is not None and all(sym[1] != a[1] for a in attempts):
-            attempts.append(sym)
-    if not attempts:
-        msg = f"the initial guess does not return to an apex ({sim.status if sim else 'no simulation'}) at k_t = {kt}"
-        if raise_on_failure:
-            raise ConvergenceError(msg, math.inf, 0)
-        return Gait(kt, E0, xdot, thetadot, model, params, np.zeros(3), [], [], math.inf, 0, False, msg)
-    best = None
-    for seq, ends, durations in attempts:
-        w = np.concatenate([[theta1, g1, g2], durations])
+        if sim is None or sim.status != "apex":
+            msg = f"the initial guess does not return to an apex ({sim.status if sim else 'no simulation'}) at k_t = {kt}"
+            if raise_on_failure:
+                raise ConvergenceError(msg, math.inf, 0)
+            return Gait(kt, E0, xdot, thetadot, model, params, np.zeros(3), [], [], math.inf, 0, False, msg)
+        start = (tuple(sim.phases), _grouped(sim.events), np.r_[theta1, g1, g2, sim.durations])
+    else:
+        try:
+            phases, ends, w = symmetric_start(kt, E0, xdot, thetadot, params, model, progress)
+        except ConvergenceError as exc:
+            if raise_on_failure:
+                raise
+            return Gait(kt, E0, xdot, thetadot, model, params, np.zeros(3), [], [], exc.residual, 0, False, str(exc))
+        start = (tuple(phases), tuple(map(tuple, ends)), w)
+    seq, ends, w = start
+    if isinstance(guess, Gait):
+        steps = max(steps, guess.steps)
+    for level in range(MAX_REFINEMENTS + 1):  # the steps per phase double while the flow's error stalls Newton
         fn, poincare, _ = _shooting(model, seq, ends, steps)
         system = _with_rows(fn, hopping, model == "rigid")
-        w, res, it, Gw = _least_squares(system, w, cond, p, TOLERANCE, verbose=verbose)
-        if best is None or res < best[1]:
-            best = (w, res, it, seq, ends, poincare)
-        if res <= TOLERANCE:
+        w, res, it, _ = _least_squares(system, w, cond, p, TOLERANCE, verbose=verbose)
+        if res <= TOLERANCE or res > 1e-5 or level == MAX_REFINEMENTS:
             break
-    w, res, it, seq, ends, poincare = best
+        steps *= 2
     gait = Gait(kt, E0, xdot, thetadot, model, params, w, list(seq), list(ends), res, it, res <= TOLERANCE)
+    gait.steps = steps
     if not gait.converged:
         gait.message = f"gait at k_t = {kt} did not converge: residual {res:.3e} > {TOLERANCE:g} after {it} iterations"
         if raise_on_failure:
@@ -476,38 +660,6 @@ def _start_simulation(x0, g1, g2, kt, params, model):
         return simulate(x0, [g1, g2], kt, params, model, t_max=3.0)
     except ValueError:
         return None
-
-
-def _symmetric_sequence(sim):
-    """The phase sequence of a gait symmetric under the reversor R (fore-aft mirror, time reversal).
-
-    R maps each touchdown at t to the other leg's liftoff at T - t, so the leg that lands first lifts off
-    first: t_LO(a) = T - t_TD(b), t_LO(b) = T - t_TD(a). Built from the touchdown times of a simulation
-    that reached the apex with one touchdown per leg; None otherwise.
-    """
-    if sim.status != "apex":
-        return None
-    td = {name: t for t, name in sim.events if name.endswith("touchdown")}
-    if len(td) != 2 or len([1 for _, n in sim.events if n.endswith("touchdown")]) != 2:
-        return None
-    T = sim.t[-1]
-    (a, ta), (b, tb) = sorted(td.items(), key=lambda kv: kv[1])
-    leg = {"hind": 0, "fore": 1}
-    la, lb = a.split("_")[0], b.split("_")[0]
-    times = [(ta, f"{la}_touchdown"), (tb, f"{lb}_touchdown"), (T - tb, f"{la}_liftoff"), (T - ta, f"{lb}_liftoff"),
-             (T, "apex")]
-    times.sort(key=lambda x: x[0])
-    st, phases, events, t_prev, durations = [0.0, 0.0], [(0.0, 0.0)], [], 0.0, []
-    for t_e, name in times:
-        if t_e - t_prev < 1e-6 and durations:
-            return None
-        durations.append(t_e - t_prev)
-        t_prev = t_e
-        events.append((t_e, name))
-        if name != "apex":
-            st[leg[name.split("_")[0]]] = 1.0 if name.endswith("touchdown") else 0.0
-            phases.append(tuple(st))
-    return tuple(phases), _grouped(events), durations
 
 
 def _with_rows(fn, equal_angles: bool, level_pitch: bool):
@@ -530,15 +682,66 @@ def _with_rows(fn, equal_angles: bool, level_pitch: bool):
     return wrapped
 
 
+@functools.lru_cache(maxsize=None)
+def _grf_at(model: str, sequence: tuple, ends: tuple, steps: int, k: int, leg: int):
+    """|F_leg| at the fraction `frac` of phase k of the cycle from the apex, with its Jacobians in w and p."""
+    mdl = _model(model)
+    w, frac, cond, p = ca.MX.sym("w", 3 + len(sequence)), ca.MX.sym("frac"), ca.MX.sym("cond", 3), ca.MX.sym("p", 7)
+    x0 = mdl["apex"](w[0], cond[0], cond[1], cond[2], p)
+    X = _through_phases(mdl, x0, w[3:3 + k], w[1:3], p, sequence[:k], ends[:k], steps, [])
+    st, h = ca.DM(sequence[k]), frac * w[3 + k] / steps
+    for _ in range(steps):
+        X = mdl["step"](X, h, p, st)
+    F = mdl["grf"](X, p, st)
+    mag = ca.norm_2(F[2 * leg:2 * leg + 2])
+    return (ca.Function("grf_at", [w, frac, cond, p], [mag], ["w", "frac", "cond", "p"], ["F"]),
+            ca.Function("grf_at_jacobian", [w, frac, cond, p], [mag, ca.jacobian(mag, w), ca.jacobian(mag, p)],
+                        ["w", "frac", "cond", "p"], ["F", "F_w", "F_p"]))
+
+
+def _peaks(gait: Gait):
+    """Peak |GRF| of each leg: the phase holding the sampled maximum, then golden-section search of the
+    shooting's flow over that phase. Returns [(peak, phase k, fraction of the phase)] for hind and fore."""
+    sim, cond, p = gait.simulation, np.array([gait.E0, gait.xdot, gait.thetadot]), gait.params.vector(gait.kt)
+    starts = np.cumsum([0.0] + list(gait.w[3:]))
+    out = []
+    for leg in range(2):
+        mags = np.hypot(sim.grf[:, 2 * leg], sim.grf[:, 2 * leg + 1])
+        t_max = sim.t[int(np.argmax(mags))]
+        stance_phases = [k for k, ph in enumerate(gait.phases) if ph[leg] == 1]
+        k = min(stance_phases, key=lambda j: 0 if starts[j] <= t_max <= starts[j + 1] else
+                min(abs(t_max - starts[j]), abs(t_max - starts[j + 1])))
+        fn = _grf_at(gait.model, tuple(gait.phases), tuple(gait.ends), gait.steps, k, leg)[0]
+
+        def neg(f):
+            return -float(fn(gait.w, f, cond, p)[0])
+        a, b = 0.0, 1.0
+        r = (math.sqrt(5) - 1) / 2
+        c, d = b - r * (b - a), a + r * (b - a)
+        fc, fd = neg(c), neg(d)
+        for _ in range(30):  # bracket shrinks to 0.618^30 ~ 5e-7 of the phase; the peak's error is its square
+            if fc < fd:
+                b, d, fd = d, c, fc
+                c = b - r * (b - a)
+                fc = neg(c)
+            else:
+                a, c, fc = c, d, fd
+                d = a + r * (b - a)
+                fd = neg(d)
+        f = (a + b) / 2
+        out.append((-neg(f), k, f))
+    return out
+
+
 GAIT_SENSITIVITY_PARAMETERS = ("k_t", "k_leg", "m", "J", "L")
 _P_INDEX = {"k_t": 0, "m": 1, "J": 2, "L": 3, "l": 4, "k_leg": 5, "g": 6}
 
 
-def gait_sensitivities(gait: Gait, steps=32) -> dict:
-    """d(period, impulses)/d(k_t, k_leg, m, J, L) at fixed E0, xdot_c(0), thetadot1(0), by the implicit
-    function theorem on the shooting system (with its well-posedness rows, which do not depend on p):
+def gait_sensitivities(gait: Gait) -> dict:
+    """d(period, impulses, peak GRF)/d(k_t, k_leg, m, J, L) at fixed E0, xdot_c(0), thetadot1(0), by the
+    implicit function theorem on the shooting system (with its well-posedness rows, which do not depend on p):
     dw/dp = -G_w^+ G_p; the impulses are quadratures carried by the flow, I(w, p)."""
-    sens = _shooting(gait.model, tuple(gait.phases), tuple(gait.ends), steps)[2]
+    sens = _shooting(gait.model, tuple(gait.phases), tuple(gait.ends), gait.steps)[2]
     cond = np.array([gait.E0, gait.xdot, gait.thetadot])
     Gw, Gp, I, Iw, Ip = (np.array(v) for v in sens(gait.w, cond, gait.params.vector(gait.kt)))
     hopping = gait.xdot == 0 and gait.thetadot == 0
@@ -562,6 +765,13 @@ def gait_sensitivities(gait: Gait, steps=32) -> dict:
     out = {"period": dict(zip(GAIT_SENSITIVITY_PARAMETERS, map(float, dT)))}
     for k, name in enumerate(names):
         out[f"impulse_{name}"] = dict(zip(GAIT_SENSITIVITY_PARAMETERS, map(float, dI[k])))
+    # peak GRF: at the peak d|F|/dt = 0, so its time may stay put (envelope theorem)
+    p = gait.params.vector(gait.kt)
+    for leg, (_, k, frac) in zip(("hind", "fore"), _peaks(gait)):
+        fn = _grf_at(gait.model, tuple(gait.phases), tuple(gait.ends), gait.steps, k, ("hind", "fore").index(leg))[1]
+        _, Fw, Fp = (np.array(v) for v in fn(gait.w, frac, cond, p))
+        dF = Fw @ dw + Fp[:, cols]
+        out[f"peak_grf_{leg}"] = dict(zip(GAIT_SENSITIVITY_PARAMETERS, map(float, dF[0])))
     return out
 
 
@@ -570,7 +780,7 @@ def rank_report(gait: Gait) -> dict:
 
     family_dimension = unknowns - rank: 1 for hopping (the family the extra condition cuts), 0 for
     bounding (isolated gaits)."""
-    fn = _shooting(gait.model, tuple(gait.phases), tuple(gait.ends), 32)[0]
+    fn = _shooting(gait.model, tuple(gait.phases), tuple(gait.ends), gait.steps)[0]
     fn = _with_rows(fn, False, gait.model == "rigid")
     cond = np.array([gait.E0, gait.xdot, gait.thetadot])
     _, Gw, _ = fn(gait.w, cond, gait.params.vector(gait.kt))
@@ -616,23 +826,27 @@ def _complete_gait(gait: Gait, poincare):
             leg = 0 if name.startswith("hind") else 1
             i = int(np.searchsorted(sim.t, t_e))
             hips = np.array(mdl["guards"](sim.X[i], p, gait.w[1:3])[2]).ravel()
-            clearance.append(hips[2 * leg + 1] - gait.params.l * math.cos(gait.w[1 + leg]))
+            clearance.append(float(hips[2 * leg + 1] - gait.params.l * math.cos(gait.w[1 + leg])))
     checks["max_stance_overextension"] = max(lengths) if lengths else None
     checks["swing_clearance_after_liftoff"] = clearance
     checks["energy_drift"] = _energy_drift(mdl, sim, p)
     gait.checks = checks
-    if nq == 4:  # body-joint oscillations per cycle: sign changes of the joint rate, halved
-        rate = sim.X[:, 7] - sim.X[:, 6]
-        checks["joint_oscillations"] = int(np.count_nonzero(np.sign(rate[1:]) * np.sign(rate[:-1]) < 0)) // 2
+    if nq == 4:  # body-joint oscillations per cycle: its extrema (the apex is one, by (31b)), halved
+        rate = (sim.X[:, 7] - sim.X[:, 6])[1:-1]
+        checks["joint_oscillations"] = (int(np.count_nonzero(np.sign(rate[1:]) * np.sign(rate[:-1]) < 0)) + 1) // 2
     failed = [name for name, bad in (
         ("phase sequence differs from the shooting's (an extra or missing guard crossing)",
          not checks["same_phase_sequence"]),
         ("period differs from the simulation's", not checks["period_match"] < 1e-8),
-        ("a stance leg longer than l", (checks["max_stance_overextension"] or 0) > 1e-9),
-        ("a swing foot below the ground right after liftoff", any(c < -1e-12 for c in clearance))) if bad]
+        ("a stance leg longer than l", (checks["max_stance_overextension"] or 0) > 1e-9)) if bad]
     gait.admissible = not failed
+    # the paper's swing leg takes its touchdown angle at liftoff: flagged where that puts the foot in the ground
+    gait.swing_foot_below_ground = any(c < -1e-9 for c in clearance)
     if failed:
         gait.message = "converged, but the event-located simulation rejects it: " + "; ".join(failed)
+    elif gait.swing_foot_below_ground:
+        gait.message = (f"converged and confirmed; flagged: a swing foot is {-min(clearance) * 100:.2g} cm below the "
+                        "ground right after its liftoff (the swing leg takes its touchdown angle at once)")
     yc = sim.X[:, 1]
     gait.jump_height = float(x0[1] - yc.min())
     keys = APEX_KEYS[gait.model]
@@ -642,8 +856,7 @@ def _complete_gait(gait: Gait, poincare):
         stance_time[0] += ph[0] * d
         stance_time[1] += ph[1] * d
     gait.duty_factors = [s / T for s in stance_time]
-    F = sim.grf
-    gait.peak_grf = [float(np.max(np.hypot(F[:, 0], F[:, 1]))), float(np.max(np.hypot(F[:, 2], F[:, 3])))]
+    gait.peak_grf = [peak for peak, _, _ in _peaks(gait)]
     I = sim.X[-1, nx + 2:]
     gait.impulse = {"hind_vertical": float(I[1]), "fore_vertical": float(I[3]), "hind_horizontal": float(I[0]),
                     "fore_horizontal": float(I[2]), "total_vertical": float(I[1] + I[3]),
@@ -682,31 +895,38 @@ def _continue_to(kt, last, E0, xdot, thetadot, params, model, depth=4):
 
 def gait_family(E0, xdot, thetadot, *, kt_min, kt_max, points, params: Parameters = PAPER, model="flexible",
                 progress=False) -> list:
-    """Gaits along a geometric k_t grid by natural continuation (each solve starts from the last converged
-    neighbour). Grid points without a periodic gait are kept, with converged False and the reason."""
+    """Gaits along a geometric k_t grid, one branch: a cold start (`symmetric_start`) at the grid point
+    nearest the grid's geometric middle, then natural continuation outwards in both directions (each solve
+    starts from the last converged neighbour, halving the step where needed). Grid points where the branch
+    has no periodic gait are kept, with converged False and the reason, and the continuation goes on."""
     kt_min, kt_max, points = require_kt_grid(kt_min, kt_max, points, least=1)
     _validate(kt_min, E0, xdot, thetadot, params, model)
-    from bounding.family import _progress
-
+    grid = np.geomspace(kt_min, kt_max, points)
+    mid = int(np.argmin(np.abs(np.log(grid) - 0.5 * np.log(kt_min * kt_max))))
     bar = _progress(points, f"gaits E0={E0:g} xdot={xdot:g}") if progress else None
-    out, last = [], None
-    for kt in np.geomspace(kt_min, kt_max, points):
-        gait = None
-        try:
-            if last is not None:
-                gait = _continue_to(kt, last, E0, xdot, thetadot, params, model)
-            if gait is None or not gait.converged:
-                gait = solve_gait(kt, E0, xdot, thetadot, params=params, model=model, raise_on_failure=False)
-                if gait.converged and last is not None:
-                    gait.message = "converged from a cold start: may lie on another branch than its neighbour"
-        except ConvergenceError as exc:
-            gait = Gait(float(kt), E0, xdot, thetadot, model, params, np.zeros(3), [], [], exc.residual, 0, False,
-                        str(exc))
-        if gait.converged:
-            last = gait
-        out.append(gait)
+    out = [None] * points
+
+    def record(i, gait):
+        out[i] = gait
         if bar is not None:
             bar.update(1)
+
+    centre = solve_gait(float(grid[mid]), E0, xdot, thetadot, params=params, model=model, raise_on_failure=False)
+    record(mid, centre)
+    for direction in (range(mid + 1, points), range(mid - 1, -1, -1)):
+        last = centre if centre.converged else None
+        for i in direction:
+            kt = float(grid[i])
+            if last is None:
+                record(i, Gait(kt, E0, xdot, thetadot, model, params, np.zeros(3), [], [], math.inf, 0, False,
+                               "no gait on this branch: no converged neighbour to continue from"))
+                continue
+            gait = _continue_to(kt, last, E0, xdot, thetadot, params, model)
+            if not gait.converged:
+                gait.message = f"no periodic gait on the branch continued from k_t = {last.kt:.4g}: {gait.message}"
+            else:
+                last = gait
+            record(i, gait)
     if bar is not None:
         bar.close()
     return out

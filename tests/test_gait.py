@@ -154,8 +154,70 @@ def test_gait_sensitivities_match_central_finite_differences(hop, name, key, x0)
         prm = PAPER if key == "kt" else PAPER.replace(**{key: x})
         return GT.solve_gait(kt, 300.0, 0.0, 0.0, params=prm, guess=hop)
 
-    h = 1e-5 * x0
+    h = 1e-4 * x0  # central differences: truncation ~1e-8 relative, above the solver's 1e-9 residual noise
     a, b = solve(x0 + h), solve(x0 - h)
     assert S["period"][name] == pytest.approx((a.period - b.period) / (2 * h), rel=1e-5, abs=1e-12)
     fd = (a.impulse["hind_vertical"] - b.impulse["hind_vertical"]) / (2 * h)
     assert S["impulse_hind_vertical"][name] == pytest.approx(fd, rel=1e-5, abs=1e-9)
+
+
+def test_peak_grf_sensitivities_match_central_finite_differences(hop):
+    S = GT.gait_sensitivities(hop)
+    for name, key, x0 in (("k_t", "kt", 250.0), ("k_leg", "k_leg", 8000.0), ("L", "L", 0.19)):
+        def peak(x):
+            kt = x if key == "kt" else 250.0
+            prm = PAPER if key == "kt" else PAPER.replace(**{key: x})
+            return GT.solve_gait(kt, 300.0, 0.0, 0.0, params=prm, guess=hop).peak_grf[0]
+
+        h = 1e-4 * x0
+        assert S["peak_grf_hind"][name] == pytest.approx((peak(x0 + h) - peak(x0 - h)) / (2 * h), rel=1e-4)
+
+
+def test_the_paper_branch_is_the_hop_whose_joint_oscillates_once(hop):
+    """Sec. IV-C assumes one body-joint oscillation a cycle; at k_t = 250, E0 = 300 J other hops exist too."""
+    assert hop.checks["joint_oscillations"] == 1
+    found = GT.hops(250.0, 300.0)
+    periods = [2 * (w[3] + w[4]) for w in found]
+    assert len(found) >= 3 and periods[0] == pytest.approx(hop.period, rel=1e-8)
+    assert periods[1] > 4 * periods[0]  # the others are long hops, the joint swinging 3-5 times
+
+
+@pytest.fixture(scope="module")
+def bounds():
+    return {case: GT.solve_gait(250.0, 300.0, *case) for case in ((0.5, -0.2), (1.0, -0.4))}
+
+
+@pytest.mark.parametrize("case", [(0.5, -0.2), (1.0, -0.4)])
+def test_the_papers_bounding_gaits_are_found_and_confirmed(bounds, case):
+    g = bounds[case]
+    assert g.converged and g.residual <= 1e-9 and g.admissible
+    assert g.checks["same_phase_sequence"] and g.checks["period_match"] < 1e-8 and g.checks["energy_drift"] <= 1e-9
+    assert g.as_dict()["phase_sequence"] == ["fore_touchdown", "hind_touchdown", "fore_liftoff", "hind_liftoff", "apex"]
+    assert g.checks["joint_oscillations"] == 1
+    assert GT.rank_report(g)["family_dimension"] == 0  # isolated, unlike hopping
+    # momentum balance over a cycle, and the reversor R: both legs carry the same vertical impulse
+    assert g.impulse["total_vertical"] == pytest.approx(2 * PAPER.m * PAPER.g * g.period, rel=1e-8)
+    assert g.impulse["hind_horizontal"] == pytest.approx(-g.impulse["fore_horizontal"], rel=1e-7)
+    assert g.impulse["hind_vertical"] == pytest.approx(g.impulse["fore_vertical"], rel=1e-7)
+    assert g.apex["xdot_c"] == case[0] and g.apex["thetadot1"] == case[1] == g.apex["thetadot2"]
+    assert g.apex["theta2"] == -g.apex["theta1"]
+
+
+def test_bounding_swing_foot_in_the_ground_is_flagged_not_hidden(bounds):
+    """The fore leg lifts off first and swings at once to gamma2 < 0 while the hind leg still pushes: its
+    foot is then below the ground (the paper's swing-leg rule). Reported, and the gait kept."""
+    g = bounds[(1.0, -0.4)]
+    d = g.as_dict()
+    assert d["swing_foot_below_ground"] is True and min(d["checks"]["swing_clearance_after_liftoff"]) < -0.01
+    assert "flagged" in d["message"]
+
+
+def test_bounding_gait_matches_an_independent_scipy_simulation(bounds):
+    """The apex state returns to itself under the SciPy model of the baseline (DOP853 with events)."""
+    from bench import gait_baseline as GB
+
+    g = bounds[(0.5, -0.2)]
+    x0 = np.array(GT._model("flexible")["apex"](g.w[0], 300.0, 0.5, -0.2, PAPER.vector(250.0))).ravel()
+    x1, T = GB.next_apex(x0, PAPER.vector(250.0), g.touchdown_angles)
+    assert T == pytest.approx(g.period, abs=1e-8)
+    assert np.max(np.abs(GT._section(x1, 4) - GT._section(x0, 4))) < 1e-7
