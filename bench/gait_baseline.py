@@ -1,7 +1,7 @@
 """SciPy baseline of the paper's method for the bounding gait model (Sec. IV-C): solve_ivp (DOP853,
 rtol 1e-12) phase by phase with event location, and fsolve on the apex map. For hopping with vertical
 legs the unknown is theta1(0) (y_c(0) follows from E0): one equation, one unknown, as in the paper's
-y* = P(y*, u). The equations of motion are the derived ones (generated/), evaluated through NumPy."""
+y* = P(y*, u); for bounding, fsolve on u = [theta1(0), gamma1, gamma2]. The equations of motion are the derived ones (generated/), evaluated through NumPy."""
 import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.optimize import fsolve
@@ -68,9 +68,9 @@ def hop(kt, E0, theta1_guess, params):
     def apex_state(th1):
         return np.array([0, (E0 - 2 * kt * th1**2) / (2 * params.m * params.g), th1, -th1, 0, 0, 0, 0], float)
 
-    def residual(v):
+    def residual(v):  # thetadot1 periodic (0 at the apex); theta1 periodic has a spurious root near this hop
         x1, _ = next_apex(apex_state(v[0]), p, [0.0, 0.0])
-        return [x1[2] - v[0]]
+        return [x1[6]]
 
     th1 = fsolve(residual, [theta1_guess], xtol=1e-12)[0]
     x1, T = next_apex(apex_state(th1), p, [0.0, 0.0])

@@ -700,26 +700,31 @@ def _grf_at(model: str, sequence: tuple, ends: tuple, steps: int, k: int, leg: i
 
 
 def _peaks(gait: Gait):
-    """Peak |GRF| of each leg: the phase holding the sampled maximum, then golden-section search of the
-    shooting's flow over that phase. Returns [(peak, phase k, fraction of the phase)] for hind and fore."""
-    sim, cond, p = gait.simulation, np.array([gait.E0, gait.xdot, gait.thetadot]), gait.params.vector(gait.kt)
+    """Peak |GRF| of each leg: golden-section search over one order-12 step either side of the
+    simulation's largest sample (same phase only). Returns [(peak, phase k, fraction of phase k)] for
+    hind and fore; the phase and fraction are what `gait_sensitivities` differentiates at."""
+    mdl = _model(gait.model)
+    sim, p = gait.simulation, gait.params.vector(gait.kt)
     starts = np.cumsum([0.0] + list(gait.w[3:]))
     out = []
     for leg in range(2):
         mags = np.hypot(sim.grf[:, 2 * leg], sim.grf[:, 2 * leg + 1])
-        t_max = sim.t[int(np.argmax(mags))]
-        stance_phases = [k for k, ph in enumerate(gait.phases) if ph[leg] == 1]
-        k = min(stance_phases, key=lambda j: 0 if starts[j] <= t_max <= starts[j + 1] else
-                min(abs(t_max - starts[j]), abs(t_max - starts[j + 1])))
-        fn = _grf_at(gait.model, tuple(gait.phases), tuple(gait.ends), gait.steps, k, leg)[0]
+        i = int(np.argmax(mags))
+        st = sim.stance[i]
+        same = [j for j in (i - 1, i + 1) if 0 <= j < len(sim.t) and np.array_equal(sim.stance[j], st)
+                and sim.t[j] != sim.t[i]]
+        lo = min([sim.t[j] - sim.t[i] for j in same if sim.t[j] < sim.t[i]], default=0.0)
+        hi = max([sim.t[j] - sim.t[i] for j in same if sim.t[j] > sim.t[i]], default=0.0)
 
-        def neg(f):
-            return -float(fn(gait.w, f, cond, p)[0])
-        a, b = 0.0, 1.0
+        def neg(s):
+            X = np.array(mdl["step"](sim.X[i], s, p, st)).ravel() if s else sim.X[i]
+            F = np.array(mdl["grf"](X, p, st)).ravel()
+            return -math.hypot(F[2 * leg], F[2 * leg + 1])
+        a, b = lo, hi
         r = (math.sqrt(5) - 1) / 2
         c, d = b - r * (b - a), a + r * (b - a)
         fc, fd = neg(c), neg(d)
-        for _ in range(30):  # bracket shrinks to 0.618^30 ~ 5e-7 of the phase; the peak's error is its square
+        for _ in range(40):  # the bracket shrinks to 0.618^40 ~ 4e-9 of two steps
             if fc < fd:
                 b, d, fd = d, c, fc
                 c = b - r * (b - a)
@@ -728,8 +733,12 @@ def _peaks(gait: Gait):
                 a, c, fc = c, d, fd
                 d = a + r * (b - a)
                 fd = neg(d)
-        f = (a + b) / 2
-        out.append((-neg(f), k, f))
+        s = (a + b) / 2
+        t = sim.t[i] + s
+        k = int(np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(gait.phases) - 1))
+        while gait.phases[k][leg] != 1 and k + 1 < len(gait.phases):  # a peak at a phase's end
+            k += 1
+        out.append((max(-neg(s), float(mags[i])), k, float(np.clip((t - starts[k]) / gait.w[3 + k], 0, 1))))
     return out
 
 

@@ -163,7 +163,8 @@ def test_gait_sensitivities_match_central_finite_differences(hop, name, key, x0)
 
 def test_peak_grf_sensitivities_match_central_finite_differences(hop):
     S = GT.gait_sensitivities(hop)
-    for name, key, x0 in (("k_t", "kt", 250.0), ("k_leg", "k_leg", 8000.0), ("L", "L", 0.19)):
+    for name, key, x0 in (("k_t", "kt", 250.0), ("k_leg", "k_leg", 8000.0), ("m", "m", 18.4), ("J", "J", 0.18),
+                          ("L", "L", 0.19)):
         def peak(x):
             kt = x if key == "kt" else 250.0
             prm = PAPER if key == "kt" else PAPER.replace(**{key: x})
@@ -221,3 +222,16 @@ def test_bounding_gait_matches_an_independent_scipy_simulation(bounds):
     x1, T = GB.next_apex(x0, PAPER.vector(250.0), g.touchdown_angles)
     assert T == pytest.approx(g.period, abs=1e-8)
     assert np.max(np.abs(GT._section(x1, 4) - GT._section(x0, 4))) < 1e-7
+
+
+def test_bounding_sensitivities_match_central_finite_differences(bounds):
+    g = bounds[(0.5, -0.2)]
+    S = GT.gait_sensitivities(g)
+    h = 1e-4 * 250.0
+    a, b = (GT.solve_gait(250.0 + d, 300.0, 0.5, -0.2, guess=g) for d in (h, -h))
+    assert S["period"]["k_t"] == pytest.approx((a.period - b.period) / (2 * h), rel=1e-5)
+    for leg, name in enumerate(("hind", "fore")):
+        assert S[f"peak_grf_{name}"]["k_t"] == pytest.approx((a.peak_grf[leg] - b.peak_grf[leg]) / (2 * h), rel=1e-4)
+    fd = (a.impulse["total_magnitude"] - b.impulse["total_magnitude"]) / (2 * h)
+    total = S["impulse_hind_magnitude"]["k_t"] + S["impulse_fore_magnitude"]["k_t"]
+    assert total == pytest.approx(fd, rel=1e-5)
