@@ -253,9 +253,9 @@ def fig6(out: pathlib.Path, params: Parameters, gaits):
             continue
         if g.swing_foot_below_ground:
             depth = -min(g.checks["swing_clearance_after_liftoff"]) * 100
-            notes.append(f"{label}: flagged, a swing foot is {depth:.1f} cm below the ground right after its liftoff "
-                         "(the swing leg takes its touchdown angle at once, as in the paper)")
-        sim, T = g.simulation, g.period
+            notes.append(f"{label}: flagged, a swing foot {depth:.1f} cm below the ground right after its liftoff "
+                         "(swing leg set to its touchdown angle at once)")
+        sim, T = g.trajectory(), g.period
         phase = ((sim.t + T / 2) % T) / T * 100
         order = np.argsort(phase, kind="stable")
         y, bend = sim.X[:, 1], sim.X[:, 3] - sim.X[:, 2]

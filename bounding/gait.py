@@ -228,6 +228,13 @@ class Gait:
     floquet: np.ndarray = field(default_factory=lambda: np.zeros(0, complex))
     simulation: Simulation | None = None
 
+    def trajectory(self, h=None) -> Simulation:
+        """One cycle from the apex by the event-located simulation, sampled every h (default T/400)."""
+        p = self.params.vector(self.kt)
+        x0 = np.array(_model(self.model)["apex"](self.w[0], self.E0, self.xdot, self.thetadot, p)).ravel()
+        return simulate(x0, self.w[1:3], self.kt, self.params, self.model, t_max=3 * self.period,
+                        h=h or self.period / 400)
+
     @property
     def touchdown_angles(self):
         return [float(self.w[1]), float(self.w[2])]
