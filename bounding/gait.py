@@ -367,15 +367,17 @@ def _half_shooting(model: str, key: str, steps: int):
     res.append(X[nx] + X[nx + 1] - 2 * X[0])
     G = ca.vertcat(*res)
     return (ca.Function("half_cycle", [w, cond, p], [G], ["w", "cond", "p"], ["G"]),
-            ca.Function("half_cycle_jacobian", [w, cond, p], [G, ca.jacobian(G, w), ca.jacobian(G, cond)],
-                        ["w", "cond", "p"], ["G", "G_w", "G_cond"]))
+            ca.Function("half_cycle_jacobian", [w, cond, p], [G, ca.jacobian(G, w)], ["w", "cond", "p"],
+                        ["G", "G_w"]),
+            ca.Function("half_cycle_directions", [w, cond, p], [ca.jacobian(G, w), ca.jacobian(G, cond)],
+                        ["w", "cond", "p"], ["G_w", "G_cond"]))
 
 
 def _newton(fns, w, cond, p, free, tol=1e-11, max_iter=30):
     """Gauss-Newton with backtracking on the unknowns `free` (durations kept positive, angles in
-    (-pi/2, pi/2)); fns = (G, [G, G_w, ...]). Gives up early when six steps leave |G| > 1e-3.
+    (-pi/2, pi/2)); fns = (G, [G, G_w], ...). Gives up early when six steps leave |G| > 1e-3.
     Returns (w, max |G|)."""
-    residual, jacobian = fns
+    residual, jacobian = fns[:2]
     w, free = np.array(w, float), list(free)
     res = math.inf
     for it in range(max_iter):
@@ -412,6 +414,7 @@ def hops(kt, E0, params: Parameters = PAPER, model="flexible", progress=False) -
     is its one unknown and thetadot1 = 0 at the bottom of the stance its one condition: the scan brackets
     sign changes of that rate along event-located simulations (so each touchdown is the first one), and
     Newton on the half cycle refines each."""
+    kt, E0, _, _ = _validate(kt, E0, 0.0, 0.0, params, model)
     mdl = _model(model)
     nq = mdl["nq"]
     p, cond = params.vector(kt), np.array([E0, 0.0, 0.0])
@@ -456,7 +459,7 @@ def hops(kt, E0, params: Parameters = PAPER, model="flexible", progress=False) -
 def _orientation(fn, w, cond, p, free, target, psi_prev):
     """b = psi^T dG/dcond . target on the hopping family, psi the left null vector of G_w (oriented like
     psi_prev): bounding branches leave the family where b = 0 (Lyapunov-Schmidt)."""
-    _, Gw, Gc = (np.array(v) for v in fn[1](w, cond, p))
+    Gw, Gc = (np.array(v) for v in fn[2](w, cond, p))
     U = np.linalg.svd(Gw[:, free])[0]
     psi = U[:, -1]
     if psi_prev is not None and psi @ psi_prev < 0:
@@ -532,6 +535,15 @@ def _full_cycle(key, w_half):
     tau = w_half[3:]
     durations = [tau[k] * (2 if k == len(tau) - 1 else 1) for k in parts]
     return list(phases), list(ends), np.r_[w_half[:3], durations]
+
+
+def _half_cycle(phases, w):
+    """(key, half-cycle unknowns) of a full cycle whose phases are those of FULL[key]; None otherwise."""
+    for key, (full, _, parts) in FULL.items():
+        if [tuple(ph) for ph in phases] == [tuple(ph) for ph in full]:
+            tau = [w[3 + parts.index(k)] / (2 if k == max(parts) else 1) for k in range(max(parts) + 1)]
+            return key, np.r_[w[:3], tau]
+    return None
 
 
 def symmetric_start(kt, E0, xdot, thetadot, params: Parameters = PAPER, model="flexible", progress=False):
@@ -621,6 +633,13 @@ def solve_gait(kt, E0, xdot, thetadot, *, params: Parameters = PAPER, model="fle
     mdl = _model(model)
     if isinstance(guess, Gait) and guess.phases:  # a neighbour: its own phase sequence
         start = (tuple(guess.phases), tuple(guess.ends), np.array(guess.w, float))
+        half = _half_cycle(guess.phases, guess.w)
+        if half is not None:  # its half cycle first: square, three phases instead of five
+            key, wh = half
+            free = _free(model, angles=not hopping) + list(range(3, len(wh)))
+            wh, res = _newton(_half_shooting(model, key, max(steps, guess.steps)), wh, cond, p, free)
+            if res <= 1e-10:
+                start = start[:2] + (_full_cycle(key, wh)[2],)
     elif guess is not None:
         theta1, g1, g2 = guess
         x0 = np.array(mdl["apex"](theta1, E0, xdot, thetadot, p)).ravel()
