@@ -80,6 +80,8 @@ def main():
     base = median_time(lambda: GB.bound(250.0, 300.0, 0.5, -0.2, guess, PAPER), 1)
     row(f"bounding (0.5 m/s, -0.2 rad/s), warm (residual {bound.residual:.0e})", warm, "<= 20 ms, >= 20x", base)
     row("bounding, cold (hops scan, branch from hopping, continuation)", cold)
+    near = median_time(lambda: solve_gait(250.0, 300.0, 0.5, -0.2, guess=tuple(guess)), 3)
+    row("bounding, from [theta1, gamma1, gamma2] +0.01 (the baseline's guess)", near, "", base)
     row(f"bounding, SciPy fsolve on [theta1, gamma1, gamma2] +0.01 (mismatch {res:.0e})", base)
     print(f"{'':<4}same gait: |u - u_scipy| = {np.max(np.abs(u - bound.w[:3])):.1e}, |T - T_scipy| = {abs(T - bound.period):.1e} s")
     imp = [float(subprocess.run([sys.executable, "-X", "importtime", "-c", "import bounding.orbit"],
