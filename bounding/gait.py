@@ -48,6 +48,7 @@ MODELS = {"flexible": GF, "rigid": GR}
 EVENTS = ("hind_touchdown", "fore_touchdown", "hind_liftoff", "fore_liftoff", "apex")
 TOLERANCE = 1e-9
 NQUAD = 6
+REFERENCE_KT = 250.0  # N m/rad: where a cold solve that misses the paper's branch is continued from
 MAX_REFINEMENTS = 2  # doublings of the steps per phase when a nearly converged shooting stalls
 
 
@@ -616,8 +617,34 @@ def _validate(kt, E0, xdot, thetadot, params, model):
     return kt, E0, xdot, thetadot
 
 
+def _on_paper_branch(gait: Gait) -> bool:
+    """Converged, confirmed, and (flexible body) the joint oscillating once a cycle, as Sec. IV-C assumes."""
+    return gait.converged and gait.admissible and (gait.model == "rigid" or gait.checks.get("joint_oscillations") == 1)
+
+
 def solve_gait(kt, E0, xdot, thetadot, *, params: Parameters = PAPER, model="flexible", guess=None,
                steps=32, raise_on_failure=True, verbose=False, progress=False) -> Gait:
+    """The periodic gait at (k_t, E0, xdot_c(0), thetadot1(0)): see `_solve_gait`. A cold solve whose
+    start does not give a gait of the paper's branch (`_on_paper_branch`) is continued in k_t instead,
+    from the cold gait at REFERENCE_KT (Fig. 6's k_t), halving the steps where needed."""
+    gait = _solve_gait(kt, E0, xdot, thetadot, params=params, model=model, guess=guess, steps=steps,
+                       raise_on_failure=raise_on_failure and guess is not None, verbose=verbose, progress=progress)
+    if guess is None and not _on_paper_branch(gait) and kt != REFERENCE_KT:
+        ref = _solve_gait(REFERENCE_KT, E0, xdot, thetadot, params=params, model=model, raise_on_failure=False,
+                          progress=progress)
+        if _on_paper_branch(ref):
+            cont = _continue_to(float(kt), ref, E0, xdot, thetadot, params, model, depth=8)
+            if cont.converged:
+                cont.message += f" (continued in k_t from the cold gait at k_t = {REFERENCE_KT:g})"
+                return cont
+            gait.message += f"; continuation from k_t = {REFERENCE_KT:g} failed too: {cont.message}"
+    if raise_on_failure and not gait.converged:
+        raise ConvergenceError(gait.message, gait.residual, gait.iterations)
+    return gait
+
+
+def _solve_gait(kt, E0, xdot, thetadot, *, params: Parameters = PAPER, model="flexible", guess=None,
+                steps=32, raise_on_failure=True, verbose=False, progress=False) -> Gait:
     """The periodic gait at (k_t, E0, xdot_c(0), thetadot1(0)), by multi-segment shooting over the full
     cycle (module doc), converged to a periodicity residual <= TOLERANCE and confirmed by simulation.
 
@@ -915,7 +942,7 @@ MAX_PITCH_JUMP = 0.08  # rad of theta1(0) between neighbours before a continuati
 
 def _continue_to(kt, last, E0, xdot, thetadot, params, model, depth=4):
     """From a converged gait to k_t, halving the step in log k_t (up to `depth` times) where a warm start fails."""
-    gait = solve_gait(kt, E0, xdot, thetadot, params=params, model=model, guess=last, raise_on_failure=False)
+    gait = _solve_gait(kt, E0, xdot, thetadot, params=params, model=model, guess=last, raise_on_failure=False)
     if gait.converged and abs(gait.w[0] - last.w[0]) > MAX_PITCH_JUMP:  # landed on another branch
         gait.converged = False
         gait.message = f"the warm start jumped to another branch (theta1(0) {last.w[0]:.3f} -> {gait.w[0]:.3f})"

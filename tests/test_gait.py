@@ -235,3 +235,10 @@ def test_bounding_sensitivities_match_central_finite_differences(bounds):
     fd = (a.impulse["total_magnitude"] - b.impulse["total_magnitude"]) / (2 * h)
     total = S["impulse_hind_magnitude"]["k_t"] + S["impulse_fore_magnitude"]["k_t"]
     assert total == pytest.approx(fd, rel=1e-5)
+
+
+def test_a_cold_solve_that_misses_the_branch_is_continued_from_the_reference_kt(hop):
+    """At k_t = 1000 the theta1(0) scan finds only long hops; the paper's one is reached from k_t = 250."""
+    g = GT.solve_gait(1000.0, 300.0, 0.0, 0.0)
+    assert g.converged and g.admissible and g.checks["joint_oscillations"] == 1
+    assert "continued in k_t" in g.message and g.period < hop.period / 1.5
