@@ -62,11 +62,17 @@ def next_apex(x0, p, gamma, t_max=3.0):
     raise RuntimeError("no apex")
 
 
+def _apex_state(kt, E0, th1, xdot, thetadot, params):
+    """The apex state (31), y_c from E_0 = 2 m g y_c + 2 k_t theta1^2."""
+    y = (E0 - 2 * kt * th1**2) / (2 * params.m * params.g)
+    return np.array([0, y, th1, -th1, xdot, 0, thetadot, thetadot], float)
+
+
 def hop(kt, E0, theta1_guess, params):
     p = params.vector(kt)
 
     def apex_state(th1):
-        return np.array([0, (E0 - 2 * kt * th1**2) / (2 * params.m * params.g), th1, -th1, 0, 0, 0, 0], float)
+        return _apex_state(kt, E0, th1, 0.0, 0.0, params)
 
     def residual(v):  # thetadot1 periodic (0 at the apex); theta1 periodic has a spurious root near this hop
         x1, _ = next_apex(apex_state(v[0]), p, [0.0, 0.0])
@@ -77,25 +83,19 @@ def hop(kt, E0, theta1_guess, params):
     return th1, T, float(np.max(np.abs(x1[1:] - apex_state(th1)[1:])))
 
 
-
-
 def bound(kt, E0, xdot, thetadot, guess, params):
     """Bounding by the paper's method: fsolve on u = [theta1(0), gamma1, gamma2] with three components of
     the apex-to-apex map as its square system: theta1, xdot_c and thetadot1 periodic (the rest follow
     near an isolated symmetric gait). Returns (u, T, max mismatch of the whole apex state)."""
     p = params.vector(kt)
 
-    def apex_state(th1):
-        y = (E0 - 2 * kt * th1**2) / (2 * params.m * params.g)
-        return np.array([0, y, th1, -th1, xdot, 0, thetadot, thetadot], float)
-
     def residual(u):
-        x0 = apex_state(u[0])
+        x0 = _apex_state(kt, E0, u[0], xdot, thetadot, params)
         x1, _ = next_apex(x0, p, [u[1], u[2]])
         return [x1[2] - x0[2], x1[4] - x0[4], x1[6] - x0[6]]
 
     u = fsolve(residual, guess, xtol=1e-12)
-    x0 = apex_state(u[0])
+    x0 = _apex_state(kt, E0, u[0], xdot, thetadot, params)
     x1, T = next_apex(x0, p, [u[1], u[2]])
     keep = [1, 2, 3, 4, 6, 7]
     return u, T, float(np.max(np.abs(x1[keep] - x0[keep])))

@@ -229,11 +229,19 @@ class Gait:
     floquet: np.ndarray = field(default_factory=lambda: np.zeros(0, complex))
     simulation: Simulation | None = None
 
+    @classmethod
+    def not_found(cls, kt, E0, xdot, thetadot, model, params, message, residual=math.inf) -> "Gait":
+        """A grid point or request without a periodic gait: converged False, and the reason."""
+        return cls(kt, E0, xdot, thetadot, model, params, np.zeros(3), [], [], residual, 0, False, message)
+
+    def apex_state(self) -> np.ndarray:
+        """The apex state (31) of the gait, x = [q, qdot]."""
+        p = self.params.vector(self.kt)
+        return np.array(_model(self.model)["apex"](self.w[0], self.E0, self.xdot, self.thetadot, p)).ravel()
+
     def trajectory(self, h=None) -> Simulation:
         """One cycle from the apex by the event-located simulation, sampled every h (default T/400)."""
-        p = self.params.vector(self.kt)
-        x0 = np.array(_model(self.model)["apex"](self.w[0], self.E0, self.xdot, self.thetadot, p)).ravel()
-        return simulate(x0, self.w[1:3], self.kt, self.params, self.model, t_max=3 * self.period,
+        return simulate(self.apex_state(), self.w[1:3], self.kt, self.params, self.model, t_max=3 * self.period,
                         h=h or self.period / 400)
 
     @property
@@ -675,7 +683,7 @@ def _solve_gait(kt, E0, xdot, thetadot, *, params: Parameters = PAPER, model="fl
             msg = f"the initial guess does not return to an apex ({sim.status if sim else 'no simulation'}) at k_t = {kt}"
             if raise_on_failure:
                 raise ConvergenceError(msg, math.inf, 0)
-            return Gait(kt, E0, xdot, thetadot, model, params, np.zeros(3), [], [], math.inf, 0, False, msg)
+            return Gait.not_found(kt, E0, xdot, thetadot, model, params, msg)
         start = (tuple(sim.phases), _grouped(sim.events), np.r_[theta1, g1, g2, sim.durations])
     else:
         try:
@@ -683,7 +691,7 @@ def _solve_gait(kt, E0, xdot, thetadot, *, params: Parameters = PAPER, model="fl
         except ConvergenceError as exc:
             if raise_on_failure:
                 raise
-            return Gait(kt, E0, xdot, thetadot, model, params, np.zeros(3), [], [], exc.residual, 0, False, str(exc))
+            return Gait.not_found(kt, E0, xdot, thetadot, model, params, str(exc), exc.residual)
         start = (tuple(phases), tuple(map(tuple, ends)), w)
     seq, ends, w = start
     if isinstance(guess, Gait):
@@ -737,7 +745,7 @@ def _with_rows(fn, equal_angles: bool, level_pitch: bool):
 
 @functools.lru_cache(maxsize=None)
 def _grf_at(model: str, sequence: tuple, ends: tuple, steps: int, k: int, leg: int):
-    """|F_leg| at the fraction `frac` of phase k of the cycle from the apex, with its Jacobians in w and p."""
+    """|F_leg| at the fraction `frac` of phase k of the cycle from the apex, and its Jacobians in w and p."""
     mdl = _model(model)
     w, frac, cond, p = ca.MX.sym("w", 3 + len(sequence)), ca.MX.sym("frac"), ca.MX.sym("cond", 3), ca.MX.sym("p", 7)
     x0 = mdl["apex"](w[0], cond[0], cond[1], cond[2], p)
@@ -747,9 +755,8 @@ def _grf_at(model: str, sequence: tuple, ends: tuple, steps: int, k: int, leg: i
         X = mdl["step"](X, h, p, st)
     F = mdl["grf"](X, p, st)
     mag = ca.norm_2(F[2 * leg:2 * leg + 2])
-    return (ca.Function("grf_at", [w, frac, cond, p], [mag], ["w", "frac", "cond", "p"], ["F"]),
-            ca.Function("grf_at_jacobian", [w, frac, cond, p], [mag, ca.jacobian(mag, w), ca.jacobian(mag, p)],
-                        ["w", "frac", "cond", "p"], ["F", "F_w", "F_p"]))
+    return ca.Function("grf_at", [w, frac, cond, p], [mag, ca.jacobian(mag, w), ca.jacobian(mag, p)],
+                       ["w", "frac", "cond", "p"], ["F", "F_w", "F_p"])
 
 
 def _peaks(gait: Gait):
@@ -830,7 +837,7 @@ def gait_sensitivities(gait: Gait) -> dict:
     # peak GRF: at the peak d|F|/dt = 0, so its time may stay put (envelope theorem)
     p = gait.params.vector(gait.kt)
     for leg, (_, k, frac) in zip(("hind", "fore"), _peaks(gait)):
-        fn = _grf_at(gait.model, tuple(gait.phases), tuple(gait.ends), gait.steps, k, ("hind", "fore").index(leg))[1]
+        fn = _grf_at(gait.model, tuple(gait.phases), tuple(gait.ends), gait.steps, k, ("hind", "fore").index(leg))
         _, Fw, Fp = (np.array(v) for v in fn(gait.w, frac, cond, p))
         dF = Fw @ dw + Fp[:, cols]
         out[f"peak_grf_{leg}"] = dict(zip(GAIT_SENSITIVITY_PARAMETERS, map(float, dF[0])))
@@ -857,7 +864,7 @@ def _complete_gait(gait: Gait, poincare):
     mdl = _model(gait.model)
     nx, nq = mdl["nx"], mdl["nq"]
     p = gait.params.vector(gait.kt)
-    x0 = np.array(mdl["apex"](gait.w[0], gait.E0, gait.xdot, gait.thetadot, p)).ravel()
+    x0 = gait.apex_state()
     T = float(np.sum(gait.w[3:]))
     gait.period = T
     try:
@@ -980,8 +987,8 @@ def gait_family(E0, xdot, thetadot, *, kt_min, kt_max, points, params: Parameter
         for i in direction:
             kt = float(grid[i])
             if last is None:
-                record(i, Gait(kt, E0, xdot, thetadot, model, params, np.zeros(3), [], [], math.inf, 0, False,
-                               "no gait on this branch: no converged neighbour to continue from"))
+                record(i, Gait.not_found(kt, E0, xdot, thetadot, model, params,
+                                         "no gait on this branch: no converged neighbour to continue from"))
                 continue
             gait = _continue_to(kt, last, E0, xdot, thetadot, params, model)
             if not gait.converged:

@@ -147,6 +147,7 @@ def test_generated_gait_functions_match_the_sympy_derivation():
 @pytest.mark.parametrize("name,key,x0", [("k_t", "kt", 250.0), ("k_leg", "k_leg", 8000.0), ("m", "m", 18.4),
                                          ("J", "J", 0.18), ("L", "L", 0.19)])
 def test_gait_sensitivities_match_central_finite_differences(hop, name, key, x0):
+    """Period, hind vertical impulse and hind peak GRF against central differences of re-solved hops."""
     S = GT.gait_sensitivities(hop)
 
     def solve(x):
@@ -159,19 +160,7 @@ def test_gait_sensitivities_match_central_finite_differences(hop, name, key, x0)
     assert S["period"][name] == pytest.approx((a.period - b.period) / (2 * h), rel=1e-5, abs=1e-12)
     fd = (a.impulse["hind_vertical"] - b.impulse["hind_vertical"]) / (2 * h)
     assert S["impulse_hind_vertical"][name] == pytest.approx(fd, rel=1e-5, abs=1e-9)
-
-
-def test_peak_grf_sensitivities_match_central_finite_differences(hop):
-    S = GT.gait_sensitivities(hop)
-    for name, key, x0 in (("k_t", "kt", 250.0), ("k_leg", "k_leg", 8000.0), ("m", "m", 18.4), ("J", "J", 0.18),
-                          ("L", "L", 0.19)):
-        def peak(x):
-            kt = x if key == "kt" else 250.0
-            prm = PAPER if key == "kt" else PAPER.replace(**{key: x})
-            return GT.solve_gait(kt, 300.0, 0.0, 0.0, params=prm, guess=hop).peak_grf[0]
-
-        h = 1e-4 * x0
-        assert S["peak_grf_hind"][name] == pytest.approx((peak(x0 + h) - peak(x0 - h)) / (2 * h), rel=1e-4)
+    assert S["peak_grf_hind"][name] == pytest.approx((a.peak_grf[0] - b.peak_grf[0]) / (2 * h), rel=1e-4)
 
 
 def test_the_paper_branch_is_the_hop_whose_joint_oscillates_once(hop):
