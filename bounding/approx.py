@@ -15,7 +15,7 @@ import numpy as np
 import generated.flexible_body as F
 import generated.rigid_body as R
 from bounding.parameters import PAPER, Parameters, require_n, require_phi, require_positive
-from bounding.roots import illinois
+from bounding.locate import illinois
 
 
 @dataclass(frozen=True)

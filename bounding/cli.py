@@ -1,4 +1,6 @@
-"""`bounding`: the command line. Exit 0 on success, 2 on invalid input, 3 when a solver did not converge."""
+"""`bounding`: the command line. Exit 0 when every requested result succeeded, 2 on invalid input, 3 when
+a solve did not succeed (not converged, off the requested family, or not admissible: the JSON is still
+printed, with `success`, `status`, `message` and `violations` saying why)."""
 from __future__ import annotations
 
 import argparse
@@ -67,6 +69,9 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--kt-max", type=float, required=True, dest="kt_max")
     p.add_argument("--points", type=int, default=50)
     p.add_argument("--impact", choices=("paper", "lagrangian"), default="paper")
+    p.add_argument("--special-points", action="store_true", dest="special_points",
+                   help='print {"members": [...], "special_points": [...]}: folds, Floquet crossings, grazing and '
+                        "branch ends, located on the traced curve")
     _add_params(p)
 
     p = sub.add_parser("gait", help="a periodic gait of the bounding gait model (Sec. IV-C)")
@@ -78,11 +83,18 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--kt-min", type=float, required=True, dest="kt_min")
     p.add_argument("--kt-max", type=float, required=True, dest="kt_max")
     p.add_argument("--points", type=int, default=10)
+    p.add_argument("--special-points", action="store_true", dest="special_points",
+                   help='print {"members": [...], "special_points": [...]}: folds and branch ends located on the '
+                        "traced curve, Floquet crossings between members")
     _gait_args(p)
     _add_params(p, leg=True)
 
     p = sub.add_parser("figures", help="Figs. 2-7 as PNG with the CSV behind each")
     p.add_argument("--out", default="figures")
+    p.add_argument("--quick", action="store_true", help="coarse grids, Floquet crossings of the gait families not "
+                                                        "located (the test suite's preview)")
+    p.add_argument("--only", type=int, nargs="+", choices=range(2, 8), default=list(range(2, 8)), metavar="K",
+                   help="draw only these of Figs. 2-7 (default: all)")
     _add_params(p)
     return ap
 
@@ -102,25 +114,38 @@ def _print(obj, as_json):
     if as_json:
         print(json.dumps(_clean(obj), indent=2))
     else:
-        items = obj if isinstance(obj, list) else [obj]
+        items = obj if isinstance(obj, list) else obj.get("members", [obj]) + obj.get("special_points", [])
         for item in items:
             print("  ".join(f"{k}={v}" for k, v in item.items()))
 
 
+def _fail(result) -> int:
+    """One line on stderr for a result that did not succeed; the exit code 3."""
+    print(f"bounding: {result.status.label}: {result.message} (residual {result.residual:.3g})", file=sys.stderr)
+    return 3
+
+
+def _special(points) -> list:
+    return [dict(sp, member=sp["member"].as_dict() if hasattr(sp["member"], "as_dict") else sp["member"])
+            for sp in points]
+
+
 def run(args) -> int:
     from bounding import approx as AP
-    from bounding.orbit import solve_orbit, sensitivities
+    from bounding.orbit import sensitivities, solve_orbit
 
     params = _params(args)
+    code = 0
     if args.command == "approx":
         _print(AP.approx(args.kt, args.n, args.phi, params).as_dict(), args.json)
     elif args.command == "orbit":
         orbit = solve_orbit(args.kt, args.n, phi=args.phi, energy=args.energy, apex_height=args.apex_height,
-                            period=args.period, impact=args.impact, params=params)
+                            period=args.period, impact=args.impact, params=params, raise_on_failure=False)
         out = orbit.as_dict()
-        if args.sensitivities:
+        if args.sensitivities and orbit.found:
             out["sensitivities"] = sensitivities(orbit)
         _print(out, args.json)
+        code = 0 if orbit.success else _fail(orbit)
     elif args.command == "thresholds":
         _print(AP.thresholds(params), args.json)
     elif args.command == "family":
@@ -132,27 +157,34 @@ def run(args) -> int:
         if fam.missing:
             print(f"bounding: no orbit of n = {args.n} at energy {args.energy} for {len(fam.missing)} of "
                   f"{args.points} k_t values (first {fam.missing[0]:.6g})", file=sys.stderr)
-        _print(rows, args.json)
+        _print({"members": rows, "special_points": _special(fam.special_points)} if args.special_points else rows,
+               args.json)
+        code = 0 if rows else 3
     elif args.command == "gait":
         from bounding.gait import solve_gait
 
-        gait = solve_gait(args.kt, args.E0, args.xdot, args.thetadot, params=params, model=args.model, progress=True)
+        gait = solve_gait(args.kt, args.E0, args.xdot, args.thetadot, params=params, model=args.model, progress=True,
+                          raise_on_failure=False)
         _print(gait.as_dict(), args.json)
+        code = 0 if gait.success else _fail(gait)
     elif args.command == "gait-family":
         from bounding.gait import gait_family
 
-        gaits = gait_family(args.E0, args.xdot, args.thetadot, kt_min=args.kt_min, kt_max=args.kt_max,
-                            points=args.points, params=params, model=args.model, progress=True)
-        for g in gaits:
-            if not g.converged:
+        fam = gait_family(args.E0, args.xdot, args.thetadot, kt_min=args.kt_min, kt_max=args.kt_max,
+                          points=args.points, params=params, model=args.model, progress=True)
+        for g in fam.members:
+            if not g.success:
                 print(f"bounding: no periodic gait at k_t = {g.kt:.6g}: {g.message}", file=sys.stderr)
-        _print([g.as_dict() for g in gaits], args.json)
+        rows = [g.as_dict() for g in fam.members]
+        _print({"members": rows, "special_points": _special(fam.special_points)} if args.special_points else rows,
+               args.json)
+        code = 0 if any(g.success for g in fam.members) else 3
     elif args.command == "figures":
         from bounding.figures import make_all
 
-        for path in make_all(args.out, params):
+        for path in make_all(args.out, params, quick=args.quick, which=tuple(args.only)):
             print(path)
-    return 0
+    return code
 
 
 def main(argv=None) -> int:

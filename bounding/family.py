@@ -1,28 +1,26 @@
 """Families of periodic orbits along k_t at a fixed anchor (Figs. 3 and 4), by continuation.
 
-Nonlinear families are traced by pseudo-arclength continuation in X = [z, log k_t]: the tangent is
-the null vector of [G_z, G_logkt], the corrector is Gauss-Newton on G = 0 plus the arclength
-condition, so folds (the non-unique phi of n = 2 at fixed E) are followed, not jumped. The traced
+Nonlinear families are traced by the pseudo-arclength continuation of bounding.continuation in
+X = [z, log k_t], so folds (the non-unique phi of n = 2 at fixed E) are followed, not jumped. The traced
 curve is then cut at every requested k_t of the grid (each crossing corrected by Gauss-Newton at that
-k_t), giving zero, one or several orbits per grid point, each tagged with its branch.
-
-Sweeps of independent families run in a process pool over all cores, with a progress bar on a
-terminal.
+k_t), giving zero, one or several orbits per grid point, each tagged with its branch. Special points
+are located on the curve: folds, Floquet multipliers through +1, -1 or the unit circle, grazing (the
+highest mid-flight r through 0: the edge of admissibility) and the branch's ends.
 """
 from __future__ import annotations
 
 import math
-import os
-import sys
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from bounding import approx as AP
-from bounding.orbit import (IMPACTS, MAX_LEVEL, TOLERANCE, _functions, _validate_anchor, initial_guess,
-                            refine)
+from bounding.continuation import Test, trace
+from bounding.orbit import (IMPACTS, MAX_LEVEL, TOLERANCE, _functions, _validate_anchor, flight_margin,
+                            initial_guess, refine, return_map_jacobian_from)
 from bounding.parameters import PAPER, Parameters, require_kt_grid, require_n
+from bounding.progress import progress as _progress
+from bounding.sensitivity import crossing_tests, floquet
 
 
 @dataclass
@@ -37,72 +35,59 @@ class Family:
     orbits: list = field(default_factory=list)  # Orbit objects, each with .branch set
     missing: list = field(default_factory=list)  # grid k_t with no orbit found
     curve: np.ndarray = field(default_factory=lambda: np.zeros((0, 7)))  # rows [z, log k_t, step level]
+    special_points: list = field(default_factory=list)  # dicts: kind, kt, reason, test, member (an Orbit)
 
 
-def _G_and_jac(impact, kind, n, X, params, value, level=0):
-    """G and [G_z, dG/dlog k_t] at X = [z, log k_t]."""
-    kt = math.exp(X[5])
-    fn = _functions(impact, kind, n, level).continuation
-    G, Gz, Gkt = (np.array(v) for v in fn(X[:5], params.vector(kt), value))
-    return G.ravel(), np.hstack([Gz, Gkt * kt])
+def _system(impact, kind, n, params, value):
+    """(X, level) -> (G, [G_z, dG/dlog k_t]) at X = [z, log k_t]."""
+    def system(X, level):
+        kt = math.exp(X[5])
+        G, Gz, Gkt = (np.array(v) for v in _functions(impact, kind, n, level).continuation(X[:5], params.vector(kt), value))
+        return G.ravel(), np.hstack([Gz, Gkt * kt])
+    return system
 
 
-def _tangent(J, prev=None):
-    t = np.linalg.svd(J)[2][-1]
-    if prev is not None and t @ prev < 0:
-        t = -t
-    return t
+def _tests(impact, kind, n, params, value):
+    """Test functions along the curve: Floquet crossings (from the shooting Jacobian) and grazing (the
+    located highest mid-flight r; -1 where r has no interior maximum)."""
+    system = _system(impact, kind, n, params, value)
+    cache = {}
+
+    def multipliers(X, level):
+        key = (X.tobytes(), level)
+        if key not in cache:
+            Gz = system(X, level)[1][:, :5]
+            cache[key] = crossing_tests(floquet(return_map_jacobian_from(Gz), section_zero=True,
+                                                family_one=True).nontrivial)
+        return cache[key]
+
+    def grazing(X, level, t):
+        p = params.vector(math.exp(X[5]))
+        _, path, r = (np.array(v) for v in _functions(impact, kind, n, level).check(X[:5], p))
+        margin = flight_margin(X[4], p, path, r.ravel())[0]
+        return -1.0 if margin is None else margin
+
+    tests = [Test(f"floquet_{key}", "floquet_crossing", (lambda X, level, t, key=key: multipliers(X, level).get(key, math.nan)),
+                  f"a Floquet multiplier crosses {where}") for key, where in (("+1", "+1"), ("-1", "-1"),
+                                                                             ("unit_circle", "the unit circle"))]
+    tests.append(Test("grazing", "grazing", grazing, "the feet graze the ground mid-flight: the edge of admissibility"))
+    tests.append(Test("flight_duration", "branch_end", lambda X, level, t: float(X[4]),
+                      "the flight shrinks to zero duration", terminal=True))
+    return tests
 
 
-def trace(n, anchor, value, start_z, kt_start, kt_lo, kt_hi, impact="paper", params=PAPER, ds=0.05,
-          max_steps=2000, direction=+1, level=0):
-    """Pseudo-arclength continuation from an orbit at kt_start until log k_t leaves [kt_lo, kt_hi].
-
-    Where the corrector fails even with small steps, the flow's step level is raised (up to MAX_LEVEL)
-    before giving up: strongly nonlinear members need a finer flow for the system to stay consistent.
-    """
-    scale = np.concatenate([np.maximum(np.abs(start_z), 1e-2), [1.0]])
-    X = np.concatenate([start_z, [math.log(kt_start)]])
-    lo, hi = math.log(kt_lo), math.log(kt_hi)
-    curve, levels = [X.copy()], [level]
-    G, J = _G_and_jac(impact, anchor, n, X, params, value, level)
-    t = _tangent(J * scale)
-    if t[5] * direction < 0:
-        t = -t
-    steps = 0
-    while steps < max_steps and lo - 1e-12 <= X[5] <= hi + 1e-12:
-        steps += 1
-        Xp = X + ds * t * scale
-        Y, ok = Xp.copy(), False
-        for it in range(12):
-            G, J = _G_and_jac(impact, anchor, n, Y, params, value, level)
-            H = np.concatenate([G, [t @ ((Y - Xp) / scale)]])
-            if np.max(np.abs(H)) <= TOLERANCE:
-                ok = True
-                break
-            JH = np.vstack([J * scale, t])
-            dY = np.linalg.lstsq(JH, -H, rcond=None)[0] * scale
-            Y = Y + dY
-            if not np.all(np.isfinite(Y)) or Y[4] <= 0:
-                break
-        if not ok:
-            ds *= 0.5
-            if ds < 1e-4 and level < MAX_LEVEL:
-                level, ds = level + 1, 0.05
-            elif ds < 1e-6:
-                break
-            continue
-        t = _tangent(J * scale, t)
-        X = Y
-        curve.append(X.copy())
-        levels.append(level)
-        if it <= 3:
-            ds = min(ds * 1.5, 0.2)
-    return np.column_stack([np.array(curve), levels])
+def trace_family(n, anchor, value, start_z, kt_start, kt_lo, kt_hi, impact="paper", params=PAPER, direction=+1,
+                 level=0):
+    """The curve of the family through start_z at kt_start until log k_t leaves [kt_lo, kt_hi]."""
+    return trace(_system(impact, anchor, n, params, value), np.concatenate([start_z, [math.log(kt_start)]]),
+                 lo=math.log(kt_lo), hi=math.log(kt_hi), direction=direction,
+                 tests=_tests(impact, anchor, n, params, value), tol=TOLERANCE, level=level, max_level=MAX_LEVEL,
+                 feasible=lambda X: X[4] > 0)
 
 
-def _cut(curve, kts, n, anchor, value, impact, params, bar=None):
+def _cut(c, kts, n, anchor, value, impact, params, bar=None):
     """Orbits where the traced curve crosses each grid k_t, corrected at that k_t."""
+    curve = np.column_stack([c.X, c.levels])
     us = np.log(kts)
     out = []
     seg_dir = np.sign(np.diff(curve[:, 5]))
@@ -116,7 +101,7 @@ def _cut(curve, kts, n, anchor, value, impact, params, bar=None):
                 z0 = (1 - w) * curve[i, :5] + w * curve[i + 1, :5]
                 level = int(max(curve[i, 6], curve[i + 1, 6]))
                 orbit = refine(float(kts[j]), n, impact, anchor, value, params, z0, level=level)
-                if not orbit.converged:  # includes orbits that left the family of n oscillations
+                if not orbit.found:  # includes orbits that left the family of n oscillations
                     continue
                 orbit.branch = int(branch_of_seg[i])
                 out.append((j, orbit))
@@ -151,9 +136,9 @@ def family(n: int, *, energy=None, phi=None, kt_min: float, kt_max: float, point
         tried.add(j)
         for o in _starts(n, anchor, value, kts[j], params, impact):
             if not any(_on_curve(o.z, kts[j], c) for c in curves):
-                curves.append(trace(n, anchor, value, o.z, kts[j], kt_min, kt_max, impact, params, direction=-1,
-                                    level=o.level))
-    fam.curve = np.vstack(curves) if curves else fam.curve
+                curves.append(trace_family(n, anchor, value, o.z, kts[j], kt_min, kt_max, impact, params,
+                                           direction=-1, level=o.level))
+    fam.curve = np.vstack([np.column_stack([c.X, c.levels]) for c in curves]) if curves else fam.curve
     seen = []
     bar = _progress(len(kts), f"family n={n} {anchor}={value:g}") if progress else None
     for k, c in enumerate(curves):
@@ -166,12 +151,24 @@ def family(n: int, *, energy=None, phi=None, kt_min: float, kt_max: float, point
     fam.orbits = sorted(seen, key=lambda o: (o.kt, o.branch))
     got = {o.kt for o in fam.orbits}
     fam.missing = [float(k) for k in kts if float(k) not in got]
+    for c in curves:
+        for sp in c.specials:
+            kt = math.exp(sp.X[5])
+            same = [s for s in fam.special_points if s["kind"] == sp.kind and abs(s["kt"] - kt) <= 1e-6 * kt]
+            if same:  # the same point reached by two traces (a fold joins them), or two tests vanishing there
+                if sp.test not in same[0]["test"].split(", "):
+                    same[0]["test"] += f", {sp.test}"
+                continue
+            member = refine(kt, n, impact, anchor, value, params, sp.X[:5], level=sp.level)
+            fam.special_points.append({"kind": sp.kind, "kt": kt, "reason": sp.reason, "test": sp.test,
+                                       "member": member})
+    fam.special_points.sort(key=lambda s: s["kt"])
     return fam
 
 
 def _covers(curve, kt):
     u = math.log(kt)
-    return bool(curve[:, 5].min() - 1e-12 <= u <= curve[:, 5].max() + 1e-12)
+    return bool(curve.X[:, 5].min() - 1e-12 <= u <= curve.X[:, 5].max() + 1e-12)
 
 
 def _starts(n, anchor, value, kt, params, impact):
@@ -183,14 +180,14 @@ def _starts(n, anchor, value, kt, params, impact):
     out = []
     for z0 in guesses:
         orbit = refine(kt, n, impact, anchor, value, params, z0)
-        if orbit.converged:
+        if orbit.found:
             out.append(orbit)
     return out
 
 
 def _on_curve(z, kt, curve):
-    near = np.abs(curve[:, 5] - math.log(kt)) < 1e-9
-    return bool(np.any(near) and np.any(np.all(np.isclose(curve[near, :5], z, rtol=1e-6, atol=1e-8), axis=1)))
+    near = np.abs(curve.X[:, 5] - math.log(kt)) < 1e-9
+    return bool(np.any(near) and np.any(np.all(np.isclose(curve.X[near, :5], z, rtol=1e-6, atol=1e-8), axis=1)))
 
 
 def approx_family(n: int, *, energy=None, phi=None, kts, params: Parameters = PAPER) -> list:
@@ -202,57 +199,3 @@ def approx_family(n: int, *, energy=None, phi=None, kts, params: Parameters = PA
         else:
             out.extend(AP.at_energy(energy, kt, n, params))
     return out
-
-
-# ---- sweeps over many families: all cores, a progress bar --------------------------------------
-def _run(task):
-    """One task of a sweep: ("family", kwargs), ("gait", kwargs) or ("gait_family", kwargs)."""
-    kind, kwargs = task
-    if kind == "family":
-        return family(**kwargs)
-    from bounding import gait
-
-    if kind == "gait":
-        return gait.solve_gait(raise_on_failure=False, **kwargs)
-    if kind == "gait_family":
-        return gait.gait_family(**kwargs)
-    raise ValueError(f"unknown sweep task {kind!r}")
-
-
-def sweep(tasks, workers=None, desc="families"):
-    """Run independent tasks [(kind, kwargs), ...] (see _run) in a process pool over all cores, showing
-    progress on a terminal; results come back in the order of the tasks."""
-    workers = workers or os.cpu_count() or 1
-    bar = _progress(len(tasks), desc)
-    results = [None] * len(tasks)
-    if workers == 1 or len(tasks) == 1:
-        for i, t in enumerate(tasks):
-            results[i] = _run(t)
-            bar.update(1)
-    else:
-        with ProcessPoolExecutor(max_workers=min(workers, len(tasks))) as pool:
-            futures = {pool.submit(_run, t): i for i, t in enumerate(tasks)}
-            from concurrent.futures import as_completed
-            for fut in as_completed(futures):
-                results[futures[fut]] = fut.result()
-                bar.update(1)
-    bar.close()
-    return results
-
-
-class _NoBar:
-    def update(self, k):
-        pass
-
-    def close(self):
-        pass
-
-
-def _progress(total, desc):
-    try:
-        from tqdm import tqdm
-    except ImportError:
-        return _NoBar()
-    return tqdm(total=total, desc=desc, disable=None, file=sys.stderr)
-
-

@@ -2,7 +2,9 @@
 
 Lines are the approximate solution (17); markers are periodic orbits of the nonlinear model (1)-(3)
 with the paper's impact map (3), filled where admissible (the feet stay above the ground during the
-flight) and hollow where not.
+flight) and hollow where not. Special points of the families (folds, Floquet crossings, grazing,
+branch ends), located on the traced curves, are drawn as black symbols and listed in the CSVs.
+`quick` draws the same figures from coarser k_t grids (the test suite's).
 """
 from __future__ import annotations
 
@@ -13,8 +15,8 @@ import pathlib
 import numpy as np
 
 from bounding import approx as AP
-from bounding.family import sweep
-from bounding.orbit import ConvergenceError, solve_orbit
+from bounding.sweep import sweep
+from bounding.orbit import solve_orbit
 from bounding.parameters import PAPER, Parameters
 
 BLUE, RED, GREEN, GREY, ORANGE = "tab:blue", "tab:red", "tab:green", "0.4", "tab:orange"
@@ -141,15 +143,23 @@ def fig4(out: pathlib.Path, params: Parameters, families):
             if pts:
                 pts = np.array(pts)
                 ax.plot(pts[:, 0], pts[:, 2], ".", ms=1.5, color=color, label=f"n = {n} (approx.)")
-                rows += [[E, n, "approx", kt, phi, dp, True] for kt, phi, dp in pts]
+                rows += [[E, n, "approx", kt, phi, dp, True, ""] for kt, phi, dp in pts]
             fam = families.get(("energy", n, E))
             if fam is not None and fam.orbits:
                 _marker(ax, [o.kt for o in fam.orbits], [o.impulse for o in fam.orbits], color,
                         [o.admissible for o in fam.orbits], label=f"n = {n} (nonlinear)", alpha=0.7)
-                rows += [[E, n, "nonlinear", o.kt, o.phi, o.impulse, o.admissible] for o in fam.orbits]
+                rows += [[E, n, "nonlinear", o.kt, o.phi, o.impulse, o.admissible, ""] for o in fam.orbits]
+            if fam is not None:
+                for sp in fam.special_points:
+                    o = sp["member"]
+                    if not o.found:
+                        continue
+                    ax.plot(o.kt, o.impulse, SPECIAL_MARKERS[sp["kind"]], color="k", ms=6, mfc="none",
+                            label=_once(ax, sp["kind"].replace("_", " ")))
+                    rows.append([E, n, "special", o.kt, o.phi, o.impulse, o.admissible, sp["kind"]])
         dpr = AP.rigid_impulse(E, params)
         ax.axhline(dpr, color=GREEN, lw=1.5, label="rigid body Δp_r")
-        rows.append([E, 0, "rigid", math.nan, math.nan, dpr, True])
+        rows.append([E, 0, "rigid", math.nan, math.nan, dpr, True, ""])
         ax.set_xscale("log")
         ax.set_xlabel("k_t [N m/rad]")
         ax.set_ylabel("Δp [N s]")
@@ -158,7 +168,20 @@ def fig4(out: pathlib.Path, params: Parameters, families):
         ax.legend(fontsize=7)
     fig.suptitle("Hollow markers: nonlinear orbits whose feet pass below the ground during the flight", fontsize=9)
     fig.tight_layout()
-    return _save(plt, fig, out, "fig4", ["E", "n", "source", "kt", "phi", "impulse", "admissible"], rows)
+    return _save(plt, fig, out, "fig4", ["E", "n", "source", "kt", "phi", "impulse", "admissible", "special_point"],
+                 rows)
+
+
+SPECIAL_MARKERS = {"fold": "D", "floquet_crossing": "x", "grazing": "v", "branch_end": "*"}
+
+
+def _once(ax, label):
+    """label the first time it is used on ax (one legend entry per kind), else None."""
+    seen = ax.__dict__.setdefault("_labels_seen", set())
+    if label in seen:
+        return None
+    seen.add(label)
+    return label
 
 
 def fig5(out: pathlib.Path, params: Parameters):
@@ -174,9 +197,8 @@ def fig5(out: pathlib.Path, params: Parameters):
         rows += [[n, "approx", phi, v, True] for phi, v in zip(phis, g)]
         pts = []
         for phi in np.linspace(0.3, 2.8, 11):
-            try:
-                o = solve_orbit(kt, n, phi=phi, params=params)
-            except ConvergenceError:  # a member that is not there is left out of the plot
+            o = solve_orbit(kt, n, phi=phi, params=params, raise_on_failure=False)
+            if not o.found:  # a member that is not there is left out of the plot
                 continue
             pts.append((phi, o.energy - params.ground_energy - params.m * o.q0[2] ** 2, o.admissible))
         if pts:
@@ -196,21 +218,21 @@ def fig5(out: pathlib.Path, params: Parameters):
     return _save(plt, fig, out, "fig5", ["n", "source", "phi", "Gamma", "admissible"], rows)
 
 
-def family_tasks(params: Parameters):
+def family_tasks(params: Parameters, quick=False):
     """The nonlinear families behind Figs. 3 and 4, as independent tasks for sweep()."""
     phi_E = AP.thresholds(params)["phi_E"]
     tasks = []
     for n in (1, 2):
         for E in (300.0, 400.0):
-            tasks.append((("energy", n, E), dict(n=n, energy=E, kt_min=FIG4_KT[0], kt_max=FIG4_KT[1], points=60,
-                                                 params=params)))
+            tasks.append((("energy", n, E), dict(n=n, energy=E, kt_min=FIG4_KT[0], kt_max=FIG4_KT[1],
+                                                 points=16 if quick else 60, params=params)))
         for phi in PHIS_FIG3[n] + ((phi_E,) if n == 1 else ()):
             tasks.append((("phi", n, round(phi, 12)), dict(n=n, phi=phi, kt_min=FIG3_KT[0], kt_max=FIG3_KT[1],
-                                                           points=30, params=params)))
+                                                           points=8 if quick else 30, params=params)))
     return tasks
 
 
-def gait_tasks(params: Parameters):
+def gait_tasks(params: Parameters, quick=False):
     """The gaits behind Fig. 6 (k_t = 250, E0 = 300 J) and the k_t families of Fig. 7 (the rigid body's gait
     does not depend on k_t: one per case and energy)."""
     tasks = [(("fig6", xd, thd), ("gait", dict(kt=250.0, E0=300.0, xdot=xd, thetadot=thd, params=params)))
@@ -218,21 +240,30 @@ def gait_tasks(params: Parameters):
     for E0 in (300.0, 400.0):
         for xd, thd, _, _ in GAIT_CASES:
             tasks.append(((E0, xd, thd, "flexible"), ("gait_family", dict(
-                E0=E0, xdot=xd, thetadot=thd, kt_min=FIG7_KT[0], kt_max=FIG7_KT[1], points=FIG7_POINTS, params=params))))
+                E0=E0, xdot=xd, thetadot=thd, kt_min=FIG7_KT[0], kt_max=FIG7_KT[1], points=FIG7_POINTS, params=params,
+                floquet_crossings=not quick))))
             tasks.append(((E0, xd, thd, "rigid"), ("gait", dict(kt=FIG7_KT[0], E0=E0, xdot=xd, thetadot=thd,
                                                                 params=params, model="rigid"))))
     return tasks
 
 
-def make_all(out_dir, params: Parameters = PAPER):
+def make_all(out_dir, params: Parameters = PAPER, quick=False, which=(2, 3, 4, 5, 6, 7)):
+    """Figs. `which` (of 2-7) into out_dir, PNG + CSV each. quick: coarse grids, no Floquet crossings
+    located along the gait families, all computed in this process (it shares cold starts)."""
     out = pathlib.Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    tasks = [(key, ("family", kw)) for key, kw in family_tasks(params)] + gait_tasks(params)
-    results = sweep([task for _, task in tasks], desc="families and gaits")
+    tasks = []
+    if {3, 4} & set(which):
+        tasks += [(key, ("family", kw)) for key, kw in family_tasks(params, quick)]
+    if {6, 7} & set(which):
+        tasks += gait_tasks(params, quick)
+    results = sweep([task for _, task in tasks], workers=1 if quick else None, desc="families and gaits")
     found = {key: res for (key, _), res in zip(tasks, results)}
-    fig6_gaits = [found[("fig6", xd, thd)] for xd, thd, _, _ in GAIT_CASES]
-    return [fig2(out, params), fig3(out, params, found), fig4(out, params, found), fig5(out, params),
-            fig6(out, params, fig6_gaits), fig7(out, params, found)]
+    draw = {2: lambda: fig2(out, params), 3: lambda: fig3(out, params, found), 4: lambda: fig4(out, params, found),
+            5: lambda: fig5(out, params),
+            6: lambda: fig6(out, params, [found[("fig6", xd, thd)] for xd, thd, _, _ in GAIT_CASES]),
+            7: lambda: fig7(out, params, found)}
+    return [draw[k]() for k in sorted(which)]
 
 
 # ---- the bounding gait model: Figs. 6 and 7 --------------------------------------------------------
@@ -248,11 +279,11 @@ def fig6(out: pathlib.Path, params: Parameters, gaits):
     fig, axes = plt.subplots(3, 1, figsize=(7, 9), sharex=True)
     rows, notes = [], []
     for (xd, thd, color, label), g in zip(GAIT_CASES, gaits):
-        if not (g.converged and g.admissible and g.simulation is not None):
+        if not (g.success and g.simulation is not None):
             notes.append(f"{label}: no admissible periodic gait found ({g.message[:120]})")
             continue
         if g.swing_foot_below_ground:
-            depth = -min(g.checks["swing_clearance_after_liftoff"]) * 100
+            depth = -min(g.checks["swing_clearance_after_liftoff"]) * 100  # a flag, not a violation
             notes.append(f"{label}: flagged, a swing foot {depth:.1f} cm below the ground right after its liftoff "
                          "(swing leg set to its touchdown angle at once)")
         sim, T = g.trajectory(), g.period
@@ -282,40 +313,62 @@ def fig6(out: pathlib.Path, params: Parameters, gaits):
 
 
 def fig7(out: pathlib.Path, params: Parameters, found):
-    """Impulse per cycle against k_t and against the jump height, E0 = 300 and 400 J, with the rigid body dotted."""
+    """Impulse per cycle against k_t and against the jump height, and the per-leg peak GRF against k_t,
+    E0 = 300 and 400 J, with the rigid body dotted; the families' special points (branch ends, folds,
+    Floquet crossings) marked and listed."""
     plt = _plt()
-    fig, axes = plt.subplots(2, 2, figsize=(10, 8))
+    fig, axes = plt.subplots(2, 3, figsize=(15, 8))
     rows = []
     for r, E0 in enumerate((300.0, 400.0)):
-        for xd, thd, color, label in GAIT_CASES:
+        for c, (xd, thd, color, label) in enumerate(GAIT_CASES):
             name = label.split(":")[0]
-            gs = found[(E0, xd, thd, "flexible")]
+            fam = found[(E0, xd, thd, "flexible")]
             rigid = found[(E0, xd, thd, "rigid")]
-            for model, g in [("flexible", g) for g in gs] + [("rigid", rigid)]:
+            for model, g in [("flexible", g) for g in fam.members] + [("rigid", rigid)]:
+                imp = g.impulse or {}
+                peaks = g.peak_grf or [math.nan, math.nan]
                 rows.append([E0, xd, thd, model, g.kt if model == "flexible" else "any",
-                             g.impulse.get("total_vertical", math.nan), g.impulse.get("total_magnitude", math.nan),
-                             g.jump_height, g.period, g.converged, g.admissible, g.swing_foot_below_ground])
-            ok = [g for g in gs if g.converged and g.admissible]
+                             imp.get("total_vertical", math.nan), imp.get("total_magnitude", math.nan),
+                             _num(g.jump_height), _num(g.period), peaks[0], peaks[1], g.converged, g.admissible,
+                             g.swing_foot_below_ground, g.status.label, "", "" if g.success else g.message])
+            ok = [g for g in fam.members if g.success]
             kt = [g.kt for g in ok]
             imp = [g.impulse["total_vertical"] for g in ok]
-            style = dict(color=color, label=name, marker="os^"[GAIT_CASES.index((xd, thd, color, label))],
-                         ms=4, mfc="none", ls="-")
+            style = dict(color=color, label=name, marker="os^"[c], ms=4, mfc="none", ls="-")
             axes[r, 0].plot(kt, imp, **style)
             axes[r, 1].plot([g.jump_height for g in ok], imp, **style)
-            if rigid.converged and rigid.admissible:
-                for c in range(2):
-                    axes[r, c].axhline(rigid.impulse["total_vertical"], ls=":", color=color, label=f"{name} rigid")
+            axes[r, 2].plot(kt, [max(g.peak_grf) for g in ok], **style)
+            for sp in fam.special_points:
+                m = sp["member"]
+                T = m.get("period") if isinstance(m, dict) else m.period
+                Ip = 2 * params.m * params.g * T  # momentum balance: the vertical impulse at that point
+                axes[r, 0].plot(sp["kt"], Ip, SPECIAL_MARKERS[sp["kind"]], color="k", ms=7, mfc="none",
+                                label=_once(axes[r, 0], sp["kind"].replace("_", " ")))
+                rows.append([E0, xd, thd, "special", sp["kt"], Ip, math.nan, math.nan, T, math.nan, math.nan,
+                             True, "", "", "", sp["kind"], sp["reason"]])
+            if rigid.success:
+                for k, value in ((0, rigid.impulse["total_vertical"]), (1, rigid.impulse["total_vertical"]),
+                                 (2, max(rigid.peak_grf))):
+                    axes[r, k].axhline(value, ls=":", color=color, label=f"{name} rigid")
         axes[r, 0].set_xscale("log")
+        axes[r, 2].set_xscale("log")
         axes[r, 0].set_xlabel("k_t [N m/rad]")
+        axes[r, 2].set_xlabel("k_t [N m/rad]")
         axes[r, 1].set_xlabel("jump height y_c(0) - min y_c [m]")
-        for c in range(2):
-            axes[r, c].set_ylabel("impulse per cycle ∫(F_hind,y + F_fore,y) dt [N s]")
-            axes[r, c].set_title(f"({'ab'[r]}) E0 = {E0:g} J", fontsize=9)
-            axes[r, c].grid(alpha=0.3)
-            axes[r, c].legend(fontsize=7)
-    fig.suptitle("Admissible periodic gaits of the paper's branch (the body joint oscillates once a cycle); "
-                 "dotted: rigid body (any k_t)", fontsize=9)
+        for k in range(3):
+            axes[r, k].set_ylabel("impulse per cycle ∫(F_hind,y + F_fore,y) dt [N s]" if k < 2 else
+                                  "peak |GRF| of one leg [N]")
+            axes[r, k].set_title(f"({'ab'[r]}) E0 = {E0:g} J", fontsize=9)
+            axes[r, k].grid(alpha=0.3)
+            axes[r, k].legend(fontsize=6)
+    fig.suptitle("Periodic gaits of the paper's branch (the body joint oscillates once a cycle); dotted: rigid body "
+                 "(any k_t); black: special points located on the branch", fontsize=9)
     fig.tight_layout()
     return _save(plt, fig, out, "fig7", ["E0", "xdot", "thetadot", "model", "kt", "impulse_total_vertical",
-                                  "impulse_total_magnitude", "jump_height", "period", "converged", "admissible",
-                                  "swing_foot_below_ground"], rows)
+                                  "impulse_total_magnitude", "jump_height", "period", "peak_grf_hind", "peak_grf_fore",
+                                  "converged", "admissible", "swing_foot_below_ground", "status", "special_point",
+                                  "note"], rows)
+
+
+def _num(v):
+    return math.nan if v is None else v

@@ -1,6 +1,7 @@
 """Periodic orbits of the nonlinear flexible body model (eqs. 1-3): the paper's "Num. Sim.".
 
-One flight and one impact per cycle. Unknowns z = [q0, tau]: the post-impact state
+One segment per cycle (bounding.hybrid): the flight, ended by the touchdown guard r = 0 and reset by an
+impact map. Unknowns z = [q0, tau]: the post-impact state
 q0 = [y, theta, ydot, thetadot] and the flight duration. Residuals G(z) (6 of them):
 
     impact(q(tau)) - q0 = 0     periodicity (4)
@@ -9,8 +10,10 @@ q0 = [y, theta, ydot, thetadot] and the flight duration. Residuals G(z) (6 of th
 
 The family is one-dimensional (reversibility; with the Lagrangian impact also energy), so the
 periodicity rows are rank-deficient by one and the anchor restores full column rank; Gauss-Newton
-on the consistent 6 x 5 system converges quadratically. Jacobians come from CasADi AD through the
-fixed-step flow of bounding.integrate.
+on the consistent 6 x 5 system converges quadratically (bounding.newton). Jacobians come from CasADi AD
+through the fixed-step flow of bounding.integrate; Floquet multipliers and sensitivities from
+bounding.sensitivity. Results follow bounding.results: an orbit with the feet below the ground
+mid-flight is found but not admissible (violation `foot_below_ground_in_flight`).
 """
 from __future__ import annotations
 
@@ -24,22 +27,27 @@ import numpy as np
 
 import generated.flexible_body as F
 from bounding import approx as AP
+from bounding.hybrid import Segment, compose
 from bounding.integrate import flow
-from bounding.parameters import PAPER, Parameters, require_finite, require_n, require_phi, require_positive
+from bounding.locate import stationary_point
+from bounding.newton import solve
+from bounding.parameters import INDEX, PAPER, Parameters, require_finite, require_n, require_phi, require_positive
+from bounding.results import Status, Verdict, discipline, status_of
+from bounding.sensitivity import floquet, implicit_derivatives, return_map_jacobian as _rmj
 
 IMPACTS = {"paper": F.impact_paper, "lagrangian": F.impact_lagrangian}
 ANCHORS = ("phi", "energy", "apex_height", "period")
 TOLERANCE = 1e-10
 SENSITIVITY_PARAMETERS = ("k_t", "m", "J", "L", "l", "g")
-_P_INDEX = {name: i for i, name in enumerate(("k_t", "m", "J", "L", "l", "k_leg", "g"))}
 
 
 class ConvergenceError(RuntimeError):
-    """A solver stopped without meeting its tolerance; carries its last residual and iterations."""
+    """A solve that found nothing (not converged, or off the requested family); carries its last residual
+    and iterations, and the result itself."""
 
-    def __init__(self, message, residual, iterations):
+    def __init__(self, message, residual, iterations, result=None):
         super().__init__(message)
-        self.residual, self.iterations = residual, iterations
+        self.residual, self.iterations, self.result = residual, iterations, result
 
 
 def steps_for(n: int, level: int = 0) -> int:
@@ -64,9 +72,9 @@ def flight_flow(q0, tau, p, steps, record=False):
 
 def _anchor_expr(kind, z, p, c):
     q0, tau = z[:4], z[4]
-    J, g = p[2], p[6]
+    J, g = p[INDEX["J"]], p[INDEX["g"]]
     if kind == "phi":  # theta(0) = A cos(phi), thetadot(0) = -A omega sin(phi)   (9b)
-        omega = ca.sqrt(2 * p[0] / J)
+        omega = ca.sqrt(2 * p[INDEX["k_t"]] / J)
         return q0[3] * ca.cos(c) / omega + q0[1] * ca.sin(c)
     if kind == "energy":
         return (F.energy(q0, p) - c) / c
@@ -78,7 +86,7 @@ def _anchor_expr(kind, z, p, c):
 def _outputs(z, p, qminus):
     """Period, impulse 2m(ydot+ - ydot-), apex height, flight energy, q0."""
     q0, tau = z[:4], z[4]
-    m, g = p[1], p[6]
+    m, g = p[INDEX["m"]], p[INDEX["g"]]
     return ca.vertcat(tau, 2 * m * (q0[2] - qminus[2]), q0[0] + q0[2] ** 2 / (2 * g), F.energy(q0, p), q0)
 
 
@@ -94,14 +102,35 @@ class Shooting(NamedTuple):
     check: ca.Function  # (z, p) -> q(tau-) with twice the steps; states and r at every macro step
 
 
+class FlightModel:
+    """The flexible body model as a hybrid system of one mode: the flight (y ballistic, the pitch (1b)),
+    the guard r(q) = 0 (touchdown), the reset = the impact map `impact`."""
+
+    def __init__(self, impact: str):
+        self.impact = IMPACTS[impact]
+
+    def flow(self, mode, q, tau, p, steps):
+        return flight_flow(q, tau, p, steps)
+
+    def guards(self, q, p, u):
+        return [F.contact(q, p)]
+
+    def reset(self, segment, q, g, p, u):
+        return self.impact(q, p)[0]
+
+
+CYCLE = (Segment("flight", (0,), "impact"),)  # the flexible body orbit: one segment
+
+
 @functools.lru_cache(maxsize=None)
 def _functions(impact: str, kind: str, n: int, level: int = 0):
     """SX functions of the shooting problem for one impact map, anchor kind, n and step level (built once)."""
     z, p, c = ca.SX.sym("z", 5), ca.SX.sym("p", 7), ca.SX.sym("c")
     steps = steps_for(n, level)
-    qminus = flight_flow(z[:4], z[4], p, steps)
-    qplus = IMPACTS[impact](qminus, p)[0]
-    G = ca.vertcat(qplus - z[:4], F.contact(qminus, p), _anchor_expr(kind, z, p, c))
+    guards, ends = [], []
+    qplus = compose(FlightModel(impact), CYCLE, z[:4], [z[4]], p, None, steps, guards, ends)
+    qminus = ends[0]
+    G = ca.vertcat(qplus - z[:4], *guards, _anchor_expr(kind, z, p, c))
     G_z = ca.jacobian(G, z)
     newton = ca.Function("newton", [z, p, c], [G, G_z, qminus], ["z", "p", "c"], ["G", "G_z", "q_minus"])
     continuation = ca.Function("continuation", [z, p, c], [G, G_z, ca.jacobian(G, p[0])], ["z", "p", "c"],
@@ -118,27 +147,19 @@ def _functions(impact: str, kind: str, n: int, level: int = 0):
 
 
 def return_map_jacobian_from(G_z: np.ndarray) -> np.ndarray:
-    """Jacobian of P(q0) = impact(flow(q0, tau(q0))), tau from the guard, out of the shooting Jacobian.
-
-    With A = d impact/dq0 at fixed tau (= G_z[:4, :4] + I), b = d impact/dtau (= G_z[:4, 4]) and the
-    guard row c = G_z[4]: d tau/dq0 = -c[:4] / c[4] (implicit function theorem), so DP = A + b dtau.
-    """
-    A = G_z[:4, :4] + np.eye(4)
-    return A + np.outer(G_z[:4, 4], -G_z[4, :4] / G_z[4, 4])
+    """Jacobian of P(q0) = impact(flow(q0, tau(q0))), tau from the guard, out of the shooting Jacobian:
+    S_s = G_z[:4, :4] + I, S_t = G_z[:4, 4], and the guard row C = G_z[4] (bounding.sensitivity)."""
+    return _rmj(G_z[:4, :4] + np.eye(4), G_z[:4, 4:5], G_z[4:5, :4], G_z[4:5, 4:5])
 
 
 @functools.lru_cache(maxsize=None)
 def _event_functions():
-    """Short flows from a grid point, and the first two time derivatives of r along the flight."""
+    """Short flows from a grid point, with r and dr/dt there."""
     x, s, p = ca.SX.sym("x", 4), ca.SX.sym("s"), ca.SX.sym("p", 7)
     rhs = lambda v: F.flight_rhs(v, p)  # noqa: E731
     xs = flow(rhs, x, s, 2)
-    v = ca.SX.sym("v", 4)
-    rdot_v = ca.mtimes(F.contact_gradient(v, p), rhs(v))
-    rdots = ca.Function("rdots", [v, p], [rdot_v, ca.mtimes(ca.jacobian(rdot_v, v), rhs(v))])
-    rdot, rddot = rdots(xs, p)
-    return ca.Function("local", [x, s, p], [xs, F.contact(xs, p), rdot, rddot], ["x", "s", "p"],
-                       ["q", "r", "rdot", "rddot"])
+    rdot = ca.mtimes(F.contact_gradient(xs, p), rhs(xs))
+    return ca.Function("local", [x, s, p], [xs, F.contact(xs, p), rdot], ["x", "s", "p"], ["q", "r", "rdot"])
 
 
 @functools.lru_cache(maxsize=None)
@@ -148,7 +169,7 @@ def _sampler(n: int, level: int):
 
 
 @dataclass
-class Orbit:
+class Orbit(Verdict):
     """A periodic orbit of the nonlinear flexible body model, with the evidence that it is one."""
 
     kt: float
@@ -160,7 +181,11 @@ class Orbit:
     z: np.ndarray  # [q0, tau]
     residual: float  # max |G| over periodicity, guard and anchor
     iterations: int
-    converged: bool
+    converged: bool  # the solver met TOLERANCE (nothing more)
+    status: Status = Status.NOT_CONVERGED
+    message: str = ""
+    violations: list = field(default_factory=list)
+    flags: list = field(default_factory=list)
     period: float = math.nan
     impulse: float = math.nan
     apex_height: float = math.nan
@@ -169,13 +194,12 @@ class Orbit:
     q_minus: np.ndarray = field(default_factory=lambda: np.full(4, math.nan))
     margin: float | None = None  # highest interior local maximum of r; < 0: the feet stay clear
     touchdown_speed: float = math.nan  # dr/dt at touchdown; > 0 is a real descent
-    admissible: bool = False
+    admissible: bool = False  # found, and no violation
     floquet: np.ndarray = field(default_factory=lambda: np.zeros(0, complex))
     family_multiplier: int | None = None  # index of the trivial multiplier 1 (the family direction)
     section_multiplier: int | None = None  # index of the trivial multiplier 0 (the guard surface)
     stability: str = "unknown"
     n_observed: int | None = None  # body oscillations seen in the flight: (sign changes of thetadot + 1) / 2
-    message: str = "converged"
     level: int = 0  # step level of the flow: steps_for(n, level) macro steps
     integration_error: float = math.nan  # change of q(tau-) when the steps are doubled, relative
     branch: int = 0  # in a family: which branch of the traced curve (folds start new ones)
@@ -188,6 +212,11 @@ class Orbit:
     def p(self) -> np.ndarray:
         return self.params.vector(self.kt)
 
+    @property
+    def largest_floquet_modulus(self) -> float | None:
+        others = [v for i, v in enumerate(self.floquet) if i not in (self.family_multiplier, self.section_multiplier)]
+        return float(np.max(np.abs(others))) if self.found and others else None
+
     def sample(self, t) -> np.ndarray:
         """States at the times t in [0, period], shape (len(t), 4), by the flow the solver used."""
         t = np.atleast_1d(np.asarray(t, dtype=float))
@@ -195,15 +224,18 @@ class Orbit:
         return np.array(fn(np.tile(self.q0[:, None], (1, t.size)), t[None, :], self.p)).T
 
     def as_dict(self) -> dict:
-        """The JSON form of the CLI (`bounding orbit --json`)."""
+        """The JSON form of the CLI (`bounding orbit --json`); measured fields null unless found."""
+        m = (lambda v: v) if self.found else (lambda v: None)  # noqa: E731
         return {
-            "period": self.period, "impulse": self.impulse, "energy": self.energy, "apex_height": self.apex_height,
-            "q0": self.q0.tolist(), "phi": self.phi, "n": self.n, "kt": self.kt, "residual": self.residual,
-            "converged": self.converged, "iterations": self.iterations, "admissible": self.admissible,
-            "margin": self.margin, "floquet": [[float(v.real), float(v.imag)] for v in self.floquet],
+            "period": m(self.period), "impulse": m(self.impulse), "energy": m(self.energy),
+            "apex_height": m(self.apex_height), "q0": m(self.q0.tolist()), "phi": m(self.phi), "n": self.n,
+            "kt": self.kt, "converged": self.converged, "admissible": self.admissible, "margin": m(self.margin),
+            "floquet": m([[float(v.real), float(v.imag)] for v in self.floquet]),
+            "largest_floquet_modulus": self.largest_floquet_modulus,
             "impact": self.impact, "anchor": {"kind": self.anchor, "value": self.anchor_value},
-            "stability": self.stability, "touchdown_speed": self.touchdown_speed, "n_observed": self.n_observed,
-            "integration_error": self.integration_error,
+            "stability": m(self.stability), "touchdown_speed": m(self.touchdown_speed), "n_observed": self.n_observed,
+            "integration_error": m(self.integration_error), "parameters": self.params.as_dict(self.kt),
+            **discipline(self),
         }
 
 
@@ -254,36 +286,9 @@ def _validate_anchor(anchor, value, params):
 
 
 def gauss_newton(newton, z, p, c, tol=TOLERANCE, max_iter=40):
-    """Solve G(z) = 0 (consistent, full column rank) by Gauss-Newton with backtracking.
-
-    Stops early when a small residual stalls (less than halved over three iterations): the discretized
-    system is then inconsistent at that level, and a finer flow is needed.
-    Returns (z, max |G|, iterations, G_z, q(tau-)) at the last accepted point.
-    """
-    G, Gz, qm = (np.array(v) for v in newton(z, p, c))
-    G = G.ravel()
-    res = float(np.max(np.abs(G)))
-    it, history = 0, [res]
-    while res > tol and it < max_iter:
-        if res < 1e-6 and len(history) > 3 and history[-1] > 0.5 * history[-4]:
-            break
-        it += 1
-        dz = np.linalg.lstsq(Gz, -G, rcond=None)[0]
-        step = 1.0
-        while True:
-            z_new = z + step * dz
-            if z_new[4] > 0:
-                G_new, Gz_new, qm_new = (np.array(v) for v in newton(z_new, p, c))
-                G_new = G_new.ravel()
-                res_new = float(np.max(np.abs(G_new)))
-                if np.isfinite(res_new) and (res_new < res or step < 1e-3):
-                    break
-            step *= 0.5
-            if step < 1e-4:
-                return z, res, it, Gz, qm.ravel()
-        z, G, Gz, qm, res = z_new, G_new, Gz_new, qm_new, res_new
-        history.append(res)
-    return z, res, it, Gz, qm.ravel()
+    """Solve G(z) = 0 by bounding.newton (Gauss-Newton, the flight duration kept positive)."""
+    return solve(lambda v: tuple(np.array(x) for x in newton(v, p, c)), z, tol=tol, max_iter=max_iter,
+                 feasible=lambda v: v[4] > 0)
 
 
 def refine(kt, n, impact, anchor, value, params, z0, level=0) -> Orbit:
@@ -293,15 +298,14 @@ def refine(kt, n, impact, anchor, value, params, z0, level=0) -> Orbit:
     z, its = np.asarray(z0, dtype=float), 0
     while True:
         fns = _functions(impact, anchor, n, level)
-        z_try, res, it, Gz, qm = gauss_newton(fns.newton, z, p, value)
-        its += it
-        if res > TOLERANCE:
+        sol = gauss_newton(fns.newton, z, p, value)
+        its += sol.iterations
+        z, res, Gz, qm = sol.x, sol.residual, sol.jacobian, np.asarray(sol.extra).ravel()
+        if not sol.converged:
             if res < 1e-6 and level < MAX_LEVEL:  # stalled close to a solution: refine the flow
-                z, level = z_try, level + 1
+                level += 1
                 continue
-            z = z_try
             break
-        z = z_try
         fine, path, r = (np.array(v) for v in fns.check(z, p))
         err = float(np.max(np.abs(fine.ravel() - qm)) / max(1.0, np.max(np.abs(qm))))
         if err <= INTEGRATION_TOLERANCE or level == MAX_LEVEL:
@@ -314,15 +318,20 @@ def refine(kt, n, impact, anchor, value, params, z0, level=0) -> Orbit:
         return orbit
     orbit.integration_error = err
     if z[4] <= 1e-6 * float(z0[4]):
-        orbit.converged = False
+        orbit.status = Status.OFF_BRANCH
         orbit.message = f"{where} collapsed onto a flight of zero duration (tau = {z[4]:.3e} s)"
         return orbit
     _complete(orbit, Gz, qm, path, r)
     if orbit.n_observed != n:
-        orbit.converged = False
+        orbit.status = Status.OFF_BRANCH
         orbit.message = f"{where} converged to an orbit with {orbit.n_observed} body oscillations per flight, not n = {n}"
-    elif err > INTEGRATION_TOLERANCE:
-        orbit.message = f"converged; the flow's error estimate {err:.1e} stays above {INTEGRATION_TOLERANCE:g}"
+        return orbit
+    orbit.status = status_of(True, orbit.violations)
+    orbit.admissible = not orbit.violations
+    orbit.message = "converged; admissible" if orbit.admissible else \
+        "converged, but not admissible: " + ", ".join(orbit.violations)
+    if err > INTEGRATION_TOLERANCE:
+        orbit.message += f"; the flow's error estimate {err:.1e} stays above {INTEGRATION_TOLERANCE:g}"
     return orbit
 
 
@@ -344,8 +353,8 @@ def solve_orbit(kt: float, n: int = 1, *, phi=None, energy=None, apex_height=Non
     value = _validate_anchor(anchor, value, params)
     z0 = np.asarray(guess, dtype=float) if guess is not None else initial_guess(kt, n, anchor, value, params, phi_guess)
     orbit = refine(kt, n, impact, anchor, value, params, z0)
-    if not orbit.converged and raise_on_failure:
-        raise ConvergenceError(orbit.message, orbit.residual, orbit.iterations)
+    if not orbit.found and raise_on_failure:
+        raise ConvergenceError(orbit.message, orbit.residual, orbit.iterations, orbit)
     return orbit
 
 
@@ -358,53 +367,40 @@ def _complete(orbit: Orbit, G_z, qminus, path, r):
     orbit.phi = phase_of(z[:4], orbit.kt, prm)
     fminus = np.array(F.flight_rhs(qminus, p)).ravel()
     orbit.touchdown_speed = float(np.array(F.contact_gradient(qminus, p)).ravel() @ fminus)
-    orbit.margin, orbit.n_observed = flight_margin(orbit, path, r.ravel())
-    orbit.admissible = bool(orbit.touchdown_speed > 0 and (orbit.margin is None or orbit.margin < 0))
+    orbit.margin, orbit.n_observed = flight_margin(orbit.period, p, path, r.ravel())
+    orbit.violations = [name for name, bad in (
+        ("foot_below_ground_in_flight", orbit.margin is not None and orbit.margin >= 0),
+        ("no_descent_at_touchdown", not orbit.touchdown_speed > 0)) if bad]
     classify_multipliers(orbit, return_map_jacobian_from(G_z))
 
 
-def flight_margin(orbit: Orbit, path, r):
-    """(margin, oscillations) of the flight, from its record at every macro step.
+def flight_margin(period, p, path, r):
+    """(margin, oscillations) of a flight, from its record at every macro step.
 
-    margin: max of r over its interior local maxima in (0, tau), each located by Newton on
-    dr/dt = 0 from the macro step before it; None if r has none. oscillations: the n that the
-    flight shows, (sign changes of thetadot + 1) / 2, as for (17) where thetadot has 2n - 1 zeros.
+    margin: max of r over its interior local maxima in (0, tau), each located as the root of dr/dt next
+    to its macro step; None if r has none. oscillations: the n that the flight shows, (sign changes of
+    thetadot + 1) / 2, as for (17) where thetadot has 2n - 1 zeros.
     """
     thd = path[3, 1:-1]
     oscillations = (int(np.count_nonzero(np.sign(thd[1:]) * np.sign(thd[:-1]) < 0)) + 1) // 2
     loc = _event_functions()
-    h = orbit.period / (r.size - 1)
+    h = period / (r.size - 1)
     best = None
     for i in range(1, r.size - 1):
         if not (r[i] >= r[i - 1] and r[i] >= r[i + 1]):
             continue
-        x, s = path[:, i - 1], h
-        for _ in range(20):
-            out = loc(x=x, s=s, p=orbit.p)
-            ds = -float(out["rdot"]) / float(out["rddot"])
-            s = min(max(s + ds, 0.0), 2 * h)
-            if abs(ds) < 1e-15 * max(1.0, orbit.period):
-                break
-        value = float(loc(x=x, s=s, p=orbit.p)["r"])
+        x = path[:, i - 1]
+        s = stationary_point(lambda s, x=x: float(loc(x=x, s=s, p=p)["rdot"]), 0.0, 2 * h)
+        value = float(loc(x=x, s=h if s is None else s, p=p)["r"])
         best = value if best is None else max(best, value)
     return best, oscillations
 
 
 def classify_multipliers(orbit: Orbit, DP: np.ndarray):
     """Eigenvalues of the return map's Jacobian; the trivial 0 (guard surface) and 1 (family) named."""
-    lam, vec = np.linalg.eig(DP)
-    orbit.floquet = lam
-    orbit.section_multiplier = int(np.argmin(np.abs(lam)))
-    rest = [i for i in range(lam.size) if i != orbit.section_multiplier]
-    orbit.family_multiplier = min(rest, key=lambda i: abs(lam[i] - 1))
-    others = [lam[i] for i in rest if i != orbit.family_multiplier]
-    mags = np.abs(others)
-    if np.all(mags < 1 - 1e-6):
-        orbit.stability = "asymptotically stable"
-    elif np.any(mags > 1 + 1e-6):
-        orbit.stability = "unstable"
-    else:
-        orbit.stability = "neutrally stable"
+    fl = floquet(DP, section_zero=True, family_one=True)
+    orbit.floquet, orbit.section_multiplier, orbit.family_multiplier = fl.multipliers, fl.section, fl.family
+    orbit.stability = fl.stability
 
 
 def return_map_jacobian(orbit: Orbit) -> np.ndarray:
@@ -420,12 +416,11 @@ def sensitivities(orbit: Orbit) -> dict:
     dY/dtheta = Y_z dz/dtheta + Y_theta. Parameters: k_t, m, J, L, l, g and the anchor value itself.
     Returns {output: {parameter: derivative}} for the outputs of OUTPUT_NAMES.
     """
+    if not orbit.found:
+        raise ValueError(f"no sensitivities of an orbit that was not found ({orbit.message})")
     sens = _functions(orbit.impact, orbit.anchor, orbit.n, orbit.level).sens
     Gz, Gp, Gc, Y, Yz, Yp = (np.array(v) for v in sens(orbit.z, orbit.p, orbit.anchor_value))
-    cols = [_P_INDEX[name] for name in SENSITIVITY_PARAMETERS]
-    Gtheta = np.hstack([Gp[:, cols], Gc])
-    Ytheta = np.hstack([Yp[:, cols], np.zeros((Y.size, 1))])
-    dz = -np.linalg.lstsq(Gz, Gtheta, rcond=None)[0]
-    dY = Yz @ dz + Ytheta
+    cols = [INDEX[name] for name in SENSITIVITY_PARAMETERS]
+    dY = implicit_derivatives(Gz, np.hstack([Gp[:, cols], Gc]), Yz, np.hstack([Yp[:, cols], np.zeros((Y.size, 1))]))
     names = list(SENSITIVITY_PARAMETERS) + [orbit.anchor]
     return {out: {name: float(dY[i, j]) for j, name in enumerate(names)} for i, out in enumerate(OUTPUT_NAMES)}

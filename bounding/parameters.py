@@ -1,7 +1,7 @@
 """Physical parameters and input validation.
 
 The parameter vector of every generated function is ``(k_t, m, J, L, l, k_leg, g)``
-(``generated.parameters.NAMES``); the paper's values (Sec. II-A) are the defaults.
+(``generated.parameters.NAMES``, indexed by ``INDEX``); the paper's values (Sec. II-A) are the defaults.
 """
 from __future__ import annotations
 
@@ -11,6 +11,9 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from generated.parameters import DEFAULTS, NAMES
+
+INDEX = {name: i for i, name in enumerate(NAMES)}
+"""Position of each parameter in the vector p of every generated function."""
 
 
 def require_positive(name: str, value) -> float:
@@ -64,7 +67,8 @@ def require_kt_grid(kt_min, kt_max, points, least: int):
 
 @dataclass(frozen=True)
 class Parameters:
-    """The paper's model parameters (Sec. II-A); k_t is passed separately, it is what varies."""
+    """Every model parameter (Sec. II-A). k_t has no default (it is what the paper varies): give it here
+    or to `vector`."""
 
     m: float = DEFAULTS["m"]
     J: float = DEFAULTS["J"]
@@ -72,15 +76,21 @@ class Parameters:
     l: float = DEFAULTS["l"]  # noqa: E741 (the paper's name)
     k_leg: float = DEFAULTS["k_leg"]
     g: float = DEFAULTS["g"]
+    k_t: float | None = None
 
     def __post_init__(self):
         for name, value in asdict(self).items():
-            object.__setattr__(self, name, require_positive(name, value))
+            if value is not None or name != "k_t":
+                object.__setattr__(self, name, require_positive(name, value))
 
-    def vector(self, kt: float) -> np.ndarray:
-        """The parameter vector p in the order of generated.parameters.NAMES."""
-        kt = require_positive("k_t", kt)
+    def vector(self, kt: float | None = None) -> np.ndarray:
+        """The parameter vector p in the order of generated.parameters.NAMES (k_t: the argument, else the field)."""
+        kt = require_positive("k_t", self.k_t if kt is None else kt)
         return np.array([kt if name == "k_t" else getattr(self, name) for name in NAMES], dtype=float)
+
+    def as_dict(self, kt: float | None = None) -> dict:
+        """Every parameter by name, k_t included when known."""
+        return dict(zip(NAMES, self.vector(kt).tolist())) if (kt or self.k_t) else asdict(self)
 
     def replace(self, **changes) -> "Parameters":
         return Parameters(**(asdict(self) | {k: v for k, v in changes.items() if v is not None}))

@@ -9,7 +9,7 @@ import pytest
 from bounding.cli import main
 
 ORBIT_KEYS = {"period", "impulse", "energy", "apex_height", "q0", "phi", "n", "kt", "residual", "converged",
-              "iterations", "admissible", "margin", "floquet"}
+              "iterations", "admissible", "margin", "floquet", "success", "status", "violations", "flags", "message"}
 
 
 def run(capsys, *argv):
@@ -74,8 +74,30 @@ def test_argparse_errors_exit_2(capsys):
 
 
 def test_no_convergence_exits_3_with_the_residual_or_reason(capsys):
-    code, _, err = run(capsys, "orbit", "--kt", "200", "--n", "1", "--phi", "0.3", "--json")
-    assert code == 3 and "not converged" in err
+    code, out, err = run(capsys, "orbit", "--kt", "200", "--n", "1", "--phi", "0.3", "--json")
+    d = json.loads(out)
+    assert code == 3 and "residual" in err and len(err.strip().splitlines()) == 1
+    assert d["success"] is False and d["status"] in ("not_converged", "off_branch") and d["period"] is None
+
+
+def test_inadmissible_orbit_exits_3_and_names_its_violation(capsys):
+    """The paper's n = 2 orbit at k_t = 1000, phi = pi/2: converged, but the feet pass below the ground."""
+    code, out, err = run(capsys, "orbit", "--kt", "1000", "--n", "2", "--phi", "1.5707963267948966", "--json")
+    d = json.loads(out)
+    assert code == 3 and d["converged"] is True and d["success"] is False and d["status"] == "inadmissible"
+    assert d["violations"] == ["foot_below_ground_in_flight"] and d["margin"] > 0 and d["period"] > 0
+
+
+def test_family_special_points_json(capsys):
+    code, out, _ = run(capsys, "family", "--n", "2", "--energy", "300", "--kt-min", "150", "--kt-max", "1000",
+                       "--points", "6", "--special-points", "--json")
+    d = json.loads(out)
+    assert code == 0 and set(d) == {"members", "special_points"} and all(ORBIT_KEYS <= set(r) for r in d["members"])
+    kinds = {s["kind"] for s in d["special_points"]}
+    assert "fold" in kinds and "grazing" in kinds
+    for s in d["special_points"]:
+        assert {"kind", "kt", "reason", "member"} <= set(s) and s["kind"] in ("fold", "branch_end", "grazing",
+                                                                              "floquet_crossing")
 
 
 def test_console_script_runs():
@@ -85,7 +107,8 @@ def test_console_script_runs():
 
 
 GAIT_KEYS = {"period", "jump_height", "touchdown_angles", "apex", "phase_sequence", "duty_factors", "peak_grf",
-             "impulse", "energy_b", "residual", "converged", "admissible", "floquet"}
+             "impulse", "energy_b", "residual", "converged", "admissible", "floquet", "success", "status",
+             "violations", "flags", "message", "apex_state", "parameters"}
 
 
 def test_gait_json(capsys):
@@ -100,7 +123,7 @@ def test_gait_family_json(capsys):
     code, out, _ = run(capsys, "gait-family", "--E0", "300", "--xdot", "0", "--thetadot", "0", "--kt-min", "250",
                        "--kt-max", "280", "--points", "2", "--json")
     rows = json.loads(out)
-    assert code == 0 and len(rows) == 2 and all("kt" in r and "converged" in r for r in rows)
+    assert code == 0 and len(rows) == 2 and all(GAIT_KEYS <= set(r) for r in rows)
 
 
 @pytest.mark.parametrize("argv,name", [

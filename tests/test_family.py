@@ -3,7 +3,8 @@ import numpy as np
 import pytest
 
 from bounding import approx as AP
-from bounding.family import family, sweep
+from bounding.family import family
+from bounding.sweep import sweep
 
 
 def test_n2_family_at_fixed_energy_follows_the_fold():
@@ -50,3 +51,17 @@ def test_sweep_runs_families_in_parallel_and_returns_them_in_order():
 def test_bad_family_input(kw, name):
     with pytest.raises(ValueError, match=name):
         family(1, energy=300.0, **kw)
+
+
+def test_special_points_are_located_on_the_curve_not_read_off_the_grid():
+    """The n = 2 fold at E = 300 J from two different grids agrees to 1e-6 relative in k_t; at the located
+    grazing point the highest mid-flight r is zero."""
+    a = family(2, energy=300.0, kt_min=150.0, kt_max=1000.0, points=25)
+    b = family(2, energy=300.0, kt_min=120.0, kt_max=900.0, points=7)
+    folds = [[s["kt"] for s in f.special_points if s["kind"] == "fold"] for f in (a, b)]
+    assert len(folds[0]) == 1 and folds[0][0] == pytest.approx(folds[1][0], rel=1e-6)
+    assert not any(abs(o.kt - folds[0][0]) < 1e-3 * o.kt for o in a.orbits)  # not a grid point
+    grazing = [s for s in a.special_points if s["kind"] == "grazing"]
+    assert grazing and all(abs(s["member"].margin) < 1e-8 for s in grazing)
+    for s in a.special_points:
+        assert s["member"].found and s["reason"]

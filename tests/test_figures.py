@@ -1,26 +1,27 @@
-"""`bounding figures` writes Figs. 2-7 as PNG with the CSV behind each; the paper's claims on them."""
+"""`bounding figures --quick --only 6 7`: Figs. 6-7 (the gait model) as PNG with the CSV behind each, on the
+quick mode's coarse grids; the paper's impulse and GRF claims and the special points on them."""
 import csv
 
 import pytest
 
 from bounding.cli import main
+from tests.test_figures_flexible import png_and_csv
+
+
+pytestmark = pytest.mark.xdist_group("gait")  # with test_gait.py: one worker, whose cold starts they share
 
 
 @pytest.fixture(scope="module")
 def figures(tmp_path_factory):
+    """Figs. 6-7 (the gait model); tests/test_figures_flexible.py draws Figs. 2-5 on the other worker."""
     out = tmp_path_factory.mktemp("figures")
-    assert main(["figures", "--out", str(out)]) == 0
+    assert main(["figures", "--out", str(out), "--quick", "--only", "6", "7"]) == 0
     return out
 
 
-@pytest.mark.parametrize("k", [2, 3, 4, 5, 6, 7])
+@pytest.mark.parametrize("k", [6, 7])
 def test_png_and_csv(figures, k):
-    png, data = figures / f"fig{k}.png", figures / f"fig{k}.csv"
-    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 20_000
-    rows = list(csv.DictReader(open(data)))
-    assert len(rows) > 20
-    if k <= 5:
-        assert {r["source"] for r in rows} >= {"approx", "nonlinear"}
+    png_and_csv(figures, k)
 
 
 CASES = [("0.0", "0.0"), ("0.5", "-0.2"), ("1.0", "-0.4")]
@@ -53,9 +54,32 @@ def test_fig7_flexible_impulse_below_the_rigid_body(figures, E0, xdot, thetadot)
     assert max(flexible) < float(rigid[0]["impulse_total_vertical"])
 
 
-def test_fig4_flexible_impulse_below_the_rigid_body(figures):
-    rows = list(csv.DictReader(open(figures / "fig4.csv")))
-    for E in ("300.0", "400.0"):
-        rigid = [float(r["impulse"]) for r in rows if r["source"] == "rigid" and r["E"] == E][0]
-        n1 = [float(r["impulse"]) for r in rows if r["E"] == E and r["n"] == "1" and r["source"] != "rigid"]
-        assert n1 and max(n1) < rigid
+def _peak(r):
+    return max(float(r["peak_grf_hind"]), float(r["peak_grf_fore"]))
+
+
+@pytest.mark.parametrize("E0", ["300.0", "400.0"])
+@pytest.mark.parametrize("xdot,thetadot", CASES)
+def test_fig7_flexible_body_lowers_the_maximum_grf_against_the_rigid_body(figures, E0, xdot, thetadot):
+    """Finding (i) of the authors' earlier study, on the nonlinear gait model: at equal energy every gait
+    of the flexible body has a smaller peak GRF than the rigid body's."""
+    rigid = _fig7(figures, E0, xdot, thetadot, "rigid")
+    flexible = [_peak(r) for r in _fig7(figures, E0, xdot, thetadot, "flexible")]
+    assert len(rigid) == 1 and len(flexible) >= 6
+    assert max(flexible) < _peak(rigid[0])
+
+
+@pytest.mark.parametrize("E0", ["300.0", "400.0"])
+@pytest.mark.parametrize("xdot,thetadot", CASES)
+def test_fig7_stiffer_body_has_a_smaller_maximum_grf_than_a_highly_flexible_one(figures, E0, xdot, thetadot):
+    """Finding (ii): the stiffest gait of the branch has a smaller peak GRF than the most flexible (k_t = 50)."""
+    rows = sorted(_fig7(figures, E0, xdot, thetadot, "flexible"), key=lambda r: float(r["kt"]))
+    assert float(rows[0]["kt"]) == 50.0 and float(rows[-1]["kt"]) > 300
+    assert _peak(rows[-1]) < _peak(rows[0])
+
+
+def test_fig7_special_points_are_listed_and_the_bounding_branches_end(figures):
+    rows = [r for r in csv.DictReader(open(figures / "fig7.csv")) if r["model"] == "special"]
+    ends = {(r["E0"], r["xdot"]) for r in rows if r["special_point"] == "branch_end"}
+    assert ends == {(E0, xd) for E0 in ("300.0", "400.0") for xd in ("0.5", "1.0")}
+    assert all(r["special_point"] and r["note"] for r in rows)

@@ -9,10 +9,12 @@ import sympy as sp
 import generated.bounding_gait as GG
 from bounding import gait as GT
 from bounding.parameters import PAPER
+from bounding.results import Status
 from derive import gait as DG
 from tests import paper as P
 
 RNG = np.random.default_rng(31)
+pytestmark = pytest.mark.xdist_group("gait")  # with test_figures.py: one worker, whose cold starts they share
 
 
 def qdd(x, p, feet=(0.0, 0.0), stance=(0, 0)):
@@ -54,14 +56,14 @@ def test_rigid_counterpart_inertia():
 
 @pytest.mark.parametrize("stance", [(0, 0), (1, 0), (0, 1), (1, 1)])
 def test_every_phase_conserves_E_b(stance):
-    mdl = GT._model("flexible")
+    mdl = GT.model("flexible")
     X, p, st = ca.SX.sym("X", 16), ca.SX.sym("p", 7), ca.SX.sym("s", 2)
-    dE = ca.Function("dE", [X, p, st], [ca.mtimes(ca.jacobian(mdl["energy"](X, p, st), X), mdl["rhs"](X, p, st))])
+    dE = ca.Function("dE", [X, p, st], [ca.mtimes(ca.jacobian(mdl.energy(X, p, st), X), mdl.rhs(X, p, st))])
     for _ in range(50):
         p_ = PAPER.vector(RNG.uniform(50, 1000))
         x = np.concatenate([RNG.uniform(-1, 1, 1), RNG.uniform(0.5, 0.7, 1), RNG.uniform(-0.5, 0.5, 2),
                             RNG.uniform(-2, 2, 4), RNG.uniform(-0.5, 0.5, 2), np.zeros(6)])
-        E = float(mdl["energy"](x, p_, stance))
+        E = float(mdl.energy(x, p_, stance))
         assert abs(float(dE(x, p_, stance))) <= 1e-9 * abs(E) * 10
 
 
@@ -71,7 +73,8 @@ def hop():
 
 
 def test_hopping_gait_converges_and_is_confirmed(hop):
-    assert hop.converged and hop.residual <= 1e-9 and hop.admissible
+    assert hop.converged and hop.residual <= 1e-9 and hop.admissible and hop.success
+    assert hop.violations == [] and hop.flags == [] and hop.status == Status.SUCCESS
     assert hop.checks["same_phase_sequence"] and hop.checks["period_match"] < 1e-8
     assert hop.checks["energy_drift"] <= 1e-9
     assert hop.touchdown_angles == pytest.approx([0.0, 0.0], abs=1e-9)  # the paper's member: vertical legs
@@ -79,6 +82,8 @@ def test_hopping_gait_converges_and_is_confirmed(hop):
     assert hop.impulse["hind_vertical"] == pytest.approx(hop.impulse["fore_vertical"], rel=1e-8)
     assert hop.duty_factors[0] == pytest.approx(hop.duty_factors[1], rel=1e-8)
     d = hop.as_dict()
+    assert d["success"] is True and d["status"] == "success" and d["violations"] == [] and d["flags"] == []
+    assert len(d["apex_state"]) == 8 and d["parameters"]["k_t"] == 250.0
     for key in ("period", "jump_height", "touchdown_angles", "apex", "phase_sequence", "duty_factors", "peak_grf",
                 "impulse", "energy_b", "residual", "converged", "admissible", "floquet"):
         assert key in d
@@ -104,8 +109,8 @@ def test_warm_start_from_a_neighbour(hop):
 
 
 def test_simulation_falls_and_says_so():
-    mdl = GT._model("flexible")
-    x0 = np.array(mdl["apex"](0.0, 260.0, 0.0, 0.0, PAPER.vector(5.0))).ravel()
+    mdl = GT.model("flexible")
+    x0 = np.array(mdl.apex(0.0, 260.0, 0.0, 0.0, PAPER.vector(5.0))).ravel()
     sim = GT.simulate(x0, [1.2, -1.2], 5.0, t_max=3.0)  # legs splayed almost flat: the body reaches the ground
     assert sim.status == "fell"
 
@@ -118,8 +123,8 @@ def test_bad_gait_input(kwargs, name):
 
 
 def test_bad_touchdown_angle_and_foot_below_ground():
-    mdl = GT._model("flexible")
-    x0 = np.array(mdl["apex"](0.0, 300.0, 0.0, 0.0, PAPER.vector(250.0))).ravel()
+    mdl = GT.model("flexible")
+    x0 = np.array(mdl.apex(0.0, 300.0, 0.0, 0.0, PAPER.vector(250.0))).ravel()
     with pytest.raises(ValueError, match="gamma1"):
         GT.simulate(x0, [2.0, 0.0], 250.0)
     low = x0.copy()
@@ -199,7 +204,8 @@ def test_bounding_swing_foot_in_the_ground_is_flagged_not_hidden(bounds):
     g = bounds[(1.0, -0.4)]
     d = g.as_dict()
     assert d["swing_foot_below_ground"] is True and min(d["checks"]["swing_clearance_after_liftoff"]) < -0.01
-    assert "flagged" in d["message"]
+    assert "flagged" in d["message"] and d["flags"] == ["swing_foot_below_ground_after_liftoff"]
+    assert d["violations"] == [] and d["success"] is True  # a flag, not a violation
 
 
 def test_bounding_gait_matches_an_independent_scipy_simulation(bounds):
@@ -207,10 +213,11 @@ def test_bounding_gait_matches_an_independent_scipy_simulation(bounds):
     from bench import gait_baseline as GB
 
     g = bounds[(0.5, -0.2)]
-    x0 = np.array(GT._model("flexible")["apex"](g.w[0], 300.0, 0.5, -0.2, PAPER.vector(250.0))).ravel()
+    mdl = GT.model("flexible")
+    x0 = np.array(mdl.apex(g.w[0], 300.0, 0.5, -0.2, PAPER.vector(250.0))).ravel()
     x1, T = GB.next_apex(x0, PAPER.vector(250.0), g.touchdown_angles)
     assert T == pytest.approx(g.period, abs=1e-8)
-    assert np.max(np.abs(GT._section(x1, 4) - GT._section(x0, 4))) < 1e-7
+    assert np.max(np.abs(mdl.section(x1) - mdl.section(x0))) < 1e-7
 
 
 def test_bounding_sensitivities_match_central_finite_differences(bounds):
@@ -229,5 +236,37 @@ def test_bounding_sensitivities_match_central_finite_differences(bounds):
 def test_a_cold_solve_that_misses_the_branch_is_continued_from_the_reference_kt(hop):
     """At k_t = 1000 the theta1(0) scan finds only long hops; the paper's one is reached from k_t = 250."""
     g = GT.solve_gait(1000.0, 300.0, 0.0, 0.0)
-    assert g.converged and g.admissible and g.checks["joint_oscillations"] == 1
+    assert g.success and g.checks["joint_oscillations"] == 1
     assert "continued in k_t" in g.message and g.period < hop.period / 1.5
+
+
+def test_jump_height_is_the_located_minimum_of_y_c(hop):
+    """The lowest COM height is located as the root of ydot_c, not read off samples: a dense event-located
+    simulation never goes below it, and its lowest sample is within its sampling error above it."""
+    sim = hop.trajectory(h=hop.period / 4000)
+    lowest = hop.apex["y_c"] - hop.jump_height
+    assert sim.X[:, 1].min() >= lowest - 1e-12
+    assert sim.X[:, 1].min() - lowest < 1e-8
+
+
+def test_gait_not_found_carries_no_numbers():
+    g = GT.solve_gait(250.0, 300.0, 0.5, -0.2, guess=(0.3, 1.2, -1.2), raise_on_failure=False)
+    d = g.as_dict()
+    if not g.found:
+        assert d["success"] is False and d["period"] is None and d["peak_grf"] is None and d["apex_state"] is None
+        assert d["status"] in ("not_converged", "no_start", "off_branch") and d["message"]
+    else:  # converged somewhere: then it is measured, with its verdict
+        assert d["period"] is not None and isinstance(d["violations"], list)
+
+
+def test_gait_family_locates_where_the_bounding_branch_ends(bounds):
+    """Case 2 at E0 = 300 J: the branch ends where the flight from the apex to the fore touchdown (and, by R,
+    the last flight) shrinks to nothing; located on the curve (the duration there is zero to 1e-9 s), the
+    grid point beyond it is reported not found, with the reason."""
+    fam = GT.gait_family(300.0, 0.5, -0.2, kt_min=250.0, kt_max=700.0, points=2)
+    ends = [s for s in fam.special_points if s["kind"] == "branch_end"]
+    assert len(ends) == 1 and 500 < ends[0]["kt"] < 700 and "shrinks to nothing" in ends[0]["reason"]
+    assert abs(ends[0]["member"]["durations"][0]) < 1e-9 and abs(ends[0]["member"]["durations"][-1]) < 1e-9
+    first, last = fam.members
+    assert first.success and first.period == pytest.approx(bounds[(0.5, -0.2)].period, rel=1e-9)
+    assert not last.found and "ends at k_t" in last.message and last.as_dict()["period"] is None

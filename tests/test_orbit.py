@@ -159,7 +159,7 @@ def test_energy_without_an_orbit_says_so():
 def test_a_failed_solve_reports_its_residual():
     with pytest.raises(ConvergenceError) as err:
         solve_orbit(500.0, 1, phi=1.5, guess=[0.9, 1.0, -3.0, 40.0, 0.5])
-    assert err.value.residual > 1e-10 and err.value.iterations >= 1
+    assert err.value.residual > 1e-10 and err.value.result.status.label == "not_converged"  # its flow overflows
     assert "residual" in str(err.value) or "oscillations" in str(err.value) or "zero duration" in str(err.value)
 
 

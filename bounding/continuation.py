@@ -1,0 +1,174 @@
+"""One pseudo-arclength continuation for every family, with special points located on the curve.
+
+A family is the curve G(z, u) = 0 in X = [z, u] (u = log k_t here). From an accepted point the
+predictor steps along the tangent t (the null vector of [G_z, G_u], oriented as before); the corrector
+is Gauss-Newton on G = 0 plus t . (Y - X_pred) = 0, so folds in u are followed, not jumped. Each accepted
+point carries test functions (COCO's events): a sign change between two points is a special point,
+located by the Illinois method on the chord between them, each trial corrected back onto the curve,
+until u is known to `SPECIAL_TOLERANCE`. The fold's test function is the tangent's u component; models
+add their own (Floquet crossings, grazing, a duration through zero). A test marked terminal ends the
+branch where it vanishes (the phase sequence stops existing there).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from bounding.locate import illinois
+
+SPECIAL_TOLERANCE = 1e-7  # in u = log k_t: 1e-7 relative in k_t
+
+
+@dataclass
+class SpecialPoint:
+    """A located special point on a traced curve: kind, which test, where, and why it matters."""
+
+    kind: str  # "fold", "floquet_crossing", "grazing", "branch_end"
+    test: str
+    X: np.ndarray
+    level: int
+    reason: str
+    theta: float = 0.0  # where on the chord of its step it was found (0: the earlier point)
+
+
+@dataclass
+class Curve:
+    """The accepted points of one traced branch, their step levels, and its special points."""
+
+    X: np.ndarray
+    levels: list
+    specials: list = field(default_factory=list)
+    end: str = ""  # why the trace stopped
+
+
+@dataclass
+class Test:
+    """A test function on the curve: name, kind of special point, fn(X, level, tangent) -> float, reason."""
+
+    name: str
+    kind: str
+    fn: Callable
+    reason: str
+    terminal: bool = False
+
+
+def tangent(J, prev=None):
+    """The unit null vector of J (n x (n+1)), oriented like prev."""
+    t = np.linalg.svd(J)[2][-1]
+    if prev is not None and t @ prev < 0:
+        t = -t
+    return t
+
+
+FOLD = Test("fold", "fold", lambda X, level, t: float(t[-1]), "k_t turns back: two members of the family meet")
+
+
+def _correct(system, Y, Xp, t, scale, level, tol, max_iter=12):
+    """Gauss-Newton on [G(Y) = 0, t . (Y - Xp) / scale = 0]; returns (Y, J) or None."""
+    for it in range(max_iter):
+        G, J = system(Y, level)
+        H = np.concatenate([G, [t @ ((Y - Xp) / scale)]])
+        if np.max(np.abs(H)) <= tol:
+            return Y, J, it
+        dY = np.linalg.lstsq(np.vstack([J * scale, t]), -H, rcond=None)[0] * scale
+        Y = Y + dY
+        if not np.all(np.isfinite(Y)) or abs(Y[-1]) > 700:
+            return None
+    return None
+
+
+class _OffCurve(Exception):
+    pass
+
+
+def trace(system, X0, *, lo, hi, direction=+1, tests=(), tol=1e-10, ds=0.05, ds_max=0.2, ds_min=1e-6,
+          max_steps=2000, level=0, max_level=0, feasible=None) -> Curve:
+    """Pseudo-arclength continuation from X0 until u = X[-1] leaves [lo, hi].
+
+    system(X, level) -> (G, J = [G_z, G_u]). Where the corrector fails even with small steps, the level
+    (the model's discretization) is raised up to max_level before the branch is declared ended.
+    tests: Test functions evaluated at every accepted point; FOLD is always among them.
+    """
+    tests = (FOLD,) + tuple(tests)
+    scale = np.concatenate([np.maximum(np.abs(X0[:-1]), 1e-2), [1.0]])
+    feasible = feasible or (lambda X: True)
+    X = np.array(X0, float)
+    _, J = system(X, level)
+    t = tangent(J * scale)
+    if t[-1] * direction < 0:
+        t = -t
+    points, levels, values = [X.copy()], [level], [[f.fn(X, level, t) for f in tests]]
+    curve = Curve(np.zeros((0, X.size)), [])
+    end = f"left the range [{math.exp(lo):.6g}, {math.exp(hi):.6g}]"
+    steps = 0
+    while steps < max_steps and lo - 1e-12 <= X[-1] <= hi + 1e-12:
+        steps += 1
+        Xp = X + ds * t * scale
+        out = _correct(system, Xp.copy(), Xp, t, scale, level, tol)
+        if out is None or not feasible(out[0]):
+            ds *= 0.5
+            if ds < 1e-4 and level < max_level:
+                level, ds = level + 1, 0.05
+            elif ds < ds_min:
+                end = "the corrector fails with ever smaller steps: the branch ends here"
+                curve.specials.append(SpecialPoint("branch_end", "corrector", X.copy(), level, end))
+                break
+            continue
+        Y, J, its = out
+        t_new = tangent(J * scale, t)
+        vals = [f.fn(Y, level, t_new) for f in tests]
+        found = []
+        for k, f in enumerate(tests):
+            a, b = values[-1][k], vals[k]
+            if math.isfinite(a) and math.isfinite(b) and a * b < 0:
+                sp = _locate(system, X, Y, t, scale, level, tol, f, a, b)
+                if sp is not None:
+                    found.append((sp, f.terminal))
+        terminal = [sp.theta for sp, term in found if term]
+        if terminal:  # the branch ends at its first terminal point: nothing beyond it belongs to it
+            first = min(terminal)
+            curve.specials += [sp for sp, _ in found if sp.theta <= first + 1e-9]
+            end = next(sp.reason for sp, term in found if term and sp.theta == first)
+            break
+        curve.specials += [sp for sp, _ in found]
+        X, t = Y, t_new
+        points.append(X.copy())
+        levels.append(level)
+        values.append(vals)
+        if its <= 3:
+            ds = min(ds * 1.5, ds_max)
+    curve.X, curve.levels, curve.end = np.array(points), levels, end
+    curve.specials.sort(key=lambda s: s.X[-1])
+    return curve
+
+
+def _locate(system, Xa, Xb, t, scale, level, tol, test, fa, fb):
+    """The zero of a test function between two accepted points: Illinois on the chord fraction, each trial
+    corrected onto the curve in the hyperplane orthogonal to the chord."""
+    chord = (Xb - Xa) / scale
+    chord /= np.linalg.norm(chord)
+    found = {}
+
+    def f(theta):
+        Xp = Xa + theta * (Xb - Xa)
+        out = _correct(system, Xp.copy(), Xp, chord, scale, level, tol)
+        if out is None:
+            raise _OffCurve
+        Y, J, _ = out
+        value = test.fn(Y, level, tangent(J * scale, t))
+        if not math.isfinite(value):
+            raise _OffCurve
+        found[theta] = Y
+        return value
+
+    du = abs(Xb[-1] - Xa[-1])
+    try:
+        theta = illinois(f, 0.0, 1.0, fa, fb, xtol=min(1e-6, SPECIAL_TOLERANCE / du) if du else 1e-6, max_iter=60)
+    except _OffCurve:
+        return None
+    if theta not in found:
+        return None
+    return SpecialPoint(test.kind, test.name, found[theta], level, test.reason, theta)

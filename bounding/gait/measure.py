@@ -1,0 +1,156 @@
+"""Confirmation and measurement of a solved gait: the event-located simulation with the model's own
+guards must reproduce it (violations otherwise), then period, jump height, duty factors, peak GRF,
+impulses, E_b and Floquet multipliers. Extrema are located as roots of their derivatives."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from bounding.gait.model import APEX_KEYS, section_indices
+from bounding.gait.model import model as model_of
+from bounding.gait.segments import segments_from_events
+from bounding.gait.simulate import simulate
+from bounding.locate import stationary_point
+from bounding.results import status_of
+from bounding.sensitivity import floquet, return_map_jacobian
+
+PERIOD_TOLERANCE = 1e-8  # s: the simulation's return time against the shooting's period
+OVEREXTENSION_TOLERANCE = 1e-9  # m
+
+
+def confirm_and_measure(gait, poincare):
+    """Simulate the gait from its apex, list violations and flags, set its status and measure it."""
+    mdl = model_of(gait.model)
+    nx, nq = mdl.nx, mdl.nq
+    p = gait.params.vector(gait.kt)
+    x0 = gait.apex_state()
+    T = float(np.sum(gait.w[3:]))
+    gait.period = T
+    try:
+        sim = simulate(x0, gait.w[1:3], gait.kt, gait.params, gait.model, t_max=3.0, h=5e-3)
+    except ValueError as exc:  # the shooting solution starts with a swing foot in the ground
+        gait.violations = ["starts_below_ground"]
+        gait.checks = {"start": str(exc)}
+        _set_status(gait, f"converged, but not physical: {exc}")
+        return
+    gait.simulation = sim
+    checks = {"same_phase_sequence": segments_from_events(sim.phases, sim.events) == tuple(gait.segments),
+              "period_match": abs(sim.t[-1] - T) if sim.status == "apex" else math.inf,
+              "apex_return": float(np.max(np.abs(mdl.section(sim.X[-1][:nx]) - mdl.section(x0))))}
+    lengths, clearance = [], []
+    for i in range(1, len(sim.t)):  # stance legs never longer than l inside a stance
+        hips = np.array(mdl.guard(sim.X[i], p, gait.w[1:3])[2]).ravel()
+        for leg in range(2):
+            if sim.stance[i][leg] == 1 and sim.stance[i - 1][leg] == 1:
+                dx, dy = hips[2 * leg] - sim.X[i][nx + leg], hips[2 * leg + 1]
+                lengths.append(math.hypot(dx, dy) - gait.params.l)
+    for t_e, name in sim.events:  # swing foot clearance right after each liftoff
+        if name.endswith("liftoff"):
+            leg = 0 if name.startswith("hind") else 1
+            hips = np.array(mdl.guard(sim.X[int(np.searchsorted(sim.t, t_e))], p, gait.w[1:3])[2]).ravel()
+            clearance.append(float(hips[2 * leg + 1] - gait.params.l * math.cos(gait.w[1 + leg])))
+    checks["max_stance_overextension"] = max(lengths) if lengths else None
+    checks["swing_clearance_after_liftoff"] = clearance
+    checks["energy_drift"] = _energy_drift(mdl, sim, p)
+    if nq == 4:  # body-joint oscillations per cycle: its extrema (the apex is one, by (31b)), halved
+        rate = (sim.X[:, 7] - sim.X[:, 6])[1:-1]
+        checks["joint_oscillations"] = (int(np.count_nonzero(np.sign(rate[1:]) * np.sign(rate[:-1]) < 0)) + 1) // 2
+    gait.checks = checks
+    gait.violations = [name for name, bad in (
+        ("event_sequence_not_reproduced", not checks["same_phase_sequence"]),
+        ("period_not_reproduced", not checks["period_match"] < PERIOD_TOLERANCE),
+        ("stance_leg_longer_than_l", (checks["max_stance_overextension"] or 0) > OVEREXTENSION_TOLERANCE)) if bad]
+    # the paper's swing leg takes its touchdown angle at liftoff: flagged where that puts the foot in the ground
+    gait.flags = ["swing_foot_below_ground_after_liftoff"] if any(c < -1e-9 for c in clearance) else []
+    if gait.violations:
+        _set_status(gait, "converged, but the event-located simulation rejects it: " + ", ".join(gait.violations))
+    elif gait.flags:
+        _set_status(gait, f"converged and confirmed; flagged: a swing foot is {-min(clearance) * 100:.2g} cm below "
+                          "the ground right after its liftoff (the swing leg takes its touchdown angle at once)")
+    else:
+        _set_status(gait, "converged and confirmed by the event-located simulation")
+    gait.jump_height = float(x0[1] - lowest_com(mdl, sim, p))
+    gait.apex = dict(zip(APEX_KEYS[gait.model], map(float, mdl.section(x0))))
+    stance_time = np.zeros(2)
+    for ph, d in zip(sim.phases, sim.durations):
+        stance_time += np.array(ph, float) * d
+    gait.duty_factors = [float(s / T) for s in stance_time]
+    gait.peaks = peaks(gait)
+    gait.peak_grf = [peak for peak, _, _ in gait.peaks]
+    I = sim.X[-1, nx + 2:]
+    gait.impulse = {"hind_vertical": float(I[1]), "fore_vertical": float(I[3]), "hind_horizontal": float(I[0]),
+                    "fore_horizontal": float(I[2]), "total_vertical": float(I[1] + I[3]),
+                    "total_magnitude": float(I[4] + I[5]),
+                    "definition": "integrals over one cycle of each leg's GRF; total_vertical = 2 m g T by momentum balance"}
+    gait.energy_b = float(mdl.energy(sim.X[0], p, sim.stance[0]))
+    # Floquet multipliers of the apex-to-apex map (angles fixed, event times implicit); energy gives the trivial 1
+    S_s, S_t, C_s, C_t = (np.array(v) for v in poincare(x0, gait.w[1:3], gait.w[3:], p))
+    keep = section_indices(nq)
+    fl = floquet(return_map_jacobian(S_s, S_t, C_s, C_t)[:, keep], section_zero=False, family_one=True)
+    gait.floquet, gait.stability = fl.multipliers, fl.stability
+
+
+def _set_status(gait, message):
+    gait.status = status_of(gait.converged, gait.violations)
+    gait.admissible = not gait.violations
+    gait.message = message
+
+
+def _energy_drift(mdl, sim, p):
+    E = np.array([float(mdl.energy(X, p, s)) for X, s in zip(sim.X, sim.stance)])
+    return float(np.max(np.abs(E - E[0])) / abs(E[0]))
+
+
+def _bracket(sim, i):
+    """(lo, hi) offsets from sample i to its neighbours in the same phase (0 where there is none)."""
+    same = [j for j in (i - 1, i + 1) if 0 <= j < len(sim.t) and np.array_equal(sim.stance[j], sim.stance[i])
+            and sim.t[j] != sim.t[i]]
+    lo = min([sim.t[j] - sim.t[i] for j in same if sim.t[j] < sim.t[i]], default=0.0)
+    hi = max([sim.t[j] - sim.t[i] for j in same if sim.t[j] > sim.t[i]], default=0.0)
+    return lo, hi
+
+
+def _from_sample(mdl, sim, i, p, s):
+    """The state s seconds after (or before) sample i, by one order-12 step in its phase."""
+    return np.array(mdl.step(sim.X[i], s, p, sim.stance[i])).ravel() if s else sim.X[i]
+
+
+def lowest_com(mdl, sim, p) -> float:
+    """min y_c over the cycle: the root of ydot_c next to the lowest sample."""
+    i = int(np.argmin(sim.X[:, 1]))
+    lo, hi = _bracket(sim, i)
+    s = stationary_point(lambda s: float(_from_sample(mdl, sim, i, p, s)[mdl.nq + 1]), lo, hi)
+    return float(sim.X[i, 1]) if s is None else min(float(_from_sample(mdl, sim, i, p, s)[1]), float(sim.X[i, 1]))
+
+
+def peaks(gait):
+    """Peak |GRF| of each leg, as the root of d|F|/dt = F . Fdot / |F| next to the simulation's largest
+    sample (same phase). Returns [(peak, segment k, fraction of segment k)] for hind and fore: where
+    `gait_sensitivities` differentiates."""
+    mdl = model_of(gait.model)
+    sim, p = gait.simulation, gait.params.vector(gait.kt)
+    starts = np.cumsum([0.0] + list(gait.w[3:]))
+    out = []
+    for leg in range(2):
+        mags = np.hypot(sim.grf[:, 2 * leg], sim.grf[:, 2 * leg + 1])
+        i = int(np.argmax(mags))
+        lo, hi = _bracket(sim, i)
+
+        def rate(s, leg=leg, i=i):
+            F, Fdot = (np.array(v).ravel() for v in mdl.grf_rate(_from_sample(mdl, sim, i, p, s), p, sim.stance[i]))
+            return float(F[2 * leg] * Fdot[2 * leg] + F[2 * leg + 1] * Fdot[2 * leg + 1])
+
+        s = stationary_point(rate, lo, hi)
+        peak = float(mags[i])
+        if s is not None:
+            F = np.array(mdl.grf(_from_sample(mdl, sim, i, p, s), p, sim.stance[i])).ravel()
+            peak = max(peak, math.hypot(F[2 * leg], F[2 * leg + 1]))
+        else:
+            s = 0.0
+        t = sim.t[i] + s
+        k = int(np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(gait.segments) - 1))
+        while gait.segments[k].mode[leg] != 1 and k + 1 < len(gait.segments):  # a peak at a phase's end
+            k += 1
+        out.append((peak, k, float(np.clip((t - starts[k]) / gait.w[3 + k], 0, 1))))
+    return out

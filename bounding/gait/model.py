@@ -1,0 +1,111 @@
+"""The bounding gait model of Fig. 1(a) as a hybrid system, from generated/ (flexible and locked-joint).
+
+State X = [x, foot1, foot2, I]: the model's state x = [q, qdot] (q = [x_c, y_c, theta1, theta2], or
+[x_c, y_c, theta] for the rigid counterpart), the feet's x while in stance, and six quadratures of the
+ground reaction forces (I = integral of [F1x, F1y, F2x, F2y, |F1|, |F2|] dt). A mode is a pair of
+stance flags (hind, fore). Guards (EVENTS): the touchdown of a swinging leg (hip height falls to
+l cos(gamma_i)), the liftoff of a loaded leg (its length returns to l) and the apex of the COM in
+flight (ydot_c falls through 0), the Poincare section of Sec. IV-C. Resets: a touchdown pins its foot
+at hip_x + l sin(gamma_i); a liftoff swings the leg to gamma_i (nothing to store).
+"""
+from __future__ import annotations
+
+import functools
+
+import casadi as ca
+
+import generated.bounding_gait as GF
+import generated.bounding_gait_rigid as GR
+from bounding.integrate import gbs_step
+from bounding.parameters import INDEX
+
+MODELS = {"flexible": GF, "rigid": GR}
+EVENTS = ("hind_touchdown", "fore_touchdown", "hind_liftoff", "fore_liftoff", "apex")
+NQUAD = 6
+APEX_KEYS = {"flexible": ("y_c", "theta1", "theta2", "xdot_c", "thetadot1", "thetadot2"),
+             "rigid": ("y_c", "theta", "xdot_c", "thetadot")}
+STATE_KEYS = {"flexible": ("x_c", "y_c", "theta1", "theta2", "xdot_c", "ydot_c", "thetadot1", "thetadot2"),
+              "rigid": ("x_c", "y_c", "theta", "xdot_c", "ydot_c", "thetadot")}
+
+
+class GaitModel:
+    """SX functions of one model (phase right-hand side, one order-12 step, guards, GRF, energy) and the
+    flow / guards / reset interface of bounding.hybrid."""
+
+    def __init__(self, kind: str):
+        mod = MODELS[kind]
+        self.kind = kind
+        self.nx = nx = mod.dynamics.size1_in(0)
+        self.nq = nq = nx // 2
+        X, p, stance, gam, h = (ca.SX.sym("X", nx + 2 + NQUAD), ca.SX.sym("p", 7), ca.SX.sym("stance", 2),
+                                ca.SX.sym("gamma", 2), ca.SX.sym("h"))
+        x, feet = X[:nx], X[nx:nx + 2]
+        M, f = mod.dynamics(x, p, feet, stance)
+        F = mod.grf(x, p, feet, stance)
+        hips, hip_vel, lengths, length_rates = mod.legs(x, p, feet)
+        k_leg, l = p[INDEX["k_leg"]], p[INDEX["l"]]
+        mags = ca.vertcat(stance[0] * k_leg * (l - lengths[0]), stance[1] * k_leg * (l - lengths[1]))
+        rhs = ca.vertcat(x[nq:], ca.solve(M, f), ca.SX.zeros(2), F, mags)
+        self.rhs = ca.Function("rhs", [X, p, stance], [rhs], ["X", "p", "stance"], ["Xdot"])
+        self.step = ca.Function("step", [X, h, p, stance], [gbs_step(lambda z: self.rhs(z, p, stance), X, h)],
+                                ["X", "h", "p", "stance"], ["X_next"])
+        td, td_feet = mod.touchdown(x, p, gam)
+        self.guard = ca.Function("guards", [X, p, gam], [ca.vertcat(td, lengths - l, x[nq + 1]), td_feet, hips,
+                                                         hip_vel, length_rates],
+                                 ["X", "p", "gamma"], ["g", "feet", "hips", "hip_velocities", "length_rates"])
+        self.grf = ca.Function("grf", [X, p, stance], [F], ["X", "p", "stance"], ["F"])
+        Fdot = ca.jacobian(F, X) @ rhs  # dF/dt along the phase: peaks of |F| are its roots
+        self.grf_rate = ca.Function("grf_rate", [X, p, stance], [F, Fdot], ["X", "p", "stance"], ["F", "Fdot"])
+        self.energy = ca.Function("energy", [X, p, stance], [mod.energy(x, p, feet, stance)])
+        self.apex = mod.apex_state
+        self.coms = mod.coms
+
+    # ---- bounding.hybrid interface ----
+    def flow(self, mode, X, tau, p, steps):
+        st, h = ca.DM(mode), tau / steps
+        for _ in range(steps):
+            X = self.step(X, h, p, st)
+        return X
+
+    def guards(self, X, p, gamma):
+        g = self.guard(X, p, gamma)[0]
+        return [g[i] for i in range(g.shape[0])]
+
+    def reset(self, segment, X, g, p, gamma):
+        feet = self.guard(X, p, gamma)[1]
+        for e in segment.guards:
+            if e < 2:  # touchdown: pin the foot
+                X = ca.vertcat(X[:self.nx + e], feet[e], X[self.nx + e + 1:])
+        return X
+
+    def section(self, x):
+        """The apex state without x_c and ydot_c (zero on the section)."""
+        return x[section_indices(self.nq)]
+
+
+def section_indices(nq: int) -> list[int]:
+    return [1] + list(range(2, nq)) + [nq] + list(range(nq + 2, 2 * nq))
+
+
+@functools.lru_cache(maxsize=None)
+def model(kind: str) -> GaitModel:
+    """The model of that kind ("flexible" or "rigid"), built once."""
+    if kind not in MODELS:
+        raise ValueError(f"model must be one of {tuple(MODELS)}, got {kind!r}")
+    return GaitModel(kind)
+
+
+def validate(kt, E0, xdot, thetadot, params, model_kind):
+    """The request (k_t, E0, xdot_c(0), thetadot1(0)) checked against the model's domain."""
+    from bounding.parameters import require_finite, require_positive
+
+    kt = require_positive("k_t", kt)
+    E0 = require_finite("E0", E0, "(2 m g l, inf)")
+    xdot = require_finite("xdot", xdot)
+    thetadot = require_finite("thetadot", thetadot)
+    if model_kind not in MODELS:
+        raise ValueError(f"model must be one of {tuple(MODELS)}, got {model_kind!r}")
+    if E0 <= params.ground_energy:
+        raise ValueError(f"E0 must be in (2 m g l, inf) = ({params.ground_energy:.6g}, inf) J: below it the legs "
+                         f"cannot leave the ground, got {E0!r}")
+    return kt, E0, xdot, thetadot

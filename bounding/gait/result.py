@@ -1,0 +1,108 @@
+"""A periodic gait of the bounding model, with the evidence that it is one (bounding.results)."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from bounding.gait.model import EVENTS, STATE_KEYS
+from bounding.gait.model import model as model_of
+from bounding.parameters import Parameters
+from bounding.results import Status, Verdict, discipline
+
+
+@dataclass
+class Gait(Verdict):
+    """A gait at (k_t, E0, xdot_c(0), thetadot1(0)). w = [theta1(0), gamma1, gamma2, tau_1..tau_K] over
+    the segment list `segments`; measured fields stay None unless the gait was found."""
+
+    kt: float
+    E0: float
+    xdot: float
+    thetadot: float
+    model: str
+    params: Parameters
+    w: np.ndarray | None
+    segments: tuple
+    residual: float
+    iterations: int
+    converged: bool
+    status: Status = Status.NOT_CONVERGED
+    message: str = ""
+    steps: int = 16  # integration steps per phase (segments.STEPS)
+    period: float | None = None
+    jump_height: float | None = None
+    apex: dict | None = None
+    duty_factors: list | None = None
+    peak_grf: list | None = None
+    impulse: dict = field(default_factory=dict)
+    energy_b: float | None = None
+    admissible: bool = False  # the event-located simulation reproduces it and no violation is listed
+    violations: list = field(default_factory=list)
+    flags: list = field(default_factory=list)
+    checks: dict = field(default_factory=dict)
+    floquet: np.ndarray = field(default_factory=lambda: np.zeros(0, complex))
+    stability: str = "unknown"
+    simulation: object = None
+    peaks: list = field(default_factory=list)  # (peak, segment k, fraction of segment k) per leg
+
+    @classmethod
+    def not_found(cls, kt, E0, xdot, thetadot, model, params, message, residual=math.inf,
+                  status=Status.NO_START) -> "Gait":
+        """A request without a periodic gait: no numbers, the status and the reason."""
+        return cls(kt, E0, xdot, thetadot, model, params, None, (), residual, 0, False, status, message)
+
+    @property
+    def phases(self) -> list:
+        return [seg.mode for seg in self.segments]
+
+    @property
+    def ends(self) -> list:
+        return [seg.guards for seg in self.segments]
+
+    @property
+    def swing_foot_below_ground(self) -> bool:
+        return "swing_foot_below_ground_after_liftoff" in self.flags
+
+    @property
+    def touchdown_angles(self):
+        return None if self.w is None else [float(self.w[1]), float(self.w[2])]
+
+    def apex_state(self) -> np.ndarray:
+        """The apex state (31) of the gait, x = [q, qdot]."""
+        p = self.params.vector(self.kt)
+        return np.array(model_of(self.model).apex(self.w[0], self.E0, self.xdot, self.thetadot, p)).ravel()
+
+    def trajectory(self, h=None):
+        """One cycle from the apex by the event-located simulation, sampled every h (default T/400)."""
+        from bounding.gait.simulate import simulate
+
+        return simulate(self.apex_state(), self.w[1:3], self.kt, self.params, self.model, t_max=3 * self.period,
+                        h=h or self.period / 400)
+
+    @property
+    def largest_floquet_modulus(self) -> float | None:
+        return float(np.max(np.abs(self.floquet))) if self.found and self.floquet.size else None
+
+    def as_dict(self) -> dict:
+        """The JSON form of `bounding gait --json` (measured fields null when the gait was not found)."""
+        found = self.found
+        m = (lambda v: v) if found else (lambda v: None)  # noqa: E731
+        return {
+            "period": m(self.period), "jump_height": m(self.jump_height), "touchdown_angles": m(self.touchdown_angles),
+            "apex": m(self.apex), "phase_sequence": m([EVENTS[e] for g in self.ends for e in g]),
+            "duty_factors": m(self.duty_factors), "peak_grf": m(self.peak_grf),
+            "impulse": m(self.impulse), "energy_b": m(self.energy_b),
+            "converged": self.converged, "admissible": self.admissible,
+            "swing_foot_below_ground": m(self.swing_foot_below_ground),
+            "floquet": m([[float(v.real), float(v.imag)] for v in self.floquet]),
+            "largest_floquet_modulus": self.largest_floquet_modulus, "stability": m(self.stability),
+            "kt": self.kt, "E0": self.E0, "xdot": self.xdot, "thetadot": self.thetadot, "model": self.model,
+            "checks": self.checks, "joint_oscillations": self.checks.get("joint_oscillations"),
+            "apex_state": dict(zip(STATE_KEYS[self.model], map(float, self.apex_state()))) if found else None,
+            "parameters": self.params.as_dict(self.kt), "steps_per_phase": self.steps,
+            **discipline(self),
+        }
+
+

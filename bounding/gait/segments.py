@@ -1,0 +1,119 @@
+"""The gait's segment lists and the shooting systems built over them (bounding.hybrid).
+
+A gait is a list of Segments from the apex (31) back to the apex: each a stance mode, the events that
+end it and the touchdowns they pin. Unknowns w = [theta1(0), gamma1, gamma2, tau_1..tau_K]; with E0,
+xdot_c(0) and thetadot1(0) fixed (Sec. IV-C) the apex state follows from theta1(0). Residuals: the
+guards that end each segment, and the apex state after the cycle equal to the initial one.
+
+The reversor R (fore-aft mirror with time reversal) fixes the apex posture (31), so a gait that leaves
+Fix(R) and meets it again half a cycle later (double stance, feet mirror images) is periodic: HALF
+lists those half cycles, FULL the full cycles they unfold to.
+"""
+from __future__ import annotations
+
+import functools
+
+import casadi as ca
+import numpy as np
+
+from bounding.gait.model import EVENTS, NQUAD
+from bounding.gait.model import model as model_of
+from bounding.hybrid import Segment, compose
+
+STEPS = 16  # order-12 steps per phase: the period agrees with 64 steps to 1e-13 s on the paper's gaits
+S = Segment
+HALF = {  # apex -> Fix(R): the last segment ends in mid stance, on no guard
+    "together": (S((0, 0), (0, 1)), S((1, 1), ())),
+    "fore_first": (S((0, 0), (1,)), S((0, 1), (0,)), S((1, 1), ())),
+    "hind_first": (S((0, 0), (0,)), S((1, 0), (1,)), S((1, 1), ())),
+}
+FULL = {  # the full cycle, and which half-cycle duration makes each segment (the last one twice: the middle)
+    "together": ((S((0, 0), (0, 1)), S((1, 1), (2, 3)), S((0, 0), (4,))), (0, 1, 0)),
+    "fore_first": ((S((0, 0), (1,)), S((0, 1), (0,)), S((1, 1), (3,)), S((1, 0), (2,)), S((0, 0), (4,))),
+                   (0, 1, 2, 1, 0)),
+    "hind_first": ((S((0, 0), (0,)), S((1, 0), (1,)), S((1, 1), (2,)), S((0, 1), (3,)), S((0, 0), (4,))),
+                   (0, 1, 2, 1, 0)),
+}
+
+
+def segments_from_events(phases, events) -> tuple:
+    """The segment list of a simulated cycle: its phases, each ended by the events at one instant."""
+    groups = []
+    for t_e, name in events:
+        if groups and groups[-1][0] == t_e:
+            groups[-1][1].append(EVENTS.index(name))
+        else:
+            groups.append((t_e, [EVENTS.index(name)]))
+    return tuple(S(tuple(ph), tuple(sorted(g))) for ph, (_, g) in zip(phases, groups))
+
+
+def full_cycle(key, w_half):
+    """(segments, w) of the full cycle unfolded from a half cycle of HALF[key]."""
+    segments, parts = FULL[key]
+    tau = w_half[3:]
+    durations = [tau[k] * (2 if k == len(tau) - 1 else 1) for k in parts]
+    return segments, np.r_[w_half[:3], durations]
+
+
+def half_cycle(segments, w):
+    """(key, half-cycle unknowns) of a full cycle that is one of FULL; None otherwise."""
+    for key, (full, parts) in FULL.items():
+        if tuple(segments) == full:
+            tau = [w[3 + parts.index(k)] / (2 if k == max(parts) else 1) for k in range(max(parts) + 1)]
+            return key, np.r_[w[:3], tau]
+    return None
+
+
+def _apex_and_cycle(mdl, segments, steps, w, cond, p, residuals):
+    x0 = mdl.apex(w[0], cond[0], cond[1], cond[2], p)
+    X0 = ca.vertcat(x0, ca.MX.zeros(2 + NQUAD))
+    return x0, compose(mdl, segments, X0, w[3:], p, w[1:3], steps, residuals)
+
+
+@functools.lru_cache(maxsize=None)
+def full_shooting(kind: str, segments: tuple, steps: int):
+    """Functions of the full-cycle shooting G(w; cond = [E0, xdot_c, thetadot1], p): the residual and
+    Jacobians (G, G_w, G_kt, X_end), the sensitivities (G_w, G_p, I, I_w, I_p; I the GRF quadratures)
+    and the apex-to-apex map's Jacobian pieces at fixed angles (S_s, S_t, C_s, C_t)."""
+    mdl = model_of(kind)
+    nx = mdl.nx
+    w, cond, p = ca.MX.sym("w", 3 + len(segments)), ca.MX.sym("cond", 3), ca.MX.sym("p", 7)
+    res = []
+    x0, X = _apex_and_cycle(mdl, segments, steps, w, cond, p, res)
+    res.append(mdl.section(X[:nx]) - mdl.section(x0))
+    G = ca.vertcat(*res)
+    newton = ca.Function("gait_shooting", [w, cond, p], [G, ca.jacobian(G, w), ca.jtimes(G, p, ca.DM.eye(7)[:, 0]), X],
+                         ["w", "cond", "p"], ["G", "G_w", "G_kt", "X_end"])
+    quad = X[nx + 2:]
+    sens = ca.Function("gait_sensitivity", [w, cond, p], [ca.jacobian(G, w), ca.jacobian(G, p), quad,
+                                                          ca.jacobian(quad, w), ca.jacobian(quad, p)],
+                       ["w", "cond", "p"], ["G_w", "G_p", "I", "I_w", "I_p"])
+    s0, tau, gm = ca.MX.sym("s0", nx), ca.MX.sym("tau", len(segments)), ca.MX.sym("gamma", 2)
+    guards = []
+    Xs = compose(mdl, segments, ca.vertcat(s0, ca.MX.zeros(2 + NQUAD)), tau, p, gm, steps, guards)
+    C, Sx = ca.vertcat(*guards), mdl.section(Xs[:nx])
+    poincare = ca.Function("poincare", [s0, gm, tau, p], [ca.jacobian(Sx, s0), ca.jacobian(Sx, tau),
+                                                          ca.jacobian(C, s0), ca.jacobian(C, tau)],
+                           ["s0", "gamma", "tau", "p"], ["S_s", "S_t", "C_s", "C_t"])
+    return newton, sens, poincare
+
+
+@functools.lru_cache(maxsize=None)
+def half_shooting(kind: str, key: str, steps: int):
+    """Functions of the R-symmetric half cycle HALF[key]: from the apex (31) to a double-stance point in
+    Fix(R): ydot_c = 0, the posture mirror-symmetric (theta1 + theta2 = 0; theta = 0 for the rigid body),
+    thetadot1 = thetadot2, and the feet mirror images about x_c. Returns (G, [G, G_w], [G_w, G_cond])."""
+    mdl = model_of(kind)
+    nx, nq = mdl.nx, mdl.nq
+    segments = HALF[key]
+    w, cond, p = ca.MX.sym("w", 3 + len(segments)), ca.MX.sym("cond", 3), ca.MX.sym("p", 7)
+    res = []
+    _, X = _apex_and_cycle(mdl, segments, steps, w, cond, p, res)
+    res += [X[nq + 1], X[2] + X[3], X[nq + 2] - X[nq + 3]] if nq == 4 else [X[nq + 1], X[2]]
+    res.append(X[nx] + X[nx + 1] - 2 * X[0])
+    G = ca.vertcat(*res)
+    return (ca.Function("half_cycle", [w, cond, p], [G], ["w", "cond", "p"], ["G"]),
+            ca.Function("half_cycle_jacobian", [w, cond, p], [G, ca.jacobian(G, w)], ["w", "cond", "p"],
+                        ["G", "G_w"]),
+            ca.Function("half_cycle_directions", [w, cond, p], [ca.jacobian(G, w), ca.jacobian(G, cond)],
+                        ["w", "cond", "p"], ["G_w", "G_cond"]))

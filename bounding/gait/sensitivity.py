@@ -1,0 +1,72 @@
+"""Sensitivities and well-posedness of a solved gait (bounding.sensitivity on the gait's shooting)."""
+from __future__ import annotations
+
+import functools
+
+import casadi as ca
+import numpy as np
+
+from bounding.gait.model import NQUAD
+from bounding.gait.model import model as model_of
+from bounding.gait.segments import full_shooting
+from bounding.gait.solve import extra_rows, well_posed
+from bounding.hybrid import compose
+from bounding.parameters import INDEX
+from bounding.sensitivity import implicit_derivatives
+
+GAIT_SENSITIVITY_PARAMETERS = ("k_t", "k_leg", "m", "J", "L")
+IMPULSE_NAMES = ("hind_horizontal", "hind_vertical", "fore_horizontal", "fore_vertical", "hind_magnitude",
+                 "fore_magnitude")
+
+
+@functools.lru_cache(maxsize=None)
+def grf_at(kind: str, segments: tuple, steps: int, k: int, leg: int):
+    """|F_leg| at the fraction `frac` of segment k of the cycle from the apex, and its Jacobians in w and p."""
+    mdl = model_of(kind)
+    w, frac, cond, p = ca.MX.sym("w", 3 + len(segments)), ca.MX.sym("frac"), ca.MX.sym("cond", 3), ca.MX.sym("p", 7)
+    x0 = mdl.apex(w[0], cond[0], cond[1], cond[2], p)
+    X = compose(mdl, segments[:k], ca.vertcat(x0, ca.MX.zeros(2 + NQUAD)), w[3:3 + k], p, w[1:3], steps, [])
+    X = mdl.flow(segments[k].mode, X, frac * w[3 + k], p, steps)
+    F = mdl.grf(X, p, ca.DM(segments[k].mode))
+    mag = ca.norm_2(F[2 * leg:2 * leg + 2])
+    return ca.Function("grf_at", [w, frac, cond, p], [mag, ca.jacobian(mag, w), ca.jacobian(mag, p)],
+                       ["w", "frac", "cond", "p"], ["F", "F_w", "F_p"])
+
+
+def gait_sensitivities(gait) -> dict:
+    """d(period, impulses, peak GRF)/d(k_t, k_leg, m, J, L) at fixed E0, xdot_c(0), thetadot1(0), by the
+    implicit function theorem on the shooting system with its well-posedness rows (which do not depend
+    on p). The impulses are quadratures carried by the flow, I(w, p); the peak GRF moves with w and p at
+    its located time (at the peak d|F|/dt = 0: the envelope theorem)."""
+    if not gait.found:
+        raise ValueError(f"no sensitivities of a gait that was not found ({gait.message})")
+    sens = full_shooting(gait.model, tuple(gait.segments), gait.steps)[1]
+    cond, p = np.array([gait.E0, gait.xdot, gait.thetadot]), gait.params.vector(gait.kt)
+    Gw, Gp, _, Iw, Ip = (np.array(v) for v in sens(gait.w, cond, p))
+    rows = extra_rows(gait)
+    Gw, Gp = np.vstack([Gw, rows]), np.vstack([Gp, np.zeros((len(rows), Gp.shape[1]))])
+    cols = [INDEX[n] for n in GAIT_SENSITIVITY_PARAMETERS]
+    n_w = len(gait.w)
+    dT = implicit_derivatives(Gw, Gp[:, cols], np.r_[np.zeros(3), np.ones(n_w - 3)][None, :], np.zeros((1, len(cols))))
+    dI = implicit_derivatives(Gw, Gp[:, cols], Iw, Ip[:, cols])
+    out = {"period": dict(zip(GAIT_SENSITIVITY_PARAMETERS, map(float, dT[0])))}
+    for k, name in enumerate(IMPULSE_NAMES):
+        out[f"impulse_{name}"] = dict(zip(GAIT_SENSITIVITY_PARAMETERS, map(float, dI[k])))
+    for leg, (name, (_, k, frac)) in enumerate(zip(("hind", "fore"), gait.peaks)):
+        _, Fw, Fp = (np.array(v) for v in grf_at(gait.model, tuple(gait.segments), gait.steps, k, leg)(gait.w, frac, cond, p))
+        dF = implicit_derivatives(Gw, Gp[:, cols], Fw, Fp[:, cols])
+        out[f"peak_grf_{name}"] = dict(zip(GAIT_SENSITIVITY_PARAMETERS, map(float, dF[0])))
+    return out
+
+
+def rank_report(gait) -> dict:
+    """Unknowns, conditions and the numerical rank of the shooting Jacobian without gamma1 = gamma2.
+
+    family_dimension = unknowns - rank: 1 for hopping (the family the extra condition cuts), 0 for
+    bounding (isolated gaits)."""
+    fn = well_posed(full_shooting(gait.model, tuple(gait.segments), gait.steps)[0], False, gait.model == "rigid")
+    _, Gw, _ = fn(gait.w, np.array([gait.E0, gait.xdot, gait.thetadot]), gait.params.vector(gait.kt))
+    sv = np.linalg.svd(np.array(Gw), compute_uv=False)
+    rank = int(np.sum(sv > 1e-8 * sv[0]))
+    return {"unknowns": len(gait.w), "conditions": int(np.array(Gw).shape[0]), "rank": rank,
+            "singular_values": sv.tolist(), "family_dimension": len(gait.w) - rank}

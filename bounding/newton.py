@@ -1,0 +1,115 @@
+"""One bounded Newton solver for every shooting system of the toolkit (it knows nothing of the models).
+
+G(x) = 0 with G consistent and of full column rank on the unknowns solved for. Steps are Gauss-Newton
+(least squares) with backtracking on max |G|, or Levenberg-Marquardt (damped normal equations, for
+starts far from the root); both keep the iterate inside a feasible set (positive durations, angles in
+range) and stop early where a small residual stalls (the discretized system is then inconsistent at
+that resolution, and the caller refines it) or where a large one does not fall (a start off the
+branch).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Callable
+
+import numpy as np
+
+
+@dataclass
+class Solution:
+    """The last accepted iterate with its evidence."""
+
+    x: np.ndarray
+    residual: float  # max |G(x)|
+    iterations: int
+    converged: bool  # residual <= tol
+    jacobian: np.ndarray  # G_x at x (all columns)
+    extra: Any  # whatever evaluate() returned third, at x
+    message: str
+
+
+def _max_abs(G) -> float:
+    r = float(np.max(np.abs(G))) if np.size(G) else 0.0
+    return r if math.isfinite(r) else math.inf
+
+
+def solve(evaluate: Callable, x0, *, tol: float, max_iter: int = 40, free=None, feasible=None,
+          residual: Callable | None = None, damped: bool = False, give_up=None, stall: bool = True) -> Solution:
+    """Solve G(x) = 0 from x0.
+
+    evaluate(x) -> (G, G_x, extra); residual(x) -> G, a cheaper evaluation for the line search (default:
+    evaluate); free: indices of the unknowns solved for (default all); feasible(x) -> bool keeps the
+    iterate in the model's domain; damped: Levenberg-Marquardt instead of Gauss-Newton steps;
+    give_up = (k, level): stop when after k iterations max |G| is still above level; stall: stop when
+    a residual below 1e-6 falls by less than half over three iterations.
+    """
+    x = np.array(x0, dtype=float)
+    free = np.arange(x.size) if free is None else np.asarray(list(free), int)
+    feasible = feasible or (lambda v: True)
+    line = residual or (lambda v: evaluate(v)[0])
+    G, Gx, extra = evaluate(x)
+    G, Gx = np.asarray(G, float).ravel(), np.asarray(Gx, float)
+    res = _max_abs(G)
+    history, it, mu, why = [res], 0, 1e-6, ""
+    while res > tol and it < max_iter:
+        if give_up and it >= give_up[0] and res > give_up[1]:
+            why = f"the residual stayed above {give_up[1]:g} after {it} iterations"
+            break
+        if stall and res < 1e-6 and len(history) > 3 and history[-1] > 0.5 * history[-4]:
+            why = "the residual stalled (the discretization is too coarse for the tolerance)"
+            break
+        J = Gx[:, free]
+        if not np.all(np.isfinite(J)):
+            why = "the Jacobian is not finite"
+            break
+        it += 1
+        trial = _damped_trial if damped else _backtracking_trial
+        out = trial(evaluate, line, x, G, J, free, feasible, res, mu)
+        if out is None:
+            why = "no step reduces the residual"
+            break
+        x, G, Gx, extra, res, mu = out
+        history.append(res)
+    converged = res <= tol
+    if converged:
+        message = f"converged: residual {res:.2e} <= {tol:g} after {it} iterations"
+    else:
+        message = f"not converged: residual {res:.3e} > {tol:g} after {it} iterations" + (f" ({why})" if why else "")
+    return Solution(x, res, it, converged, Gx, extra, message)
+
+
+def _backtracking_trial(evaluate, line, x, G, J, free, feasible, res, mu):
+    """A Gauss-Newton step, halved until max |G| falls (a step below 1e-3 is taken regardless)."""
+    dx = np.linalg.lstsq(J, -G, rcond=None)[0]
+    step = 1.0
+    while step >= 1e-4:
+        xn = x.copy()
+        xn[free] += step * dx
+        if feasible(xn):
+            rn = _max_abs(np.asarray(line(xn), float).ravel()) if line is not evaluate else None
+            if rn is None or rn < res or step < 1e-3:
+                Gn, Gxn, extra = evaluate(xn)
+                Gn = np.asarray(Gn, float).ravel()
+                rn = _max_abs(Gn)
+                if math.isfinite(rn) and (rn < res or step < 1e-3) and np.all(np.isfinite(Gxn)):
+                    return xn, Gn, np.asarray(Gxn, float), extra, rn, mu
+        step *= 0.5
+    return None
+
+
+def _damped_trial(evaluate, line, x, G, J, free, feasible, res, mu):
+    """A Levenberg-Marquardt step on the sum of squares; mu grows until the step is accepted."""
+    A, b, cost = J.T @ J, J.T @ G, float(G @ G)
+    for _ in range(30):
+        dx = np.linalg.solve(A + mu * np.diag(np.diag(A) + 1e-12), -b)
+        xn = x.copy()
+        xn[free] += dx
+        if feasible(xn):
+            Gn, Gxn, extra = evaluate(xn)
+            Gn = np.asarray(Gn, float).ravel()
+            cn = float(Gn @ Gn)
+            if math.isfinite(cn) and cn < cost:
+                return xn, Gn, np.asarray(Gxn, float), extra, _max_abs(Gn), max(mu / 5, 1e-15)
+        mu *= 4
+    return None

@@ -1,0 +1,46 @@
+"""Sweeps of independent tasks (families, gaits, gait families) in a process pool over all cores,
+with a progress bar on a terminal; results come back in the order of the tasks."""
+from __future__ import annotations
+
+import os
+from concurrent.futures import ProcessPoolExecutor, as_completed
+
+from bounding.progress import progress
+
+
+def run_task(task):
+    """One task of a sweep: ("family", kwargs), ("gait", kwargs) or ("gait_family", kwargs)."""
+    kind, kwargs = task
+    if kind == "family":
+        from bounding.family import family
+
+        return family(**kwargs)
+    if kind == "gait":
+        from bounding.gait import solve_gait
+
+        return solve_gait(raise_on_failure=False, **kwargs)
+    if kind == "gait_family":
+        from bounding.gait import gait_family
+
+        return gait_family(**kwargs)
+    raise ValueError(f"unknown sweep task {kind!r}")
+
+
+def sweep(tasks, workers=None, desc="families"):
+    """Run independent tasks [(kind, kwargs), ...] (see run_task) over `workers` processes (default: all
+    cores; 1: in this process)."""
+    workers = workers or os.cpu_count() or 1
+    bar = progress(len(tasks), desc)
+    results = [None] * len(tasks)
+    if workers == 1 or len(tasks) == 1:
+        for i, t in enumerate(tasks):
+            results[i] = run_task(t)
+            bar.update(1)
+    else:
+        with ProcessPoolExecutor(max_workers=min(workers, len(tasks))) as pool:
+            futures = {pool.submit(run_task, t): i for i, t in enumerate(tasks)}
+            for fut in as_completed(futures):
+                results[futures[fut]] = fut.result()
+                bar.update(1)
+    bar.close()
+    return results
