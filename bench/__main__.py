@@ -60,10 +60,15 @@ def main():
     row("Fig. 4 family, n=1, E=300 J, 200 k_t in [50, 1000]", t_fam, "<= 300 ms")
     from bench import gait_baseline as GB
     from bounding.gait import solve_gait
+    from bounding.gait.starts import clear_cache
     from bounding.parameters import PAPER
 
+    def cold_gait(*args):  # a cold start is cached per process: time it from nothing
+        clear_cache()
+        return solve_gait(*args)
+
     hop = solve_gait(250.0, 300.0, 0.0, 0.0)
-    cold = median_time(lambda: solve_gait(250.0, 300.0, 0.0, 0.0), 3)
+    cold = median_time(lambda: cold_gait(250.0, 300.0, 0.0, 0.0), 3)
     warm = median_time(lambda: solve_gait(255.0, 300.0, 0.0, 0.0, guess=hop), 5)
     guess = hop.w[0] + 0.01
     th1, T, res = GB.hop(250.0, 300.0, guess, PAPER)
@@ -73,7 +78,7 @@ def main():
     row(f"hopping gait, SciPy baseline from theta1 +0.01 (apex mismatch {res:.0e})", base)
     print(f"{'':<4}same gait: |theta1 - theta1_scipy| = {abs(th1 - hop.w[0]):.1e}, |T - T_scipy| = {abs(T - hop.period):.1e} s")
     bound = solve_gait(250.0, 300.0, 0.5, -0.2)
-    cold = median_time(lambda: solve_gait(250.0, 300.0, 0.5, -0.2), 1)
+    cold = median_time(lambda: cold_gait(250.0, 300.0, 0.5, -0.2), 1)
     warm = median_time(lambda: solve_gait(255.0, 300.0, 0.5, -0.2, guess=bound), 3)
     guess = bound.w[:3] + 0.01
     u, T, res = GB.bound(250.0, 300.0, 0.5, -0.2, guess, PAPER)

@@ -2,7 +2,7 @@
 
 A family is the curve G(z, u) = 0 in X = [z, u] (u = log k_t here). From an accepted point the
 predictor steps along the tangent t (the null vector of [G_z, G_u], oriented as before); the corrector
-is Gauss-Newton on G = 0 plus t . (Y - X_pred) = 0, so folds in u are followed, not jumped. Each accepted
+is bounding.newton on G = 0 plus t . (Y - X_pred) = 0, so folds in u are followed, not jumped. Each accepted
 point carries test functions (COCO's events): a sign change between two points is a special point,
 located by the Illinois method on the chord between them, each trial corrected back onto the curve,
 until u is known to `SPECIAL_TOLERANCE`. The fold's test function is the tangent's u component; models
@@ -18,6 +18,7 @@ from typing import Callable
 import numpy as np
 
 from bounding.locate import illinois
+from bounding.newton import solve
 
 SPECIAL_TOLERANCE = 1e-7  # in u = log k_t: 1e-7 relative in k_t
 
@@ -67,17 +68,15 @@ FOLD = Test("fold", "fold", lambda X, level, t: float(t[-1]), "k_t turns back: t
 
 
 def _correct(system, Y, Xp, t, scale, level, tol, max_iter=12):
-    """Gauss-Newton on [G(Y) = 0, t . (Y - Xp) / scale = 0]; returns (Y, J) or None."""
-    for it in range(max_iter):
+    """The corrector: bounding.newton on [G(Y) = 0, t . (Y - Xp) / scale = 0]; returns (Y, J, iterations)
+    or None."""
+    def evaluate(Y):
         G, J = system(Y, level)
-        H = np.concatenate([G, [t @ ((Y - Xp) / scale)]])
-        if np.max(np.abs(H)) <= tol:
-            return Y, J, it
-        dY = np.linalg.lstsq(np.vstack([J * scale, t]), -H, rcond=None)[0] * scale
-        Y = Y + dY
-        if not np.all(np.isfinite(Y)) or abs(Y[-1]) > 700:
-            return None
-    return None
+        return np.concatenate([G, [t @ ((Y - Xp) / scale)]]), np.vstack([J, t / scale]), J
+
+    in_domain = lambda Y: bool(np.all(np.isfinite(Y)) and abs(Y[-1]) < 700)  # noqa: E731
+    sol = solve(evaluate, Y, tol=tol, max_iter=max_iter, feasible=in_domain, stall=False)
+    return (sol.x, sol.extra, sol.iterations) if sol.converged else None
 
 
 class _OffCurve(Exception):

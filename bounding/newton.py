@@ -47,7 +47,7 @@ def solve(evaluate: Callable, x0, *, tol: float, max_iter: int = 40, free=None, 
     x = np.array(x0, dtype=float)
     free = np.arange(x.size) if free is None else np.asarray(list(free), int)
     feasible = feasible or (lambda v: True)
-    line = residual or (lambda v: evaluate(v)[0])
+    line = residual  # None: the line search evaluates the full system once per trial
     G, Gx, extra = evaluate(x)
     G, Gx = np.asarray(G, float).ravel(), np.asarray(Gx, float)
     res = _max_abs(G)
@@ -87,13 +87,13 @@ def _backtracking_trial(evaluate, line, x, G, J, free, feasible, res, mu):
         xn = x.copy()
         xn[free] += step * dx
         if feasible(xn):
-            rn = _max_abs(np.asarray(line(xn), float).ravel()) if line is not evaluate else None
+            rn = _max_abs(np.asarray(line(xn), float).ravel()) if line is not None else None
             if rn is None or rn < res or step < 1e-3:
                 Gn, Gxn, extra = evaluate(xn)
-                Gn = np.asarray(Gn, float).ravel()
+                Gn, Gxn = np.asarray(Gn, float).ravel(), np.asarray(Gxn, float)
                 rn = _max_abs(Gn)
                 if math.isfinite(rn) and (rn < res or step < 1e-3) and np.all(np.isfinite(Gxn)):
-                    return xn, Gn, np.asarray(Gxn, float), extra, rn, mu
+                    return xn, Gn, Gxn, extra, rn, mu
         step *= 0.5
     return None
 

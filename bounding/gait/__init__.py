@@ -2,16 +2,18 @@
 
 One job per module: `model` (the derived model as a hybrid system), `simulate` (event-located
 simulation), `segments` (segment lists, the reversor's half cycles, the shooting systems), `starts`
-(cold starts: hops, branch points), `solve` (shooting and confirmation), `measure` (what a gait is
-measured by), `result` (the Gait), `sensitivity` (IFT sensitivities, rank), `family` (continuation in
-k_t with special points).
+(cold starts: hops, branch points), `shooting` (one shooting solve, confirmed), `measure` (what a gait
+is measured by), `result` (the Gait), `branch` (one branch continued in k_t, its special points),
+`solve` (`solve_gait`: cold, warm, or continued from the reference k_t), `family` (gaits on a k_t grid),
+`sensitivity` (IFT sensitivities, rank).
 """
 from bounding.gait.family import GaitFamily, gait_family
 from bounding.gait.model import EVENTS, model
 from bounding.gait.result import Gait
 from bounding.gait.sensitivity import GAIT_SENSITIVITY_PARAMETERS, gait_sensitivities, rank_report
 from bounding.gait.simulate import Simulation, simulate
-from bounding.gait.solve import GaitNotFound, TOLERANCE, solve_gait
+from bounding.gait.shooting import TOLERANCE
+from bounding.gait.solve import GaitNotFound, solve_gait
 from bounding.gait.starts import NoStart, hops, symmetric_start
 
 __all__ = ["EVENTS", "GAIT_SENSITIVITY_PARAMETERS", "Gait", "GaitFamily", "GaitNotFound", "NoStart", "Simulation",

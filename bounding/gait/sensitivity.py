@@ -9,7 +9,7 @@ import numpy as np
 from bounding.gait.model import NQUAD
 from bounding.gait.model import model as model_of
 from bounding.gait.segments import full_shooting
-from bounding.gait.solve import extra_rows, well_posed
+from bounding.gait.shooting import extra_rows, well_posed
 from bounding.hybrid import compose
 from bounding.parameters import INDEX
 from bounding.sensitivity import implicit_derivatives

@@ -199,3 +199,9 @@ def symmetric_start(kt, E0, xdot, thetadot, params: Parameters = PAPER, model="f
             return full_cycle(key, half)
     raise NoStart(f"the bounding branch from the hopping family (sigma = {w[2]:.3f}) could not be followed to "
                   f"(xdot, thetadot) = ({xdot:g}, {thetadot:g}) at k_t = {kt:g}")
+
+
+def clear_cache():
+    """Forget the cached cold starts (for timing them)."""
+    _hops.cache_clear()
+    symmetric_start.cache_clear()

@@ -1,0 +1,88 @@
+"""One branch of gaits continued in k_t (bounding.continuation): pseudo-arclength in X = [w, log k_t]
+from a found gait, members solved at given k_t from the traced curve, and the special points located
+on it: folds, and the branch's ends (a segment's duration through zero: beyond it the phase sequence no
+longer exists)."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from bounding.continuation import Test, trace
+from bounding.gait.model import EVENTS
+from bounding.gait.result import Gait
+from bounding.gait.segments import full_shooting
+from bounding.gait.shooting import TOLERANCE, extra_rows, shoot
+from bounding.results import Status
+
+MAX_LEVEL = 1  # steps per phase double at most once along a branch
+
+
+def _system(gait):
+    """(X, level) -> (G, [G_w, G_log kt]) of the gait's shooting with its well-posedness rows."""
+    cond = np.array([gait.E0, gait.xdot, gait.thetadot])
+    rows = extra_rows(gait)
+
+    def system(X, level):
+        kt = math.exp(X[-1])
+        newton = full_shooting(gait.model, tuple(gait.segments), gait.steps * 2**level)[0]
+        G, Gw, Gkt, _ = (np.array(v) for v in newton(X[:-1], cond, gait.params.vector(kt)))
+        G = np.r_[G.ravel(), rows @ X[:-1]]
+        J = np.vstack([np.hstack([Gw, Gkt * kt]), np.hstack([rows, np.zeros((len(rows), 1))])])
+        return G, J
+    return system
+
+
+def _tests(gait):
+    """Durations through zero, as terminal test functions on the curve: the branch's ends."""
+    names = [" and ".join(EVENTS[e] for e in seg.guards) or "mid stance" for seg in gait.segments]
+    return [Test(f"duration_{k + 1}", "branch_end", (lambda X, level, t, k=k: float(X[3 + k])),
+                 f"the phase before {names[k]} shrinks to nothing: the phase sequence no longer exists beyond",
+                 terminal=True) for k in range(len(gait.segments))]
+
+
+def trace_branch(centre: Gait, kt_lo: float, kt_hi: float) -> list:
+    """The branch through a found gait, traced down to kt_lo and up to kt_hi: [curve down, curve up]."""
+    X0 = np.r_[centre.w, math.log(centre.kt)]
+    angles_in_range = lambda X: bool(np.all(np.abs(X[1:3]) < math.pi / 2))  # noqa: E731
+    lo, hi = math.log(min(kt_lo, centre.kt)), math.log(max(kt_hi, centre.kt))
+    return [trace(_system(centre), X0, lo=lo - 1e-9, hi=hi + 1e-9, direction=d, tests=_tests(centre), tol=TOLERANCE,
+                  ds_max=0.3, feasible=angles_in_range, max_level=MAX_LEVEL) for d in (-1, +1)]
+
+
+def _as_guess(centre, w, level):
+    g = Gait(centre.kt, centre.E0, centre.xdot, centre.thetadot, centre.model, centre.params, np.array(w, float),
+             centre.segments, 0.0, 0, True, steps=centre.steps * 2**level)
+    return g
+
+
+def member_at(kt, curves, centre):
+    """The gait at kt from the traced curves (interpolated, then solved and confirmed); not found beyond them."""
+    u = math.log(kt)
+    for c in curves:
+        us = c.X[:, -1]
+        for i in range(len(us) - 1):
+            a, b = us[i], us[i + 1]
+            if min(a, b) - 1e-12 <= u <= max(a, b) + 1e-12:
+                s = (u - a) / (b - a) if b != a else 0.0
+                w = (1 - s) * c.X[i, :-1] + s * c.X[i + 1, :-1]
+                guess = _as_guess(centre, w, max(c.levels[i], c.levels[i + 1]))
+                return shoot(kt, centre.E0, centre.xdot, centre.thetadot, params=centre.params, model=centre.model,
+                              guess=guess)
+        if abs(us[0] - u) < 1e-12:
+            return shoot(kt, centre.E0, centre.xdot, centre.thetadot, params=centre.params, model=centre.model,
+                          guess=_as_guess(centre, c.X[0, :-1], c.levels[0]))
+    c = curves[0] if u < math.log(centre.kt) else curves[1]
+    return Gait.not_found(kt, centre.E0, centre.xdot, centre.thetadot, centre.model, centre.params,
+                          f"not on the branch continued from k_t = {centre.kt:g}: it ends at k_t = "
+                          f"{math.exp(c.X[-1, -1]):.6g} ({c.end})", status=Status.NO_START)
+
+
+def special_point(sp, centre) -> dict:
+    """A special point as a dict: kind, kt, reason, test and the family member there (the point on the
+    curve: theta1(0), touchdown angles, durations, period)."""
+    w = sp.X[:-1]
+    member = {"kt": math.exp(sp.X[-1]), "theta1_0": float(w[0]), "touchdown_angles": [float(w[1]), float(w[2])],
+              "durations": [float(v) for v in w[3:]], "period": float(np.sum(w[3:])),
+              "phase_sequence": [EVENTS[e] for g in centre.ends for e in g]}
+    return {"kind": sp.kind, "kt": math.exp(sp.X[-1]), "reason": sp.reason, "test": sp.test, "member": member}

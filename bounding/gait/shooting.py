@@ -1,0 +1,112 @@
+"""One shooting solve of a periodic gait (Sec. IV-C): multi-segment shooting over the full cycle from a
+start, confirmed by the event-located simulation and measured.
+
+Bounding (xdot or thetadot non-zero) is an isolated solution; hopping is a one-parameter family
+(gamma1 = -sigma, gamma2 = sigma; `rank_report`) and gets the extra condition gamma1 = gamma2, which
+picks the member with vertical legs, as in the paper. The rigid body's apex pitch is 0 under (31), so
+its theta1(0) gets the row theta1(0) = 0.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from bounding.gait.measure import confirm_and_measure
+from bounding.gait.model import model as model_of
+from bounding.gait.model import validate
+from bounding.gait.result import Gait
+from bounding.gait.segments import STEPS, full_cycle, full_shooting, half_cycle, half_shooting, segments_from_events
+from bounding.gait.simulate import simulate
+from bounding.gait.starts import NoStart, _free, feasible, newton_half, symmetric_start
+from bounding.newton import solve
+
+TOLERANCE = 1e-9  # max |G| of the full-cycle shooting
+MAX_REFINEMENTS = 2  # doublings of the steps per phase when a nearly converged shooting stalls
+
+
+def well_posed(fn, hopping: bool, rigid: bool):
+    """(w, cond, p) -> (G, G_w, extra) of the shooting system plus the rows that make it well posed:
+    gamma1 = gamma2 (hopping) and theta1(0) = 0 (rigid body)."""
+    def evaluate(w, cond, p):
+        G, Gw, _, X = fn(w, cond, p)
+        G, Gw = [np.array(G).ravel()], [np.array(Gw)]
+        for on, row in ((hopping, {1: 1.0, 2: -1.0}), (rigid, {0: 1.0})):
+            if on:
+                r = np.zeros((1, len(w)))
+                for i, v in row.items():
+                    r[0, i] = v
+                G.append(r @ w)
+                Gw.append(r)
+        return np.concatenate(G), np.vstack(Gw), X
+    return evaluate
+
+
+def extra_rows(gait) -> np.ndarray:
+    """The well-posedness rows of `well_posed` as a matrix (they do not depend on the parameters)."""
+    rows = []
+    if gait.xdot == 0 and gait.thetadot == 0:
+        rows.append(np.eye(len(gait.w))[1] - np.eye(len(gait.w))[2])
+    if gait.model == "rigid":
+        rows.append(np.eye(len(gait.w))[0])
+    return np.array(rows).reshape(-1, len(gait.w))
+
+
+def _start(kt, E0, xdot, thetadot, params, model, guess, steps, cond, p, progress):
+    """(segments, w) to shoot from, or a Gait that says why there is none."""
+    hopping = xdot == 0 and thetadot == 0
+    if isinstance(guess, Gait) and guess.segments:  # a neighbour: its own segment list, its half cycle first
+        segments, w = tuple(guess.segments), np.array(guess.w, float)
+        half = half_cycle(segments, w)
+        if half is not None:  # square, three phases instead of five
+            key, wh = half
+            free = _free(model, angles=not hopping) + list(range(3, len(wh)))
+            wh, res = newton_half(half_shooting(model, key, max(steps, guess.steps)), wh, cond, p, free)
+            if res <= 1e-10:
+                w = full_cycle(key, wh)[1]
+        return segments, w
+    if guess is not None:
+        theta1, g1, g2 = guess
+        x0 = np.array(model_of(model).apex(theta1, E0, xdot, thetadot, p)).ravel()
+        try:
+            sim = simulate(x0, [g1, g2], kt, params, model, t_max=3.0)
+        except ValueError:  # the guess starts with a swing foot below the ground
+            sim = None
+        if sim is None or sim.status != "apex":
+            return Gait.not_found(kt, E0, xdot, thetadot, model, params, "the initial guess does not return to an "
+                                  f"apex ({sim.status if sim else 'its swing foot starts below the ground'}) at k_t = {kt}")
+        return segments_from_events(sim.phases, sim.events), np.r_[theta1, g1, g2, sim.durations]
+    try:
+        segments, w = symmetric_start(kt, E0, xdot, thetadot, params, model, progress)
+    except NoStart as exc:
+        return Gait.not_found(kt, E0, xdot, thetadot, model, params, str(exc))
+    return segments, np.array(w, float)
+
+
+def shoot(kt, E0, xdot, thetadot, *, params, model, guess=None, steps=STEPS, progress=False) -> Gait:
+    """The gait from a start: a neighbouring Gait (its segment list; its half cycle first), a guess
+    (theta1(0), gamma1, gamma2) whose simulation gives the segment list, or None (`symmetric_start`).
+    Never raises on a failed solve: the Gait says what happened."""
+    kt, E0, xdot, thetadot = validate(kt, E0, xdot, thetadot, params, model)
+    p, cond = params.vector(kt), np.array([E0, xdot, thetadot])
+    if isinstance(guess, Gait):
+        steps = max(steps, guess.steps)
+    start = _start(kt, E0, xdot, thetadot, params, model, guess, steps, cond, p, progress)
+    if isinstance(start, Gait):
+        return start
+    segments, w = start
+    for level in range(MAX_REFINEMENTS + 1):  # the steps per phase double while the flow's error stalls Newton
+        newton, _, poincare = full_shooting(model, segments, steps)
+        system = well_posed(newton, xdot == 0 and thetadot == 0, model == "rigid")
+        sol = solve(lambda v: system(v, cond, p), w, tol=TOLERANCE, max_iter=60, feasible=feasible, damped=True,
+                    stall=False)
+        if sol.converged or sol.residual > 1e-5 or level == MAX_REFINEMENTS:
+            break
+        steps *= 2
+    gait = Gait(kt, E0, xdot, thetadot, model, params, sol.x, tuple(segments), sol.residual, sol.iterations,
+                sol.converged, steps=steps)
+    if not gait.converged:
+        gait.message = f"gait at k_t = {kt} did not converge: residual {sol.residual:.3e} > {TOLERANCE:g} after " \
+                       f"{sol.iterations} iterations"
+        gait.w = None
+        return gait
+    confirm_and_measure(gait, poincare)
+    return gait
