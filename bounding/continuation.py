@@ -75,7 +75,7 @@ def _correct(system, Y, Xp, t, scale, level, tol, max_iter=12):
         return np.concatenate([G, [t @ ((Y - Xp) / scale)]]), np.vstack([J, t / scale]), J
 
     in_domain = lambda Y: bool(np.all(np.isfinite(Y)) and abs(Y[-1]) < 700)  # noqa: E731
-    sol = solve(evaluate, Y, tol=tol, max_iter=max_iter, feasible=in_domain, stall=False)
+    sol = solve(evaluate, Y, tol=tol, max_iter=max_iter, feasible=in_domain, stall=False, backtrack=False)
     return (sol.x, sol.extra, sol.iterations) if sol.converged else None
 
 

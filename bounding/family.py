@@ -37,6 +37,11 @@ class Family:
     curve: np.ndarray = field(default_factory=lambda: np.zeros((0, 7)))  # rows [z, log k_t, step level]
     special_points: list = field(default_factory=list)  # dicts: kind, kt, reason, test, member (an Orbit)
 
+    @property
+    def members(self) -> list:
+        """The orbits found (the name a GaitFamily uses)."""
+        return self.orbits
+
 
 def _system(impact, kind, n, params, value):
     """(X, level) -> (G, [G_z, dG/dlog k_t]) at X = [z, log k_t]."""
@@ -63,7 +68,7 @@ def _tests(impact, kind, n, params, value):
 
     def grazing(X, level, t):
         p = params.vector(math.exp(X[5]))
-        _, path, r = (np.array(v) for v in _functions(impact, kind, n, level).check(X[:5], p))
+        path, r = (np.array(v) for v in _functions(impact, kind, n, level).record(X[:5], p))
         margin = flight_margin(X[4], p, path, r.ravel())[0]
         return -1.0 if margin is None else margin
 

@@ -35,14 +35,16 @@ def _max_abs(G) -> float:
 
 
 def solve(evaluate: Callable, x0, *, tol: float, max_iter: int = 40, free=None, feasible=None,
-          residual: Callable | None = None, damped: bool = False, give_up=None, stall: bool = True) -> Solution:
+          residual: Callable | None = None, damped: bool = False, give_up=None, stall: bool = True,
+          backtrack: bool = True) -> Solution:
     """Solve G(x) = 0 from x0.
 
     evaluate(x) -> (G, G_x, extra); residual(x) -> G, a cheaper evaluation for the line search (default:
     evaluate); free: indices of the unknowns solved for (default all); feasible(x) -> bool keeps the
     iterate in the model's domain; damped: Levenberg-Marquardt instead of Gauss-Newton steps;
     give_up = (k, level): stop when after k iterations max |G| is still above level; stall: stop when
-    a residual below 1e-6 falls by less than half over three iterations.
+    a residual below 1e-6 falls by less than half over three iterations; backtrack=False: full Newton
+    steps (a corrector close to its curve), only kept finite and feasible.
     """
     x = np.array(x0, dtype=float)
     free = np.arange(x.size) if free is None else np.asarray(list(free), int)
@@ -64,7 +66,7 @@ def solve(evaluate: Callable, x0, *, tol: float, max_iter: int = 40, free=None, 
             why = "the Jacobian is not finite"
             break
         it += 1
-        trial = _damped_trial if damped else _backtracking_trial
+        trial = _damped_trial if damped else _backtracking_trial if backtrack else _full_step
         out = trial(evaluate, line, x, G, J, free, feasible, res, mu)
         if out is None:
             why = "no step reduces the residual"
@@ -96,6 +98,18 @@ def _backtracking_trial(evaluate, line, x, G, J, free, feasible, res, mu):
                     return xn, Gn, Gxn, extra, rn, mu
         step *= 0.5
     return None
+
+
+def _full_step(evaluate, line, x, G, J, free, feasible, res, mu):
+    """A full Gauss-Newton step, kept if it is feasible and finite."""
+    xn = x.copy()
+    xn[free] += np.linalg.lstsq(J, -G, rcond=None)[0]
+    if not feasible(xn):
+        return None
+    Gn, Gxn, extra = evaluate(xn)
+    Gn, Gxn = np.asarray(Gn, float).ravel(), np.asarray(Gxn, float)
+    rn = _max_abs(Gn)
+    return (xn, Gn, Gxn, extra, rn, mu) if math.isfinite(rn) and np.all(np.isfinite(Gxn)) else None
 
 
 def _damped_trial(evaluate, line, x, G, J, free, feasible, res, mu):

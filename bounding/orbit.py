@@ -100,6 +100,7 @@ class Shooting(NamedTuple):
     continuation: ca.Function  # (z, p, c) -> G, G_z, dG/dk_t
     sens: ca.Function  # (z, p, c) -> G_z, G_p, G_c, Y, Y_z, Y_p
     check: ca.Function  # (z, p) -> q(tau-) with twice the steps; states and r at every macro step
+    record: ca.Function  # (z, p) -> states and r at every macro step
 
 
 class FlightModel:
@@ -143,7 +144,8 @@ def _functions(impact: str, kind: str, n: int, level: int = 0):
     r_path = ca.horzcat(*[F.contact(path[:, i], p) for i in range(path.shape[1])])
     finer = flight_flow(z[:4], z[4], p, 2 * steps)
     check = ca.Function("check", [z, p], [finer, path, r_path], ["z", "p"], ["q_minus_fine", "q", "r"])
-    return Shooting(newton, continuation, sens, check)
+    record = ca.Function("record", [z, p], [path, r_path], ["z", "p"], ["q", "r"])
+    return Shooting(newton, continuation, sens, check, record)
 
 
 def return_map_jacobian_from(G_z: np.ndarray) -> np.ndarray:

@@ -83,3 +83,13 @@ def test_fig7_special_points_are_listed_and_the_bounding_branches_end(figures):
     ends = {(r["E0"], r["xdot"]) for r in rows if r["special_point"] == "branch_end"}
     assert ends == {(E0, xd) for E0 in ("300.0", "400.0") for xd in ("0.5", "1.0")}
     assert all(r["special_point"] and r["note"] for r in rows)
+
+
+@pytest.mark.parametrize("xdot,thetadot", CASES[1:])
+def test_fig7_bounding_peak_grf_is_not_monotone_at_400_J(figures, xdot, thetadot):
+    """Where the model qualifies finding (ii) (README): at E0 = 400 J the bounding gaits' peak GRF first falls,
+    then rises with k_t (its maximum is inside the range), before it falls again."""
+    rows = sorted(_fig7(figures, "400.0", xdot, thetadot, "flexible"), key=lambda r: float(r["kt"]))
+    peaks = [_peak(r) for r in rows]
+    inner = max(range(len(peaks)), key=lambda i: peaks[i])
+    assert 0 < inner < len(peaks) - 1 and peaks[inner] > peaks[0]

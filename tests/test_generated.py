@@ -176,7 +176,7 @@ def test_paper_impact_does_not_conserve_the_lagrangian_energy_off_theta_zero(d):
     E = lambda s: float(GF.energy(q=s, p=p)["E"])  # noqa: E731
     m, L = p[1], p[3]
     expected = m * L**2 * np.sin(q[1]) ** 2 * (qp[3] ** 2 - q[3] ** 2)
-    assert E(qp) - E(q) == pytest.approx(expected, rel=1e-9, abs=1e-9 * E(q))
+    assert E(qp) - E(q) == pytest.approx(expected, rel=1e-9, abs=1e-9 * abs(E(q)) + 1e-12)  # E may be negative
 
 
 def test_rigid_impact_reverses_velocity():
