@@ -1,6 +1,6 @@
 """`make bench`: times, in one process and on the same orbits, the toolkit and the SciPy baseline.
 
-Not a test: it prints a table of medians and ratios. Goals (issue 3): one orbit <= 1 ms and >= 50x the
+Not a test: it prints a table of medians and ratios. Goals (issue 3, tightened by issue 9 in the README): one orbit <= 1 ms and >= 50x the
 baseline; a Fig. 4 family of 200 k_t values <= 0.3 s; `import bounding` <= 0.5 s.
 """
 import math
