@@ -16,8 +16,8 @@ import numpy as np
 
 from bounding import approx as AP
 from bounding.continuation import Test, trace
-from bounding.orbit import (IMPACTS, MAX_LEVEL, TOLERANCE, _functions, _validate_anchor, flight_margin,
-                            initial_guess, refine, return_map_jacobian_from)
+from bounding.anchors import initial_guess, validate_anchor
+from bounding.orbit import IMPACTS, MAX_LEVEL, TOLERANCE, _functions, flight_margin, refine, return_map_jacobian_from
 from bounding.parameters import PAPER, Parameters, require_kt_grid, require_n
 from bounding.progress import progress as _progress
 from bounding.sensitivity import crossing_tests, floquet
@@ -129,7 +129,7 @@ def family(n: int, *, energy=None, phi=None, kt_min: float, kt_max: float, point
     if (energy is None) == (phi is None):
         raise ValueError("give exactly one of energy, phi")
     anchor, value = ("energy", energy) if energy is not None else ("phi", phi)
-    value = _validate_anchor(anchor, value, params)
+    value = validate_anchor(anchor, value, params)
     kts = np.geomspace(kt_min, kt_max, points)
     fam = Family(n, anchor, value, impact, kts)
     # Start at the stiff end, where (17) is closest to the nonlinear model, and trace towards kt_min;

@@ -26,17 +26,16 @@ import casadi as ca
 import numpy as np
 
 import generated.flexible_body as F
-from bounding import approx as AP
+from bounding.anchors import ANCHORS, anchor_expr, initial_guess, phase_of, validate_anchor
 from bounding.hybrid import Segment, compose
 from bounding.integrate import flow
 from bounding.locate import stationary_point
 from bounding.newton import solve
-from bounding.parameters import INDEX, PAPER, Parameters, require_finite, require_n, require_phi, require_positive
+from bounding.parameters import INDEX, PAPER, Parameters, require_n, require_positive
 from bounding.results import Status, Verdict, discipline, status_of
 from bounding.sensitivity import floquet, implicit_derivatives, return_map_jacobian as _rmj
 
 IMPACTS = {"paper": F.impact_paper, "lagrangian": F.impact_lagrangian}
-ANCHORS = ("phi", "energy", "apex_height", "period")
 TOLERANCE = 1e-10
 SENSITIVITY_PARAMETERS = ("k_t", "m", "J", "L", "l", "g")
 
@@ -68,19 +67,6 @@ def flight_flow(q0, tau, p, steps, record=False):
     ts = [tau * k / steps for k in range(steps + 1)]
     yy = ca.horzcat(*[F.ballistic(q0, t, p) for t in ts])
     return ca.vertcat(yy[0, :], x[0, :], yy[1, :], x[1, :])
-
-
-def _anchor_expr(kind, z, p, c):
-    q0, tau = z[:4], z[4]
-    J, g = p[INDEX["J"]], p[INDEX["g"]]
-    if kind == "phi":  # theta(0) = A cos(phi), thetadot(0) = -A omega sin(phi)   (9b)
-        omega = ca.sqrt(2 * p[INDEX["k_t"]] / J)
-        return q0[3] * ca.cos(c) / omega + q0[1] * ca.sin(c)
-    if kind == "energy":
-        return (F.energy(q0, p) - c) / c
-    if kind == "apex_height":  # y is ballistic in flight (1a)
-        return q0[0] + q0[2] ** 2 / (2 * g) - c
-    return tau - c
 
 
 def _outputs(z, p, qminus):
@@ -131,7 +117,7 @@ def _functions(impact: str, kind: str, n: int, level: int = 0):
     guards, ends = [], []
     qplus = compose(FlightModel(impact), CYCLE, z[:4], [z[4]], p, None, steps, guards, ends)
     qminus = ends[0]
-    G = ca.vertcat(qplus - z[:4], *guards, _anchor_expr(kind, z, p, c))
+    G = ca.vertcat(qplus - z[:4], *guards, anchor_expr(kind, z, p, c))
     G_z = ca.jacobian(G, z)
     newton = ca.Function("newton", [z, p, c], [G, G_z, qminus], ["z", "p", "c"], ["G", "G_z", "q_minus"])
     continuation = ca.Function("continuation", [z, p, c], [G, G_z, ca.jacobian(G, p[0])], ["z", "p", "c"],
@@ -241,52 +227,6 @@ class Orbit(Verdict):
         }
 
 
-def phase_of(q0, kt: float, params: Parameters) -> float:
-    """phi read from a post-impact state as in (9b): theta(0) = A cos(phi), thetadot(0) = -A omega sin(phi), A < 0."""
-    omega = math.sqrt(2 * kt / params.J)
-    return math.atan2(q0[3] / omega, -q0[1])
-
-
-def initial_guess(kt, n, anchor, value, params, phi_guess=None):
-    """[q0, T] from the approximate solution (17) of the same family member."""
-    if anchor == "phi":
-        phi = value
-    elif anchor == "period":
-        phi = n * math.pi - math.sqrt(2 * kt / params.J) * value / 2  # (17c)
-        if not 0 < phi < math.pi:
-            raise ValueError(f"period must be in ({2 * (n - 1) * math.pi / math.sqrt(2 * kt / params.J):.6g}, "
-                             f"{2 * n * math.pi / math.sqrt(2 * kt / params.J):.6g}) s at k_t = {kt}, n = {n}, "
-                             f"got {value!r}")
-    else:
-        key = "E" if anchor == "energy" else "h"
-        phis = AP.phis_at(key, value, kt, n, params)
-        if not phis:
-            raise ValueError(f"no periodic solution with {anchor} = {value!r} at k_t = {kt}, n = {n}: "
-                             "the approximate solution (17) never reaches it on 0 < phi < pi")
-        phi = phis[0] if phi_guess is None else min(phis, key=lambda x: abs(x - phi_guess))
-    a = AP.approx(kt, n, phi, params)
-    return np.concatenate([a.q0, [a.period]])
-
-
-VALID = {"phi": "(0, pi)", "energy": "(2 m g l, inf)", "apex_height": "(l, inf)", "period": "(0, inf)"}
-
-
-def _validate_anchor(anchor, value, params):
-    if anchor not in ANCHORS:
-        raise ValueError(f"anchor must be one of {ANCHORS}, got {anchor!r}")
-    value = require_finite(anchor, value, VALID[anchor])
-    if anchor == "phi":
-        return require_phi(value)
-    if anchor == "energy":
-        return AP.require_energy(value, params)
-    if anchor == "apex_height":
-        v = require_positive("apex_height", value)
-        if v <= params.l:
-            raise ValueError(f"apex_height must be in (l, inf) = ({params.l:.6g}, inf) m, got {value!r}")
-        return v
-    return require_positive("period", value)
-
-
 def gauss_newton(newton, z, p, c, tol=TOLERANCE, max_iter=40):
     """Solve G(z) = 0 by bounding.newton (Gauss-Newton, the flight duration kept positive)."""
     return solve(lambda v: tuple(np.array(x) for x in newton(v, p, c)), z, tol=tol, max_iter=max_iter,
@@ -352,7 +292,7 @@ def solve_orbit(kt: float, n: int = 1, *, phi=None, energy=None, apex_height=Non
     if len(given) != 1:
         raise ValueError(f"give exactly one anchor of {ANCHORS}, got {sorted(given) or 'none'}")
     (anchor, value), = given.items()
-    value = _validate_anchor(anchor, value, params)
+    value = validate_anchor(anchor, value, params)
     z0 = np.asarray(guess, dtype=float) if guess is not None else initial_guess(kt, n, anchor, value, params, phi_guess)
     orbit = refine(kt, n, impact, anchor, value, params, z0)
     if not orbit.found and raise_on_failure:
