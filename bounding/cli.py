@@ -1,6 +1,7 @@
-"""`bounding`: the command line. Exit 0 when every requested result succeeded, 2 on invalid input, 3 when
-a solve did not succeed (not converged, off the requested family, or not admissible: the JSON is still
-printed, with `success`, `status`, `message` and `violations` saying why)."""
+"""`bounding`: the command line. Exit 0 when the requested result succeeded, 2 on invalid input, 3 when a
+solve did not succeed (not converged, off the requested family, or not admissible: the JSON is still
+printed, with `success`, `status`, `message` and `violations` saying why). A family exits 0 when at
+least one member was found (orbits) or succeeded (gaits), and names the others on stderr; 3 otherwise."""
 from __future__ import annotations
 
 import argparse

@@ -76,8 +76,3 @@ def finite_or_none(value):
         return None
     v = float(value)
     return v if math.isfinite(v) else None
-
-
-def measured(result, value):
-    """value if the result was found (converged on the requested branch), else None."""
-    return value if result.status in (Status.SUCCESS, Status.INADMISSIBLE) else None

@@ -113,6 +113,8 @@ def gait_family(E0, xdot, thetadot, *, kt_min, kt_max, points, params: Parameter
         fam.members = [Gait.not_found(float(k), E0, xdot, thetadot, model, params,
                                       f"no gait at the family's start k_t = {kt0:g}: {centre.message}",
                                       status=centre.status) for k in grid]
+        if bar is not None:
+            bar.close()
         return fam
     curves = trace_branch(centre, kt_min, kt_max)
     for j, kt in enumerate(grid):
@@ -126,10 +128,10 @@ def gait_family(E0, xdot, thetadot, *, kt_min, kt_max, points, params: Parameter
             kt = math.exp(sp.X[-1])
             same = [s for s in fam.special_points if s["kind"] == sp.kind and abs(s["kt"] - kt) <= 1e-6 * kt]
             if same:  # two test functions vanishing at one point (R: the first and last flights end together)
-                same[0]["test"] += f", {sp.test}"
+                if sp.test not in same[0]["test"].split(", "):
+                    same[0]["test"] += f", {sp.test}"
                 continue
             fam.special_points.append(special_point(sp, centre))
-    fam.curve = np.vstack([c.X for c in curves])
     if floquet_crossings:
         fam.special_points += _floquet_crossings(fam)
     fam.special_points.sort(key=lambda s: s["kt"])

@@ -88,7 +88,7 @@ def confirm_and_measure(gait, poincare):
     S_s, S_t, C_s, C_t = (np.array(v) for v in poincare(x0, gait.w[1:3], gait.w[3:], p))
     keep = section_indices(nq)
     fl = floquet(return_map_jacobian(S_s, S_t, C_s, C_t)[:, keep], section_zero=False, family_one=True)
-    gait.floquet, gait.stability = fl.multipliers, fl.stability
+    gait.floquet, gait.stability, gait.floquet_largest = fl.multipliers, fl.stability, fl.largest_modulus
 
 
 def _set_status(gait, message):

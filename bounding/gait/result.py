@@ -9,7 +9,7 @@ import numpy as np
 from bounding.gait.model import EVENTS, STATE_KEYS
 from bounding.gait.model import model as model_of
 from bounding.parameters import Parameters
-from bounding.results import Status, Verdict, discipline
+from bounding.results import Status, Verdict, discipline, finite_or_none
 
 
 @dataclass
@@ -44,6 +44,7 @@ class Gait(Verdict):
     checks: dict = field(default_factory=dict)
     floquet: np.ndarray = field(default_factory=lambda: np.zeros(0, complex))
     stability: str = "unknown"
+    floquet_largest: float | None = None  # largest modulus of the nontrivial multipliers (not energy's 1)
     simulation: object = None
     peaks: list = field(default_factory=list)  # (peak, segment k, fraction of segment k) per leg
 
@@ -83,7 +84,7 @@ class Gait(Verdict):
 
     @property
     def largest_floquet_modulus(self) -> float | None:
-        return float(np.max(np.abs(self.floquet))) if self.found and self.floquet.size else None
+        return self.floquet_largest if self.found else None
 
     def as_dict(self) -> dict:
         """The JSON form of `bounding gait --json` (measured fields null when the gait was not found)."""
@@ -99,10 +100,19 @@ class Gait(Verdict):
             "floquet": m([[float(v.real), float(v.imag)] for v in self.floquet]),
             "largest_floquet_modulus": self.largest_floquet_modulus, "stability": m(self.stability),
             "kt": self.kt, "E0": self.E0, "xdot": self.xdot, "thetadot": self.thetadot, "model": self.model,
-            "checks": self.checks, "joint_oscillations": self.checks.get("joint_oscillations"),
+            "checks": _finite(self.checks), "joint_oscillations": self.checks.get("joint_oscillations"),
             "apex_state": dict(zip(STATE_KEYS[self.model], map(float, self.apex_state()))) if found else None,
             "parameters": self.params.as_dict(self.kt), "steps_per_phase": self.steps,
             **discipline(self),
         }
 
 
+def _finite(obj):
+    """obj with every non-finite float as None (JSON has no NaN or infinity)."""
+    if isinstance(obj, float):
+        return finite_or_none(obj)
+    if isinstance(obj, dict):
+        return {k: _finite(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_finite(v) for v in obj]
+    return obj

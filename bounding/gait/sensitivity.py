@@ -38,8 +38,8 @@ def gait_sensitivities(gait) -> dict:
     implicit function theorem on the shooting system with its well-posedness rows (which do not depend
     on p). The impulses are quadratures carried by the flow, I(w, p); the peak GRF moves with w and p at
     its located time (at the peak d|F|/dt = 0: the envelope theorem)."""
-    if not gait.found:
-        raise ValueError(f"no sensitivities of a gait that was not found ({gait.message})")
+    if not gait.found or not gait.peaks:
+        raise ValueError(f"no sensitivities of a gait that was not found and measured ({gait.message})")
     sens = full_shooting(gait.model, tuple(gait.segments), gait.steps)[1]
     cond, p = np.array([gait.E0, gait.xdot, gait.thetadot]), gait.params.vector(gait.kt)
     Gw, Gp, _, Iw, Ip = (np.array(v) for v in sens(gait.w, cond, p))

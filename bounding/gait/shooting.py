@@ -100,7 +100,7 @@ def shoot(kt, E0, xdot, thetadot, *, params, model, guess=None, steps=STEPS, pro
                     stall=False)
         if sol.converged or sol.residual > 1e-5 or level == MAX_REFINEMENTS:
             break
-        steps *= 2
+        w, steps = sol.x, steps * 2  # nearly converged: go on from there with a finer flow
     gait = Gait(kt, E0, xdot, thetadot, model, params, sol.x, tuple(segments), sol.residual, sol.iterations,
                 sol.converged, steps=steps)
     if not gait.converged:

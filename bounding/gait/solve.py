@@ -51,11 +51,11 @@ def solve_gait(kt, E0, xdot, thetadot, *, params: Parameters = PAPER, model="fle
                 gait = cont
             else:
                 gait.message += f"; continuation from k_t = {REFERENCE_KT:g} failed too: {cont.message}"
-        if gait.found and gait.admissible and not on_paper_branch(gait):  # a gait, but not the paper's
-            gait.status = Status.OFF_BRANCH
-            gait.message = (f"the cold start found a gait whose body joint oscillates "
-                            f"{gait.checks.get('joint_oscillations')} times a cycle, not the paper's branch; "
-                            + gait.message)
+    if guess is None and gait.found and gait.admissible and not on_paper_branch(gait):  # not the paper's
+        gait.status = Status.OFF_BRANCH
+        gait.message = (f"the cold start found a gait whose body joint oscillates "
+                        f"{gait.checks.get('joint_oscillations')} times a cycle, not the paper's branch; "
+                        + gait.message)
     if raise_on_failure and not gait.found:
         raise GaitNotFound(gait)
     return gait

@@ -60,8 +60,18 @@ def hops(kt, E0, params: Parameters = PAPER, model="flexible", progress=False) -
     return _hops(kt, E0, params, model, progress)
 
 
-@functools.lru_cache(maxsize=64)
-def _hops(kt, E0, params, model, progress):
+def _hops(kt, E0, params, model, progress=False):
+    """The scan of `hops`, cached per process (whether it shows progress or not)."""
+    key = (kt, E0, params, model)
+    if key not in _HOPS:
+        _HOPS[key] = _scan_hops(kt, E0, params, model, progress)
+    return _HOPS[key]
+
+
+_HOPS: dict = {}
+
+
+def _scan_hops(kt, E0, params, model, progress):
     mdl = model_of(model)
     nq = mdl.nq
     p, cond = params.vector(kt), np.array([E0, 0.0, 0.0])
@@ -159,7 +169,7 @@ def _continue_in_speed(kt, E0, xdot, thetadot, params, model, w_branch, key, pro
     bar = _progress(100, "bounding from hopping") if progress else None
     while s < 1.0 and ds >= 1e-3:
         s_new = min(s + ds, 1.0)
-        guess = path[-1][1] if len(path) < 2 else \
+        guess = path[-1][1].copy() if len(path) < 2 else \
             path[-1][1] + (path[-1][1] - path[-2][1]) * (s_new - s) / (s - path[-2][0])
         guess[4] = max(guess[4], 1e-6)
         wn, res = newton_half(fn, guess, np.array([E0, s_new * xdot, s_new * thetadot]), p, free)
@@ -203,5 +213,5 @@ def symmetric_start(kt, E0, xdot, thetadot, params: Parameters = PAPER, model="f
 
 def clear_cache():
     """Forget the cached cold starts (for timing them)."""
-    _hops.cache_clear()
+    _HOPS.clear()
     symmetric_start.cache_clear()
