@@ -73,9 +73,11 @@ def member_at(kt, curves, centre):
             return shoot(kt, centre.E0, centre.xdot, centre.thetadot, params=centre.params, model=centre.model,
                           guess=_as_guess(centre, c.X[0, :-1], c.levels[0]))
     c = curves[0] if u < math.log(centre.kt) else curves[1]
+    ends = [sp for sp in c.specials if sp.kind == "branch_end"]
+    where = ends[-1].X[-1] if ends else c.X[-1, -1]  # the located end, else the last point traced
     return Gait.not_found(kt, centre.E0, centre.xdot, centre.thetadot, centre.model, centre.params,
                           f"not on the branch continued from k_t = {centre.kt:g}: it ends at k_t = "
-                          f"{math.exp(c.X[-1, -1]):.6g} ({c.end})", status=Status.NO_START)
+                          f"{math.exp(where):.6g} ({c.end})", status=Status.NO_START)
 
 
 def special_point(sp, centre) -> dict:
