@@ -10,12 +10,17 @@ appended to the residuals, then its reset. The models say what a mode, a guard a
     model.reset(segment, X, g, p, u)   -> X after the segment's end events
 
 The flexible body orbit is one segment (flight, guard r = 0, reset = an impact map); a gait is its
-phase sequence. Changing a phase sequence means editing one list.
+phase sequence. Changing a phase sequence means editing one list. `simulate` is the one event-located
+simulation of both models, and `reproduces` compares it with a shooting solution's segment list.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 from typing import Hashable
+
+import numpy as np
+
+from bounding.locate import illinois
 
 
 @dataclass(frozen=True)
@@ -41,3 +46,79 @@ def compose(model, segments, x0, durations, p, u, steps, residuals: list, before
             before_reset.append(X)
         X = model.reset(seg, X, g, p, u)
     return X
+
+
+@dataclass
+class Trajectory:
+    """An event-located simulation: samples (time, state, mode), the events that ended each segment
+    (time, guard indices), the segments passed and their durations, and why it stopped."""
+
+    t: list
+    X: list
+    modes: list
+    events: list  # (time, guard index)
+    segments: list  # Segment(mode, guards that ended it) of every completed segment
+    durations: list
+    status: str  # "terminal" (a terminal event), "t_max", or the model's own stop reason
+
+
+def simulate(model, x0, mode, *, t_max: float, h: float, min_time: float = 1e-6) -> Trajectory:
+    """The one event-located simulation of a hybrid model, from x0 in `mode` until a terminal event,
+    t_max or the model's stop rule. Each step is model.step(mode, X, h); where a guard crosses in its
+    direction the event time is located by the Illinois method on the step length (to 1e-14 s),
+    events within 1e-9 s of the first go with it, and model.jump applies the reset and picks the next
+    mode. The model (numeric, not CasADi expressions) provides:
+
+        step(mode, X, h) -> X            guards(X) -> all guard values
+        crossed(mode, g_old, g_new, events) -> guard indices that crossed in their direction
+        jump(mode, X, guards) -> (mode, X)     terminal(guards) -> bool     stop(mode, X) -> reason | None
+    """
+    X, t, t_seg = np.array(x0, float), 0.0, 0.0
+    g = np.asarray(model.guards(X), float)
+    traj = Trajectory([0.0], [X.copy()], [mode], [], [], [], "t_max")
+    while t < t_max:
+        Xn = np.asarray(model.step(mode, X, h), float)
+        gn = np.asarray(model.guards(Xn), float)
+        hits = model.crossed(mode, g, gn, traj.events) if t + h - t_seg > min_time else []
+        if hits:
+            located = sorted((_locate(model, mode, X, h, e, g[e], gn[e]), e) for e in hits)
+            s = located[0][0]
+            together = tuple(sorted(e for se, e in located if se - s <= 1e-9))
+            X, t = np.asarray(model.step(mode, X, s), float), t + s
+            traj.t.append(t), traj.X.append(X.copy()), traj.modes.append(mode)
+            traj.events += [(t, e) for e in together]
+            traj.segments.append(Segment(mode, together))
+            traj.durations.append(t - t_seg)
+            t_seg = t
+            if model.terminal(together):
+                traj.status = "terminal"
+                break
+            mode, X = model.jump(mode, X, together)
+            g = np.asarray(model.guards(X), float)
+            traj.t.append(t), traj.X.append(X.copy()), traj.modes.append(mode)
+            continue
+        X, g, t = Xn, gn, t + h
+        traj.t.append(t), traj.X.append(X.copy()), traj.modes.append(mode)
+        reason = model.stop(mode, X)
+        if reason:
+            traj.status = reason
+            break
+    if traj.status != "terminal":
+        traj.durations.append(t - t_seg)
+    return traj
+
+
+def _locate(model, mode, X, h, e, g0, g1):
+    """The step length s in (0, h] at which guard e vanishes (Illinois regula falsi)."""
+    return illinois(lambda s: float(np.asarray(model.guards(model.step(mode, X, s)), float)[e]), 0.0, h, g0, g1,
+                    xtol=1e-14, ftol=1e-15, max_iter=100)
+
+
+def reproduces(traj: Trajectory, segments, period: float, tol: float = 1e-8) -> list:
+    """Violations of a shooting solution that the simulation from its start does not reproduce."""
+    out = []
+    if [(s.mode, s.guards) for s in traj.segments] != [(s.mode, s.guards) for s in segments]:
+        out.append("event_sequence_not_reproduced")
+    if traj.status != "terminal" or not abs(traj.t[-1] - period) <= tol:
+        out.append("period_not_reproduced")
+    return out

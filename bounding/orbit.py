@@ -12,8 +12,10 @@ The family is one-dimensional (reversibility; with the Lagrangian impact also en
 periodicity rows are rank-deficient by one and the anchor restores full column rank; Gauss-Newton
 on the consistent 6 x 5 system converges quadratically (bounding.newton). Jacobians come from CasADi AD
 through the fixed-step flow of bounding.integrate; Floquet multipliers and sensitivities from
-bounding.sensitivity. Results follow bounding.results: an orbit with the feet below the ground
-mid-flight is found but not admissible (violation `foot_below_ground_in_flight`).
+bounding.sensitivity. Results follow bounding.results: each orbit is run through the event-located
+simulation of bounding.hybrid with its own guard; an orbit with the feet below the ground mid-flight is
+found but not admissible (violations `foot_below_ground_in_flight`, and `period_not_reproduced` where
+the simulation touches down early).
 """
 from __future__ import annotations
 
@@ -27,7 +29,7 @@ import numpy as np
 
 import generated.flexible_body as F
 from bounding.anchors import ANCHORS, anchor_expr, initial_guess, phase_of, validate_anchor
-from bounding.hybrid import Segment, compose
+from bounding.hybrid import Segment, compose, reproduces, simulate
 from bounding.integrate import flow
 from bounding.locate import stationary_point
 from bounding.newton import solve
@@ -107,6 +109,34 @@ class FlightModel:
 
 
 CYCLE = (Segment("flight", (0,), "impact"),)  # the flexible body orbit: one segment
+
+
+class FlightEvents:
+    """The flight's events for bounding.hybrid.simulate: touchdown where r rises through 0 (terminal)."""
+
+    def __init__(self, p):
+        self.p, self.local, self.last = p, _event_functions(), None
+
+    def step(self, mode, q, h):
+        qn, r, _ = self.local(q, h, self.p)
+        qn = np.array(qn).ravel()
+        self.last = (qn.tobytes(), float(r))  # the guard at the new state comes with the step
+        return qn
+
+    def guards(self, q):
+        q = np.asarray(q, float)
+        if self.last is not None and self.last[0] == q.tobytes():
+            return np.array([self.last[1]])
+        return np.array([float(F.contact(q, self.p))])
+
+    def crossed(self, mode, g_old, g_new, events):
+        return [0] if g_old[0] < 0 <= g_new[0] else []
+
+    def terminal(self, together):
+        return True
+
+    def stop(self, mode, q):
+        return None
 
 
 @functools.lru_cache(maxsize=None)
@@ -310,9 +340,11 @@ def _complete(orbit: Orbit, G_z, qminus, path, r):
     fminus = np.array(F.flight_rhs(qminus, p)).ravel()
     orbit.touchdown_speed = float(np.array(F.contact_gradient(qminus, p)).ravel() @ fminus)
     orbit.margin, orbit.n_observed = flight_margin(orbit.period, p, path, r.ravel())
+    # one event-located step is two order-12 substeps: 8 n steps resolve the flight as the shooting does
+    sim = simulate(FlightEvents(p), z[:4], "flight", t_max=1.5 * z[4], h=z[4] / (8 * orbit.n * 2**orbit.level))
     orbit.violations = [name for name, bad in (
         ("foot_below_ground_in_flight", orbit.margin is not None and orbit.margin >= 0),
-        ("no_descent_at_touchdown", not orbit.touchdown_speed > 0)) if bad]
+        ("no_descent_at_touchdown", not orbit.touchdown_speed > 0)) if bad] + reproduces(sim, CYCLE, z[4])
     classify_multipliers(orbit, return_map_jacobian_from(G_z))
 
 

@@ -85,7 +85,9 @@ def test_inadmissible_orbit_exits_3_and_names_its_violation(capsys):
     code, out, err = run(capsys, "orbit", "--kt", "1000", "--n", "2", "--phi", "1.5707963267948966", "--json")
     d = json.loads(out)
     assert code == 3 and d["converged"] is True and d["success"] is False and d["status"] == "inadmissible"
-    assert d["violations"] == ["foot_below_ground_in_flight"] and d["margin"] > 0 and d["period"] > 0
+    # the event-located simulation with the model's own guard touches down at the mid-flight crossing
+    assert d["violations"] == ["foot_below_ground_in_flight", "period_not_reproduced"]
+    assert d["margin"] > 0 and d["period"] > 0
 
 
 def test_family_special_points_json(capsys):

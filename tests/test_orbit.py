@@ -38,6 +38,9 @@ def test_admissibility_and_margin_match_a_dense_scipy_flight(kt, n, phi):
         assert max(interior_max) == pytest.approx(o.margin, abs=1e-9)
     assert o.admissible == bool(np.all(r < 0))
     assert o.touchdown_speed > 0
+    # the one event-located simulation (bounding.hybrid) with the orbit's own guard: it reproduces the
+    # orbit exactly when the feet stay clear, and touches down early (at the mid-flight crossing) otherwise
+    assert ("period_not_reproduced" in o.violations) == (not o.admissible)
     assert o.admissible == (n == 1)  # the paper's n = 2 orbits put the feet through the ground mid-flight
 
 

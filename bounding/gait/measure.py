@@ -9,7 +9,6 @@ import numpy as np
 
 from bounding.gait.model import APEX_KEYS, section_indices
 from bounding.gait.model import model as model_of
-from bounding.gait.segments import segments_from_events
 from bounding.gait.simulate import simulate
 from bounding.locate import stationary_point
 from bounding.results import status_of
@@ -35,7 +34,7 @@ def confirm_and_measure(gait, poincare):
         _set_status(gait, f"converged, but not physical: {exc}")
         return
     gait.simulation = sim
-    checks = {"same_phase_sequence": segments_from_events(sim.phases, sim.events) == tuple(gait.segments),
+    checks = {"same_phase_sequence": sim.segments == tuple(gait.segments),
               "period_match": abs(sim.t[-1] - T) if sim.status == "apex" else math.inf,
               "apex_return": float(np.max(np.abs(mdl.section(sim.X[-1][:nx]) - mdl.section(x0))))}
     lengths, clearance = [], []

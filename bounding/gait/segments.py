@@ -16,7 +16,7 @@ import functools
 import casadi as ca
 import numpy as np
 
-from bounding.gait.model import EVENTS, NQUAD
+from bounding.gait.model import NQUAD
 from bounding.gait.model import model as model_of
 from bounding.hybrid import Segment, compose
 
@@ -34,17 +34,6 @@ FULL = {  # the full cycle, and which half-cycle duration makes each segment (th
     "hind_first": ((S((0, 0), (0,)), S((1, 0), (1,)), S((1, 1), (2,)), S((0, 1), (3,)), S((0, 0), (4,))),
                    (0, 1, 2, 1, 0)),
 }
-
-
-def segments_from_events(phases, events) -> tuple:
-    """The segment list of a simulated cycle: its phases, each ended by the events at one instant."""
-    groups = []
-    for t_e, name in events:
-        if groups and groups[-1][0] == t_e:
-            groups[-1][1].append(EVENTS.index(name))
-        else:
-            groups.append((t_e, [EVENTS.index(name)]))
-    return tuple(S(tuple(ph), tuple(sorted(g))) for ph, (_, g) in zip(phases, groups))
 
 
 def full_cycle(key, w_half):

@@ -14,7 +14,7 @@ from bounding.gait.measure import confirm_and_measure
 from bounding.gait.model import model as model_of
 from bounding.gait.model import validate
 from bounding.gait.result import Gait
-from bounding.gait.segments import STEPS, full_cycle, full_shooting, half_cycle, half_shooting, segments_from_events
+from bounding.gait.segments import STEPS, full_cycle, full_shooting, half_cycle, half_shooting
 from bounding.gait.simulate import simulate
 from bounding.gait.starts import NoStart, _free, feasible, newton_half, symmetric_start
 from bounding.newton import solve
@@ -73,7 +73,7 @@ def _start(kt, E0, xdot, thetadot, params, model, guess, steps, cond, p, progres
         if sim is None or sim.status != "apex":
             return Gait.not_found(kt, E0, xdot, thetadot, model, params, "the initial guess does not return to an "
                                   f"apex ({sim.status if sim else 'its swing foot starts below the ground'}) at k_t = {kt}")
-        return segments_from_events(sim.phases, sim.events), np.r_[theta1, g1, g2, sim.durations]
+        return sim.segments, np.r_[theta1, g1, g2, sim.durations]
     try:
         segments, w = symmetric_start(kt, E0, xdot, thetadot, params, model, progress)
     except NoStart as exc:

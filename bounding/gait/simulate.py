@@ -1,9 +1,9 @@
 """Event-located simulation of the bounding gait model: the check that a shooting solution is a gait.
 
-Each step is one order-12 extrapolated midpoint step; where a guard changes sign (in the direction of
-its event) the event time is located by the Illinois method on the step length, and the reset applied.
-Run free, it discovers the phase sequence (the cold and guessed starts); the caller compares it with
-the segment list of a shooting solution.
+It runs bounding.hybrid.simulate (the one event-located simulation of both models) with the gait's
+events: each step one order-12 extrapolated midpoint step, each event located by the Illinois method on
+the step length and its reset applied. Run free, it discovers the phase sequence (the cold and guessed
+starts); the caller compares its segments with those of a shooting solution.
 """
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ import numpy as np
 
 from bounding.gait.model import EVENTS, NQUAD
 from bounding.gait.model import model as model_of
-from bounding.locate import illinois
+from bounding.hybrid import simulate as run
 from bounding.parameters import PAPER, Parameters
 
 
@@ -30,6 +30,7 @@ class Simulation:
     durations: list
     status: str  # "apex", "t_max", "fell"
     grf: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))
+    segments: tuple = ()  # the Segments passed (mode and the events that ended it)
 
 
 def _crossings(g_old, g_new, stance, flight_apex):
@@ -45,86 +46,65 @@ def _crossings(g_old, g_new, stance, flight_apex):
     return hits
 
 
+class _Events:
+    """The gait model's events for bounding.hybrid.simulate: touchdowns of swinging legs, liftoffs of loaded
+    legs, the apex (terminal) once both legs have had their stance; a touchdown pins its foot."""
+
+    def __init__(self, mdl, p, gamma, stance, stop_at_apex):
+        self.mdl, self.p, self.gamma = mdl, p, gamma
+        self.start, self.stop_at_apex = {i for i in range(2) if stance[i] == 1}, stop_at_apex
+
+    def step(self, mode, X, h):
+        return np.array(self.mdl.step(X, h, self.p, np.array(mode, float))).ravel()
+
+    def guards(self, X):
+        return np.array(self.mdl.guard(X, self.p, self.gamma)[0]).ravel()
+
+    def crossed(self, mode, g_old, g_new, events):
+        touched = self.start | {e for _, e in events if e < 2}  # the section counts after both stances (IV-C)
+        return _crossings(g_old, g_new, mode, self.stop_at_apex and touched == {0, 1})
+
+    def jump(self, mode, X, together):
+        st, X = list(mode), X.copy()
+        feet = np.array(self.mdl.guard(X, self.p, self.gamma)[1]).ravel()
+        for e in together:
+            if e < 2:  # touchdown: pin the foot at hip_x + l sin(gamma_i)
+                X[self.mdl.nx + e] = feet[e]
+                st[e] = 1.0
+            else:  # liftoff: the leg swings back to gamma_i
+                st[e - 2] = 0.0
+        return tuple(st), X
+
+    def terminal(self, together):
+        return 4 in together
+
+    def stop(self, mode, X):
+        hips = np.array(self.mdl.guard(X, self.p, self.gamma)[2]).ravel()
+        return "fell" if X[1] <= 0 or hips[1] <= 0 or hips[3] <= 0 else None
+
+
 def simulate(x0, gamma, kt, params: Parameters = PAPER, model="flexible", stance=(0, 0), feet=(0.0, 0.0),
              t_max=2.0, h=2e-3, stop_at_apex=True, min_time=1e-6):
-    """Event-located simulation from x0 with touchdown angles gamma, until the next apex (or t_max).
-
-    Each step is one order-12 extrapolated midpoint step; where a guard changes sign the event time is
-    found by the Illinois method on the step length to 1e-13 s, and the reset applied (touchdown: the
-    foot is pinned at hip_x + l sin(gamma_i); liftoff: the leg swings back to gamma_i).
-    """
+    """Event-located simulation (bounding.hybrid.simulate) from x0 with touchdown angles gamma, until the
+    next apex (or t_max, or a fall)."""
     mdl = model_of(model)
     p = params.vector(kt)
     gamma = np.asarray(gamma, float)
     for i, gi in enumerate(gamma):
         if not -math.pi / 2 < gi < math.pi / 2:
             raise ValueError(f"touchdown angle gamma{i + 1} must be in (-pi/2, pi/2), got {gi!r}")
-    nx = mdl.nx
     X = np.concatenate([np.asarray(x0, float), feet, np.zeros(NQUAD)])
-    st = np.array(stance, float)
-    g, _, hips0 = (np.array(v).ravel() for v in mdl.guard(X, p, gamma)[:3])
+    hips0 = np.array(mdl.guard(X, p, gamma)[2]).ravel()
     for i in range(2):
         hip_y = float(hips0[2 * i + 1])
-        if st[i] == 0 and hip_y - params.l * math.cos(gamma[i]) < -1e-12:
+        if stance[i] == 0 and hip_y - params.l * math.cos(gamma[i]) < -1e-12:
             raise ValueError(f"the {'hind' if i == 0 else 'fore'} swing foot starts below the ground "
                              f"(hip height {hip_y:.4g} m < l cos(gamma) = {params.l * math.cos(gamma[i]):.4g} m)")
-    ts, Xs, sts, events, phases, durations = [0.0], [X.copy()], [st.copy()], [], [tuple(st)], []
-    touched = {i for i in range(2) if st[i] == 1}
-    t, t_phase = 0.0, 0.0
-    status = "t_max"
-    while t < t_max:
-        Xn = np.array(mdl.step(X, h, p, st)).ravel()
-        gn = np.array(mdl.guard(Xn, p, gamma)[0]).ravel()
-        # the section counts only once both legs have had their stance (Sec. IV-C)
-        hits = _crossings(g, gn, st, stop_at_apex and touched == {0, 1}) if t + h - t_phase > min_time else []
-        if hits:
-            # earliest event in (0, h]; others at the same instant (within 1e-12 s) go with it
-            located = sorted((_locate(mdl, X, p, st, gamma, e, h, g[e], gn[e]), e) for e in hits)
-            s = located[0][0]
-            together = [e for se, e in located if se - s <= 1e-9]
-            X = np.array(mdl.step(X, s, p, st)).ravel()
-            t += s
-            ts.append(t)
-            Xs.append(X.copy())
-            sts.append(st.copy())
-            durations.append(t - t_phase)
-            t_phase = t
-            if 4 in together:
-                events.append((t, EVENTS[4]))
-                status = "apex"
-                break
-            for e in together:
-                events.append((t, EVENTS[e]))
-                if e < 2:  # touchdown: pin the foot
-                    X[nx + e] = float(np.array(mdl.guard(X, p, gamma)[1]).ravel()[e])
-                    st[e] = 1.0
-                    touched.add(e)
-                else:
-                    st[e - 2] = 0.0
-            phases.append(tuple(st))
-            g = np.array(mdl.guard(X, p, gamma)[0]).ravel()
-            ts.append(t)
-            Xs.append(X.copy())
-            sts.append(st.copy())
-            continue
-        X, g, t = Xn, gn, t + h
-        ts.append(t)
-        Xs.append(X.copy())
-        sts.append(st.copy())
-        hips = np.array(mdl.guard(X, p, gamma)[2]).ravel()
-        if X[1] <= 0 or hips[1] <= 0 or hips[3] <= 0:
-            status = "fell"
-            break
-    if status != "apex":
-        durations.append(t - t_phase)
-    Xs, sts = np.array(Xs), np.array(sts)
+    traj = run(_Events(mdl, p, gamma, stance, stop_at_apex), X, tuple(float(v) for v in stance), t_max=t_max, h=h,
+               min_time=min_time)
+    status = "apex" if traj.status == "terminal" else traj.status
+    phases = [seg.mode for seg in traj.segments] + ([traj.modes[-1]] if status != "apex" else [])
+    Xs, sts = np.array(traj.X), np.array(traj.modes, float)
     grf = np.array([np.array(mdl.grf(Xi, p, si)).ravel() for Xi, si in zip(Xs, sts)])
-    return Simulation(np.array(ts), Xs, sts, events, phases, durations, status, grf)
-
-
-def _locate(mdl, X, p, st, gamma, e, h, g0, g1):
-    """Illinois regula falsi for the step length s in (0, h] at which guard e vanishes."""
-    def guard(s):
-        return float(np.array(mdl.guard(np.array(mdl.step(X, s, p, st)).ravel(), p, gamma)[0]).ravel()[e])
-
-    return illinois(guard, 0.0, h, g0, g1, xtol=1e-14, ftol=1e-15, max_iter=100)
+    return Simulation(np.array(traj.t), Xs, sts, [(t, EVENTS[e]) for t, e in traj.events], phases, traj.durations,
+                      status, grf, tuple(traj.segments))
