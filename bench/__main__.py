@@ -73,7 +73,14 @@ def main():
     guess = hop.w[0] + 0.01
     th1, T, res = GB.hop(250.0, 300.0, guess, PAPER)
     base = median_time(lambda: GB.hop(250.0, 300.0, guess, PAPER), 2)
+    half = median_time(lambda: GB.hop_half(255.0, 300.0, hop.w[0], PAPER), 3)
+    th_h, T_h = GB.hop_half(255.0, 300.0, hop.w[0], PAPER)
+    g255 = solve_gait(255.0, 300.0, 0.0, 0.0, guess=hop)
     row(f"hopping gait k_t=250 E0=300, warm (residual {hop.residual:.0e})", warm, "<= 20 ms, >= 20x", base)
+    row("hopping gait, SciPy R-symmetric half cycle, warm 250 -> 255", half, "(the strongest SciPy)")
+    row("hopping gait, warm: toolkit against the half-cycle SciPy", warm, ">= 8x", half)
+    print(f"{'':<4}same gait: |theta1 - theta1_scipy_half| = {abs(th_h - g255.w[0]):.1e}, "
+          f"|T - T_scipy_half| = {abs(T_h - g255.period):.1e} s")
     row("hopping gait, cold (scan of hops, then shooting)", cold)
     row(f"hopping gait, SciPy baseline from theta1 +0.01 (apex mismatch {res:.0e})", base)
     print(f"{'':<4}same gait: |theta1 - theta1_scipy| = {abs(th1 - hop.w[0]):.1e}, |T - T_scipy| = {abs(T - hop.period):.1e} s")
@@ -83,7 +90,14 @@ def main():
     guess = bound.w[:3] + 0.01
     u, T, res = GB.bound(250.0, 300.0, 0.5, -0.2, guess, PAPER)
     base = median_time(lambda: GB.bound(250.0, 300.0, 0.5, -0.2, guess, PAPER), 1)
+    half = median_time(lambda: GB.bound_half(255.0, 300.0, 0.5, -0.2, bound.w[:3], PAPER), 3)
+    u_h, T_h = GB.bound_half(255.0, 300.0, 0.5, -0.2, bound.w[:3], PAPER)
+    b255 = solve_gait(255.0, 300.0, 0.5, -0.2, guess=bound)
     row(f"bounding (0.5 m/s, -0.2 rad/s), warm (residual {bound.residual:.0e})", warm, "<= 20 ms, >= 20x", base)
+    row("bounding, SciPy R-symmetric half cycle, warm 250 -> 255", half, "(the strongest SciPy)")
+    row("bounding, warm: toolkit against the half-cycle SciPy", warm, ">= 8x", half)
+    print(f"{'':<4}same gait: |u - u_scipy_half| = {np.max(np.abs(u_h - b255.w[:3])):.1e}, "
+          f"|T - T_scipy_half| = {abs(T_h - b255.period):.1e} s")
     row("bounding, cold (hops scan, branch from hopping, continuation)", cold)
     near = median_time(lambda: solve_gait(250.0, 300.0, 0.5, -0.2, guess=tuple(guess)), 3)
     row("bounding, from [theta1, gamma1, gamma2] +0.01 (the baseline's guess)", near, "", base)

@@ -99,3 +99,59 @@ def bound(kt, E0, xdot, thetadot, guess, params):
     x1, T = next_apex(x0, p, [u[1], u[2]])
     keep = [1, 2, 3, 4, 6, 7]
     return u, T, float(np.max(np.abs(x1[keep] - x0[keep])))
+
+
+def half_cycle_end(x0, p, gamma, t_max=3.0):
+    """From the apex x0 to the middle of the first double stance (ydot_c rising through 0, the bottom):
+    the end of an R-symmetric half cycle. Returns (x, feet, t)."""
+    x, t, feet, stance = np.array(x0, float), 0.0, [0.0, 0.0], [0, 0]
+    while t < t_max:
+        evs = [e for e in _events(p, feet, stance, gamma) if e[1][0] != "apex"]
+        if stance == [1, 1]:
+            def bottom(t_, x_, *a):
+                return x_[5]
+            bottom.terminal, bottom.direction = True, 1
+            evs.append((bottom, ("bottom", None)))
+        sol = solve_ivp(_rhs, (0, t_max - t), x, method="DOP853", rtol=1e-12, atol=1e-12,
+                        events=[e for e, _ in evs], args=(p, list(feet), list(stance)))
+        hit = [k for k, te in enumerate(sol.t_events) if len(te)]
+        if not hit:
+            raise RuntimeError("no event")
+        k = min(hit, key=lambda j: sol.t_events[j][0])
+        x, t = sol.y_events[k][0], t + sol.t_events[k][0]
+        if evs[k][1][0] == "bottom":
+            return x, feet, t
+        for j, (ev, (kind, i)) in enumerate(evs):
+            if j == k or (kind != "bottom" and abs(ev(0.0, x)) < 1e-9):
+                if kind == "td":
+                    feet[i] = float(np.array(G.touchdown(x, p, gamma)[1])[i, 0])
+                    stance[i] = 1
+                elif kind == "lo":
+                    stance[i] = 0
+    raise RuntimeError("no bottom")
+
+
+def hop_half(kt, E0, theta1_guess, params):
+    """The hop by the R-symmetric half cycle (the strongest plain-SciPy formulation): fsolve on theta1(0)
+    with thetadot1 = 0 at the bottom of the stance. Returns (theta1(0), T = 2 t_half)."""
+    p = params.vector(kt)
+    end = lambda th1: half_cycle_end(_apex_state(kt, E0, th1, 0.0, 0.0, params), p, [0.0, 0.0])  # noqa: E731
+    th1 = fsolve(lambda v: [end(v[0])[0][6]], [theta1_guess], xtol=1e-12)[0]
+    return th1, 2 * end(th1)[2]
+
+
+def bound_half(kt, E0, xdot, thetadot, guess, params):
+    """Bounding by the R-symmetric half cycle: fsolve on u = [theta1(0), gamma1, gamma2] with the end of
+    the half cycle in Fix(R): theta1 + theta2 = 0, thetadot1 = thetadot2, the feet mirror images about
+    x_c. Returns (u, T = 2 t_half)."""
+    p = params.vector(kt)
+
+    def end(u):
+        return half_cycle_end(_apex_state(kt, E0, u[0], xdot, thetadot, params), p, [u[1], u[2]])
+
+    def residual(u):
+        x, feet, _ = end(u)
+        return [x[2] + x[3], x[6] - x[7], feet[0] + feet[1] - 2 * x[0]]
+
+    u = fsolve(residual, guess, xtol=1e-12)
+    return u, 2 * end(u)[2]
