@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: all test derive paper bench clean
+.PHONY: all test derive paper bench compile clean
 
 all: test
 
@@ -26,6 +26,10 @@ test: $(STAMP)
 ## paper: the paper's figures (PNG + CSV) into figures/
 paper: $(STAMP)
 	$(BIN)/bounding figures --out figures
+
+## compile: build the compiled shooting libraries of the paper's gaits into the cache (else built on first use)
+compile: $(STAMP)
+	$(BIN)/python -m bounding.precompile
 
 ## bench: time the toolkit against a plain SciPy baseline, in one process
 bench: $(STAMP)

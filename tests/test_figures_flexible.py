@@ -6,6 +6,8 @@ import pytest
 
 from bounding.cli import main
 
+pytestmark = pytest.mark.xdist_group("flexible")  # one worker builds the module's figures once
+
 
 @pytest.fixture(scope="module")
 def figures(tmp_path_factory):

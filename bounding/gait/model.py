@@ -59,6 +59,13 @@ class GaitModel:
         self.energy = ca.Function("energy", [X, p, stance], [mod.energy(x, p, feet, stance)])
         self.apex = mod.apex_state
         self.coms = mod.coms
+        # The same step as an MX function calling the right-hand side (one AD direction at a time): looped
+        # over a phase with `fold`, it generates compact C (bounding.compiled) instead of an expanded graph.
+        rhs1 = ca.Function("rhs1", [X, p, stance], [rhs], {"max_num_dir": 1})
+        Xm, hm, pm, sm = ca.MX.sym("X", X.shape[0]), ca.MX.sym("h"), ca.MX.sym("p", 7), ca.MX.sym("stance", 2)
+        self.step_mx = ca.Function("step_mx", [Xm, hm, pm, sm], [gbs_step(lambda z: rhs1(z, pm, sm), Xm, hm)],
+                                   {"max_num_dir": 1})
+        self._loops = {}
 
     # ---- bounding.hybrid interface ----
     def flow(self, mode, X, tau, p, steps):
@@ -66,6 +73,13 @@ class GaitModel:
         for _ in range(steps):
             X = self.step(X, h, p, st)
         return X
+
+    def flow_looped(self, mode, X, tau, p, steps):
+        """flow as one CasADi loop (fold) over step_mx: the form compiled to C."""
+        if steps not in self._loops:
+            self._loops[steps] = self.step_mx.fold(steps)
+        return self._loops[steps](X, ca.repmat(tau / steps, 1, steps), ca.repmat(p, 1, steps),
+                                  ca.repmat(ca.DM(mode), 1, steps))
 
     def guards(self, X, p, gamma):
         g = self.guard(X, p, gamma)[0]
@@ -81,6 +95,22 @@ class GaitModel:
     def section(self, x):
         """The apex state without x_c and ydot_c (zero on the section)."""
         return x[section_indices(self.nq)]
+
+
+class Looped:
+    """A GaitModel whose phase flows are loops (`flow_looped`), for the shooting systems that are compiled."""
+
+    def __init__(self, mdl: GaitModel):
+        self.mdl = mdl
+
+    def flow(self, mode, X, tau, p, steps):
+        return self.mdl.flow_looped(mode, X, tau, p, steps)
+
+    def guards(self, X, p, gamma):
+        return self.mdl.guards(X, p, gamma)
+
+    def reset(self, segment, X, g, p, gamma):
+        return self.mdl.reset(segment, X, g, p, gamma)
 
 
 def section_indices(nq: int) -> list[int]:

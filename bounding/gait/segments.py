@@ -13,10 +13,14 @@ from __future__ import annotations
 
 import functools
 
+import hashlib
+
 import casadi as ca
 import numpy as np
 
-from bounding.gait.model import NQUAD
+from bounding import compiled as CC
+
+from bounding.gait.model import NQUAD, Looped
 from bounding.gait.model import model as model_of
 from bounding.hybrid import Segment, compose
 
@@ -53,37 +57,59 @@ def half_cycle(segments, w):
     return None
 
 
-def _apex_and_cycle(mdl, segments, steps, w, cond, p, residuals):
+def _apex_and_cycle(mdl, segments, steps, w, cond, p, residuals, looped=False):
     x0 = mdl.apex(w[0], cond[0], cond[1], cond[2], p)
     X0 = ca.vertcat(x0, ca.MX.zeros(2 + NQUAD))
-    return x0, compose(mdl, segments, X0, w[3:], p, w[1:3], steps, residuals)
+    return x0, compose(Looped(mdl) if looped else mdl, segments, X0, w[3:], p, w[1:3], steps, residuals)
+
+
+def _tag(kind, segments, steps) -> str:
+    """A C identifier naming one shooting system."""
+    return f"{kind}_{hashlib.sha1(repr(segments).encode()).hexdigest()[:10]}_{steps}"
+
+
+def _cycle(kind, segments, steps, looped):
+    mdl = model_of(kind)
+    w, cond, p = ca.MX.sym("w", 3 + len(segments)), ca.MX.sym("cond", 3), ca.MX.sym("p", 7)
+    res = []
+    x0, X = _apex_and_cycle(mdl, segments, steps, w, cond, p, res, looped)
+    res.append(mdl.section(X[:mdl.nx]) - mdl.section(x0))
+    return w, cond, p, ca.vertcat(*res), X
+
+
+def _poincare(kind, segments, steps, looped, name):
+    mdl = model_of(kind)
+    s0, tau, gm, p = ca.MX.sym("s0", mdl.nx), ca.MX.sym("tau", len(segments)), ca.MX.sym("gamma", 2), ca.MX.sym("p", 7)
+    guards = []
+    Xs = compose(Looped(mdl) if looped else mdl, segments, ca.vertcat(s0, ca.MX.zeros(2 + NQUAD)), tau, p, gm,
+                 steps, guards)
+    C, Sx = ca.vertcat(*guards), mdl.section(Xs[:mdl.nx])
+    return ca.Function(name, [s0, gm, tau, p], [ca.jacobian(Sx, s0), ca.jacobian(Sx, tau), ca.jacobian(C, s0),
+                                                ca.jacobian(C, tau)], ["s0", "gamma", "tau", "p"],
+                       ["S_s", "S_t", "C_s", "C_t"])
 
 
 @functools.lru_cache(maxsize=None)
 def full_shooting(kind: str, segments: tuple, steps: int):
     """Functions of the full-cycle shooting G(w; cond = [E0, xdot_c, thetadot1], p): the residual and
     Jacobians (G, G_w, G_kt, X_end), the sensitivities (G_w, G_p, I, I_w, I_p; I the GRF quadratures)
-    and the apex-to-apex map's Jacobian pieces at fixed angles (S_s, S_t, C_s, C_t)."""
-    mdl = model_of(kind)
-    nx = mdl.nx
-    w, cond, p = ca.MX.sym("w", 3 + len(segments)), ca.MX.sym("cond", 3), ca.MX.sym("p", 7)
-    res = []
-    x0, X = _apex_and_cycle(mdl, segments, steps, w, cond, p, res)
-    res.append(mdl.section(X[:nx]) - mdl.section(x0))
-    G = ca.vertcat(*res)
-    newton = ca.Function("gait_shooting", [w, cond, p], [G, ca.jacobian(G, w), ca.jtimes(G, p, ca.DM.eye(7)[:, 0]), X],
-                         ["w", "cond", "p"], ["G", "G_w", "G_kt", "X_end"])
+    and the apex-to-apex map's Jacobian pieces at fixed angles (S_s, S_t, C_s, C_t). The first and the
+    last, the hot ones, are compiled to C where that is possible (bounding.compiled), from the same
+    arithmetic with the steps as loops."""
+    nx = model_of(kind).nx
+    w, cond, p, G, X = _cycle(kind, segments, steps, looped=False)
     quad = X[nx + 2:]
     sens = ca.Function("gait_sensitivity", [w, cond, p], [ca.jacobian(G, w), ca.jacobian(G, p), quad,
                                                           ca.jacobian(quad, w), ca.jacobian(quad, p)],
                        ["w", "cond", "p"], ["G_w", "G_p", "I", "I_w", "I_p"])
-    s0, tau, gm = ca.MX.sym("s0", nx), ca.MX.sym("tau", len(segments)), ca.MX.sym("gamma", 2)
-    guards = []
-    Xs = compose(mdl, segments, ca.vertcat(s0, ca.MX.zeros(2 + NQUAD)), tau, p, gm, steps, guards)
-    C, Sx = ca.vertcat(*guards), mdl.section(Xs[:nx])
-    poincare = ca.Function("poincare", [s0, gm, tau, p], [ca.jacobian(Sx, s0), ca.jacobian(Sx, tau),
-                                                          ca.jacobian(C, s0), ca.jacobian(C, tau)],
-                           ["s0", "gamma", "tau", "p"], ["S_s", "S_t", "C_s", "C_t"])
+    looped = CC.active()
+    if looped:
+        w, cond, p, G, X = _cycle(kind, segments, steps, looped=True)
+    tag = _tag(kind, segments, steps)
+    newton = CC.compiled(ca.Function(f"gait_shooting_{tag}", [w, cond, p],
+                                     [G, ca.jacobian(G, w), ca.jtimes(G, p, ca.DM.eye(7)[:, 0]), X],
+                                     ["w", "cond", "p"], ["G", "G_w", "G_kt", "X_end"]))
+    poincare = CC.compiled(_poincare(kind, segments, steps, looped, f"gait_poincare_{tag}"))
     return newton, sens, poincare
 
 
@@ -97,12 +123,14 @@ def half_shooting(kind: str, key: str, steps: int):
     segments = HALF[key]
     w, cond, p = ca.MX.sym("w", 3 + len(segments)), ca.MX.sym("cond", 3), ca.MX.sym("p", 7)
     res = []
-    _, X = _apex_and_cycle(mdl, segments, steps, w, cond, p, res)
+    _, X = _apex_and_cycle(mdl, segments, steps, w, cond, p, res, looped=CC.active())
     res += [X[nq + 1], X[2] + X[3], X[nq + 2] - X[nq + 3]] if nq == 4 else [X[nq + 1], X[2]]
     res.append(X[nx] + X[nx + 1] - 2 * X[0])
     G = ca.vertcat(*res)
-    return (ca.Function("half_cycle", [w, cond, p], [G], ["w", "cond", "p"], ["G"]),
-            ca.Function("half_cycle_jacobian", [w, cond, p], [G, ca.jacobian(G, w)], ["w", "cond", "p"],
-                        ["G", "G_w"]),
-            ca.Function("half_cycle_directions", [w, cond, p], [ca.jacobian(G, w), ca.jacobian(G, cond)],
-                        ["w", "cond", "p"], ["G_w", "G_cond"]))
+    tag = f"{kind}_{key}_{steps}"
+    return (CC.compiled(ca.Function(f"half_cycle_{tag}", [w, cond, p], [G], ["w", "cond", "p"], ["G"])),
+            CC.compiled(ca.Function(f"half_cycle_jacobian_{tag}", [w, cond, p], [G, ca.jacobian(G, w)],
+                                    ["w", "cond", "p"], ["G", "G_w"])),
+            CC.compiled(ca.Function(f"half_cycle_directions_{tag}", [w, cond, p],
+                                    [ca.jacobian(G, w), ca.jacobian(G, cond)], ["w", "cond", "p"],
+                                    ["G_w", "G_cond"])))

@@ -1,0 +1,93 @@
+"""Generated C, compiled once and cached: a CasADi Function emitted as C by CasADi's code generator,
+compiled with the system C compiler into a shared library and loaded back with the same signature
+(`ca.external`).
+
+The cache lives in $BOUNDING_CACHE (default: $XDG_CACHE_HOME/bounding or ~/.cache/bounding), one
+library per hash of its C source, the compiler flags and the CasADi version, so a second process
+reuses it without calling the compiler. A library is built under a temporary name in the cache folder
+and renamed into place: two processes building it at once never load a half-written file.
+BOUNDING_COMPILE=0 turns compilation off; without a C compiler the toolkit runs CasADi's virtual
+machine and says so once on stderr.
+"""
+from __future__ import annotations
+
+import hashlib
+import os
+import pathlib
+import shutil
+import subprocess
+import sys
+import tempfile
+
+import casadi as ca
+
+FLAGS = ("-O2", "-fPIC", "-shared")
+_warned: set = set()
+_loaded: dict = {}
+
+
+def cache_dir() -> pathlib.Path:
+    root = os.environ.get("BOUNDING_CACHE") or os.path.join(
+        os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache"), "bounding")
+    return pathlib.Path(root)
+
+
+def compiler() -> str | None:
+    """The C compiler: $CC if set (and found), else cc or gcc on PATH; None if there is none."""
+    names = [os.environ["CC"]] if os.environ.get("CC") else ["cc", "gcc"]
+    for name in names:
+        found = shutil.which(name)
+        if found:
+            return found
+    return None
+
+
+def active() -> bool:
+    """Compile? Not with BOUNDING_COMPILE=0; not without a compiler (said once on stderr)."""
+    if os.environ.get("BOUNDING_COMPILE", "1") == "0":
+        return False
+    if compiler() is None:
+        _warn_once("cc", "no C compiler found (set CC, or install gcc): running CasADi's virtual machine")
+        return False
+    return True
+
+
+def _warn_once(key: str, message: str):
+    if key not in _warned:
+        _warned.add(key)
+        print(f"bounding: {message}", file=sys.stderr)
+
+
+def _source(fn: ca.Function) -> str:
+    with tempfile.TemporaryDirectory() as tmp:
+        gen = ca.CodeGenerator(f"{fn.name()}.c", {"with_header": False})
+        gen.add(fn)
+        gen.generate(tmp + os.sep)
+        return pathlib.Path(tmp, f"{fn.name()}.c").read_text()
+
+
+def compiled(fn: ca.Function) -> ca.Function:
+    """fn as a compiled library (built on first use, then loaded from the cache); fn itself where
+    compilation is off, impossible or fails (said once on stderr)."""
+    if not active():
+        return fn
+    try:
+        source = _source(fn)
+        key = hashlib.sha256("\n".join([source, " ".join(FLAGS), ca.__version__]).encode()).hexdigest()[:20]
+        path = cache_dir() / f"{fn.name()}-{key}.so"
+        if str(path) in _loaded:
+            return _loaded[str(path)]
+        if not path.exists():
+            path.parent.mkdir(parents=True, exist_ok=True)
+            with tempfile.TemporaryDirectory(dir=path.parent, prefix=".build-") as tmp:
+                src, lib = pathlib.Path(tmp, "f.c"), pathlib.Path(tmp, "f.so")
+                src.write_text(source)
+                subprocess.run([compiler(), *FLAGS, str(src), "-o", str(lib), "-lm"], check=True,
+                               capture_output=True, timeout=600)
+                os.replace(lib, path)  # atomic: a concurrent builder's identical library is replaced whole
+        _loaded[str(path)] = out = ca.external(fn.name(), str(path))
+        return out
+    except (OSError, subprocess.SubprocessError, RuntimeError) as exc:
+        _warn_once("fail", f"compiling {fn.name()} failed ({str(exc).splitlines()[0][:120]}): "
+                           "running CasADi's virtual machine")
+        return fn

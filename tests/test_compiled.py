@@ -1,0 +1,51 @@
+"""Compiled numerics (bounding.compiled): the C libraries give the answers of CasADi's virtual machine,
+the toolkit runs (and says so once) without a C compiler, and a second process reuses the cache."""
+import json
+import os
+import pathlib
+import subprocess
+import sys
+
+import pytest
+
+from bounding import compiled as CC
+from bounding.cli import main
+
+pytestmark = pytest.mark.xdist_group("gait")  # shares the compiled hop with test_gait.py
+
+BIN = pathlib.Path(sys.executable).parent
+HOP = ["gait", "--kt", "250", "--E0", "300", "--xdot", "0", "--thetadot", "0", "--json"]
+
+
+def test_without_a_compiler_the_virtual_machine_gives_the_same_gait_and_says_so_once(capsys, tmp_path):
+    assert main(HOP) == 0
+    compiled = json.loads(capsys.readouterr().out)
+    env = {k: v for k, v in os.environ.items() if k != "CC"} | {"PATH": str(BIN), "BOUNDING_CACHE": str(tmp_path)}
+    out = subprocess.run([str(BIN / "bounding"), *HOP], capture_output=True, text=True, env=env, timeout=300)
+    assert out.returncode == 0
+    lines = out.stderr.strip().splitlines()
+    assert len([ln for ln in lines if "no C compiler found" in ln]) == 1
+    vm = json.loads(out.stdout)
+    assert vm["period"] == pytest.approx(compiled["period"], rel=1e-11)
+    assert vm["touchdown_angles"] == pytest.approx(compiled["touchdown_angles"], abs=1e-10)
+    assert vm["peak_grf"] == pytest.approx(compiled["peak_grf"], rel=1e-9)
+    assert not list(tmp_path.glob("*.so"))  # nothing was compiled
+
+
+def test_a_second_process_reuses_the_cache_without_calling_the_compiler(tmp_path):
+    if CC.compiler() is None:
+        pytest.skip("no C compiler on this machine: the test above covers the fallback")
+    log = tmp_path / "cc.log"
+    wrapper = tmp_path / "cc"
+    wrapper.write_text(f'#!/bin/sh\necho "$@" >> {log}\nexec {CC.compiler()} "$@"\n')
+    wrapper.chmod(0o755)
+    code = ("from bounding.gait import solve_gait; "
+            "g = solve_gait(250.0, 300.0, 0.0, 0.0, guess=(-0.437, 0.0, 0.0)); print(g.status.label)")
+    env = os.environ | {"CC": str(wrapper), "BOUNDING_CACHE": str(tmp_path / "cache")}
+    first = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=300)
+    calls = log.read_text().count("\n")
+    second = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=300)
+    assert first.stdout.strip() == second.stdout.strip() == "success"
+    assert calls >= 2 and log.read_text().count("\n") == calls  # built once, then only loaded
+    assert len(list((tmp_path / "cache").glob("*.so"))) == calls
+    assert not list((tmp_path / "cache").glob(".build-*"))  # no half-written build left behind
