@@ -21,7 +21,7 @@ import tempfile
 
 import casadi as ca
 
-FLAGS = ("-O2", "-fPIC", "-shared")
+FLAGS = ("-O1", "-fPIC", "-shared")  # -O1: as fast as -O2 on these loops (measured), half the compile time
 _warned: set = set()
 _loaded: dict = {}
 
