@@ -37,13 +37,11 @@ def confirm_and_measure(gait, poincare):
     checks = {"same_phase_sequence": sim.segments == tuple(gait.segments),
               "period_match": abs(sim.t[-1] - T) if sim.status == "apex" else math.inf,
               "apex_return": float(np.max(np.abs(mdl.section(sim.X[-1][:nx]) - mdl.section(x0))))}
-    lengths, clearance = [], []
-    for i in range(1, len(sim.t)):  # stance legs never longer than l inside a stance
-        hips = np.array(mdl.guard(sim.X[i], p, gait.w[1:3])[2]).ravel()
-        for leg in range(2):
-            if sim.stance[i][leg] == 1 and sim.stance[i - 1][leg] == 1:
-                dx, dy = hips[2 * leg] - sim.X[i][nx + leg], hips[2 * leg + 1]
-                lengths.append(math.hypot(dx, dy) - gait.params.l)
+    clearance = []
+    hips = _along(mdl.guard, sim.X, p, gait.w[1:3], out=2)  # every sample's hips in one call
+    both = (sim.stance[1:] == 1) & (sim.stance[:-1] == 1)  # stance legs never longer than l inside a stance
+    lengths = [math.hypot(hips[k + 1, 2 * leg] - sim.X[k + 1, nx + leg], hips[k + 1, 2 * leg + 1]) - gait.params.l
+               for k, leg in zip(*np.nonzero(both))]  # sample k + 1, whose leg was in stance at k too
     for t_e, name in sim.events:  # swing foot clearance right after each liftoff
         if name.endswith("liftoff"):
             leg = 0 if name.startswith("hind") else 1
@@ -96,8 +94,17 @@ def _set_status(gait, message):
     gait.message = message
 
 
+def _along(fn, X, p, third, out=0):
+    """fn(X_i, p, third_i) for every sample row X_i in one mapped call; rows of output `out`."""
+    n = X.shape[0]
+    third = np.asarray(third, float)
+    thirds = third.T if third.ndim == 2 else np.tile(third[:, None], (1, n))
+    res = fn.map(n)(X.T, np.tile(np.asarray(p)[:, None], (1, n)), thirds)
+    return np.array(res[out] if isinstance(res, (list, tuple)) else res).T
+
+
 def _energy_drift(mdl, sim, p):
-    E = np.array([float(mdl.energy(X, p, s)) for X, s in zip(sim.X, sim.stance)])
+    E = _along(mdl.energy, sim.X, p, sim.stance).ravel()
     return float(np.max(np.abs(E - E[0])) / abs(E[0]))
 
 

@@ -105,6 +105,6 @@ def simulate(x0, gamma, kt, params: Parameters = PAPER, model="flexible", stance
     status = "apex" if traj.status == "terminal" else traj.status
     phases = [seg.mode for seg in traj.segments] + ([traj.modes[-1]] if status != "apex" else [])
     Xs, sts = np.array(traj.X), np.array(traj.modes, float)
-    grf = np.array([np.array(mdl.grf(Xi, p, si)).ravel() for Xi, si in zip(Xs, sts)])
+    grf = np.array(mdl.grf.map(len(Xs))(Xs.T, np.tile(p[:, None], (1, len(Xs))), sts.T)).T  # one mapped call
     return Simulation(np.array(traj.t), Xs, sts, [(t, EVENTS[e]) for t, e in traj.events], phases, traj.durations,
                       status, grf, tuple(traj.segments))
