@@ -14,7 +14,7 @@ import numpy as np
 
 import generated.flexible_body as F
 import generated.rigid_body as R
-from bounding.parameters import PAPER, Parameters, require_n, require_phi, require_positive
+from bounding.parameters import PAPER, Parameters, require_n, require_parameter, require_phi, require_positive
 from bounding.locate import illinois
 
 
@@ -55,7 +55,7 @@ class ApproxSolution:
 
 def approx(kt: float, n: int, phi: float, params: Parameters = PAPER) -> ApproxSolution:
     """The approximate periodic solution (17) for (k_t, n, phi)."""
-    kt, n, phi = require_positive("k_t", kt), require_n(n), require_phi(phi)
+    kt, n, phi = require_parameter("k_t", kt), require_n(n), require_phi(phi)
     out = F.approx(n=n, phi=phi, p=params.vector(kt))
     f = {k: float(v) if v.numel() == 1 else np.array(v).ravel() for k, v in out.items()}
     return ApproxSolution(kt, n, phi, params, f["omega"], f["a"], f["b"], f["A"], f["T"], f["q0"], f["E"],
@@ -99,13 +99,14 @@ def thresholds(params: Parameters = PAPER) -> dict:
     phi_E = _roots_on_grid(_phi_fn("phi_E_condition", 1.0, 1, params), EPS, math.pi - EPS)
     phi_G = _roots_on_grid(_phi_fn("Gamma_sign", 1.0, 1, params), EPS, math.pi - EPS)
     if len(phi_E) != 1 or len(phi_G) != 1:
-        raise RuntimeError(f"expected one phi_E and one phi_Gamma on (0, pi), found {phi_E} and {phi_G}")
+        raise ValueError(f"these parameters give {len(phi_E)} phi_E and {len(phi_G)} phi_Gamma on (0, pi), not one "
+                         f"each (the closed forms (22) and (25) break down far outside the paper's range)")
     return {"phi_E": phi_E[0], "phi_Gamma": phi_G[0]}
 
 
 def phis_at(key: str, value: float, kt: float, n: int, params: Parameters = PAPER) -> list[float]:
     """Every phi in (0, pi) at which the approximate solution's `key` ("E", "h") equals value."""
-    f = _phi_fn(key, require_positive("k_t", kt), require_n(n), params)
+    f = _phi_fn(key, require_parameter("k_t", kt), require_n(n), params)
     return _roots_on_grid(lambda phi: f(phi) - value, EPS, math.pi - EPS)
 
 

@@ -40,6 +40,7 @@ def _params(args) -> Parameters:
 
 def parser() -> argparse.ArgumentParser:
     ap = _Parser(prog="bounding", description=__doc__)
+    ap.add_argument("--debug", action="store_true", help="show the traceback of an unexpected error")
     sub = ap.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     p = sub.add_parser("approx", help="the approximate periodic solution (17) for (k_t, n, phi)")
@@ -188,17 +189,63 @@ def run(args) -> int:
     return code
 
 
+FLAGS = {"k_t": "--kt", "kt_min": "--kt-min", "kt_max": "--kt-max", "points": "--points", "n": "--n", "phi": "--phi",
+         "energy": "--energy", "apex_height": "--apex-height", "period": "--period", "E0": "--E0", "xdot": "--xdot",
+         "thetadot": "--thetadot", "k_leg": "--k-leg", "m": "--m", "J": "--J", "L": "--L", "l": "--l", "g": "--g"}
+
+
+def _as_typed(message: str) -> str:
+    """A refusal in the flag's own spelling: 'k_t must be ...' -> '--kt must be ...'."""
+    name, _, rest = message.partition(" ")
+    return f"{FLAGS[name]} {rest}" if name in FLAGS and rest.startswith("must") else message
+
+
+def _check_out(args):
+    """--out must be a folder that exists or can be made (refused before any work)."""
+    import os
+    import pathlib
+
+    out = pathlib.Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"--out must be a folder, got the file {args.out!r}")
+    parent = next((q for q in [out, *out.parents] if q.exists()), pathlib.Path("."))
+    if not parent.is_dir() or not os.access(parent, os.W_OK):
+        raise ValueError(f"--out must be a writable folder, got {args.out!r}")
+
+
+MAX_POINTS = {"family": 10_000, "gait-family": 1_000}
+
+
 def main(argv=None) -> int:
     from bounding.orbit import ConvergenceError
 
+    import warnings
+
+    import numpy as np
+
     args = parser().parse_args(argv)
+    warnings.simplefilter("ignore", RuntimeWarning)  # results are checked; numpy's warnings are not answers
+    np.seterr(all="ignore")
     try:
+        if args.command in MAX_POINTS and not 1 <= args.points <= MAX_POINTS[args.command]:
+            raise ValueError(f"points must be in [1, {MAX_POINTS[args.command]}], got {args.points}")
+        if args.command == "figures":
+            _check_out(args)
         return run(args)
     except ValueError as exc:
-        print(f"bounding: invalid input: {exc}", file=sys.stderr)
+        print(f"bounding: invalid input: {_as_typed(str(exc))}", file=sys.stderr)
         return 2
     except ConvergenceError as exc:
         print(f"bounding: not converged: {exc}", file=sys.stderr)
+        return 3
+    except KeyboardInterrupt:
+        print("bounding: interrupted", file=sys.stderr)
+        return 130
+    except Exception as exc:  # noqa: BLE001 - one line, never a traceback, unless asked for
+        if getattr(args, "debug", False):
+            raise
+        print(f"bounding: unexpected error: {type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''} "
+              "(rerun with --debug for the traceback)", file=sys.stderr)
         return 3
 
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import csv
 import math
+import os
 import pathlib
 
 import numpy as np
@@ -39,11 +40,19 @@ def _write_csv(path, header, rows):
 
 
 def _save(plt, fig, out, name, header, rows):
-    """Write the figure as name.png and the data behind it as name.csv; return the PNG's path."""
+    """Write the figure as name.png and the data behind it as name.csv, each under a temporary name in
+    the same folder and renamed into place (never half-written); return the PNG's path."""
     png = out / f"{name}.png"
-    fig.savefig(png, dpi=120)
-    plt.close(fig)
-    _write_csv(out / f"{name}.csv", header, rows)
+    tmp_png, tmp_csv = out / f".{name}.png.part", out / f".{name}.csv.part"
+    try:
+        fig.savefig(tmp_png, dpi=120, format="png")
+        _write_csv(tmp_csv, header, rows)
+        os.replace(tmp_png, png)
+        os.replace(tmp_csv, out / f"{name}.csv")
+    finally:
+        plt.close(fig)
+        for t in (tmp_png, tmp_csv):
+            t.unlink(missing_ok=True)
     return png
 
 
@@ -251,7 +260,6 @@ def make_all(out_dir, params: Parameters = PAPER, quick=False, which=(2, 3, 4, 5
     """Figs. `which` (of 2-7) into out_dir, PNG + CSV each. quick: coarse grids, no Floquet crossings
     located along the gait families, all computed in this process (it shares cold starts)."""
     out = pathlib.Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
     tasks = []
     if {3, 4} & set(which):
         tasks += [(key, ("family", kw)) for key, kw in family_tasks(params, quick)]
@@ -259,6 +267,7 @@ def make_all(out_dir, params: Parameters = PAPER, quick=False, which=(2, 3, 4, 5
         tasks += gait_tasks(params, quick)
     results = sweep([task for _, task in tasks], workers=1 if quick else None, desc="families and gaits")
     found = {key: res for (key, _), res in zip(tasks, results)}
+    out.mkdir(parents=True, exist_ok=True)  # only once there is something to write
     draw = {2: lambda: fig2(out, params), 3: lambda: fig3(out, params, found), 4: lambda: fig4(out, params, found),
             5: lambda: fig5(out, params),
             6: lambda: fig6(out, params, [found[("fig6", xd, thd)] for xd, thd, _, _ in GAIT_CASES]),

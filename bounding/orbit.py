@@ -33,7 +33,7 @@ from bounding.hybrid import Segment, compose, reproduces, simulate
 from bounding.integrate import flow
 from bounding.locate import stationary_point
 from bounding.newton import solve
-from bounding.parameters import INDEX, PAPER, Parameters, require_n, require_positive
+from bounding.parameters import INDEX, PAPER, Parameters, require_n, require_parameter
 from bounding.results import Status, Verdict, discipline, status_of
 from bounding.sensitivity import floquet, implicit_derivatives, return_map_jacobian as _rmj
 
@@ -314,7 +314,7 @@ def solve_orbit(kt: float, n: int = 1, *, phi=None, energy=None, apex_height=Non
 
     guess: an initial [q0, tau] (for instance a neighbouring orbit's z); by default from (17).
     """
-    kt, n = require_positive("k_t", kt), require_n(n)
+    kt, n = require_parameter("k_t", kt), require_n(n)
     if impact not in IMPACTS:
         raise ValueError(f"impact must be one of {tuple(IMPACTS)}, got {impact!r}")
     given = {k: v for k, v in dict(phi=phi, energy=energy, apex_height=apex_height, period=period).items()

@@ -15,6 +15,25 @@ from generated.parameters import DEFAULTS, NAMES
 INDEX = {name: i for i, name in enumerate(NAMES)}
 """Position of each parameter in the vector p of every generated function."""
 
+DOMAIN = {  # name: (upper bound, unit); every parameter is > 0, and L < l
+    "k_t": (1e5, "N m/rad"), "m": (1e4, "kg"), "J": (1e3, "kg m^2"), "L": (10.0, "m"), "l": (10.0, "m"),
+    "k_leg": (1e7, "N/m"), "g": (100.0, "m/s^2"),
+}
+"""The input domain of every model parameter: wide around the paper's values, and narrow enough that
+the closed forms and the solvers stay well conditioned (outside it they overflow or lose all digits)."""
+
+
+def require_parameter(name: str, value) -> float:
+    """A parameter of DOMAIN within (0, upper], or a ValueError naming it, its range and unit."""
+    upper, unit = DOMAIN[name]
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number in (0, {upper:g}] {unit}, got {value!r}") from None
+    if not (math.isfinite(v) and 0 < v <= upper):
+        raise ValueError(f"{name} must be in (0, {upper:g}] {unit}, got {value!r}")
+    return v
+
 
 def require_positive(name: str, value) -> float:
     """A finite number > 0, or a ValueError that names the parameter and the valid range."""
@@ -81,11 +100,13 @@ class Parameters:
     def __post_init__(self):
         for name, value in asdict(self).items():
             if value is not None or name != "k_t":
-                object.__setattr__(self, name, require_positive(name, value))
+                object.__setattr__(self, name, require_parameter(name, value))
+        if self.L >= self.l:
+            raise ValueError(f"L must be in (0, l) = (0, {self.l:g}) m (the hips above the feet), got {self.L!r}")
 
     def vector(self, kt: float | None = None) -> np.ndarray:
         """The parameter vector p in the order of generated.parameters.NAMES (k_t: the argument, else the field)."""
-        kt = require_positive("k_t", self.k_t if kt is None else kt)
+        kt = require_parameter("k_t", self.k_t if kt is None else kt)
         return np.array([kt if name == "k_t" else getattr(self, name) for name in NAMES], dtype=float)
 
     def as_dict(self, kt: float | None = None) -> dict:

@@ -56,15 +56,19 @@ def test_family_json(capsys):
 
 
 @pytest.mark.parametrize("argv,name", [
-    (["orbit", "--kt", "0", "--phi", "1"], "k_t"), (["orbit", "--kt", "100", "--n", "0", "--phi", "1"], "n"),
-    (["orbit", "--kt", "100", "--phi", "4"], "phi"), (["orbit", "--kt", "100", "--energy", "100"], "energy"),
-    (["approx", "--kt", "nan", "--phi", "1"], "k_t"), (["approx", "--kt", "100", "--phi", "1", "--m", "-2"], "m"),
-    (["orbit", "--kt", "100", "--phi", "1", "--J", "inf"], "J"),
+    (["orbit", "--kt", "0", "--phi", "1"], "--kt"), (["orbit", "--kt", "100", "--n", "0", "--phi", "1"], "--n"),
+    (["orbit", "--kt", "100", "--phi", "4"], "--phi"), (["orbit", "--kt", "100", "--energy", "100"], "--energy"),
+    (["approx", "--kt", "nan", "--phi", "1"], "--kt"), (["approx", "--kt", "100", "--phi", "1", "--m", "-2"], "--m"),
+    (["orbit", "--kt", "100", "--phi", "1", "--J", "inf"], "--J"), (["thresholds", "--m", "1e308"], "--m"),
+    (["approx", "--kt", "1e308", "--phi", "1"], "--kt"), (["orbit", "--kt", "500", "--phi", "1", "--L", "0.6"], "--L"),
+    (["family", "--energy", "300", "--kt-min", "100", "--kt-max", "200", "--points", "1000000"], "--points"),
+    (["figures", "--out", "/etc/passwd"], "--out"),
 ])
 def test_invalid_input_exits_2_with_one_line(capsys, argv, name):
     code, out, err = run(capsys, *argv)
     assert code == 2 and out == ""
-    assert len(err.strip().splitlines()) == 1 and name in err and "(" in err
+    assert len(err.strip().splitlines()) == 1 and name in err
+    assert "(" in err or "[" in err or "a folder" in err  # the valid range, or what is expected
 
 
 def test_argparse_errors_exit_2(capsys):
@@ -129,9 +133,10 @@ def test_gait_family_json(capsys):
 
 
 @pytest.mark.parametrize("argv,name", [
-    (["gait", "--kt", "250", "--E0", "150", "--xdot", "0", "--thetadot", "0"], "E0"),
-    (["gait", "--kt", "0", "--E0", "300", "--xdot", "0", "--thetadot", "0"], "k_t"),
-    (["gait", "--kt", "250", "--E0", "300", "--xdot", "nan", "--thetadot", "0"], "xdot"),
+    (["gait", "--kt", "250", "--E0", "150", "--xdot", "0", "--thetadot", "0"], "--E0"),
+    (["gait", "--kt", "0", "--E0", "300", "--xdot", "0", "--thetadot", "0"], "--kt"),
+    (["gait", "--kt", "250", "--E0", "300", "--xdot", "nan", "--thetadot", "0"], "--xdot"),
+    (["gait", "--kt", "1e308", "--E0", "300", "--xdot", "0", "--thetadot", "0"], "--kt"),
 ])
 def test_gait_invalid_input_exits_2(capsys, argv, name):
     code, out, err = run(capsys, *argv)

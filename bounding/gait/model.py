@@ -127,9 +127,9 @@ def model(kind: str) -> GaitModel:
 
 def validate(kt, E0, xdot, thetadot, params, model_kind):
     """The request (k_t, E0, xdot_c(0), thetadot1(0)) checked against the model's domain."""
-    from bounding.parameters import require_finite, require_positive
+    from bounding.parameters import require_finite, require_parameter
 
-    kt = require_positive("k_t", kt)
+    kt = require_parameter("k_t", kt)
     E0 = require_finite("E0", E0, "(2 m g l, inf)")
     xdot = require_finite("xdot", xdot)
     thetadot = require_finite("thetadot", thetadot)

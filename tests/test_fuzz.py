@@ -1,0 +1,64 @@
+"""Hostile input through the command line, in-process: arbitrary floats (nan, +-inf, 0, subnormals,
+1e308), integers and strings for the parameters of the fast commands. Never a traceback: exit 0, 2 or 3;
+a refusal is one line on stderr; JSON holds only finite numbers; each answer comes within its budget."""
+import contextlib
+import io
+import json
+import math
+import time
+
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from bounding.cli import main
+
+WILD = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.sampled_from([0.0, -0.0, 5e-324, 1e308, -1e308]),
+                 st.integers(-10**6, 10**6), st.sampled_from(["abc", "", "1e", "--", "nan", "-inf"]))
+PLAUSIBLE = st.floats(min_value=20.0, max_value=2000.0)
+
+
+def _run(argv):
+    out, err = io.StringIO(), io.StringIO()
+    t0 = time.perf_counter()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            code = main([str(a) for a in argv])
+        except SystemExit as exc:  # argparse's own refusals
+            code = exc.code
+    return code, out.getvalue(), err.getvalue(), time.perf_counter() - t0
+
+
+def _finite_json(text):
+    def bad(constant):
+        raise AssertionError(f"non-finite number {constant} in JSON")
+    return json.loads(text, parse_constant=bad)
+
+
+def _check(argv):
+    code, out, err, seconds = _run(argv)
+    assert code in (0, 2, 3), (argv, code, err)
+    assert "Traceback" not in err and seconds < 60, (argv, seconds)
+    if code == 2:
+        assert len(err.strip().splitlines()) == 1 and out == "", (argv, err)
+    if code in (0, 3) and out:
+        _finite_json(out)
+    return code
+
+
+@settings(max_examples=60, deadline=None)
+@given(kt=WILD, n=WILD, phi=WILD, m=WILD)
+def test_approx_and_thresholds_never_break(kt, n, phi, m):
+    _check(["approx", "--kt", kt, "--n", n, "--phi", phi, "--m", m, "--json"])
+    _check(["thresholds", "--m", m, "--json"])
+
+
+@settings(max_examples=40, deadline=None)
+@given(kt=st.one_of(WILD, PLAUSIBLE), anchor=st.sampled_from(["--phi", "--energy", "--apex-height", "--period"]),
+       value=st.one_of(WILD, st.floats(min_value=0.01, max_value=400.0)), n=st.sampled_from([1, 2, 3, "x", 0]))
+def test_orbit_never_breaks(kt, anchor, value, n):
+    _check(["orbit", "--kt", kt, "--n", n, anchor, value, "--json"])
+
+
+def test_plausible_orbits_answer_with_finite_json():
+    for kt in (50.0, 300.0, 1000.0):
+        assert _check(["orbit", "--kt", kt, "--phi", math.pi / 3, "--json"]) in (0, 3)
