@@ -216,14 +216,26 @@ def _check_out(args):
 MAX_POINTS = {"family": 10_000, "gait-family": 1_000}
 
 
+class Terminated(BaseException):
+    """SIGTERM, raised where the process is, so that the same clean-up as for Ctrl-C runs."""
+
+
+def _on_sigterm(signum, frame):
+    raise Terminated()
+
+
 def main(argv=None) -> int:
     from bounding.orbit import ConvergenceError
 
+    import signal
+    import threading
     import warnings
 
     import numpy as np
 
     args = parser().parse_args(argv)
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, _on_sigterm)
     warnings.simplefilter("ignore", RuntimeWarning)  # results are checked; numpy's warnings are not answers
     np.seterr(all="ignore")
     try:
@@ -239,8 +251,11 @@ def main(argv=None) -> int:
         print(f"bounding: not converged: {exc}", file=sys.stderr)
         return 3
     except KeyboardInterrupt:
-        print("bounding: interrupted", file=sys.stderr)
+        print("bounding: interrupted (Ctrl-C); nothing half-written is left", file=sys.stderr)
         return 130
+    except Terminated:
+        print("bounding: terminated (SIGTERM); nothing half-written is left", file=sys.stderr)
+        return 143
     except Exception as exc:  # noqa: BLE001 - one line, never a traceback, unless asked for
         if getattr(args, "debug", False):
             raise

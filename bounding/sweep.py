@@ -3,6 +3,7 @@ with a progress bar on a terminal; results come back in the order of the tasks."
 from __future__ import annotations
 
 import os
+import signal
 from concurrent.futures import ProcessPoolExecutor, as_completed
 
 from bounding.progress import progress
@@ -37,10 +38,34 @@ def sweep(tasks, workers=None, desc="families"):
             results[i] = run_task(t)
             bar.update(1)
     else:
-        with ProcessPoolExecutor(max_workers=min(workers, len(tasks))) as pool:
+        pool = ProcessPoolExecutor(max_workers=min(workers, len(tasks)), initializer=_worker_signals)
+        try:
             futures = {pool.submit(run_task, t): i for i, t in enumerate(tasks)}
             for fut in as_completed(futures):
                 results[futures[fut]] = fut.result()
                 bar.update(1)
+        except BaseException:  # an interrupt or a failed task: leave no worker behind
+            _terminate(pool)
+            raise
+        pool.shutdown()
     bar.close()
     return results
+
+
+def _worker_signals():
+    """Workers leave interrupts to the parent (which terminates them) and die quietly on SIGTERM."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
+def _terminate(pool: ProcessPoolExecutor):
+    """Cancel what has not started, terminate the workers and reap them."""
+    processes = list((getattr(pool, "_processes", None) or {}).values())
+    pool.shutdown(wait=False, cancel_futures=True)
+    for proc in processes:
+        proc.terminate()
+    for proc in processes:
+        proc.join(timeout=5)
+        if proc.is_alive():
+            proc.kill()
+            proc.join(timeout=5)

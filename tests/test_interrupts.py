@@ -1,0 +1,45 @@
+"""Interrupts: SIGTERM and SIGINT stop a sweep within seconds with one line and exit 143 / 130, and no
+worker process survives it; nothing half-written is left in the output folder."""
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+BIN = os.path.join(os.path.dirname(sys.executable), "bounding")
+
+
+def _children(pid):
+    out = subprocess.run(["pgrep", "-P", str(pid)], capture_output=True, text=True).stdout.split()
+    return [int(c) for c in out]
+
+
+def _alive(pid):
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    with open(f"/proc/{pid}/stat") as fh:  # a zombie is dead
+        return fh.read().split()[2] != "Z"
+
+
+@pytest.mark.parametrize("sig,code", [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
+def test_a_signal_stops_the_figures_sweep_and_leaves_no_worker(tmp_path, sig, code):
+    proc = subprocess.Popen([BIN, "figures", "--out", str(tmp_path / "figs")], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 60
+    while len(_children(proc.pid)) < 2 and time.time() < deadline:  # the pool's workers are up
+        time.sleep(0.2)
+    workers = _children(proc.pid)
+    assert workers, "the sweep started no worker"
+    time.sleep(1.0)
+    t0 = time.time()
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=30)
+    assert proc.returncode == code and time.time() - t0 < 10
+    assert len(err.strip().splitlines()) == 1 and "nothing half-written" in err
+    time.sleep(0.5)
+    assert not [w for w in workers if _alive(w)]
+    assert not (tmp_path / "figs").exists() or not list((tmp_path / "figs").glob(".*.part"))
