@@ -35,10 +35,19 @@ def _events(p, feet, stance, gamma):
     return evs
 
 
-def next_apex(x0, p, gamma, t_max=3.0):
+def _march(x0, p, gamma, until, t_max=3.0):
+    """Phase by phase from x0 until the next apex after a liftoff (until="apex") or the bottom of the first
+    double stance (until="bottom"). Returns (x, feet, t)."""
     x, t, feet, stance, left = np.array(x0, float), 0.0, [0.0, 0.0], [0, 0], False
     while t < t_max:
         evs = _events(p, feet, stance, gamma)
+        if until == "bottom":
+            evs = [e for e in evs if e[1][0] != "apex"]
+            if stance == [1, 1]:
+                def bottom(t_, x_, *a):
+                    return x_[5]
+                bottom.terminal, bottom.direction = True, 1
+                evs.append((bottom, ("bottom", None)))
         sol = solve_ivp(_rhs, (0, t_max - t), x, method="DOP853", rtol=1e-12, atol=1e-12,
                         events=[e for e, _ in evs], args=(p, list(feet), list(stance)))
         hit = [k for k, te in enumerate(sol.t_events) if len(te)]
@@ -46,20 +55,27 @@ def next_apex(x0, p, gamma, t_max=3.0):
             raise RuntimeError("no event")
         k = min(hit, key=lambda j: sol.t_events[j][0])
         x, t = sol.y_events[k][0], t + sol.t_events[k][0]
-        if evs[k][1][0] == "apex":
-            if left:
-                return x, t
+        kind = evs[k][1][0]
+        if kind == "bottom" or (kind == "apex" and left):
+            return x, feet, t
+        if kind == "apex":
             continue
         # events of the same instant (the symmetric hop lands both legs at once) are applied together
         for j, (ev, (kind, i)) in enumerate(evs):
-            if j == k or (kind != "apex" and abs(ev(0.0, x)) < 1e-9):
+            if j == k or (kind not in ("apex", "bottom") and abs(ev(0.0, x)) < 1e-9):
                 if kind == "td":
                     feet[i] = float(np.array(G.touchdown(x, p, gamma)[1])[i, 0])
                     stance[i] = 1
                 elif kind == "lo":
                     stance[i] = 0
                     left = True
-    raise RuntimeError("no apex")
+    raise RuntimeError(f"no {until}")
+
+
+def next_apex(x0, p, gamma, t_max=3.0):
+    """The apex-to-apex map: (x at the next apex, its time)."""
+    x, _, t = _march(x0, p, gamma, "apex", t_max)
+    return x, t
 
 
 def _apex_state(kt, E0, th1, xdot, thetadot, params):
@@ -104,31 +120,7 @@ def bound(kt, E0, xdot, thetadot, guess, params):
 def half_cycle_end(x0, p, gamma, t_max=3.0):
     """From the apex x0 to the middle of the first double stance (ydot_c rising through 0, the bottom):
     the end of an R-symmetric half cycle. Returns (x, feet, t)."""
-    x, t, feet, stance = np.array(x0, float), 0.0, [0.0, 0.0], [0, 0]
-    while t < t_max:
-        evs = [e for e in _events(p, feet, stance, gamma) if e[1][0] != "apex"]
-        if stance == [1, 1]:
-            def bottom(t_, x_, *a):
-                return x_[5]
-            bottom.terminal, bottom.direction = True, 1
-            evs.append((bottom, ("bottom", None)))
-        sol = solve_ivp(_rhs, (0, t_max - t), x, method="DOP853", rtol=1e-12, atol=1e-12,
-                        events=[e for e, _ in evs], args=(p, list(feet), list(stance)))
-        hit = [k for k, te in enumerate(sol.t_events) if len(te)]
-        if not hit:
-            raise RuntimeError("no event")
-        k = min(hit, key=lambda j: sol.t_events[j][0])
-        x, t = sol.y_events[k][0], t + sol.t_events[k][0]
-        if evs[k][1][0] == "bottom":
-            return x, feet, t
-        for j, (ev, (kind, i)) in enumerate(evs):
-            if j == k or (kind != "bottom" and abs(ev(0.0, x)) < 1e-9):
-                if kind == "td":
-                    feet[i] = float(np.array(G.touchdown(x, p, gamma)[1])[i, 0])
-                    stance[i] = 1
-                elif kind == "lo":
-                    stance[i] = 0
-    raise RuntimeError("no bottom")
+    return _march(x0, p, gamma, "bottom", t_max)
 
 
 def hop_half(kt, E0, theta1_guess, params):
