@@ -37,10 +37,3 @@ def stationary_point(derivative, a, b, xtol=1e-14):
     if db == 0:
         return float(b)
     return illinois(derivative, a, b, da, db, xtol=xtol)
-
-
-def sign_changes(values) -> list[int]:
-    """Indices i where values[i] and values[i + 1] have strictly opposite signs (finite values only)."""
-    v = np.asarray(values, float)
-    ok = np.isfinite(v[:-1]) & np.isfinite(v[1:])
-    return [int(i) for i in np.nonzero(ok & (np.sign(v[:-1]) * np.sign(v[1:]) < 0))[0]]

@@ -54,17 +54,19 @@ FLAGS = {
 }
 
 
-def status_of(converged: bool, violations, off_branch: str | None = None) -> Status:
-    """The status of a solved result from its solver flag, violations and an off-branch reason."""
+def status_of(converged: bool, violations) -> Status:
+    """The status of a solved result from its solver flag and its violations."""
     if not converged:
         return Status.NOT_CONVERGED
-    if off_branch:
-        return Status.OFF_BRANCH
     return Status.INADMISSIBLE if violations else Status.SUCCESS
 
 
 def discipline(result) -> dict:
-    """The result-discipline keys of an object with status, message, residual, iterations, violations, flags."""
+    """The result-discipline keys of an object with status, message, residual, iterations, violations, flags
+    (only names of the shared vocabulary VIOLATIONS and FLAGS)."""
+    unknown = set(result.violations) - set(VIOLATIONS) | set(result.flags) - set(FLAGS)
+    if unknown:
+        raise AssertionError(f"violation or flag names outside the shared vocabulary: {sorted(unknown)}")
     return {"success": result.status == Status.SUCCESS, "status": Status(result.status).label,
             "message": result.message, "residual": finite_or_none(result.residual),
             "iterations": int(result.iterations), "violations": list(result.violations), "flags": list(result.flags)}

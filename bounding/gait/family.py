@@ -11,19 +11,16 @@ import numpy as np
 
 from bounding.continuation import SPECIAL_TOLERANCE
 from bounding.gait.branch import member_at, special_point, trace_branch
-from bounding.gait.model import section_indices
+from bounding.gait.measure import apex_floquet
 from bounding.gait.model import model as model_of
 from bounding.gait.model import validate
 from bounding.gait.result import Gait
-from bounding.gait.segments import full_shooting
-from bounding.gait.shooting import TOLERANCE, shoot, well_posed
+from bounding.gait.shooting import shoot, solve_cycle
 from bounding.gait.solve import REFERENCE_KT, solve_gait
-from bounding.gait.starts import feasible
+from bounding.locate import illinois
 from bounding.parameters import PAPER, Parameters, require_kt_grid
 from bounding.progress import progress as _progress
-from bounding.locate import illinois
-from bounding.newton import solve
-from bounding.sensitivity import crossing_tests, floquet, return_map_jacobian
+from bounding.sensitivity import crossing_tests
 
 @dataclass
 class GaitFamily:
@@ -37,27 +34,19 @@ class GaitFamily:
 
 def _floquet_tests(gait) -> dict:
     """Member-level test functions of Floquet crossings (det(DP - I), det(DP + I), max |lambda| - 1)."""
-    if not gait.found or not gait.floquet.size:
-        return {}
-    return crossing_tests(floquet(np.diag(gait.floquet), section_zero=False, family_one=True).nontrivial)
+    return crossing_tests(gait.floquet_nontrivial) if gait.found else {}
 
 
 def _multipliers_at(kt, near: Gait):
     """(w, Floquet test functions) of the shooting solution at kt from the neighbour `near`, without the
     confirmation (the located point is solved and confirmed afterwards)."""
     cond, p = np.array([near.E0, near.xdot, near.thetadot]), near.params.vector(kt)
-    newton, _, poincare = full_shooting(near.model, tuple(near.segments), near.steps)
-    system = well_posed(newton, near.xdot == 0 and near.thetadot == 0, near.model == "rigid")
-    sol = solve(lambda v: system(v, cond, p), near.w, tol=TOLERANCE, max_iter=30, feasible=feasible, damped=True,
-                stall=False)
+    sol, poincare = solve_cycle(near.model, near.segments, near.steps, near.w, cond, p, max_iter=30)
     if not sol.converged:
         return None, {}
-    w = sol.x
     mdl = model_of(near.model)
-    x0 = np.array(mdl.apex(w[0], *cond, p)).ravel()
-    S_s, S_t, C_s, C_t = (np.array(v) for v in poincare(x0, w[1:3], w[3:], p))
-    DP = return_map_jacobian(S_s, S_t, C_s, C_t)[:, section_indices(mdl.nq)]
-    return w, crossing_tests(floquet(DP, section_zero=False, family_one=True).nontrivial)
+    x0 = np.array(mdl.apex(sol.x[0], *cond, p)).ravel()
+    return sol.x, crossing_tests(apex_floquet(mdl, poincare, x0, sol.x, p).nontrivial)
 
 
 def _floquet_crossings(fam):

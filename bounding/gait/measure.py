@@ -81,11 +81,16 @@ def confirm_and_measure(gait, poincare):
                     "total_magnitude": float(I[4] + I[5]),
                     "definition": "integrals over one cycle of each leg's GRF; total_vertical = 2 m g T by momentum balance"}
     gait.energy_b = float(mdl.energy(sim.X[0], p, sim.stance[0]))
-    # Floquet multipliers of the apex-to-apex map (angles fixed, event times implicit); energy gives the trivial 1
-    S_s, S_t, C_s, C_t = (np.array(v) for v in poincare(x0, gait.w[1:3], gait.w[3:], p))
-    keep = section_indices(nq)
-    fl = floquet(return_map_jacobian(S_s, S_t, C_s, C_t)[:, keep], section_zero=False, family_one=True)
-    gait.floquet, gait.stability, gait.floquet_largest = fl.multipliers, fl.stability, fl.largest_modulus
+    fl = apex_floquet(mdl, poincare, x0, gait.w, p)
+    gait.floquet, gait.floquet_nontrivial, gait.stability = fl.multipliers, fl.nontrivial, fl.stability
+
+
+def apex_floquet(mdl, poincare, x0, w, p):
+    """Floquet multipliers of the apex-to-apex map at the apex state x0 (angles fixed, event times implicit);
+    energy conservation gives the trivial 1."""
+    S_s, S_t, C_s, C_t = (np.array(v) for v in poincare(x0, w[1:3], w[3:], p))
+    DP = return_map_jacobian(S_s, S_t, C_s, C_t)[:, section_indices(mdl.nq)]
+    return floquet(DP, section_zero=False, family_one=True)
 
 
 def _set_status(gait, message):

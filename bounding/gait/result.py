@@ -44,7 +44,7 @@ class Gait(Verdict):
     checks: dict = field(default_factory=dict)
     floquet: np.ndarray = field(default_factory=lambda: np.zeros(0, complex))
     stability: str = "unknown"
-    floquet_largest: float | None = None  # largest modulus of the nontrivial multipliers (not energy's 1)
+    floquet_nontrivial: np.ndarray = field(default_factory=lambda: np.zeros(0, complex))  # without energy's 1
     simulation: object = None
     peaks: list = field(default_factory=list)  # (peak, segment k, fraction of segment k) per leg
 
@@ -84,7 +84,7 @@ class Gait(Verdict):
 
     @property
     def largest_floquet_modulus(self) -> float | None:
-        return self.floquet_largest if self.found else None
+        return float(np.max(np.abs(self.floquet_nontrivial))) if self.found and self.floquet_nontrivial.size else None
 
     def as_dict(self) -> dict:
         """The JSON form of `bounding gait --json` (measured fields null when the gait was not found)."""

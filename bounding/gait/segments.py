@@ -91,26 +91,28 @@ def _poincare(kind, segments, steps, looped, name):
 
 @functools.lru_cache(maxsize=None)
 def full_shooting(kind: str, segments: tuple, steps: int):
-    """Functions of the full-cycle shooting G(w; cond = [E0, xdot_c, thetadot1], p): the residual and
-    Jacobians (G, G_w, G_kt, X_end), the sensitivities (G_w, G_p, I, I_w, I_p; I the GRF quadratures)
-    and the apex-to-apex map's Jacobian pieces at fixed angles (S_s, S_t, C_s, C_t). The first and the
-    last, the hot ones, are compiled to C where that is possible (bounding.compiled), from the same
-    arithmetic with the steps as loops."""
-    nx = model_of(kind).nx
-    w, cond, p, G, X = _cycle(kind, segments, steps, looped=False)
-    quad = X[nx + 2:]
-    sens = ca.Function("gait_sensitivity", [w, cond, p], [ca.jacobian(G, w), ca.jacobian(G, p), quad,
-                                                          ca.jacobian(quad, w), ca.jacobian(quad, p)],
-                       ["w", "cond", "p"], ["G_w", "G_p", "I", "I_w", "I_p"])
+    """The hot functions of the full-cycle shooting G(w; cond = [E0, xdot_c, thetadot1], p): the residual
+    and Jacobians (G, G_w, G_kt, X_end) and the apex-to-apex map's Jacobian pieces at fixed angles
+    (S_s, S_t, C_s, C_t), compiled to C where that is possible (bounding.compiled), with the steps as
+    loops."""
     looped = CC.active()
-    if looped:
-        w, cond, p, G, X = _cycle(kind, segments, steps, looped=True)
+    w, cond, p, G, X = _cycle(kind, segments, steps, looped)
     tag = _tag(kind, segments, steps)
     newton = CC.compiled(ca.Function(f"gait_shooting_{tag}", [w, cond, p],
                                      [G, ca.jacobian(G, w), ca.jtimes(G, p, ca.DM.eye(7)[:, 0]), X],
                                      ["w", "cond", "p"], ["G", "G_w", "G_kt", "X_end"]))
-    poincare = CC.compiled(_poincare(kind, segments, steps, looped, f"gait_poincare_{tag}"))
-    return newton, sens, poincare
+    return newton, CC.compiled(_poincare(kind, segments, steps, looped, f"gait_poincare_{tag}"))
+
+
+@functools.lru_cache(maxsize=None)
+def shooting_sensitivity(kind: str, segments: tuple, steps: int) -> ca.Function:
+    """(G_w, G_p, I, I_w, I_p) of the full-cycle shooting, I the GRF quadratures: for
+    `gait_sensitivities` only, so built on first use (virtual machine)."""
+    w, cond, p, G, X = _cycle(kind, segments, steps, looped=False)
+    quad = X[model_of(kind).nx + 2:]
+    return ca.Function("gait_sensitivity", [w, cond, p], [ca.jacobian(G, w), ca.jacobian(G, p), quad,
+                                                          ca.jacobian(quad, w), ca.jacobian(quad, p)],
+                       ["w", "cond", "p"], ["G_w", "G_p", "I", "I_w", "I_p"])
 
 
 @functools.lru_cache(maxsize=None)

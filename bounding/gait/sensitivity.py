@@ -8,7 +8,7 @@ import numpy as np
 
 from bounding.gait.model import NQUAD
 from bounding.gait.model import model as model_of
-from bounding.gait.segments import full_shooting
+from bounding.gait.segments import full_shooting, shooting_sensitivity
 from bounding.gait.shooting import extra_rows, well_posed
 from bounding.hybrid import compose
 from bounding.parameters import INDEX
@@ -40,7 +40,7 @@ def gait_sensitivities(gait) -> dict:
     its located time (at the peak d|F|/dt = 0: the envelope theorem)."""
     if not gait.found or not gait.peaks:
         raise ValueError(f"no sensitivities of a gait that was not found and measured ({gait.message})")
-    sens = full_shooting(gait.model, tuple(gait.segments), gait.steps)[1]
+    sens = shooting_sensitivity(gait.model, tuple(gait.segments), gait.steps)
     cond, p = np.array([gait.E0, gait.xdot, gait.thetadot]), gait.params.vector(gait.kt)
     Gw, Gp, _, Iw, Ip = (np.array(v) for v in sens(gait.w, cond, p))
     rows = extra_rows(gait)

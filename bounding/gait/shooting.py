@@ -23,31 +23,36 @@ TOLERANCE = 1e-9  # max |G| of the full-cycle shooting
 MAX_REFINEMENTS = 2  # doublings of the steps per phase when a nearly converged shooting stalls
 
 
+def posedness_rows(n: int, hopping: bool, rigid: bool) -> np.ndarray:
+    """The linear rows that make the shooting well posed, on w of length n: gamma1 = gamma2 (hopping) and
+    theta1(0) = 0 (rigid body). They do not depend on the parameters."""
+    eye = np.eye(n)
+    rows = ([eye[1] - eye[2]] if hopping else []) + ([eye[0]] if rigid else [])
+    return np.array(rows).reshape(-1, n)
+
+
 def well_posed(fn, hopping: bool, rigid: bool):
-    """(w, cond, p) -> (G, G_w, extra) of the shooting system plus the rows that make it well posed:
-    gamma1 = gamma2 (hopping) and theta1(0) = 0 (rigid body)."""
+    """(w, cond, p) -> (G, G_w, extra) of the shooting system plus its `posedness_rows`."""
     def evaluate(w, cond, p):
         G, Gw, _, X = fn(w, cond, p)
-        G, Gw = [np.array(G).ravel()], [np.array(Gw)]
-        for on, row in ((hopping, {1: 1.0, 2: -1.0}), (rigid, {0: 1.0})):
-            if on:
-                r = np.zeros((1, len(w)))
-                for i, v in row.items():
-                    r[0, i] = v
-                G.append(r @ w)
-                Gw.append(r)
-        return np.concatenate(G), np.vstack(Gw), X
+        R = posedness_rows(len(w), hopping, rigid)
+        return np.r_[np.array(G).ravel(), R @ w], np.vstack([np.array(Gw), R]), X
     return evaluate
 
 
 def extra_rows(gait) -> np.ndarray:
-    """The well-posedness rows of `well_posed` as a matrix (they do not depend on the parameters)."""
-    rows = []
-    if gait.xdot == 0 and gait.thetadot == 0:
-        rows.append(np.eye(len(gait.w))[1] - np.eye(len(gait.w))[2])
-    if gait.model == "rigid":
-        rows.append(np.eye(len(gait.w))[0])
-    return np.array(rows).reshape(-1, len(gait.w))
+    """The `posedness_rows` of a gait."""
+    return posedness_rows(len(gait.w), gait.xdot == 0 and gait.thetadot == 0, gait.model == "rigid")
+
+
+def solve_cycle(model, segments, steps, w, cond, p, max_iter=60):
+    """(Solution, poincare) of the full-cycle shooting with its well-posedness rows from w: Levenberg-Marquardt
+    within the feasible set (bounding.newton)."""
+    newton, poincare = full_shooting(model, tuple(segments), steps)
+    system = well_posed(newton, cond[1] == 0 and cond[2] == 0, model == "rigid")
+    sol = solve(lambda v: system(v, cond, p), w, tol=TOLERANCE, max_iter=max_iter, feasible=feasible, damped=True,
+                stall=False)
+    return sol, poincare
 
 
 def _start(kt, E0, xdot, thetadot, params, model, guess, steps, cond, p, progress):
@@ -94,10 +99,7 @@ def shoot(kt, E0, xdot, thetadot, *, params, model, guess=None, steps=STEPS, pro
         return start
     segments, w = start
     for level in range(MAX_REFINEMENTS + 1):  # the steps per phase double while the flow's error stalls Newton
-        newton, _, poincare = full_shooting(model, segments, steps)
-        system = well_posed(newton, xdot == 0 and thetadot == 0, model == "rigid")
-        sol = solve(lambda v: system(v, cond, p), w, tol=TOLERANCE, max_iter=60, feasible=feasible, damped=True,
-                    stall=False)
+        sol, poincare = solve_cycle(model, segments, steps, w, cond, p)
         if sol.converged or sol.residual > 1e-5 or level == MAX_REFINEMENTS:
             break
         w, steps = sol.x, steps * 2  # nearly converged: go on from there with a finer flow
