@@ -55,17 +55,19 @@ def initial_guess(kt, n, anchor, value, params, phi_guess=None):
     return np.concatenate([a.q0, [a.period]])
 
 
-VALID = {"phi": "(0, pi)", "energy": "(2 m g l, inf)", "apex_height": "(l, inf)", "period": "(0, inf)"}
+VALID = {"phi": "(0, pi)", "energy": "(E_floor(k_t), inf)", "apex_height": "(l, inf)", "period": "(0, inf)"}
 
 
-def validate_anchor(anchor, value, params):
+def validate_anchor(anchor, value, params, kt):
+    """The anchor's value within its domain at k_t (for a family: the grid's least k_t, where the energy
+    floor is lowest), or a ValueError naming it and its range."""
     if anchor not in ANCHORS:
         raise ValueError(f"anchor must be one of {ANCHORS}, got {anchor!r}")
     value = require_finite(anchor, value, VALID[anchor])
     if anchor == "phi":
         return require_phi(value)
     if anchor == "energy":
-        return AP.require_energy(value, params)
+        return AP.require_energy(value, params, kt)
     if anchor == "apex_height":
         v = require_positive("apex_height", value)
         if v <= params.l:

@@ -14,8 +14,8 @@ import numpy as np
 
 import generated.flexible_body as F
 import generated.rigid_body as R
-from bounding.parameters import PAPER, Parameters, require_n, require_parameter, require_phi, require_positive
-from bounding.locate import illinois
+from bounding.parameters import PHI_MARGIN, PAPER, Parameters, require_n, require_parameter, require_phi, require_positive
+from bounding.locate import illinois, stationary_point
 
 
 @dataclass(frozen=True)
@@ -91,7 +91,7 @@ def _phi_fn(key, kt, n, params):
     return f
 
 
-EPS = 1e-6  # distance kept from the ends of (0, pi), where (17) is singular
+EPS = PHI_MARGIN  # distance kept from the ends of (0, pi), where (17) is singular
 
 
 def thresholds(params: Parameters = PAPER) -> dict:
@@ -110,17 +110,31 @@ def phis_at(key: str, value: float, kt: float, n: int, params: Parameters = PAPE
     return _roots_on_grid(lambda phi: f(phi) - value, EPS, math.pi - EPS)
 
 
-def require_energy(E: float, params: Parameters = PAPER) -> float:
-    """E must exceed 2 m g l, the energy of the model standing on straight legs."""
+def energy_floor(kt: float, params: Parameters = PAPER) -> float:
+    """The least energy of any state with both feet at or above the ground: the minimum over theta of the
+    derived standing energy (the model at rest on its feet; convex in theta on [0, pi/2]). No orbit exists
+    at or below it. It lies below 2 m g l, the rigid body's floor, by about (m g L)^2 / (2 k_t)."""
+    p = params.vector(kt)
+    theta = stationary_point(lambda th: float(F.standing_energy(th, p)[1]), 0.0, math.pi / 2)
+    return float(F.standing_energy(theta, p)[0])
+
+
+def require_energy(E: float, params: Parameters = PAPER, kt: float | None = None) -> float:
+    """E must exceed the energy floor at k_t (energy_floor), or 2 m g l for the rigid body (kt None)."""
     E = require_positive("energy", E)
-    if E <= params.ground_energy:
-        raise ValueError(f"energy must be in (2 m g l, inf) = ({params.ground_energy:.6g}, inf) J, got {E!r}")
+    if kt is None:
+        floor, what = params.ground_energy, "2 m g l"
+    else:
+        floor, what = energy_floor(kt, params), f"E_floor(k_t = {kt:g})"
+    if E <= floor:
+        raise ValueError(f"energy must be in ({what}, inf) = ({floor:.6g}, inf) J, the model at rest on its feet, "
+                         f"got {E!r}")
     return E
 
 
 def at_energy(E: float, kt: float, n: int, params: Parameters = PAPER) -> list[ApproxSolution]:
     """Fig. 4's inverse problem: every approximate solution with energy E at (k_t, n), by phi."""
-    E = require_energy(E, params)
+    E = require_energy(E, params, kt)
     return [approx(kt, n, phi, params) for phi in phis_at("E", E, kt, n, params)]
 
 

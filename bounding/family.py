@@ -129,7 +129,7 @@ def family(n: int, *, energy=None, phi=None, kt_min: float, kt_max: float, point
     if (energy is None) == (phi is None):
         raise ValueError("give exactly one of energy, phi")
     anchor, value = ("energy", energy) if energy is not None else ("phi", phi)
-    value = validate_anchor(anchor, value, params)
+    value = validate_anchor(anchor, value, params, kt_min)
     kts = np.geomspace(kt_min, kt_max, points)
     fam = Family(n, anchor, value, impact, kts)
     # Start at the stiff end, where (17) is closest to the nonlinear model, and trace towards kt_min;
@@ -181,7 +181,8 @@ def _starts(n, anchor, value, kt, params, impact):
     if anchor == "phi":
         guesses = [initial_guess(kt, n, anchor, value, params)]
     else:
-        guesses = [np.concatenate([a.q0, [a.period]]) for a in AP.at_energy(value, kt, n, params)]
+        below = value <= AP.energy_floor(kt, params)  # no orbit at this k_t (its floor is above the grid's least)
+        guesses = [] if below else [np.concatenate([a.q0, [a.period]]) for a in AP.at_energy(value, kt, n, params)]
     out = []
     for z0 in guesses:
         orbit = refine(kt, n, impact, anchor, value, params, z0)

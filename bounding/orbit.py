@@ -31,7 +31,7 @@ import generated.flexible_body as F
 from bounding.anchors import ANCHORS, anchor_expr, initial_guess, phase_of, validate_anchor
 from bounding.hybrid import Segment, compose, reproduces, simulate
 from bounding.integrate import flow
-from bounding.locate import stationary_point
+from bounding.locate import illinois, stationary_point
 from bounding.newton import solve
 from bounding.parameters import INDEX, PAPER, Parameters, require_n, require_parameter
 from bounding.results import Status, Verdict, discipline, status_of
@@ -322,12 +322,61 @@ def solve_orbit(kt: float, n: int = 1, *, phi=None, energy=None, apex_height=Non
     if len(given) != 1:
         raise ValueError(f"give exactly one anchor of {ANCHORS}, got {sorted(given) or 'none'}")
     (anchor, value), = given.items()
-    value = validate_anchor(anchor, value, params)
-    z0 = np.asarray(guess, dtype=float) if guess is not None else initial_guess(kt, n, anchor, value, params, phi_guess)
-    orbit = refine(kt, n, impact, anchor, value, params, z0)
+    value = validate_anchor(anchor, value, params, kt)
+    try:
+        z0 = np.asarray(guess, dtype=float) if guess is not None else \
+            initial_guess(kt, n, anchor, value, params, phi_guess)
+        orbit = refine(kt, n, impact, anchor, value, params, z0)
+    except ValueError:  # (17) has no member with this energy, though the model may have one
+        if anchor != "energy":
+            raise
+        orbit = None
+    if anchor == "energy" and guess is None and not (orbit is not None and orbit.found):
+        member, seen = _energy_along_periods(kt, n, impact, value, params)
+        if member is not None:
+            orbit = member
+        else:
+            orbit = orbit or Orbit(kt, n, impact, anchor, value, params, np.full(5, np.nan), math.inf, 0, False)
+            orbit.status = Status.NO_START
+            span = f"[{min(seen):.6g}, {max(seen):.6g}] J" if seen else "nothing (no period converged)"
+            orbit.message = (f"no orbit of n = {n} with energy = {value!r} J at k_t = {kt}: neither (17) nor a march "
+                             f"along the family's periods reaches it (its energies there span {span})")
     if not orbit.found and raise_on_failure:
         raise ConvergenceError(orbit.message, orbit.residual, orbit.iterations, orbit)
     return orbit
+
+
+def _energy_along_periods(kt, n, impact, energy, params, points=24):
+    """The energy anchor where (17) is a poor guess (low k_t, near the energy floor): march the period anchor
+    from the short end of the family's period range (T in (2(n-1) pi, 2 n pi) / omega, by (17c)) until E(T)
+    brackets the energy, locate it on T (Illinois) and solve with the energy anchor from there.
+    Returns (orbit or None, the energies the march saw)."""
+    omega = math.sqrt(2 * kt / params.J)
+    lo, hi = 2 * (n - 1) * math.pi / omega, 2 * n * math.pi / omega
+    prev, seen = None, []
+    for T in lo + (hi - lo) * np.linspace(0.002, 0.998, points) ** 2:  # denser at the short end, near the floor
+        o = refine(kt, n, impact, "period", float(T), params,
+                   prev.z if prev is not None else initial_guess(kt, n, "period", float(T), params))
+        if not o.found:
+            prev = None
+            continue
+        seen.append(o.energy)
+        if prev is not None and energy < prev.energy < o.energy:
+            break  # above the energy and rising with T (from the family's least energy): no bracket lies ahead
+        if prev is not None and (prev.energy - energy) * (o.energy - energy) <= 0:
+            at = {}
+
+            def excess(t, a=prev, at=at):
+                at[t] = refine(kt, n, impact, "period", t, params, a.z)
+                return at[t].energy - energy if at[t].found else math.nan
+
+            t = illinois(excess, prev.period, o.period, prev.energy - energy, o.energy - energy,
+                         xtol=1e-9 * o.period, ftol=1e-7 * energy, max_iter=30)  # a start the energy anchor polishes
+            start = at.get(t, prev) if at.get(t, prev).found else prev
+            member = refine(kt, n, impact, "energy", energy, params, start.z)
+            return (member if member.found else None), seen
+        prev = o
+    return None, seen
 
 
 def _complete(orbit: Orbit, G_z, qminus, path, r):

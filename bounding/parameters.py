@@ -66,11 +66,17 @@ def require_n(n) -> int:
     return int(n)
 
 
+PHI_MARGIN = 1e-6
+"""phi is kept this far from the ends of (0, pi), where (17) is singular: nearer, its energy loses every
+digit to cancellation (E < 0 at pi - 1e-12) or overflows (NaN at 1e-200)."""
+
+
 def require_phi(phi) -> float:
-    """phi, the phase of the body oscillation at take-off (9b): in the open interval (0, pi)."""
-    v = require_finite("phi", phi, "(0, pi)")
-    if not 0.0 < v < math.pi:
-        raise ValueError(f"phi must be in (0, pi) = (0, 3.14159...), got {phi!r}")
+    """phi, the phase of the body oscillation at take-off (9b): in [PHI_MARGIN, pi - PHI_MARGIN]."""
+    valid = f"[{PHI_MARGIN:g}, pi - {PHI_MARGIN:g}] rad"
+    v = require_finite("phi", phi, valid)
+    if not PHI_MARGIN <= v <= math.pi - PHI_MARGIN:
+        raise ValueError(f"phi must be in {valid}, got {phi!r}")
     return v
 
 

@@ -75,6 +75,14 @@ BALLISTIC_T = _tf
 # --- Contact condition (2) -----------------------------------------------------------------------
 CONTACT = l - HIP_HEIGHT
 
+# --- The energy floor: the model at rest on its feet ----------------------------------------------
+# With both feet on the ground (r = 0 solved for y) and no motion, E is the potential of the standing
+# model; its minimum over theta is the least energy any state with the feet at or above the ground has,
+# so no periodic orbit exists at or below it (it is below 2 m g l: the body sags on the spring).
+_y_standing = sp.solve(sp.Eq(CONTACT, 0), y)
+assert len(_y_standing) == 1, _y_standing
+STANDING_ENERGY = sp.simplify(ENERGY.subs({y: _y_standing[0], ydot: 0, thetadot: 0}))
+
 # --- Impact map (3), from the momentum balances (34) and energy conservation (35) ------------------
 yd_p, thd_p, dP = sp.symbols("ydot_plus thetadot_plus DeltaP", real=True)
 # Per body (the fore one; the hind one mirrors it): vertical impulse dP at the hip; its moment about
@@ -216,6 +224,9 @@ def functions():
            [_state_in, ("p", P)], [("q_plus", IMPACT_LAGRANGIAN), ("impulse", sp.Matrix([imp_lag]))]),
         Fn("energy", "Flight energy of the Lagrangian, T + V.", [_state_in, ("p", P)],
            [("E", sp.Matrix([ENERGY]))]),
+        Fn("standing_energy", "E of the model at rest with both feet on the ground, and dE/dtheta: its minimum over "
+           "theta is the energy floor of every orbit.", [("theta", [theta]), ("p", P)],
+           [("E", sp.Matrix([STANDING_ENERGY])), ("dE_dtheta", sp.Matrix([STANDING_ENERGY.diff(theta)]))]),
         Fn("energy_linear", "Energy of the linearized model, first line of (18).", [_state_in, ("p", P)],
            [("E", sp.Matrix([ENERGY_LINEAR]))]),
         Fn("flight_rhs_linear", "Linearized flight dynamics (4).", [_state_in, ("p", P)],

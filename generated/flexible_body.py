@@ -220,6 +220,25 @@ def _energy():
 
 energy = _energy()
 
+def _standing_energy():
+    """E of the model at rest with both feet on the ground, and dE/dtheta: its minimum over theta is the energy floor of every orbit."""
+    theta = SX.sym('theta')
+    p = SX.sym('p', 7)
+    k_t = p[0]
+    m = p[1]
+    J = p[2]
+    L = p[3]
+    l = p[4]
+    k_leg = p[5]
+    g = p[6]
+    t_0 = 2*g*m
+    E = SX(vertcat(-t_0*(-l + L*sin(theta)) + 2*k_t*theta**2))
+    dE_dtheta = SX(vertcat(4*theta*k_t - t_0*L*cos(theta)))
+    return Function('flexible_standing_energy', [theta, p], [E, dE_dtheta], ['theta', 'p'], ['E', 'dE_dtheta'])
+
+
+standing_energy = _standing_energy()
+
 def _energy_linear():
     """Energy of the linearized model, first line of (18)."""
     q = SX.sym('q', 4)

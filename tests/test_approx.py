@@ -70,7 +70,7 @@ def test_paper_claims_impulse_falls_as_kt_grows_at_fixed_energy():
 @pytest.mark.parametrize("call,name", [
     (lambda: AP.approx(0, 1, 1.0), "k_t"), (lambda: AP.approx(100, 2.5, 1.0), "n"),
     (lambda: AP.approx(100, 1, 3.2), "phi"), (lambda: AP.approx(100, True, 1.0), "n"),
-    (lambda: AP.at_energy(205.0, 100, 1), "energy"), (lambda: AP.rigid_impulse(float("nan")), "energy"),
+    (lambda: AP.at_energy(199.0, 100, 1), "energy"), (lambda: AP.approx(100, 1, 1e-7), "phi"), (lambda: AP.rigid_impulse(float("nan")), "energy"),
 ])
 def test_bad_input(call, name):
     with pytest.raises(ValueError, match=name):

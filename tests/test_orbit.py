@@ -133,7 +133,7 @@ BAD = [
     (dict(kt=0.0, n=1, phi=1.0), "k_t"), (dict(kt=-1.0, n=1, phi=1.0), "k_t"), (dict(kt=math.nan, n=1, phi=1.0), "k_t"),
     (dict(kt=math.inf, n=1, phi=1.0), "k_t"), (dict(kt=100.0, n=0, phi=1.0), "n"), (dict(kt=100.0, n=1.5, phi=1.0), "n"),
     (dict(kt=100.0, n=1, phi=0.0), "phi"), (dict(kt=100.0, n=1, phi=math.pi), "phi"), (dict(kt=100.0, n=1, phi=math.nan), "phi"),
-    (dict(kt=100.0, n=1, energy=200.0), "energy"), (dict(kt=100.0, n=1, energy=math.inf), "energy"),
+    (dict(kt=100.0, n=1, energy=199.0), "energy"), (dict(kt=100.0, n=1, energy=math.inf), "energy"),
     (dict(kt=100.0, n=1, apex_height=0.5), "apex_height"), (dict(kt=100.0, n=1, period=-0.1), "period"),
     (dict(kt=100.0, n=1, period=10.0), "period"), (dict(kt=100.0, n=1), "anchor"),
     (dict(kt=100.0, n=1, phi=1.0, energy=300.0), "anchor"), (dict(kt=100.0, n=1, phi=1.0, impact="foo"), "impact"),
@@ -145,7 +145,7 @@ def test_bad_input_names_the_parameter_and_its_range(kwargs, name):
     kw = dict(kwargs)
     with pytest.raises(ValueError, match=name) as err:
         solve_orbit(kw.pop("kt"), kw.pop("n"), **kw)
-    assert "(" in str(err.value) or "one of" in str(err.value) or "exactly one" in str(err.value)
+    assert "(" in str(err.value) or "[" in str(err.value) or "one of" in str(err.value) or "exactly one" in str(err.value)
 
 
 @pytest.mark.parametrize("field,value", [("m", 0.0), ("J", -1.0), ("L", math.nan), ("l", math.inf), ("g", 0.0)])
@@ -155,8 +155,10 @@ def test_bad_physical_parameters(field, value):
 
 
 def test_energy_without_an_orbit_says_so():
-    with pytest.raises(ValueError, match="no periodic solution with energy"):
+    # within the domain (above the energy floor) but below every n = 2 member at this k_t: not found, with why
+    with pytest.raises(ConvergenceError, match="no orbit of n = 2 with energy = 206.0 J at k_t = 1000.0") as err:
         solve_orbit(1000.0, 2, energy=206.0)
+    assert not err.value.result.found and err.value.result.status.label == "no_start"
 
 
 def test_a_failed_solve_reports_its_residual():
@@ -169,3 +171,24 @@ def test_a_failed_solve_reports_its_residual():
 def test_collapsed_or_foreign_orbits_are_not_reported_as_converged():
     with pytest.raises(ConvergenceError, match="zero duration|oscillations"):
         solve_orbit(200.0, 1, phi=0.3)
+
+
+@pytest.mark.parametrize("kt", [50.0, 500.0, 5000.0])
+def test_every_anchor_shares_one_energy_domain_the_model_at_rest_on_its_feet(kt):
+    # Independent of derive/: the standing model (feet on the ground, y = l - L sin(theta) by (2), no
+    # motion) has E = 2 m g (l - L sin(theta)) + 2 k_t theta^2; its least value is the floor of every orbit.
+    from scipy.optimize import minimize_scalar
+
+    m, g, L, l = PAPER.m, PAPER.g, PAPER.L, PAPER.l
+    least = minimize_scalar(lambda th: 2 * m * g * (l - L * math.sin(th)) + 2 * kt * th**2, bounds=(0, 1.5),
+                            method="bounded", options={"xatol": 1e-12}).fun
+    assert AP.energy_floor(kt) == pytest.approx(least, rel=1e-12)
+    assert AP.energy_floor(kt) < PAPER.ground_energy
+    # The period anchor's shortest orbits lie between the floor and 2 m g l, and the energy anchor reaches them.
+    period = 0.05 * AP.approx(kt, 1, math.pi / 2).period
+    short = solve_orbit(kt, period=period)
+    assert short.success and AP.energy_floor(kt) < short.energy < PAPER.ground_energy
+    same = solve_orbit(kt, energy=short.energy, phi_guess=short.phi)  # E alone may name several members
+    assert same.success and same.period == pytest.approx(short.period, rel=1e-8)
+    with pytest.raises(ValueError, match=r"energy must be in \(E_floor"):
+        solve_orbit(kt, energy=AP.energy_floor(kt) * (1 - 1e-9))
