@@ -7,6 +7,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import re
 import sys
 
 from bounding.parameters import Parameters
@@ -14,85 +15,206 @@ from bounding.parameters import Parameters
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message):  # argparse's own errors: exit 2 with one line, like ours
+        flag, sep, rest = message.partition(": ")
+        name = flag[len("argument "):].split("/")[0] if flag.startswith("argument ") else ""
+        if sep and rest.startswith(name + " "):
+            message = rest  # our own type check already names the flag
+        elif name in VALID:
+            message += f" ({name} takes {VALID[name]})"  # e.g. "expected one argument": say what it takes
         print(f"bounding: error: {message}", file=sys.stderr)
         raise SystemExit(2)
 
 
+def _range(name: str) -> str:
+    """The valid range of a model parameter, from parameters.DOMAIN."""
+    from bounding.parameters import DOMAIN
+
+    upper, unit = DOMAIN[name]
+    return f"(0, {upper:g}] {unit}"
+
+
+VALID = {}
+"""The valid range of every numeric flag, as its help states it (for argparse's own refusals)."""
+
+
+def _number(flag: str, valid: str):
+    """argparse type: a float, or a refusal naming the flag as typed and its valid range."""
+    VALID[flag] = f"a number in {valid}"
+    def parse(text):
+        try:
+            return float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{flag} must be a number in {valid}, got {text!r}") from None
+    return parse
+
+
+def _integer(flag: str, lo: int, hi: int):
+    """argparse type: an integer in [lo, hi], or a refusal naming the flag and the range."""
+    VALID[flag] = f"an integer in [{lo}, {hi}]"
+    def parse(text):
+        try:
+            v = int(text)
+        except ValueError:
+            v = None
+        if v is None or not lo <= v <= hi:
+            raise argparse.ArgumentTypeError(f"{flag} must be an integer in [{lo}, {hi}], got {text!r}")
+        return v
+    return parse
+
+
+def _num(p, flag, valid, help, **kw):
+    dest = kw.pop("dest", flag.lstrip("-").replace("-", "_"))
+    default = kw.get("default")
+    text = f"{help}; in {valid}" + (f"; default {default}" if default is not None else "")
+    p.add_argument(flag, type=_number(flag, valid), dest=dest, metavar=dest.upper(), help=text, **kw)
+
+
+N_MAX = 20
+"""The largest n: beyond it the flow's steps (8 n per flight, doubled on refinement) make a solve take
+minutes, and at n = 40 it no longer converges."""
+MAX_POINTS = {"family": 10_000, "gait-family": 1_000}
+KT = "the torsional spring k_t [N m/rad]"
+
+
 def _add_params(p, leg=False):
     g = p.add_argument_group("model parameters (default: the paper's, Sec. II-A)")
-    for name, unit in (("m", "kg"), ("J", "kg m^2"), ("L", "m"), ("l", "m"), ("g", "m/s^2")):
-        g.add_argument(f"--{name}", type=float, default=None, help=f"{name} [{unit}]")
+    from generated.parameters import DEFAULTS
+
+    for name, what in (("m", "mass of each body"), ("J", "inertia of each body about its COM"),
+                       ("L", "distance from each body's COM to its hip (L < l)"), ("l", "leg length"),
+                       ("g", "gravity")):
+        valid = _range(name) + (" and < l" if name == "L" else "")
+        text = f"{what}; in {valid}; default {DEFAULTS[name]:g}"
+        g.add_argument(f"--{name}", type=_number(f"--{name}", valid), default=None,
+                       metavar=name.upper() if name != "l" else "LEG", help=text)
     if leg:
-        g.add_argument("--k-leg", type=float, default=None, dest="k_leg", help="k_leg [N/m]")
-    p.add_argument("--json", action="store_true", help="print JSON")
+        g.add_argument("--k-leg", type=_number("--k-leg", _range("k_leg")), default=None, dest="k_leg",
+                       metavar="K_LEG", help=f"leg spring stiffness; in {_range('k_leg')}; default {DEFAULTS['k_leg']:g}")
+    p.add_argument("--json", action="store_true", help="print JSON (the public contract) instead of a table")
+
+
+def _kt_grid(p, points):
+    _num(p, "--kt-min", _range("k_t"), "least k_t of the grid [N m/rad]", required=True)
+    _num(p, "--kt-max", _range("k_t") + " and > --kt-min", "largest k_t of the grid [N m/rad]", required=True)
+    p.add_argument("--points", type=_integer("--points", 1, MAX_POINTS[p.prog.split()[-1]]), default=points,
+                   metavar="POINTS", help=f"k_t grid points, log-spaced (geometric) from --kt-min to --kt-max; "
+                                          f"in [1, {MAX_POINTS[p.prog.split()[-1]]}]; default {points}")
+    p.add_argument("--partial", action="store_true",
+                   help="exit 0 when some members were found (default: exit 3 unless every grid point has one)")
 
 
 def _gait_args(p):
-    p.add_argument("--E0", type=float, required=True, help="E_0 = 2 m g y_c(0) + 2 k_t theta1(0)^2 [J]")
-    p.add_argument("--xdot", type=float, required=True, help="xdot_c(0) at the apex [m/s]")
-    p.add_argument("--thetadot", type=float, required=True, help="thetadot1(0) at the apex [rad/s]")
-    p.add_argument("--model", choices=("flexible", "rigid"), default="flexible")
+    _num(p, "--E0", "(2 m g l, inf) J", "E_0 = 2 m g y_c(0) + 2 k_t theta1(0)^2 at the apex [J]", required=True)
+    _num(p, "--xdot", "(-inf, inf) m/s, finite", "forward speed xdot_c(0) at the apex [m/s]", required=True)
+    _num(p, "--thetadot", "(-inf, inf) rad/s, finite", "pitch rate thetadot1(0) at the apex [rad/s]", required=True)
+    p.add_argument("--model", choices=("flexible", "rigid"), default="flexible",
+                   help="flexible: the spine joint with k_t; rigid: the joint locked (Sec. IV-C); default flexible")
+
+
+def _n(p):
+    p.add_argument("--n", type=_integer("--n", 1, N_MAX), default=1, metavar="N",
+                   help=f"body-spring oscillations per cycle (13); in [1, {N_MAX}]; default 1")
+
+
+def _impact(p):
+    p.add_argument("--impact", choices=("paper", "lagrangian"), default="paper",
+                   help="impact map: paper = (3) from (34)-(35); lagrangian = the constrained-Lagrangian one; "
+                        "default paper")
 
 
 def _params(args) -> Parameters:
     return Parameters().replace(m=args.m, J=args.J, L=args.L, l=args.l, g=args.g, k_leg=getattr(args, "k_leg", None))
 
 
+EXAMPLES = {
+    "approx": "bounding approx --kt 500 --phi 1.5708",
+    "orbit": "bounding orbit --kt 500 --energy 300",
+    "thresholds": "bounding thresholds --J 0.2",
+    "family": "bounding family --n 1 --energy 300 --kt-min 20 --kt-max 1000 --points 50",
+    "gait": "bounding gait --kt 250 --E0 300 --xdot 1.0 --thetadot -0.4",
+    "gait-family": "bounding gait-family --kt-min 50 --kt-max 600 --points 12 --E0 300 --xdot 0 --thetadot 0",
+    "figures": "bounding figures --out figures --only 4 7",
+}
+DESCRIPTIONS = {
+    "approx": "The approximate periodic solution (17) of the linearized flexible body model for (k_t, n, phi), "
+              "with its energy (18), apex height (19), impulse (20) and Gamma (24). Closed form: instant.",
+    "orbit": "A periodic orbit of the nonlinear flexible body model (1)-(3) at (k_t, n), picked by one anchor: "
+             "the phase phi (9b), the energy, the apex height or the period. Solved by Newton on the derived "
+             "shooting residual, confirmed by an event-located simulation, with its Floquet multipliers.",
+    "thresholds": "The thresholds phi_E (22) and phi_Gamma (25) of the approximate solution.",
+    "family": "Nonlinear orbits along a k_t grid at fixed energy (Fig. 4), traced by pseudo-arclength "
+              "continuation; with --special-points the folds, Floquet crossings, grazing and branch ends.",
+    "gait": "A periodic bounding gait of the planar spring-leg model (Sec. IV-C) at k_t, from the apex "
+            "energy E0, forward speed and pitch rate: period, touchdown angles, duty factors, per-leg impulses "
+            "and peak ground reaction forces, Floquet multipliers.",
+    "gait-family": "Periodic gaits along a k_t grid (Fig. 7), traced by continuation from one gait.",
+    "figures": "Figs. 2-7 of the paper as PNG, each with the CSV of its numbers, written atomically into --out.",
+}
+
+
+def _sub(sub, name, help):
+    return sub.add_parser(name, help=help, description=DESCRIPTIONS[name], epilog=f"example: {EXAMPLES[name]}")
+
+
 def parser() -> argparse.ArgumentParser:
+    from bounding import __version__
+
     ap = _Parser(prog="bounding", description=__doc__)
+    ap.add_argument("--version", action="version", version=f"bounding {__version__}")
     ap.add_argument("--debug", action="store_true", help="show the traceback of an unexpected error")
+    ap.add_argument("--max-seconds", type=_number("--max-seconds", "(0, 86400] s"), default=3600.0,
+                    dest="max_seconds", metavar="S",
+                    help="time budget of the command: past it, stop with exit 3; in (0, 86400] s; default 3600")
     sub = ap.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
-    p = sub.add_parser("approx", help="the approximate periodic solution (17) for (k_t, n, phi)")
-    p.add_argument("--kt", type=float, required=True)
-    p.add_argument("--n", type=int, default=1)
-    p.add_argument("--phi", type=float, required=True)
+    p = _sub(sub, "approx", "the approximate periodic solution (17) for (k_t, n, phi)")
+    _num(p, "--kt", _range("k_t"), KT, required=True)
+    _n(p)
+    _num(p, "--phi", "[1e-06, pi - 1e-06] rad", "phase of the body oscillation at take-off (9b) [rad]", required=True)
     _add_params(p)
 
-    p = sub.add_parser("orbit", help="a periodic orbit of the nonlinear model (1)-(3)")
-    p.add_argument("--kt", type=float, required=True)
-    p.add_argument("--n", type=int, default=1)
+    p = _sub(sub, "orbit", "a periodic orbit of the nonlinear model (1)-(3)")
+    _num(p, "--kt", _range("k_t"), KT, required=True)
+    _n(p)
     anchor = p.add_mutually_exclusive_group(required=True)
-    anchor.add_argument("--phi", type=float)
-    anchor.add_argument("--energy", type=float)
-    anchor.add_argument("--apex-height", type=float, dest="apex_height")
-    anchor.add_argument("--period", type=float)
-    p.add_argument("--impact", choices=("paper", "lagrangian"), default="paper")
+    _num(anchor, "--phi", "[1e-06, pi - 1e-06] rad", "anchor: phase at take-off, read as in (9b) [rad]")
+    _num(anchor, "--energy", "(E_floor(k_t), inf) J, E_floor the model at rest on its feet (below 2 m g l)",
+         "anchor: flight energy [J]")
+    _num(anchor, "--apex-height", "(l, inf) m", "anchor: COM height at the apex [m]", dest="apex_height")
+    _num(anchor, "--period", "(2 (n-1) pi, 2 n pi) / omega s, omega = sqrt(2 k_t / J)", "anchor: period [s]")
+    _impact(p)
     p.add_argument("--sensitivities", action="store_true", help="add d(output)/d(parameter) at the fixed anchor")
     _add_params(p)
 
-    p = sub.add_parser("thresholds", help="phi_E (22) and phi_Gamma (25)")
+    p = _sub(sub, "thresholds", "phi_E (22) and phi_Gamma (25)")
     _add_params(p)
 
-    p = sub.add_parser("family", help="nonlinear orbits along k_t at fixed energy (Fig. 4)")
-    p.add_argument("--n", type=int, default=1)
-    p.add_argument("--energy", type=float, required=True)
-    p.add_argument("--kt-min", type=float, required=True, dest="kt_min")
-    p.add_argument("--kt-max", type=float, required=True, dest="kt_max")
-    p.add_argument("--points", type=int, default=50)
-    p.add_argument("--impact", choices=("paper", "lagrangian"), default="paper")
+    p = _sub(sub, "family", "nonlinear orbits along k_t at fixed energy (Fig. 4)")
+    _n(p)
+    _num(p, "--energy", "(E_floor(--kt-min), inf) J", "flight energy of every member [J]", required=True)
+    _kt_grid(p, 50)
+    _impact(p)
     p.add_argument("--special-points", action="store_true", dest="special_points",
                    help='print {"members": [...], "special_points": [...]}: folds, Floquet crossings, grazing and '
                         "branch ends, located on the traced curve")
     _add_params(p)
 
-    p = sub.add_parser("gait", help="a periodic gait of the bounding gait model (Sec. IV-C)")
-    p.add_argument("--kt", type=float, required=True)
+    p = _sub(sub, "gait", "a periodic gait of the bounding gait model (Sec. IV-C)")
+    _num(p, "--kt", _range("k_t"), KT, required=True)
     _gait_args(p)
     _add_params(p, leg=True)
 
-    p = sub.add_parser("gait-family", help="periodic gaits along a k_t grid (Fig. 7)")
-    p.add_argument("--kt-min", type=float, required=True, dest="kt_min")
-    p.add_argument("--kt-max", type=float, required=True, dest="kt_max")
-    p.add_argument("--points", type=int, default=10)
+    p = _sub(sub, "gait-family", "periodic gaits along a k_t grid (Fig. 7)")
+    _kt_grid(p, 10)
     p.add_argument("--special-points", action="store_true", dest="special_points",
                    help='print {"members": [...], "special_points": [...]}: folds and branch ends located on the '
                         "traced curve, Floquet crossings between members")
     _gait_args(p)
     _add_params(p, leg=True)
 
-    p = sub.add_parser("figures", help="Figs. 2-7 as PNG with the CSV behind each")
-    p.add_argument("--out", default="figures")
+    p = _sub(sub, "figures", "Figs. 2-7 as PNG with the CSV behind each")
+    p.add_argument("--out", default="figures", help="folder for the PNG and CSV files (made if missing); "
+                                                    "default figures")
     p.add_argument("--quick", action="store_true", help="coarse grids, Floquet crossings of the gait families not "
                                                         "located (the test suite's preview)")
     p.add_argument("--only", type=int, nargs="+", choices=range(2, 8), default=list(range(2, 8)), metavar="K",
@@ -112,13 +234,20 @@ def _clean(obj):
     return obj
 
 
-def _print(obj, as_json):
+def _print(obj, as_json, columns=None):
+    """JSON (the contract), or a readable table: one result as name / value / unit, a family one row per member."""
     if as_json:
         print(json.dumps(_clean(obj), indent=2))
-    else:
-        items = obj if isinstance(obj, list) else obj.get("members", [obj]) + obj.get("special_points", [])
-        for item in items:
-            print("  ".join(f"{k}={v}" for k, v in item.items()))
+        return
+    from bounding import table
+
+    if columns is None:
+        print(table.result_table(_clean(obj)))
+        return
+    members = obj if isinstance(obj, list) else obj["members"]
+    print(table.family_table(_clean(members), columns))
+    if isinstance(obj, dict):
+        print("\nspecial points:\n" + table.special_table(_clean(obj["special_points"])))
 
 
 def _fail(result) -> int:
@@ -132,8 +261,17 @@ def _special(points) -> list:
             for sp in points]
 
 
+def _family_code(found: int, failed: int, partial: bool) -> int:
+    """0 when every grid point has a member (or some have and --partial was given), else 3 (and say so)."""
+    if failed and found:
+        print(f"bounding: {failed} of {found + failed} grid points have no member"
+              + ("" if partial else " (exit 3; --partial accepts a partial family)"), file=sys.stderr)
+    return 0 if found and (partial or not failed) else 3
+
+
 def run(args) -> int:
     from bounding import approx as AP
+    from bounding import table
     from bounding.orbit import sensitivities, solve_orbit
 
     params = _params(args)
@@ -160,8 +298,8 @@ def run(args) -> int:
             print(f"bounding: no orbit of n = {args.n} at energy {args.energy} for {len(fam.missing)} of "
                   f"{args.points} k_t values (first {fam.missing[0]:.6g})", file=sys.stderr)
         _print({"members": rows, "special_points": _special(fam.special_points)} if args.special_points else rows,
-               args.json)
-        code = 0 if rows else 3
+               args.json, table.ORBIT_COLUMNS)
+        code = _family_code(len(rows), len(fam.missing), args.partial)
     elif args.command == "gait":
         from bounding.gait import solve_gait
 
@@ -174,13 +312,13 @@ def run(args) -> int:
 
         fam = gait_family(args.E0, args.xdot, args.thetadot, kt_min=args.kt_min, kt_max=args.kt_max,
                           points=args.points, params=params, model=args.model, progress=True)
-        for g in fam.members:
-            if not g.success:
-                print(f"bounding: no periodic gait at k_t = {g.kt:.6g}: {g.message}", file=sys.stderr)
+        failed = [g for g in fam.members if not g.success]
+        for g in failed:
+            print(f"bounding: no periodic gait at k_t = {g.kt:.6g}: {g.message}", file=sys.stderr)
         rows = [g.as_dict() for g in fam.members]
         _print({"members": rows, "special_points": _special(fam.special_points)} if args.special_points else rows,
-               args.json)
-        code = 0 if any(g.success for g in fam.members) else 3
+               args.json, table.GAIT_COLUMNS)
+        code = _family_code(len(rows) - len(failed), len(failed) + args.points - len(rows), args.partial)
     elif args.command == "figures":
         from bounding.figures import make_all
 
@@ -213,9 +351,6 @@ def _check_out(args):
         raise ValueError(f"--out must be a writable folder, got {args.out!r}")
 
 
-MAX_POINTS = {"family": 10_000, "gait-family": 1_000}
-
-
 class Terminated(BaseException):
     """SIGTERM, raised where the process is, so that the same clean-up as for Ctrl-C runs."""
 
@@ -224,7 +359,25 @@ def _on_sigterm(signum, frame):
     raise Terminated()
 
 
+_NEGATIVE = re.compile(r"^-(inf(inity)?|nan|\d|\.\d)", re.IGNORECASE)
+
+
+def _join_negative_values(argv: list[str]) -> list[str]:
+    """`--kt -inf` as `--kt=-inf`: argparse would read a value such as -inf or -1e5 as an unknown flag."""
+    out, i = [], 0
+    while i < len(argv):
+        tok = argv[i]
+        if tok.startswith("--") and "=" not in tok and i + 1 < len(argv) and _NEGATIVE.match(argv[i + 1]):
+            out.append(f"{tok}={argv[i + 1]}")
+            i += 2
+        else:
+            out.append(tok)
+            i += 1
+    return out
+
+
 def main(argv=None) -> int:
+    from bounding.budget import BudgetExceeded, time_limit
     from bounding.orbit import ConvergenceError
 
     import signal
@@ -233,22 +386,30 @@ def main(argv=None) -> int:
 
     import numpy as np
 
-    args = parser().parse_args(argv)
+    try:
+        args = parser().parse_args(_join_negative_values(list(sys.argv[1:] if argv is None else argv)))
+    except SystemExit as exc:  # a refusal by argparse (2), or --help / --version (0): returned, as ours are
+        return int(exc.code or 0)
     if threading.current_thread() is threading.main_thread():
         signal.signal(signal.SIGTERM, _on_sigterm)
     warnings.simplefilter("ignore", RuntimeWarning)  # results are checked; numpy's warnings are not answers
     np.seterr(all="ignore")
     try:
-        if args.command in MAX_POINTS and not 1 <= args.points <= MAX_POINTS[args.command]:
-            raise ValueError(f"points must be in [1, {MAX_POINTS[args.command]}], got {args.points}")
+        if not 0 < args.max_seconds <= 86400:
+            raise ValueError(f"--max-seconds must be in (0, 86400] s, got {args.max_seconds}")
         if args.command == "figures":
             _check_out(args)
-        return run(args)
+        with time_limit(args.max_seconds):
+            return run(args)
     except ValueError as exc:
         print(f"bounding: invalid input: {_as_typed(str(exc))}", file=sys.stderr)
         return 2
     except ConvergenceError as exc:
         print(f"bounding: not converged: {exc}", file=sys.stderr)
+        return 3
+    except BudgetExceeded as exc:
+        print(f"bounding: stopped: {exc} (--max-seconds {args.max_seconds:g}); no result, nothing half-written",
+              file=sys.stderr)
         return 3
     except KeyboardInterrupt:
         print("bounding: interrupted (Ctrl-C); nothing half-written is left", file=sys.stderr)
@@ -256,6 +417,11 @@ def main(argv=None) -> int:
     except Terminated:
         print("bounding: terminated (SIGTERM); nothing half-written is left", file=sys.stderr)
         return 143
+    except BrokenPipeError:  # the reader went away (`bounding ... | head`): nothing more to say
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
     except Exception as exc:  # noqa: BLE001 - one line, never a traceback, unless asked for
         if getattr(args, "debug", False):
             raise

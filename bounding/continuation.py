@@ -17,6 +17,7 @@ from typing import Callable
 
 import numpy as np
 
+from bounding.budget import check
 from bounding.locate import illinois
 from bounding.newton import solve
 
@@ -104,6 +105,7 @@ def trace(system, X0, *, lo, hi, direction=+1, tests=(), tol=1e-10, ds=0.05, ds_
     end = f"left the range [{math.exp(lo):.6g}, {math.exp(hi):.6g}]"
     steps = 0
     while steps < max_steps and lo - 1e-12 <= X[-1] <= hi + 1e-12:
+        check()
         steps += 1
         Xp = X + ds * t * scale
         out = _correct(system, Xp.copy(), Xp, t, scale, level, tol)

@@ -12,6 +12,8 @@ import csv
 import math
 import os
 import pathlib
+import sys
+import time
 
 import numpy as np
 
@@ -265,14 +267,36 @@ def make_all(out_dir, params: Parameters = PAPER, quick=False, which=(2, 3, 4, 5
         tasks += [(key, ("family", kw)) for key, kw in family_tasks(params, quick)]
     if {6, 7} & set(which):
         tasks += gait_tasks(params, quick)
+    t0 = time.perf_counter()
+    if tasks:
+        _say(f"computing the families and gaits of Figs. {', '.join(str(k) for k in sorted(which) if k in (3, 4, 6, 7))}"
+             f" ({len(tasks)} sweeps)")
     results = sweep([task for _, task in tasks], workers=1 if quick else None, desc="families and gaits")
     found = {key: res for (key, _), res in zip(tasks, results)}
+    if tasks:
+        _say(f"families and gaits done in {time.perf_counter() - t0:.1f} s")
+    created = not out.exists()
     out.mkdir(parents=True, exist_ok=True)  # only once there is something to write
     draw = {2: lambda: fig2(out, params), 3: lambda: fig3(out, params, found), 4: lambda: fig4(out, params, found),
             5: lambda: fig5(out, params),
             6: lambda: fig6(out, params, [found[("fig6", xd, thd)] for xd, thd, _, _ in GAIT_CASES]),
             7: lambda: fig7(out, params, found)}
-    return [draw[k]() for k in sorted(which)]
+    written = []
+    try:
+        for k in sorted(which):
+            t0 = time.perf_counter()
+            written.append(draw[k]())
+            _say(f"Fig. {k} computed and drawn in {time.perf_counter() - t0:.1f} s")
+    except BaseException:
+        if created and not any(out.iterdir()):
+            out.rmdir()  # a failed run leaves no empty folder behind
+        raise
+    return written
+
+
+def _say(line: str):
+    """Progress of `bounding figures`, one line on stderr."""
+    print(f"bounding: {line}", file=sys.stderr, flush=True)
 
 
 # ---- the bounding gait model: Figs. 6 and 7 --------------------------------------------------------

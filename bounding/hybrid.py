@@ -20,6 +20,7 @@ from typing import Hashable
 
 import numpy as np
 
+from bounding.budget import check
 from bounding.locate import illinois
 
 
@@ -77,6 +78,7 @@ def simulate(model, x0, mode, *, t_max: float, h: float, min_time: float = 1e-6)
     g = np.asarray(model.guards(X), float)
     traj = Trajectory([0.0], [X.copy()], [mode], [], [], [], "t_max")
     while t < t_max:
+        check()
         Xn = np.asarray(model.step(mode, X, h), float)
         gn = np.asarray(model.guards(Xn), float)
         hits = model.crossed(mode, g, gn, traj.events) if t + h - t_seg > min_time else []

@@ -15,6 +15,8 @@ from typing import Any, Callable
 
 import numpy as np
 
+from bounding.budget import check
+
 
 @dataclass
 class Solution:
@@ -55,6 +57,7 @@ def solve(evaluate: Callable, x0, *, tol: float, max_iter: int = 40, free=None, 
     res = _max_abs(G)
     history, it, mu, why = [res], 0, 1e-6, ""
     while res > tol and it < max_iter:
+        check()
         if give_up and it >= give_up[0] and res > give_up[1]:
             why = f"the residual stayed above {give_up[1]:g} after {it} iterations"
             break

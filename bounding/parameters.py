@@ -82,9 +82,13 @@ def require_phi(phi) -> float:
 
 def require_kt_grid(kt_min, kt_max, points, least: int):
     """A k_t grid: 0 < kt_min < kt_max and an integer number of points >= least."""
-    kt_min, kt_max = require_positive("kt_min", kt_min), require_positive("kt_max", kt_max)
-    if kt_max <= kt_min:
-        raise ValueError(f"kt_max must be in (kt_min, inf) = ({kt_min}, inf), got {kt_max}")
+    upper, unit = DOMAIN["k_t"]
+    kt_min, kt_max = (require_finite(name, v, f"(0, {upper:g}] {unit}") for name, v in (("kt_min", kt_min),
+                                                                                       ("kt_max", kt_max)))
+    if not 0 < kt_min < upper:
+        raise ValueError(f"kt_min must be in (0, {upper:g}) {unit}, got {kt_min!r}")
+    if not kt_min < kt_max <= upper:
+        raise ValueError(f"kt_max must be in (kt_min, {upper:g}] = ({kt_min:g}, {upper:g}] {unit}, got {kt_max!r}")
     if isinstance(points, bool) or int(points) != points or points < least:
         raise ValueError(f"points must be an integer in [{least}, inf), got {points!r}")
     return kt_min, kt_max, int(points)

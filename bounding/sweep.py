@@ -2,10 +2,12 @@
 with a progress bar on a terminal; results come back in the order of the tasks."""
 from __future__ import annotations
 
+import math
 import os
 import signal
 from concurrent.futures import ProcessPoolExecutor, as_completed
 
+from bounding.budget import check, remaining
 from bounding.progress import progress
 
 
@@ -35,16 +37,21 @@ def sweep(tasks, workers=None, desc="families"):
     results = [None] * len(tasks)
     if workers == 1 or len(tasks) == 1:
         for i, t in enumerate(tasks):
+            check()
             results[i] = run_task(t)
             bar.update(1)
     else:
         pool = ProcessPoolExecutor(max_workers=min(workers, len(tasks)), initializer=_worker_signals)
         try:
             futures = {pool.submit(run_task, t): i for i, t in enumerate(tasks)}
-            for fut in as_completed(futures):
+            for fut in as_completed(futures, timeout=remaining() if remaining() < math.inf else None):
                 results[futures[fut]] = fut.result()
                 bar.update(1)
-        except BaseException:  # an interrupt or a failed task: leave no worker behind
+        except TimeoutError:  # as_completed waited out the time budget
+            _terminate(pool)
+            check()
+            raise
+        except BaseException:  # an interrupt, a spent budget or a failed task: leave no worker behind
             _terminate(pool)
             raise
         pool.shutdown()

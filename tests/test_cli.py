@@ -71,10 +71,52 @@ def test_invalid_input_exits_2_with_one_line(capsys, argv, name):
     assert "(" in err or "[" in err or "a folder" in err  # the valid range, or what is expected
 
 
-def test_argparse_errors_exit_2(capsys):
-    with pytest.raises(SystemExit) as e:
-        main(["orbit", "--kt", "100"])
-    assert e.value.code == 2
+@pytest.mark.parametrize("argv,says", [
+    (["orbit", "--kt", "100"], "one of the arguments"), (["orbit", "--n", "2.5", "--kt", "5", "--phi", "1"], "[1, 20]"),
+    (["orbit", "--kt", "-inf", "--phi", "1"], "(0, 100000] N m/rad"), (["orbit", "--kt", "abc", "--phi", "1"],
+                                                                       "(0, 100000] N m/rad, got 'abc'"),
+    (["family", "--energy", "300", "--kt-min", "1", "--kt-max", "2", "--points", "x"], "[1, 10000]"),
+    (["--max-seconds", "-1", "thresholds"], "(0, 86400] s"),
+])
+def test_argparse_refusals_exit_2_and_state_the_range(capsys, argv, says):
+    code, out, err = run(capsys, *argv)
+    assert code == 2 and out == "" and len(err.strip().splitlines()) == 1 and says in err, err
+
+
+def test_the_version_and_every_flag_has_a_help_line(capsys):
+    from bounding import __version__
+    from bounding.cli import parser
+
+    code, out, _ = run(capsys, "--version")
+    assert code == 0 and out.strip() == f"bounding {__version__}"
+    sub = next(a for a in parser()._actions if a.dest == "command")
+    for name, p in sub.choices.items():
+        assert p.description and p.epilog.startswith("example: bounding " + name)
+        for action in p._actions:
+            assert action.help, (name, action.dest)
+
+
+def test_tables_without_json_hold_no_numpy_repr_and_give_units(capsys):
+    code, out, _ = run(capsys, "gait", "--kt", "250", "--E0", "300", "--xdot", "0", "--thetadot", "0")
+    assert code == 0 and "np.float64" not in out and "{" not in out
+    assert any(line.split()[:1] == ["period"] and line.rstrip().endswith(" s") for line in out.splitlines())
+    code, out, _ = run(capsys, "approx", "--kt", "500", "--phi", "1.5")
+    assert code == 0 and "nan" not in out.lower()
+
+
+def test_a_family_with_missing_members_exits_3_unless_partial_is_asked_for(capsys):
+    # E = 201 J lies above the floor (and the n = 1 family's least energy) at k_t = 100 only
+    argv = ["family", "--n", "1", "--energy", "201", "--kt-min", "100", "--kt-max", "1000", "--points", "4", "--json"]
+    code, out, err = run(capsys, *argv)
+    assert code == 3 and len(json.loads(out)) == 1 and "3 of 4 grid points have no member" in err and "--partial" in err
+    code, out, _ = run(capsys, *argv, "--partial")
+    assert code == 0 and len(json.loads(out)) == 1
+
+
+def test_a_spent_time_budget_stops_the_command_with_exit_3(capsys):
+    code, out, err = run(capsys, "--max-seconds", "0.3", "gait", "--kt", "1000", "--E0", "300", "--xdot", "1.0",
+                         "--thetadot", "-0.4", "--json")
+    assert code == 3 and out == "" and len(err.strip().splitlines()) == 1 and "time budget of 0.3 s" in err
 
 
 def test_no_convergence_exits_3_with_the_residual_or_reason(capsys):
@@ -96,7 +138,7 @@ def test_inadmissible_orbit_exits_3_and_names_its_violation(capsys):
 
 def test_family_special_points_json(capsys):
     code, out, _ = run(capsys, "family", "--n", "2", "--energy", "300", "--kt-min", "150", "--kt-max", "1000",
-                       "--points", "6", "--special-points", "--json")
+                       "--points", "6", "--special-points", "--partial", "--json")
     d = json.loads(out)
     assert code == 0 and set(d) == {"members", "special_points"} and all(ORBIT_KEYS <= set(r) for r in d["members"])
     kinds = {s["kind"] for s in d["special_points"]}

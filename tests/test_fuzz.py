@@ -37,7 +37,8 @@ def _finite_json(text):
 def _check(argv):
     code, out, err, seconds = _run(argv)
     assert code in (0, 2, 3), (argv, code, err)
-    assert "Traceback" not in err and seconds < 60, (argv, seconds)
+    budget = float(argv[1]) if argv[0] == "--max-seconds" else 60
+    assert "Traceback" not in err and seconds < budget + 1, (argv, seconds)
     if code == 2:
         assert len(err.strip().splitlines()) == 1 and out == "", (argv, err)
     if code in (0, 3) and out:
@@ -62,3 +63,26 @@ def test_orbit_never_breaks(kt, anchor, value, n):
 def test_plausible_orbits_answer_with_finite_json():
     for kt in (50.0, 300.0, 1000.0):
         assert _check(["orbit", "--kt", kt, "--phi", math.pi / 3, "--json"]) in (0, 3)
+
+
+def _mostly(plausible):
+    return st.integers(0, 7).flatmap(lambda i: WILD if i == 0 else plausible)  # one in eight hostile
+
+
+@settings(max_examples=12, deadline=None)
+@given(kt=_mostly(PLAUSIBLE), E0=_mostly(st.floats(min_value=150.0, max_value=600.0)),
+       xdot=_mostly(st.floats(-3, 3)), thetadot=_mostly(st.floats(-3, 3)),
+       k_leg=_mostly(st.floats(min_value=1e3, max_value=5e4)), family=st.booleans())
+def test_gait_commands_never_break_and_keep_their_time_budget(kt, E0, xdot, thetadot, k_leg, family):
+    # a budget of 1.5 s: a gait that is neither refused nor found by then ends with exit 3 and its reason
+    args = ["--E0", E0, "--xdot", xdot, "--thetadot", thetadot, "--k-leg", k_leg, "--json"]
+    if family:
+        _check(["--max-seconds", 1.5, "gait-family", "--kt-min", kt, "--kt-max", 1000.0, "--points", 2, *args])
+    else:
+        _check(["--max-seconds", 1.5, "gait", "--kt", kt, *args])
+
+
+def test_a_spent_budget_is_one_line_and_exit_3_within_a_second_of_it():
+    code, out, err, seconds = _run(["--max-seconds", 1, "gait", "--kt", 1000, "--E0", 300, "--xdot", 1.0,
+                                    "--thetadot", -0.4, "--json"])
+    assert code == 3 and out == "" and len(err.strip().splitlines()) == 1 and seconds < 2.0

@@ -39,7 +39,8 @@ def test_a_signal_stops_the_figures_sweep_and_leaves_no_worker(tmp_path, sig, co
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=30)
     assert proc.returncode == code and time.time() - t0 < 10
-    assert len(err.strip().splitlines()) == 1 and "nothing half-written" in err
+    lines = [ln for ln in err.strip().splitlines() if not ln.startswith("bounding: computing")]  # progress
+    assert len(lines) == 1 and "nothing half-written" in lines[0], err
     time.sleep(0.5)
     assert not [w for w in workers if _alive(w)]
     assert not (tmp_path / "figs").exists() or not list((tmp_path / "figs").glob(".*.part"))
