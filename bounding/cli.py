@@ -27,10 +27,9 @@ class _Parser(argparse.ArgumentParser):
 
 def _range(name: str) -> str:
     """The valid range of a model parameter, from parameters.DOMAIN."""
-    from bounding.parameters import DOMAIN
+    from bounding.parameters import domain_text
 
-    upper, unit = DOMAIN[name]
-    return f"(0, {upper:g}] {unit}"
+    return domain_text(name)
 
 
 VALID = {}

@@ -15,23 +15,30 @@ from generated.parameters import DEFAULTS, NAMES
 INDEX = {name: i for i, name in enumerate(NAMES)}
 """Position of each parameter in the vector p of every generated function."""
 
-DOMAIN = {  # name: (upper bound, unit); every parameter is > 0, and L < l
-    "k_t": (1e5, "N m/rad"), "m": (1e4, "kg"), "J": (1e3, "kg m^2"), "L": (10.0, "m"), "l": (10.0, "m"),
-    "k_leg": (1e7, "N/m"), "g": (100.0, "m/s^2"),
+DOMAIN = {  # name: (lower bound, upper bound, unit); k_t only > 0; and L < l
+    "k_t": (0.0, 1e5, "N m/rad"), "m": (1e-3, 1e4, "kg"), "J": (1e-6, 1e3, "kg m^2"), "L": (1e-3, 10.0, "m"),
+    "l": (1e-3, 10.0, "m"), "k_leg": (1.0, 1e7, "N/m"), "g": (1e-2, 100.0, "m/s^2"),
 }
-"""The input domain of every model parameter: wide around the paper's values, and narrow enough that
-the closed forms and the solvers stay well conditioned (outside it they overflow or lose all digits)."""
+"""The input domain of every model parameter: wide around the paper's values (lengths from 1 mm, masses
+from 1 g), and narrow enough that the closed forms and the solvers stay well conditioned (outside it they
+overflow or lose all digits: at L = 1e-9 m phi_E (22) moves within 1e-6 of pi, where (17) is singular)."""
+
+
+def domain_text(name: str) -> str:
+    """The valid range of a parameter as text, e.g. '(0, 100000] N m/rad' or '[0.001, 10] m'."""
+    lower, upper, unit = DOMAIN[name]
+    return f"{'(0' if lower == 0 else f'[{lower:g}'}, {upper:g}] {unit}"
 
 
 def require_parameter(name: str, value) -> float:
-    """A parameter of DOMAIN within (0, upper], or a ValueError naming it, its range and unit."""
-    upper, unit = DOMAIN[name]
+    """A parameter within its DOMAIN, or a ValueError naming it, its range and unit."""
+    lower, upper, _ = DOMAIN[name]
     try:
         v = float(value)
     except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number in (0, {upper:g}] {unit}, got {value!r}") from None
-    if not (math.isfinite(v) and 0 < v <= upper):
-        raise ValueError(f"{name} must be in (0, {upper:g}] {unit}, got {value!r}")
+        raise ValueError(f"{name} must be a number in {domain_text(name)}, got {value!r}") from None
+    if not (math.isfinite(v) and (0 < v if lower == 0 else lower <= v) and v <= upper):
+        raise ValueError(f"{name} must be in {domain_text(name)}, got {value!r}")
     return v
 
 
@@ -82,7 +89,7 @@ def require_phi(phi) -> float:
 
 def require_kt_grid(kt_min, kt_max, points, least: int):
     """A k_t grid: 0 < kt_min < kt_max and an integer number of points >= least."""
-    upper, unit = DOMAIN["k_t"]
+    _, upper, unit = DOMAIN["k_t"]
     kt_min, kt_max = (require_finite(name, v, f"(0, {upper:g}] {unit}") for name, v in (("kt_min", kt_min),
                                                                                        ("kt_max", kt_max)))
     if not 0 < kt_min < upper:
