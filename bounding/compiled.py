@@ -11,6 +11,7 @@ machine and says so once on stderr.
 """
 from __future__ import annotations
 
+import functools
 import hashlib
 import os
 import pathlib
@@ -18,6 +19,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+from typing import Callable
 
 import casadi as ca
 
@@ -71,12 +73,61 @@ def compiled(fn: ca.Function) -> ca.Function:
     compilation is off, impossible or fails (said once on stderr)."""
     if not active():
         return fn
+    path = _library(fn)
+    return fn if path is None else _load(fn.name(), path)
+
+
+def cached(name: str, build: Callable[[], ca.Function]) -> ca.Function:
+    """compiled(build()), where build() makes the function `name`; when this toolkit's code (bounding/,
+    generated/), CasADi and the flags are those that built its library before, the library is loaded
+    without calling build (building the symbolic graph and its Jacobians is most of a cold start). A
+    small recipe file in the cache names the library (itself keyed by its C source)."""
+    if not active():
+        return build()
+    recipe = cache_dir() / f"{name}-{_code_key()}.recipe"
+    try:
+        path = cache_dir() / recipe.read_text().strip()
+        if path.is_file():
+            return _load(name, path)
+    except OSError:
+        pass
+    fn = build()
+    path = _library(fn)
+    if path is None:
+        return fn
+    try:
+        with tempfile.NamedTemporaryFile("w", dir=recipe.parent, prefix=".recipe-", delete=False) as fh:
+            fh.write(path.name)
+        os.replace(fh.name, recipe)  # atomic, like the libraries
+    except OSError:
+        pass
+    return _load(name, path)
+
+
+@functools.lru_cache(maxsize=None)
+def _code_key() -> str:
+    """A hash of every source file of the runtime and of generated/, CasADi's version and the flags."""
+    root = pathlib.Path(__file__).resolve().parent
+    h = hashlib.sha256(" ".join([ca.__version__, *FLAGS]).encode())
+    for folder in (root, root.parent / "generated"):
+        for f in sorted(folder.rglob("*.py")):
+            h.update(f.name.encode() + f.read_bytes())
+    return h.hexdigest()[:20]
+
+
+def _load(name: str, path: pathlib.Path) -> ca.Function:
+    if str(path) not in _loaded:
+        _loaded[str(path)] = ca.external(name, str(path))
+    return _loaded[str(path)]
+
+
+def _library(fn: ca.Function) -> pathlib.Path | None:
+    """The cached library of fn (keyed by its C source, the flags and CasADi's version), built if missing;
+    None where compiling fails (said once on stderr)."""
     try:
         source = _source(fn)
         key = hashlib.sha256("\n".join([source, " ".join(FLAGS), ca.__version__]).encode()).hexdigest()[:20]
         path = cache_dir() / f"{fn.name()}-{key}.so"
-        if str(path) in _loaded:
-            return _loaded[str(path)]
         if not path.exists():
             path.parent.mkdir(parents=True, exist_ok=True)
             with tempfile.TemporaryDirectory(dir=path.parent, prefix=".build-") as tmp:
@@ -85,9 +136,8 @@ def compiled(fn: ca.Function) -> ca.Function:
                 subprocess.run([compiler(), *FLAGS, str(src), "-o", str(lib), "-lm"], check=True,
                                capture_output=True, timeout=600)
                 os.replace(lib, path)  # atomic: a concurrent builder's identical library is replaced whole
-        _loaded[str(path)] = out = ca.external(fn.name(), str(path))
-        return out
+        return path
     except (OSError, subprocess.SubprocessError, RuntimeError) as exc:
         _warn_once("fail", f"compiling {fn.name()} failed ({str(exc).splitlines()[0][:120]}): "
                            "running CasADi's virtual machine")
-        return fn
+        return None

@@ -65,28 +65,28 @@ class Trajectory:
 
 def simulate(model, x0, mode, *, t_max: float, h: float, min_time: float = 1e-6) -> Trajectory:
     """The one event-located simulation of a hybrid model, from x0 in `mode` until a terminal event,
-    t_max or the model's stop rule. Each step is model.step(mode, X, h); where a guard crosses in its
+    t_max or the model's stop rule. Each step is model.advance(mode, X, h); where a guard crosses in its
     direction the event time is located by the Illinois method on the step length (to 1e-14 s),
     events within 1e-9 s of the first go with it, and model.jump applies the reset and picks the next
     mode. The model (numeric, not CasADi expressions) provides:
 
-        step(mode, X, h) -> X            guards(X) -> all guard values
+        advance(mode, X, h) -> (X after a step h, all guard values there)   (one call per step)
+        guards(X) -> all guard values
         crossed(mode, g_old, g_new, events) -> guard indices that crossed in their direction
-        jump(mode, X, guards) -> (mode, X)     terminal(guards) -> bool     stop(mode, X) -> reason | None
+        jump(mode, X, guards) -> (mode, X)     terminal(guards) -> bool     stop(mode, X, g) -> reason | None
     """
     X, t, t_seg = np.array(x0, float), 0.0, 0.0
     g = np.asarray(model.guards(X), float)
     traj = Trajectory([0.0], [X.copy()], [mode], [], [], [], "t_max")
     while t < t_max:
         check()
-        Xn = np.asarray(model.step(mode, X, h), float)
-        gn = np.asarray(model.guards(Xn), float)
+        Xn, gn = model.advance(mode, X, h)
         hits = model.crossed(mode, g, gn, traj.events) if t + h - t_seg > min_time else []
         if hits:
             located = sorted((_locate(model, mode, X, h, e, g[e], gn[e]), e) for e in hits)
             s = located[0][0]
             together = tuple(sorted(e for se, e in located if se - s <= 1e-9))
-            X, t = np.asarray(model.step(mode, X, s), float), t + s
+            X, t = model.advance(mode, X, s)[0], t + s
             traj.t.append(t), traj.X.append(X.copy()), traj.modes.append(mode)
             traj.events += [(t, e) for e in together]
             traj.segments.append(Segment(mode, together))
@@ -101,7 +101,7 @@ def simulate(model, x0, mode, *, t_max: float, h: float, min_time: float = 1e-6)
             continue
         X, g, t = Xn, gn, t + h
         traj.t.append(t), traj.X.append(X.copy()), traj.modes.append(mode)
-        reason = model.stop(mode, X)
+        reason = model.stop(mode, X, g)
         if reason:
             traj.status = reason
             break
@@ -112,7 +112,7 @@ def simulate(model, x0, mode, *, t_max: float, h: float, min_time: float = 1e-6)
 
 def _locate(model, mode, X, h, e, g0, g1):
     """The step length s in (0, h] at which guard e vanishes (Illinois regula falsi)."""
-    return illinois(lambda s: float(np.asarray(model.guards(model.step(mode, X, s)), float)[e]), 0.0, h, g0, g1,
+    return illinois(lambda s: float(model.advance(mode, X, s)[1][e]), 0.0, h, g0, g1,
                     xtol=1e-14, ftol=1e-15, max_iter=100)
 
 

@@ -115,18 +115,13 @@ class FlightEvents:
     """The flight's events for bounding.hybrid.simulate: touchdown where r rises through 0 (terminal)."""
 
     def __init__(self, p):
-        self.p, self.local, self.last = p, _event_functions(), None
+        self.p, self.local = p, _event_functions()
 
-    def step(self, mode, q, h):
-        qn, r, _ = self.local(q, h, self.p)
-        qn = np.array(qn).ravel()
-        self.last = (qn.tobytes(), float(r))  # the guard at the new state comes with the step
-        return qn
+    def advance(self, mode, q, h):
+        qn, r, _ = self.local(q, h, self.p)  # the guard at the new state comes with the step
+        return np.array(qn).ravel(), np.array([float(r)])
 
     def guards(self, q):
-        q = np.asarray(q, float)
-        if self.last is not None and self.last[0] == q.tobytes():
-            return np.array([self.last[1]])
         return np.array([float(F.contact(q, self.p))])
 
     def crossed(self, mode, g_old, g_new, events):
@@ -135,7 +130,7 @@ class FlightEvents:
     def terminal(self, together):
         return True
 
-    def stop(self, mode, q):
+    def stop(self, mode, q, g):
         return None
 
 

@@ -1,6 +1,7 @@
 """Compiled numerics (bounding.compiled): the C libraries give the answers of CasADi's virtual machine,
 the toolkit runs (and says so once) without a C compiler, and a second process reuses the cache."""
 import json
+import math
 import os
 import pathlib
 import subprocess
@@ -49,3 +50,27 @@ def test_a_second_process_reuses_the_cache_without_calling_the_compiler(tmp_path
     assert calls >= 2 and log.read_text().count("\n") == calls  # built once, then only loaded
     assert len(list((tmp_path / "cache").glob("*.so"))) == calls
     assert not list((tmp_path / "cache").glob(".build-*"))  # no half-written build left behind
+
+
+def test_a_cached_recipe_loads_its_library_without_building_the_function_again(tmp_path, monkeypatch):
+    if CC.compiler() is None:
+        pytest.skip("no C compiler on this machine")
+    import casadi as ca
+
+    monkeypatch.setenv("BOUNDING_CACHE", str(tmp_path))
+    built = []
+
+    def build():
+        built.append(1)
+        x = ca.SX.sym("x")
+        return ca.Function("recipe_probe", [x], [ca.sin(x) * x])
+
+    first = CC.cached("recipe_probe", build)
+    CC._loaded.clear()  # as in a new process
+    second = CC.cached("recipe_probe", build)
+    assert len(built) == 1 and float(second(0.5)) == pytest.approx(float(first(0.5)), abs=0) == 0.5 * math.sin(0.5)
+    assert len(list(tmp_path.glob("recipe_probe-*.recipe"))) == 1 and not list(tmp_path.glob(".recipe-*"))
+    monkeypatch.setattr(CC, "_code_key", lambda: "changed-code")  # other sources: the recipe is not trusted
+    CC._loaded.clear()
+    CC.cached("recipe_probe", build)
+    assert len(built) == 2

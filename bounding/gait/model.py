@@ -53,6 +53,13 @@ class GaitModel:
         self.guard = ca.Function("guards", [X, p, gam], [ca.vertcat(td, lengths - l, x[nq + 1]), td_feet, hips,
                                                          hip_vel, length_rates],
                                  ["X", "p", "gamma"], ["g", "feet", "hips", "hip_velocities", "length_rates"])
+        # For the event-located simulation: the guards and the hip heights (its stop rule) after one step, in
+        # one call (each call from Python costs about 40 us, more than the arithmetic of a guard).
+        events = ca.vertcat(td, lengths - l, x[nq + 1], hips[1], hips[3])
+        self.event_values = ca.Function("event_values", [X, p, gam], [events], ["X", "p", "gamma"], ["g"])
+        Xn = gbs_step(lambda z: self.rhs(z, p, stance), X, h)
+        self.advance = ca.Function("advance", [X, h, p, stance, gam], [Xn, self.event_values(Xn, p, gam)],
+                                   ["X", "h", "p", "stance", "gamma"], ["X_next", "g"])
         self.grf = ca.Function("grf", [X, p, stance], [F], ["X", "p", "stance"], ["F"])
         Fdot = ca.jacobian(F, X) @ rhs  # dF/dt along the phase: peaks of |F| are its roots
         self.grf_rate = ca.Function("grf_rate", [X, p, stance], [F, Fdot], ["X", "p", "stance"], ["F", "Fdot"])

@@ -96,12 +96,16 @@ def full_shooting(kind: str, segments: tuple, steps: int):
     (S_s, S_t, C_s, C_t), compiled to C where that is possible (bounding.compiled), with the steps as
     loops."""
     looped = CC.active()
-    w, cond, p, G, X = _cycle(kind, segments, steps, looped)
     tag = _tag(kind, segments, steps)
-    newton = CC.compiled(ca.Function(f"gait_shooting_{tag}", [w, cond, p],
-                                     [G, ca.jacobian(G, w), ca.jtimes(G, p, ca.DM.eye(7)[:, 0]), X],
-                                     ["w", "cond", "p"], ["G", "G_w", "G_kt", "X_end"]))
-    return newton, CC.compiled(_poincare(kind, segments, steps, looped, f"gait_poincare_{tag}"))
+
+    def newton():
+        w, cond, p, G, X = _cycle(kind, segments, steps, looped)
+        return ca.Function(f"gait_shooting_{tag}", [w, cond, p],
+                           [G, ca.jacobian(G, w), ca.jtimes(G, p, ca.DM.eye(7)[:, 0]), X],
+                           ["w", "cond", "p"], ["G", "G_w", "G_kt", "X_end"])
+
+    return (CC.cached(f"gait_shooting_{tag}", newton),
+            CC.cached(f"gait_poincare_{tag}", lambda: _poincare(kind, segments, steps, looped, f"gait_poincare_{tag}")))
 
 
 @functools.lru_cache(maxsize=None)
@@ -120,19 +124,27 @@ def half_shooting(kind: str, key: str, steps: int):
     """Functions of the R-symmetric half cycle HALF[key]: from the apex (31) to a double-stance point in
     Fix(R): ydot_c = 0, the posture mirror-symmetric (theta1 + theta2 = 0; theta = 0 for the rigid body),
     thetadot1 = thetadot2, and the feet mirror images about x_c. Returns (G, [G, G_w], [G_w, G_cond])."""
-    mdl = model_of(kind)
-    nx, nq = mdl.nx, mdl.nq
-    segments = HALF[key]
-    w, cond, p = ca.MX.sym("w", 3 + len(segments)), ca.MX.sym("cond", 3), ca.MX.sym("p", 7)
-    res = []
-    _, X = _apex_and_cycle(mdl, segments, steps, w, cond, p, res, looped=CC.active())
-    res += [X[nq + 1], X[2] + X[3], X[nq + 2] - X[nq + 3]] if nq == 4 else [X[nq + 1], X[2]]
-    res.append(X[nx] + X[nx + 1] - 2 * X[0])
-    G = ca.vertcat(*res)
     tag = f"{kind}_{key}_{steps}"
-    return (CC.compiled(ca.Function(f"half_cycle_{tag}", [w, cond, p], [G], ["w", "cond", "p"], ["G"])),
-            CC.compiled(ca.Function(f"half_cycle_jacobian_{tag}", [w, cond, p], [G, ca.jacobian(G, w)],
-                                    ["w", "cond", "p"], ["G", "G_w"])),
-            CC.compiled(ca.Function(f"half_cycle_directions_{tag}", [w, cond, p],
-                                    [ca.jacobian(G, w), ca.jacobian(G, cond)], ["w", "cond", "p"],
-                                    ["G_w", "G_cond"])))
+
+    @functools.lru_cache(maxsize=None)
+    def system():
+        mdl = model_of(kind)
+        nx, nq = mdl.nx, mdl.nq
+        segments = HALF[key]
+        w, cond, p = ca.MX.sym("w", 3 + len(segments)), ca.MX.sym("cond", 3), ca.MX.sym("p", 7)
+        res = []
+        _, X = _apex_and_cycle(mdl, segments, steps, w, cond, p, res, looped=CC.active())
+        res += [X[nq + 1], X[2] + X[3], X[nq + 2] - X[nq + 3]] if nq == 4 else [X[nq + 1], X[2]]
+        res.append(X[nx] + X[nx + 1] - 2 * X[0])
+        return w, cond, p, ca.vertcat(*res)
+
+    def function(name, outputs, names):
+        def build():  # the symbolic system only when a library must be built
+            w, cond, p, G = system()
+            return ca.Function(name, [w, cond, p], outputs(w, cond, G), ["w", "cond", "p"], names)
+        return build
+
+    return tuple(CC.cached(name, function(name, outputs, names)) for name, outputs, names in (
+        (f"half_cycle_{tag}", lambda w, c, G: [G], ["G"]),
+        (f"half_cycle_jacobian_{tag}", lambda w, c, G: [G, ca.jacobian(G, w)], ["G", "G_w"]),
+        (f"half_cycle_directions_{tag}", lambda w, c, G: [ca.jacobian(G, w), ca.jacobian(G, c)], ["G_w", "G_cond"])))

@@ -28,7 +28,7 @@ class Simulation:
     events: list  # (time, event name)
     phases: list  # stance flags of each phase, in order
     durations: list
-    status: str  # "apex", "t_max", "fell"
+    status: str  # "apex", "t_max", "fell", "bottom"
     grf: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))
     segments: tuple = ()  # the Segments passed (mode and the events that ended it)
 
@@ -50,15 +50,17 @@ class _Events:
     """The gait model's events for bounding.hybrid.simulate: touchdowns of swinging legs, liftoffs of loaded
     legs, the apex (terminal) once both legs have had their stance; a touchdown pins its foot."""
 
-    def __init__(self, mdl, p, gamma, stance, stop_at_apex):
+    def __init__(self, mdl, p, gamma, stance, stop_at_apex, stop_at_bottom=False):
         self.mdl, self.p, self.gamma = mdl, p, gamma
         self.start, self.stop_at_apex = {i for i in range(2) if stance[i] == 1}, stop_at_apex
+        self.stop_at_bottom = stop_at_bottom
 
-    def step(self, mode, X, h):
-        return np.array(self.mdl.step(X, h, self.p, np.array(mode, float))).ravel()
+    def advance(self, mode, X, h):
+        Xn, g = self.mdl.advance(X, h, self.p, np.array(mode, float), self.gamma)
+        return np.array(Xn).ravel(), np.array(g).ravel()
 
-    def guards(self, X):
-        return np.array(self.mdl.guard(X, self.p, self.gamma)[0]).ravel()
+    def guards(self, X):  # the five guards, then the hip heights for the stop rule
+        return np.array(self.mdl.event_values(X, self.p, self.gamma)).ravel()
 
     def crossed(self, mode, g_old, g_new, events):
         touched = self.start | {e for _, e in events if e < 2}  # the section counts after both stances (IV-C)
@@ -78,15 +80,18 @@ class _Events:
     def terminal(self, together):
         return 4 in together
 
-    def stop(self, mode, X):
-        hips = np.array(self.mdl.guard(X, self.p, self.gamma)[2]).ravel()
-        return "fell" if X[1] <= 0 or hips[1] <= 0 or hips[3] <= 0 else None
+    def stop(self, mode, X, g):
+        if X[1] <= 0 or g[5] <= 0 or g[6] <= 0:
+            return "fell"
+        if self.stop_at_bottom and any(mode) and X[self.mdl.nq + 1] >= 0:
+            return "bottom"  # the COM has turned upwards in a stance: the lowest point is behind this step
+        return None
 
 
 def simulate(x0, gamma, kt, params: Parameters = PAPER, model="flexible", stance=(0, 0), feet=(0.0, 0.0),
-             t_max=2.0, h=2e-3, stop_at_apex=True, min_time=1e-6):
+             t_max=2.0, h=2e-3, stop_at_apex=True, min_time=1e-6, stop_at_bottom=False):
     """Event-located simulation (bounding.hybrid.simulate) from x0 with touchdown angles gamma, until the
-    next apex (or t_max, or a fall)."""
+    next apex (or t_max, or a fall; stop_at_bottom: the step after the COM turns upwards in a stance)."""
     mdl = model_of(model)
     p = params.vector(kt)
     gamma = np.asarray(gamma, float)
@@ -100,7 +105,7 @@ def simulate(x0, gamma, kt, params: Parameters = PAPER, model="flexible", stance
         if stance[i] == 0 and hip_y - params.l * math.cos(gamma[i]) < -1e-12:
             raise ValueError(f"the {'hind' if i == 0 else 'fore'} swing foot starts below the ground "
                              f"(hip height {hip_y:.4g} m < l cos(gamma) = {params.l * math.cos(gamma[i]):.4g} m)")
-    traj = run(_Events(mdl, p, gamma, stance, stop_at_apex), X, tuple(float(v) for v in stance), t_max=t_max, h=h,
+    traj = run(_Events(mdl, p, gamma, stance, stop_at_apex, stop_at_bottom), X, tuple(float(v) for v in stance), t_max=t_max, h=h,
                min_time=min_time)
     status = "apex" if traj.status == "terminal" else traj.status
     phases = [seg.mode for seg in traj.segments] + ([traj.modes[-1]] if status != "apex" else [])

@@ -86,7 +86,8 @@ def _scan_hops(kt, E0, params, model, progress):
         x0 = np.array(mdl.apex(theta1, E0, 0.0, 0.0, p)).ravel()
         bottom = None
         try:
-            sim = simulate(x0, [0.0, 0.0], kt, params, model, t_max=0.5, h=5e-3, stop_at_apex=False)
+            sim = simulate(x0, [0.0, 0.0], kt, params, model, t_max=0.5, h=5e-3, stop_at_apex=False,
+                           stop_at_bottom=True)  # the scan needs the first stance's lowest point only
             td = [t for t, name in sim.events if name.endswith("touchdown")]
             for i in range(1, len(sim.t)):
                 if td and sim.t[i] > td[0] and sim.X[i - 1, nq + 1] < 0 <= sim.X[i, nq + 1]:
