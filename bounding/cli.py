@@ -122,6 +122,8 @@ def _impact(p):
 
 
 def _params(args) -> Parameters:
+    if args.command in ("atlas", "atlas-plot"):
+        return Parameters()  # the atlas reads its parameter axes itself
     return Parameters().replace(m=args.m, J=args.J, L=args.L, l=args.l, g=args.g, k_leg=getattr(args, "k_leg", None))
 
 
@@ -133,6 +135,8 @@ EXAMPLES = {
     "gait": "bounding gait --kt 250 --E0 300 --xdot 1.0 --thetadot -0.4",
     "gait-family": "bounding gait-family --kt-min 50 --kt-max 600 --points 12 --E0 300 --xdot 0 --thetadot 0",
     "figures": "bounding figures --out figures --only 4 7",
+    "atlas": "bounding atlas --model flexible --n 1 --energy 200:400:21 --kt 20:1000:41 --store atlas.zarr --json",
+    "atlas-plot": "bounding atlas-plot atlas.zarr --out figures",
 }
 DESCRIPTIONS = {
     "approx": "The approximate periodic solution (17) of the linearized flexible body model for (k_t, n, phi), "
@@ -147,7 +151,16 @@ DESCRIPTIONS = {
             "energy E0, forward speed and pitch rate: period, touchdown angles, duty factors, per-leg impulses "
             "and peak ground reaction forces, Floquet multipliers.",
     "gait-family": "Periodic gaits along a k_t grid (Fig. 7), traced by continuation from one gait.",
-    "figures": "Figs. 2-7 of the paper as PNG, each with the CSV of its numbers, written atomically into --out.",
+    "figures": "Figs. 2-7 of the paper and the atlas Fig. A1 as PNG, each with the CSV of its numbers, written "
+               "atomically into --out.",
+    "atlas": "A design atlas: periodic orbits (flexible) or gaits (gait) over a grid of axes, one continuation "
+             "line along k_t per task, computed on Dask (an embedded LocalCluster, or --scheduler) and written "
+             "line by line into a Zarr store that xarray.open_zarr reads. Rerun the same command to complete an "
+             "interrupted atlas: only missing lines are computed. Axes are A:B:K (k_t log-spaced, the others "
+             "linear) or one value.",
+    "atlas-plot": "Heat maps of an atlas store over k_t and its other axis (the first value of any further "
+                  "axes): impulse relative to the rigid body, peak GRF (gait), largest Floquet modulus; no "
+                  "admissible orbit shaded, special points on top.",
 }
 
 
@@ -211,13 +224,47 @@ def parser() -> argparse.ArgumentParser:
     _gait_args(p)
     _add_params(p, leg=True)
 
-    p = _sub(sub, "figures", "Figs. 2-7 as PNG with the CSV behind each")
+    p = _sub(sub, "atlas", "a design atlas over a grid of axes, on Dask, stored as Zarr (resumable)")
+    p.add_argument("--model", choices=("flexible", "gait"), required=True,
+                   help="flexible: the flexible body model's orbits (Fig. 4's families); gait: the bounding gait "
+                        "model's gaits (Fig. 7's), each with the rigid body's for comparison")
+    axis = "A:B:K (K points from A to B) or one value"
+    p.add_argument("--kt", required=True, metavar="A:B:K",
+                   help=f"k_t axis [N m/rad]: {axis}, log-spaced (geometric); K >= 2; in {_range('k_t')}")
+    p.add_argument("--n", type=_integer("--n", 1, N_MAX), default=1, metavar="N",
+                   help=f"flexible: body-spring oscillations per cycle (13); in [1, {N_MAX}]; default 1")
+    _impact(p)
+    p.add_argument("--energy", metavar="A:B:K", help=f"flexible: energy axis [J], {axis}, linear; above the floor")
+    p.add_argument("--phi", metavar="A:B:K", help=f"flexible: phi axis [rad] instead of --energy, {axis}, linear")
+    p.add_argument("--E0", metavar="A:B:K", help=f"gait: E0 axis [J], {axis}, linear; above 2 m g l")
+    p.add_argument("--xdot", metavar="A:B:K", help=f"gait: forward speed axis [m/s], {axis}, linear")
+    p.add_argument("--thetadot-ratio", dest="thetadot_ratio", metavar="A:B:K",
+                   help=f"gait: thetadot1(0) / xdot_c(0) axis [rad/m], {axis}, linear (Fig. 7: -0.4)")
+    p.add_argument("--thetadot", metavar="A:B:K", help=f"gait: thetadot1(0) axis [rad/s] instead of the ratio, {axis}")
+    g = p.add_argument_group("model parameters as axes or fixed values (default: the paper's)")
+    for name in ("m", "J", "L", "l", "g", "k_leg"):
+        flag = "--k-leg" if name == "k_leg" else f"--{name}"
+        g.add_argument(flag, dest=name, metavar="A:B:K", help=f"{name}: {axis}, linear; in {_range(name)}")
+    p.add_argument("--store", required=True, help="the Zarr store (a folder; made if missing, completed if partial)")
+    p.add_argument("--workers", type=_integer("--workers", 1, 256), default=None, metavar="W",
+                   help="worker processes of the embedded Dask LocalCluster; in [1, 256]; default one per core")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="tcp://host:port of a running dask.distributed scheduler instead (its workers need only the "
+                        "installed package), or 'synchronous' (this process, Dask's synchronous scheduler)")
+    p.add_argument("--json", action="store_true",
+                   help="print {store, points, computed, skipped, failed, seconds} as JSON")
+
+    p = _sub(sub, "atlas-plot", "heat maps of an atlas store over its two last axes")
+    p.add_argument("path", help="the atlas store (bounding atlas --store)")
+    p.add_argument("--out", default="figures", help="folder for the PNG files (made if missing); default figures")
+
+    p = _sub(sub, "figures", "Figs. 2-7 and A1 as PNG with the CSV behind each")
     p.add_argument("--out", default="figures", help="folder for the PNG and CSV files (made if missing); "
                                                     "default figures")
     p.add_argument("--quick", action="store_true", help="coarse grids, Floquet crossings of the gait families not "
                                                         "located (the test suite's preview)")
-    p.add_argument("--only", type=int, nargs="+", choices=range(2, 8), default=list(range(2, 8)), metavar="K",
-                   help="draw only these of Figs. 2-7 (default: all)")
+    p.add_argument("--only", nargs="+", choices=[str(k) for k in range(2, 8)] + ["A1"], default=None, metavar="K",
+                   help="draw only these of Figs. 2-7 and A1 (the atlas) (default: all)")
     _add_params(p)
     return ap
 
@@ -318,10 +365,30 @@ def run(args) -> int:
         _print({"members": rows, "special_points": _special(fam.special_points)} if args.special_points else rows,
                args.json, table.GAIT_COLUMNS)
         code = _family_code(len(rows) - len(failed), len(failed) + args.points - len(rows), args.partial)
+    elif args.command == "atlas":
+        from bounding.atlas import build, spec_from_args
+
+        spec = spec_from_args(args)
+        summary = build(spec, args.store, workers=args.workers, scheduler=args.scheduler,
+                        command="bounding " + " ".join(sys.argv[1:]), progress=True)
+        _print(summary, args.json)
+        code = 0 if not summary["failed"] else 3
+        if summary["failed"]:
+            print(f"bounding: {summary['failed']} atlas lines raised (first: {summary['errors'][0]}); rerun the same "
+                  "command to retry them", file=sys.stderr)
+    elif args.command == "atlas-plot":
+        from bounding.atlas_plot import plot_store
+
+        _check_out(args)
+        for path in plot_store(args.path, args.out):
+            print(path)
     elif args.command == "figures":
         from bounding.figures import make_all
 
-        for path in make_all(args.out, params, quick=args.quick, which=tuple(args.only)):
+        from bounding.figures import FIGURES
+
+        which = FIGURES if args.only is None else tuple(int(k) if k.isdigit() else k for k in args.only)
+        for path in make_all(args.out, params, quick=args.quick, which=which):
             print(path)
     return code
 

@@ -85,12 +85,14 @@ class _OffCurve(Exception):
 
 
 def trace(system, X0, *, lo, hi, direction=+1, tests=(), tol=1e-10, ds=0.05, ds_max=0.2, ds_min=1e-6,
-          max_steps=2000, level=0, max_level=0, feasible=None) -> Curve:
+          max_steps=2000, level=0, max_level=0, feasible=None, max_folds=12) -> Curve:
     """Pseudo-arclength continuation from X0 until u = X[-1] leaves [lo, hi].
 
     system(X, level) -> (G, J = [G_z, G_u]). Where the corrector fails even with small steps, the level
     (the model's discretization) is raised up to max_level before the branch is declared ended.
     tests: Test functions evaluated at every accepted point; FOLD is always among them.
+    max_folds: a curve that folds back more often than this inside the range (it zigzags, as the flexible
+    body's families do near the energy floor) is traced no further: the branch ends there, with that reason.
     """
     tests = (FOLD,) + tuple(tests)
     scale = np.concatenate([np.maximum(np.abs(X0[:-1]), 1e-2), [1.0]])
@@ -135,6 +137,13 @@ def trace(system, X0, *, lo, hi, direction=+1, tests=(), tol=1e-10, ds=0.05, ds_
             end = next(sp.reason for sp, term in found if term and sp.theta == first)
             break
         curve.specials += [sp for sp, _ in found]
+        if sum(sp.kind == "fold" for sp in curve.specials) > max_folds:
+            end = f"the curve folds back more than {max_folds} times inside the range: traced no further"
+            curve.specials.append(SpecialPoint("branch_end", "fold_limit", Y.copy(), level, end))
+            X = Y
+            points.append(X.copy())
+            levels.append(level)
+            break
         X, t = Y, t_new
         points.append(X.copy())
         levels.append(level)

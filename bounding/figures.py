@@ -237,6 +237,8 @@ def family_tasks(params: Parameters, quick=False):
         for E in (300.0, 400.0):
             tasks.append((("energy", n, E), dict(n=n, energy=E, kt_min=FIG4_KT[0], kt_max=FIG4_KT[1],
                                                  points=16 if quick else 60, params=params)))
+        if quick and n == 2:
+            continue  # quick: Fig. 3's n = 2 panel shows the approximation only (its orbits take 30 s)
         for phi in PHIS_FIG3[n] + ((phi_E,) if n == 1 else ()):
             tasks.append((("phi", n, round(phi, 12)), dict(n=n, phi=phi, kt_min=FIG3_KT[0], kt_max=FIG3_KT[1],
                                                            points=8 if quick else 30, params=params)))
@@ -258,8 +260,11 @@ def gait_tasks(params: Parameters, quick=False):
     return tasks
 
 
-def make_all(out_dir, params: Parameters = PAPER, quick=False, which=(2, 3, 4, 5, 6, 7)):
-    """Figs. `which` (of 2-7) into out_dir, PNG + CSV each. quick: coarse grids, no Floquet crossings
+FIGURES = (2, 3, 4, 5, 6, 7, "A1")
+
+
+def make_all(out_dir, params: Parameters = PAPER, quick=False, which=FIGURES):
+    """Figs. `which` (of 2-7 and the atlas A1) into out_dir, PNG + CSV each. quick: coarse grids, no Floquet crossings
     located along the gait families, all computed in this process (it shares cold starts)."""
     out = pathlib.Path(out_dir)
     tasks = []
@@ -269,7 +274,7 @@ def make_all(out_dir, params: Parameters = PAPER, quick=False, which=(2, 3, 4, 5
         tasks += gait_tasks(params, quick)
     t0 = time.perf_counter()
     if tasks:
-        _say(f"computing the families and gaits of Figs. {', '.join(str(k) for k in sorted(which) if k in (3, 4, 6, 7))}"
+        _say(f"computing the families and gaits of Figs. {', '.join(str(k) for k in sorted(which, key=str) if k in (3, 4, 6, 7))}"
              f" ({len(tasks)} sweeps)")
     results = sweep([task for _, task in tasks], workers=1 if quick else None, desc="families and gaits")
     found = {key: res for (key, _), res in zip(tasks, results)}
@@ -280,10 +285,10 @@ def make_all(out_dir, params: Parameters = PAPER, quick=False, which=(2, 3, 4, 5
     draw = {2: lambda: fig2(out, params), 3: lambda: fig3(out, params, found), 4: lambda: fig4(out, params, found),
             5: lambda: fig5(out, params),
             6: lambda: fig6(out, params, [found[("fig6", xd, thd)] for xd, thd, _, _ in GAIT_CASES]),
-            7: lambda: fig7(out, params, found)}
+            7: lambda: fig7(out, params, found), "A1": lambda: fig_a1(out, params, quick)}
     written = []
     try:
-        for k in sorted(which):
+        for k in sorted(which, key=str):
             t0 = time.perf_counter()
             written.append(draw[k]())
             _say(f"Fig. {k} computed and drawn in {time.perf_counter() - t0:.1f} s")
@@ -405,3 +410,50 @@ def fig7(out: pathlib.Path, params: Parameters, found):
 
 def _num(v):
     return math.nan if v is None else v
+
+
+# ---- a design atlas (bounding.atlas): Fig. A1 ------------------------------------------------------
+FIGA1_KT = (20.0, 1000.0)
+FIGA1_ENERGY = (200.0, 400.0)
+
+
+def fig_a1(out: pathlib.Path, params: Parameters, quick: bool):
+    """Fig. A1: the flexible body atlas, n = 1, k_t 20-1000 N m/rad x E 200-400 J, on Dask into
+    figA1.zarr (reused by the next run when the grid is the same), drawn by bounding.atlas_plot."""
+    import shutil
+
+    from bounding import atlas as AT
+    from bounding.atlas_plot import plot_store
+
+    fixed = {k: v for k, v in params.as_dict().items() if k != "k_t" and v is not None}
+    spec = AT.AtlasSpec("flexible", {"energy": np.linspace(*FIGA1_ENERGY, 6 if quick else 11),
+                                     "kt": np.geomspace(*FIGA1_KT, 10 if quick else 25)},
+                        {"parameters": fixed, "n": 1, "impact": "paper"})
+    store = out / "figA1.zarr"
+    run = dict(scheduler="synchronous" if quick else None, command="bounding figures")
+    try:
+        summary = AT.build(spec, str(store), **run)
+    except AT.StoreMismatch:  # a store of another grid or other parameters, from an earlier run: redo it
+        shutil.rmtree(store)
+        summary = AT.build(spec, str(store), **run)
+    _say(f"Fig. A1 atlas: {summary['computed']} points computed, {summary['skipped']} reused from {store.name}")
+    png = plot_store(str(store), str(out), name="figA1",
+                     title="Fig. A1: flexible body atlas, n = 1 (shaded: no admissible orbit)")[0]
+    import xarray as xr
+
+    ds = xr.open_zarr(store).load()
+    names = ("impulse", "impulse_ratio", "period", "largest_floquet_modulus", "admissible", "success")
+    rows = [[float(E), float(kt), *[_csv_value(ds[v].values[i, j]) for v in names]]
+            for i, E in enumerate(ds["energy"].values) for j, kt in enumerate(ds["kt"].values)]
+    tmp = out / ".figA1.csv.part"
+    try:
+        _write_csv(tmp, ["energy", "kt", *names], rows)
+        os.replace(tmp, out / "figA1.csv")
+    finally:
+        tmp.unlink(missing_ok=True)
+    return png
+
+
+def _csv_value(v):
+    """A CSV cell: the number, or empty where there is none (no NaN in any output)."""
+    return "" if not np.isfinite(v) else float(v)

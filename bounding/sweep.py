@@ -32,6 +32,8 @@ def run_task(task):
 def sweep(tasks, workers=None, desc="families"):
     """Run independent tasks [(kind, kwargs), ...] (see run_task) over `workers` processes (default: all
     cores; 1: in this process)."""
+    if not tasks:
+        return []
     workers = workers or os.cpu_count() or 1
     bar = progress(len(tasks), desc)
     results = [None] * len(tasks)

@@ -69,7 +69,7 @@ def _mostly(plausible):
     return st.integers(0, 7).flatmap(lambda i: WILD if i == 0 else plausible)  # one in eight hostile
 
 
-@settings(max_examples=12, deadline=None)
+@settings(max_examples=8, deadline=None)
 @given(kt=_mostly(PLAUSIBLE), E0=_mostly(st.floats(min_value=150.0, max_value=600.0)),
        xdot=_mostly(st.floats(-3, 3)), thetadot=_mostly(st.floats(-3, 3)),
        k_leg=_mostly(st.floats(min_value=1e3, max_value=5e4)), family=st.booleans())

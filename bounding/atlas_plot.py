@@ -1,0 +1,78 @@
+"""Heat maps of an atlas store (bounding.atlas) over k_t and its first other axis: the impulse relative to
+the rigid body, the peak GRF (gait), the largest Floquet modulus; grid points without an admissible orbit
+shaded; the special points of each line (folds, grazing, branch ends, Floquet crossings) on top."""
+from __future__ import annotations
+
+import os
+import pathlib
+
+import numpy as np
+
+from bounding.atlas import KINDS
+
+PANELS = {
+    "flexible": (("impulse_ratio", "impulse / rigid body's", "viridis"), ("period", "period [s]", "cividis"),
+                 ("largest_floquet_modulus", "largest Floquet modulus", "magma")),
+    "gait": (("impulse_ratio", "per-leg vertical impulse / rigid body's", "viridis"),
+             ("peak_grf_max", "larger peak GRF [N]", "cividis"),
+             ("largest_floquet_modulus", "largest Floquet modulus", "magma")),
+}
+MARKERS = {"fold": ("o", "white"), "branch_end": ("x", "red"), "grazing": ("^", "orange"),
+           "floquet_crossing": ("s", "cyan")}
+
+
+def plot_store(path: str, out_dir: str, name: str | None = None, title: str | None = None) -> list:
+    """Draw the atlas at `path` into out_dir/<name>.png (default: the store's name); returns the paths."""
+    import xarray as xr
+
+    from bounding.figures import _plt
+
+    ds = xr.open_zarr(path)
+    model = ds.attrs["model"]
+    line_axes = [d for d in ds["done"].dims]
+    if not line_axes:
+        raise ValueError(f"the atlas {path!r} has only the k_t axis: nothing to map over two axes")
+    y_axis, rest = line_axes[0], line_axes[1:]
+    sel = {a: 0 for a in rest}
+    ds = ds.isel(sel).load()
+    kt, y = ds["kt"].values, ds[y_axis].values
+    plt = _plt()
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.4), constrained_layout=True)
+    bad = ~(ds["admissible"].values == 1)
+    for ax, (var, label, cmap) in zip(axes, PANELS[model]):
+        z = ds[var].values
+        if np.all(np.isnan(z)):
+            ax.text(0.5, 0.5, "no orbit found", transform=ax.transAxes, ha="center")
+        else:
+            mesh = ax.pcolormesh(kt, y, np.ma.masked_invalid(z), shading="nearest", cmap=cmap)
+            fig.colorbar(mesh, ax=ax, label=label)
+        ax.pcolormesh(kt, y, np.ma.masked_where(~bad, np.ones_like(z)), shading="nearest", cmap="Greys",
+                      vmin=0, vmax=2.5, alpha=0.55)
+        for k, kind in enumerate(KINDS):
+            codes, kts = ds["special_kind"].values, ds["special_kt"].values
+            rows, cols = np.nonzero(codes == k)
+            if rows.size:
+                marker, color = MARKERS[kind]
+                ax.scatter(kts[rows, cols], y[rows], marker=marker, s=16, color=color, edgecolor="black",
+                           linewidth=0.4, label=kind.replace("_", " "), zorder=3)
+        ax.set_xscale("log")
+        ax.set_xlabel("k_t [N m/rad]")
+        ax.set_ylabel(f"{y_axis} [{ds[y_axis].attrs.get('units', '')}]")
+        ax.set_title(label + ("" if not rest else f" ({', '.join(f'{a} = {ds[a].values:g}' for a in rest)})"),
+                     fontsize=10)
+    handles, labels = axes[0].get_legend_handles_labels()
+    shade = plt.Rectangle((0, 0), 1, 1, color="grey", alpha=0.55)
+    fig.legend([shade] + handles, ["no admissible orbit"] + labels, loc="lower center", ncol=5, fontsize=8,
+               bbox_to_anchor=(0.5, -0.08))
+    fig.suptitle(title or f"atlas {os.path.basename(path.rstrip('/'))}: {model} model")
+    out = pathlib.Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    png = out / f"{name or pathlib.Path(path.rstrip('/')).stem}.png"
+    tmp = out / f".{png.name}.part"
+    try:
+        fig.savefig(tmp, dpi=110, format="png", bbox_inches="tight")
+        os.replace(tmp, png)
+    finally:
+        plt.close(fig)
+        tmp.unlink(missing_ok=True)
+    return [png]

@@ -1,0 +1,155 @@
+"""Design atlases (bounding.atlas): the store's shape and contract, resumption, determinism across
+schedulers, a worker killed mid-run, an interrupted run completed by the next, and grids that must not
+share a store."""
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import psutil
+import pytest
+import xarray as xr
+
+from bounding import atlas as AT
+from bounding.cli import main, parser
+
+GRID = ["--model", "flexible", "--n", "1", "--energy", "260:340:3", "--kt", "60:900:5"]
+
+
+def _atlas(capsys, *argv):
+    code = main(["atlas", *argv, "--json"])
+    out, err = capsys.readouterr()
+    return code, (json.loads(out) if out else None), err
+
+
+def _values(path):
+    ds = xr.open_zarr(path).load()
+    return {k: ds[k].values for k in ds.data_vars}
+
+
+def _same(a, b):
+    assert sorted(a) == sorted(b)
+    for k in a:
+        assert np.array_equal(a[k], b[k], equal_nan=True), k
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    """The grid computed in this process with Dask's synchronous scheduler."""
+    path = str(tmp_path_factory.mktemp("atlas") / "reference.zarr")
+    spec = AT.spec_from_args(parser().parse_args(["atlas", *GRID, "--store", path]))
+    summary = AT.build(spec, path, scheduler="synchronous")
+    assert summary["computed"] == summary["points"] == 15 and summary["failed"] == 0
+    return path
+
+
+def test_axes_are_log_spaced_for_kt_and_linear_otherwise_and_refused_with_the_syntax():
+    assert np.allclose(AT.parse_axis("--kt", "10:1000:3", log=True), [10, 100, 1000])
+    assert np.allclose(AT.parse_axis("--energy", "200:400:3"), [200, 300, 400])
+    assert AT.parse_axis("--energy", "300").tolist() == [300.0]
+    for bad in ("1:2", "a:b:3", "1:2:0", "2:1:3", "nan", "1:2:1e9"):
+        with pytest.raises(ValueError, match=r"--energy must be"):
+            AT.parse_axis("--energy", bad, bounds=(0, 1e7))
+
+
+def test_the_store_opens_as_one_dataset_with_the_axes_as_dimensions_and_the_orbit_numbers(reference):
+    ds = xr.open_zarr(reference)
+    assert ds["period"].dims == ("energy", "kt") and ds.sizes == {"energy": 3, "kt": 5, "special": AT.SPECIAL}
+    for name in ("period", "impulse", "apex_height", "largest_floquet_modulus", "success", "admissible",
+                 "impulse_ratio", "rigid_impulse", "status"):
+        assert name in ds
+    assert {"parameters", "toolkit_version", "command", "atlas"} <= set(ds.attrs)
+    assert np.all(ds["done"].values == 1)
+    # every stored orbit is the orbit the API gives at that grid point
+    from bounding.orbit import solve_orbit
+
+    E, kt = float(ds["energy"][1]), float(ds["kt"][2])
+    o = solve_orbit(kt, 1, energy=E, phi_guess=float(ds["phi"].sel(energy=E, kt=kt)))
+    assert float(ds["period"].sel(energy=E, kt=kt)) == pytest.approx(o.period, rel=1e-9)
+    assert float(ds["impulse_ratio"].sel(energy=E, kt=kt)) < 1  # the flexible body's impulse is the smaller
+
+
+def test_a_rerun_skips_everything_and_another_grid_is_refused(reference, capsys):
+    code, summary, _ = _atlas(capsys, *GRID, "--store", reference, "--scheduler", "synchronous")
+    assert code == 0 and summary["computed"] == 0 and summary["skipped"] == summary["points"] == 15
+    assert set(summary) >= {"store", "points", "computed", "skipped", "failed", "seconds"}
+    code, summary, err = _atlas(capsys, *GRID[:-1], "60:900:6", "--store", reference)
+    assert code == 2 and summary is None and "holds another atlas grid" in err
+
+
+def _descendants(pid):
+    try:
+        return psutil.Process(pid).children(recursive=True)
+    except psutil.NoSuchProcess:
+        return []
+
+
+def _workers(pid):
+    """The Dask worker processes under the atlas command (spawned interpreters)."""
+    return [p for p in _descendants(pid) if "multiprocessing" in " ".join(p.cmdline()) and
+            "resource_tracker" not in " ".join(p.cmdline())]
+
+
+def _start(store, *extra):
+    return subprocess.Popen([sys.executable, "-m", "bounding.cli", "atlas", *GRID, "--store", store, "--workers", "2",
+                             "--json", *extra], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def _wait_for_workers(proc, count=2, timeout=60):
+    t0 = time.time()
+    while time.time() - t0 < timeout:
+        found = _workers(proc.pid)
+        if len(found) >= count:
+            return found
+        time.sleep(0.1)
+    raise AssertionError("the LocalCluster started no workers")
+
+
+def test_a_worker_killed_mid_run_has_its_task_retried_and_the_atlas_matches_a_serial_run(reference, tmp_path):
+    store = str(tmp_path / "killed.zarr")
+    proc = _start(store)
+    victim = _wait_for_workers(proc)[0]
+    time.sleep(1.0)  # the workers are computing their first lines
+    victim.kill()
+    out, err = proc.communicate(timeout=240)
+    assert proc.returncode == 0, err
+    summary = json.loads(out)
+    assert summary["computed"] == 15 and summary["failed"] == 0
+    _same(_values(store), _values(reference))
+
+
+def test_an_interrupted_atlas_leaves_a_valid_store_that_the_next_run_completes(reference, tmp_path, capsys):
+    store = str(tmp_path / "interrupted.zarr")
+    proc = _start(store)
+    _wait_for_workers(proc)
+    t0 = time.time()
+    while time.time() - t0 < 120:  # interrupt once at least one line is in the store
+        if os.path.exists(store) and xr.open_zarr(store)["done"].values.sum() >= 1:
+            break
+        time.sleep(0.2)
+    children = _descendants(proc.pid)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode in (0, 130), err  # 0: it finished before the signal arrived
+    time.sleep(0.5)
+    assert not [c for c in children if c.is_running() and c.status() != psutil.STATUS_ZOMBIE]
+    done = int(xr.open_zarr(store)["done"].values.sum())
+    code, summary, _ = _atlas(capsys, *GRID, "--store", store, "--scheduler", "synchronous")
+    assert code == 0 and summary["skipped"] == 5 * done and summary["computed"] == 15 - 5 * done
+    _same(_values(store), _values(reference))
+
+
+def test_one_worker_gives_the_same_atlas_value_for_value(reference, tmp_path, capsys):
+    store = str(tmp_path / "one.zarr")
+    code, summary, _ = _atlas(capsys, *GRID, "--store", store, "--workers", "1")
+    assert code == 0 and summary["computed"] == 15
+    _same(_values(store), _values(reference))
+
+
+def test_atlas_plot_draws_the_maps(reference, tmp_path, capsys):
+    assert main(["atlas-plot", reference, "--out", str(tmp_path)]) == 0
+    png = tmp_path / "reference.png"
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 20_000
