@@ -122,8 +122,8 @@ def _impact(p):
 
 
 def _params(args) -> Parameters:
-    if args.command in ("atlas", "atlas-plot"):
-        return Parameters()  # the atlas reads its parameter axes itself
+    if args.command in ("atlas", "atlas-plot", "export-c"):
+        return Parameters()  # the atlas reads its parameter axes itself; the C export takes p as an argument
     return Parameters().replace(m=args.m, J=args.J, L=args.L, l=args.l, g=args.g, k_leg=getattr(args, "k_leg", None))
 
 
@@ -137,6 +137,7 @@ EXAMPLES = {
     "figures": "bounding figures --out figures --only 4 7",
     "atlas": "bounding atlas --model flexible --n 1 --energy 200:400:21 --kt 20:1000:41 --store atlas.zarr --json",
     "atlas-plot": "bounding atlas-plot atlas.zarr --out figures",
+    "export-c": "bounding export-c --model gait --out controller/",
 }
 DESCRIPTIONS = {
     "approx": "The approximate periodic solution (17) of the linearized flexible body model for (k_t, n, phi), "
@@ -158,6 +159,9 @@ DESCRIPTIONS = {
              "line by line into a Zarr store that xarray.open_zarr reads. Rerun the same command to complete an "
              "interrupted atlas: only missing lines are computed. Axes are A:B:K (k_t log-spaced, the others "
              "linear) or one value.",
+    "export-c": "The derived functions of one model (dynamics M(q), f(q, qdot), guards, impact maps, GRF, "
+                "energy, ...) as self-contained C (C99 and libm) with a header and a README, the parameters "
+                "an argument and every output dense, for embedding in a robot controller.",
     "atlas-plot": "Heat maps of an atlas store over k_t and its other axis (the first value of any further "
                   "axes): impulse relative to the rigid body, peak GRF (gait), largest Floquet modulus; no "
                   "admissible orbit shaded, special points on top.",
@@ -257,6 +261,12 @@ def parser() -> argparse.ArgumentParser:
     p = _sub(sub, "atlas-plot", "heat maps of an atlas store over its two last axes")
     p.add_argument("path", help="the atlas store (bounding atlas --store)")
     p.add_argument("--out", default="figures", help="folder for the PNG files (made if missing); default figures")
+
+    p = _sub(sub, "export-c", "the derived functions of a model as C sources and a header, for controllers")
+    p.add_argument("--model", choices=("flexible", "rigid", "gait", "gait-rigid"), required=True,
+                   help="flexible / rigid: Fig. 1(b) and Sec. IV-B; gait / gait-rigid: Fig. 1(a) with the joint "
+                        "free / locked")
+    p.add_argument("--out", required=True, help="folder for bounding_<model>.c, .h and README.md (made if missing)")
 
     p = _sub(sub, "figures", "Figs. 2-7 and A1 as PNG with the CSV behind each")
     p.add_argument("--out", default="figures", help="folder for the PNG and CSV files (made if missing); "
@@ -381,6 +391,12 @@ def run(args) -> int:
 
         _check_out(args)
         for path in plot_store(args.path, args.out):
+            print(path)
+    elif args.command == "export-c":
+        from bounding.export_c import export
+
+        _check_out(args)
+        for path in export(args.model, args.out):
             print(path)
     elif args.command == "figures":
         from bounding.figures import make_all
