@@ -377,15 +377,16 @@ def _distributed(spec, todo, workers, scheduler, finished, errors, progress):
     if scheduler:
         client = Client(scheduler, timeout=30)
     else:
-        import importlib.util
-
-        dashboard = ":0" if importlib.util.find_spec("bokeh") else None  # the dashboard needs bokeh
+        # ":0": the scheduler's HTTP server (and the dashboard, with bokeh) on a free port; the default 8787
+        # would warn on stderr whenever another cluster holds it
         cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                               dashboard_address=dashboard, silence_logs=logging.CRITICAL)
+                               dashboard_address=":0", silence_logs=logging.CRITICAL)
         client = Client(cluster)
     try:
         if progress and sys.stderr.isatty():  # once, on a terminal only
-            link = client.dashboard_link if cluster is None or cluster.dashboard_link else None
+            import importlib.util
+
+            link = client.dashboard_link if importlib.util.find_spec("bokeh") else None
             print(f"bounding: atlas on {client.scheduler.address}, {len(client.scheduler_info()['workers'])} workers; "
                   f"dashboard: {link or 'none (install bokeh for it)'}", file=sys.stderr)
         futures = {client.submit(run_line, spec, ix, pure=False, retries=2): ix for ix in todo}

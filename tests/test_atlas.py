@@ -108,16 +108,26 @@ def _wait_for_workers(proc, count=2, timeout=60):
     raise AssertionError("the LocalCluster started no workers")
 
 
+def _wait_for_a_line(store, timeout=120):
+    t0 = time.time()
+    while time.time() - t0 < timeout:
+        if os.path.exists(store) and xr.open_zarr(store)["done"].values.sum() >= 1:
+            return
+        time.sleep(0.1)
+    raise AssertionError("no line was written")
+
+
 def test_a_worker_killed_mid_run_has_its_task_retried_and_the_atlas_matches_a_serial_run(reference, tmp_path):
     store = str(tmp_path / "killed.zarr")
     proc = _start(store)
-    victim = _wait_for_workers(proc)[0]
-    time.sleep(1.0)  # the workers are computing their first lines
+    _wait_for_workers(proc)
+    _wait_for_a_line(store)  # the cluster is up; the other lines are in flight on the workers
+    victim = _workers(proc.pid)[0]
     victim.kill()
     out, err = proc.communicate(timeout=240)
     assert proc.returncode == 0, err
     summary = json.loads(out)
-    assert summary["computed"] == 15 and summary["failed"] == 0
+    assert summary["computed"] == 15 and summary["failed"] == 0 and err == ""  # nothing but the JSON
     _same(_values(store), _values(reference))
 
 
@@ -125,11 +135,7 @@ def test_an_interrupted_atlas_leaves_a_valid_store_that_the_next_run_completes(r
     store = str(tmp_path / "interrupted.zarr")
     proc = _start(store)
     _wait_for_workers(proc)
-    t0 = time.time()
-    while time.time() - t0 < 120:  # interrupt once at least one line is in the store
-        if os.path.exists(store) and xr.open_zarr(store)["done"].values.sum() >= 1:
-            break
-        time.sleep(0.2)
+    _wait_for_a_line(store)  # interrupt once at least one line is in the store
     children = _descendants(proc.pid)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
