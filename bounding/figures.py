@@ -35,10 +35,14 @@ def _plt():
 
 
 def _write_csv(path, header, rows):
+    """A CSV whose cells hold no NaN or infinity: a quantity that does not exist is an empty cell."""
+    def cell(v):
+        return "" if isinstance(v, (float, np.floating)) and not math.isfinite(v) else v
+
     with open(path, "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(header)
-        w.writerows(rows)
+        w.writerows([cell(v) for v in row] for row in rows)
 
 
 def _save(plt, fig, out, name, header, rows):
@@ -443,7 +447,7 @@ def fig_a1(out: pathlib.Path, params: Parameters, quick: bool):
 
     ds = xr.open_zarr(store).load()
     names = ("impulse", "impulse_ratio", "period", "largest_floquet_modulus", "admissible", "success")
-    rows = [[float(E), float(kt), *[_csv_value(ds[v].values[i, j]) for v in names]]
+    rows = [[float(E), float(kt), *[float(ds[v].values[i, j]) for v in names]]
             for i, E in enumerate(ds["energy"].values) for j, kt in enumerate(ds["kt"].values)]
     tmp = out / ".figA1.csv.part"
     try:
@@ -453,7 +457,3 @@ def fig_a1(out: pathlib.Path, params: Parameters, quick: bool):
         tmp.unlink(missing_ok=True)
     return png
 
-
-def _csv_value(v):
-    """A CSV cell: the number, or empty where there is none (no NaN in any output)."""
-    return "" if not np.isfinite(v) else float(v)

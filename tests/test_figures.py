@@ -93,3 +93,9 @@ def test_fig7_bounding_peak_grf_is_not_monotone_at_400_J(figures, xdot, thetadot
     peaks = [_peak(r) for r in rows]
     inner = max(range(len(peaks)), key=lambda i: peaks[i])
     assert 0 < inner < len(peaks) - 1 and peaks[inner] > peaks[0]
+
+
+def test_no_csv_holds_nan_or_infinity(figures):
+    for data in figures.glob("*.csv"):
+        text = data.read_text().lower()
+        assert "nan" not in text and "inf" not in text.replace("info", ""), data.name

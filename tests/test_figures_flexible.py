@@ -42,3 +42,9 @@ def test_fig4_special_points_are_listed(figures):
     rows = [r for r in csv.DictReader(open(figures / "fig4.csv")) if r["source"] == "special"]
     kinds = {(r["E"], r["n"], r["special_point"]) for r in rows}
     assert {("300.0", "2", "fold"), ("400.0", "2", "fold"), ("300.0", "2", "grazing")} <= kinds
+
+
+def test_no_csv_holds_nan_or_infinity(figures):
+    for data in figures.glob("*.csv"):
+        text = data.read_text().lower()
+        assert "nan" not in text and "inf" not in text.replace("info", ""), data.name
