@@ -2,8 +2,9 @@
 call `check()` at every iteration (Newton, continuation step, simulation step, sweep), which raises
 BudgetExceeded once it has passed: a BaseException, so that it unwinds past the solvers' own error
 handling and the sweeps terminate their workers, as for an interrupt. The command line wraps every
-command in one (--max-seconds). Iteration budgets are each solver's own (newton.solve's max_iter, the
-continuation's step count) and end in a result that says so."""
+command in one (--max-seconds). Iteration budgets: each solver's own (newton.solve's max_iter, the
+continuation's step count), capped for every Newton solve by `with iteration_limit(n):` (the command
+line's --max-iterations); they end in a result that says it did not converge, with its residual."""
 from __future__ import annotations
 
 import contextlib
@@ -12,6 +13,27 @@ import time
 
 _deadline = math.inf
 _seconds = math.inf
+
+
+_iterations = None  # a cap on every Newton solve's iterations (None: each solver's own max_iter)
+
+
+@contextlib.contextmanager
+def iteration_limit(iterations: int | None):
+    """Cap the iterations of every Newton solve inside (the solvers' own limits still apply below it); a
+    solve that reaches the cap ends not converged, with its residual."""
+    global _iterations
+    saved = _iterations
+    _iterations = iterations if saved is None or iterations is None else min(saved, iterations)
+    try:
+        yield
+    finally:
+        _iterations = saved
+
+
+def iterations(own: int) -> int:
+    """A solver's iteration limit under the current cap."""
+    return own if _iterations is None else min(own, _iterations)
 
 
 class BudgetExceeded(BaseException):

@@ -181,6 +181,10 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--max-seconds", type=_number("--max-seconds", "(0, 86400] s"), default=3600.0,
                     dest="max_seconds", metavar="S",
                     help="time budget of the command: past it, stop with exit 3; in (0, 86400] s; default 3600")
+    ap.add_argument("--max-iterations", type=_integer("--max-iterations", 1, 1000), default=None,
+                    dest="max_iterations", metavar="N",
+                    help="cap on every Newton solve's iterations (a solve that reaches it ends not converged, with "
+                         "its residual: exit 3); in [1, 1000]; default each solver's own (40 for orbits)")
     sub = ap.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     p = _sub(sub, "approx", "the approximate periodic solution (17) for (k_t, n, phi)")
@@ -459,7 +463,7 @@ def _join_negative_values(argv: list[str]) -> list[str]:
 
 
 def main(argv=None) -> int:
-    from bounding.budget import BudgetExceeded, time_limit
+    from bounding.budget import BudgetExceeded, iteration_limit, time_limit
     from bounding.orbit import ConvergenceError
 
     import signal
@@ -481,7 +485,7 @@ def main(argv=None) -> int:
             raise ValueError(f"--max-seconds must be in (0, 86400] s, got {args.max_seconds}")
         if args.command == "figures":
             _check_out(args)
-        with time_limit(args.max_seconds):
+        with time_limit(args.max_seconds), iteration_limit(args.max_iterations):
             return run(args)
     except ValueError as exc:
         print(f"bounding: invalid input: {_as_typed(str(exc))}", file=sys.stderr)

@@ -15,7 +15,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from bounding.budget import check
+from bounding.budget import check, iterations
 
 
 @dataclass
@@ -48,6 +48,7 @@ def solve(evaluate: Callable, x0, *, tol: float, max_iter: int = 40, free=None, 
     a residual below 1e-6 falls by less than half over three iterations; backtrack=False: full Newton
     steps (a corrector close to its curve), only kept finite and feasible.
     """
+    max_iter = iterations(max_iter)
     x = np.array(x0, dtype=float)
     free = np.arange(x.size) if free is None else np.asarray(list(free), int)
     feasible = feasible or (lambda v: True)

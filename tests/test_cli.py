@@ -183,3 +183,13 @@ def test_gait_family_json(capsys):
 def test_gait_invalid_input_exits_2(capsys, argv, name):
     code, out, err = run(capsys, *argv)
     assert code == 2 and name in err and len(err.strip().splitlines()) == 1
+
+
+def test_an_iteration_cap_ends_the_solve_not_converged_with_its_residual(capsys):
+    argv = ["orbit", "--kt", "500", "--phi", "1.5", "--json"]
+    code, out, _ = run(capsys, *argv)
+    assert code == 0 and json.loads(out)["iterations"] > 1
+    code, out, err = run(capsys, "--max-iterations", "1", *argv)
+    d = json.loads(out)
+    assert code == 3 and d["success"] is False and d["status"] == "not_converged" and d["period"] is None
+    assert "residual" in err and len(err.strip().splitlines()) == 1
