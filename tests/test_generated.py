@@ -16,10 +16,11 @@ import generated.flexible_body as GF
 import generated.rigid_body as GR
 from derive import flexible as D
 from derive import rigid as R
-from derive.__main__ import sources
+from derive.__main__ import equations, sources
 from generated.parameters import DEFAULTS, NAMES
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
+pytestmark = pytest.mark.xdist_group("derive")  # one derivation per process serves generated/ and the page
 
 
 def test_generated_is_current():
@@ -34,12 +35,22 @@ def test_generated_is_current():
     assert not diffs, "generated/ is stale; run `make derive` and commit:\n" + "".join(diffs)
 
 
+def test_the_equations_page_is_current():
+    committed = (ROOT / "docs" / "equations.md").read_text()
+    fresh = equations()
+    diff = "".join(difflib.unified_diff(committed.splitlines(True), fresh.splitlines(True),
+                                        "docs/equations.md (committed)", "docs/equations.md (derived now)"))
+    assert not diff, "docs/equations.md is stale; run `make derive` and commit:\n" + diff[:3000]
+    assert fresh.count("### `") == sum(1 for p in (ROOT / "generated").glob("*.py")
+                                       for line in p.read_text().splitlines() if line.startswith("def _"))
+
+
 @pytest.mark.parametrize("seed", ["12345"])  # test_generated_is_current derives under this process's own seed
 def test_derive_is_deterministic_across_hash_seeds(tmp_path, seed):
     env = dict(os.environ, PYTHONHASHSEED=seed)
-    subprocess.run([sys.executable, "-m", "derive", "--out", str(tmp_path)], cwd=ROOT, env=env, check=True,
-                   capture_output=True)
-    for p in (ROOT / "generated").glob("*.py"):
+    subprocess.run([sys.executable, "-m", "derive", "--out", str(tmp_path), "--docs", str(tmp_path)], cwd=ROOT,
+                   env=env, check=True, capture_output=True)
+    for p in [*(ROOT / "generated").glob("*.py"), ROOT / "docs" / "equations.md"]:
         assert (tmp_path / p.name).read_bytes() == p.read_bytes(), p.name
 
 
@@ -49,7 +60,7 @@ def test_a_failing_derivation_leaves_files_untouched(tmp_path, monkeypatch):
     (tmp_path / "flexible_body.py").write_text("old")
     monkeypatch.setattr(M, "sources", lambda: (_ for _ in ()).throw(RuntimeError("boom")))
     with pytest.raises(RuntimeError):
-        M.main(["--out", str(tmp_path)])
+        M.main(["--out", str(tmp_path), "--docs", str(tmp_path)])
     assert (tmp_path / "flexible_body.py").read_text() == "old"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["flexible_body.py"]
 
