@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: all test derive paper bench compile clean
+.PHONY: all test derive paper bench compile docs clean
 
 all: test
 
@@ -35,5 +35,10 @@ compile: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python -m bench
 
+## docs: the documentation site (getting started, tutorial, CLI and API references, equations, errata) in build/site
+docs: $(STAMP)
+	$(BIN)/python -m pip install --quiet -e '.[docs]'
+	NO_MKDOCS_2_WARNING=1 $(BIN)/python docs/build.py
+
 clean:
-	rm -rf $(VENV) figures .pytest_cache
+	rm -rf $(VENV) figures build .pytest_cache

@@ -1,0 +1,26 @@
+site_name: bounding
+site_description: Derived dynamics and periodic gaits of a quadruped with a flexible spine
+theme:
+  name: material
+docs_dir: build/docs
+site_dir: build/site
+nav:
+  - Getting started: index.md
+  - Tutorial: tutorial.md
+  - CLI reference: cli.md
+  - API reference: api.md
+  - The equations as derived: equations.md
+  - Errata: errata.md
+markdown_extensions:
+  - pymdownx.arithmatex:
+      generic: true
+extra_javascript:
+  - https://cdn.jsdelivr.net/npm/mathjax@3/es5/tex-mml-chtml.js
+plugins:
+  - search
+  - mkdocstrings:
+      handlers:
+        python:
+          options:
+            show_source: false
+            heading_level: 2
