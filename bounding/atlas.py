@@ -77,7 +77,7 @@ RATIOS = {  # ratio: (numerator, rigid reference, description)
              "impulse_ratio": ("impulse_vertical_max", "rigid_impulse_vertical",
                                "larger per-leg vertical impulse / the rigid-body gait's")},
 }
-PARAMETER_AXES = {"flexible": ("m", "J", "L", "l", "g"), "gait": ("m", "J", "L", "k_leg")}
+PARAMETER_AXES = {"flexible": ("m", "J", "L", "l", "g"), "gait": ("m", "J", "L", "l", "g", "k_leg")}
 
 
 def parse_axis(flag: str, text, log: bool = False, bounds=(-math.inf, math.inf), max_points: int = 1000):
@@ -210,11 +210,9 @@ def _flexible_line(spec, at, params):
     except ValueError:  # the whole line lies outside the model's domain (an energy below every floor)
         return [], [], {"rigid_impulse": math.nan}
     rows = [o.as_dict() for o in fam.orbits]
-    rigid = math.nan
-    if "energy" in at and at["energy"] > params.ground_energy:
-        rigid = AP.rigid_impulse(at["energy"], params)
-    elif rows:  # fixed phi: the rigid body at each orbit's own energy is not one number per line
-        rigid = math.nan
+    # the rigid body at the line's energy (with a fixed phi each orbit has its own energy: no one number)
+    rigid = AP.rigid_impulse(at["energy"], params) if "energy" in at and at["energy"] > params.ground_energy \
+        else math.nan
     return rows, fam.special_points, {"rigid_impulse": rigid}
 
 
@@ -416,7 +414,7 @@ def spec_from_args(args) -> AtlasSpec:
         if (args.energy is None) == (args.phi is None):
             raise ValueError("atlas --model flexible needs exactly one of --energy, --phi")
     else:
-        wrong = [k for k, v in flexible_only.items() if v is not None] + (["l", "g"] if args.l or args.g else [])
+        wrong = [k for k, v in flexible_only.items() if v is not None]
         if args.E0 is None or args.xdot is None or (args.thetadot_ratio is None) == (args.thetadot is None):
             raise ValueError("atlas --model gait needs --E0, --xdot and exactly one of --thetadot-ratio, --thetadot")
     if wrong:

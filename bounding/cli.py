@@ -14,6 +14,9 @@ from bounding.parameters import Parameters
 
 
 class _Parser(argparse.ArgumentParser):
+    def __init__(self, *args, **kwargs):  # no abbreviations: --m is the mass, never --max-seconds
+        super().__init__(*args, **{"allow_abbrev": False, **kwargs})
+
     def error(self, message):  # argparse's own errors: exit 2 with one line, like ours
         flag, sep, rest = message.partition(": ")
         name = flag[len("argument "):].split("/")[0] if flag.startswith("argument ") else ""

@@ -193,3 +193,11 @@ def test_an_iteration_cap_ends_the_solve_not_converged_with_its_residual(capsys)
     d = json.loads(out)
     assert code == 3 and d["success"] is False and d["status"] == "not_converged" and d["period"] is None
     assert "residual" in err and len(err.strip().splitlines()) == 1
+
+
+def test_flags_are_never_abbreviations_of_the_global_ones(capsys):
+    # --m is the mass of every command, not a prefix of --max-seconds or --max-iterations
+    code, out, _ = run(capsys, "orbit", "--kt", "500", "--phi", "1.5", "--m", "20", "--json")
+    assert code == 0 and json.loads(out)["parameters"]["m"] == 20.0
+    code, _, err = run(capsys, "--max-s", "5", "thresholds")
+    assert code == 2 and ("unrecognized" in err or "invalid choice" in err)  # not read as --max-seconds
