@@ -23,6 +23,8 @@ from typing import Callable
 
 import casadi as ca
 
+from bounding.budget import check, remaining
+
 FLAGS = ("-O1", "-fPIC", "-shared")  # -O1: as fast as -O2 on these loops (measured), half the compile time
 _warned: set = set()
 _loaded: dict = {}
@@ -133,8 +135,12 @@ def _library(fn: ca.Function) -> pathlib.Path | None:
             with tempfile.TemporaryDirectory(dir=path.parent, prefix=".build-") as tmp:
                 src, lib = pathlib.Path(tmp, "f.c"), pathlib.Path(tmp, "f.so")
                 src.write_text(source)
-                subprocess.run([compiler(), *FLAGS, str(src), "-o", str(lib), "-lm"], check=True,
-                               capture_output=True, timeout=600)
+                try:  # within the command's time budget (bounding.budget): the compiler is killed at the deadline
+                    subprocess.run([compiler(), *FLAGS, str(src), "-o", str(lib), "-lm"], check=True,
+                                   capture_output=True, timeout=max(0.01, min(600.0, remaining())))
+                except subprocess.TimeoutExpired:
+                    check()  # the budget ran out: BudgetExceeded, and the half-built library goes with tmp
+                    raise
                 os.replace(lib, path)  # atomic: a concurrent builder's identical library is replaced whole
         return path
     except (OSError, subprocess.SubprocessError, RuntimeError) as exc:
