@@ -11,6 +11,7 @@ machine and says so once on stderr.
 """
 from __future__ import annotations
 
+import fcntl
 import functools
 import hashlib
 import os
@@ -19,6 +20,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import time
 from typing import Callable
 
 import casadi as ca
@@ -132,18 +134,37 @@ def _library(fn: ca.Function) -> pathlib.Path | None:
         path = cache_dir() / f"{fn.name()}-{key}.so"
         if not path.exists():
             path.parent.mkdir(parents=True, exist_ok=True)
-            with tempfile.TemporaryDirectory(dir=path.parent, prefix=".build-") as tmp:
-                src, lib = pathlib.Path(tmp, "f.c"), pathlib.Path(tmp, "f.so")
-                src.write_text(source)
-                try:  # within the command's time budget (bounding.budget): the compiler is killed at the deadline
-                    subprocess.run([compiler(), *FLAGS, str(src), "-o", str(lib), "-lm"], check=True,
-                                   capture_output=True, timeout=max(0.01, min(600.0, remaining())))
-                except subprocess.TimeoutExpired:
-                    check()  # the budget ran out: BudgetExceeded, and the half-built library goes with tmp
-                    raise
-                os.replace(lib, path)  # atomic: a concurrent builder's identical library is replaced whole
+            with open(path.parent / f".{path.name}.lock", "w") as lock:
+                _wait_for(lock)  # one builder per library; the others wait for it, then load
+                if not path.exists():
+                    _build(source, path)
         return path
     except (OSError, subprocess.SubprocessError, RuntimeError) as exc:
         _warn_once("fail", f"compiling {fn.name()} failed ({str(exc).splitlines()[0][:120]}): "
                            "running CasADi's virtual machine")
         return None
+
+
+def _wait_for(lock):
+    """An exclusive lock on the open file, waited for within the time budget (bounding.budget)."""
+    while True:
+        try:
+            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            return
+        except BlockingIOError:
+            check()
+            time.sleep(0.05)
+
+
+def _build(source: str, path: pathlib.Path):
+    """Compile source into the library at path, under a temporary name in its folder, renamed into place."""
+    with tempfile.TemporaryDirectory(dir=path.parent, prefix=".build-") as tmp:
+        src, lib = pathlib.Path(tmp, "f.c"), pathlib.Path(tmp, "f.so")
+        src.write_text(source)
+        try:  # within the command's time budget (bounding.budget): the compiler is killed at the deadline
+            subprocess.run([compiler(), *FLAGS, str(src), "-o", str(lib), "-lm"], check=True,
+                           capture_output=True, timeout=max(0.01, min(600.0, remaining())))
+        except subprocess.TimeoutExpired:
+            check()  # the budget ran out: BudgetExceeded, and the half-built library goes with tmp
+            raise
+        os.replace(lib, path)  # atomic: a concurrent builder's identical library is replaced whole
