@@ -40,14 +40,19 @@ def test_a_second_process_reuses_the_cache_without_calling_the_compiler(tmp_path
     wrapper = tmp_path / "cc"
     wrapper.write_text(f'#!/bin/sh\necho "$@" >> {log}\nexec {CC.compiler()} "$@"\n')
     wrapper.chmod(0o755)
-    code = ("from bounding.gait import solve_gait; "
-            "g = solve_gait(250.0, 300.0, 0.0, 0.0, guess=(-0.437, 0.0, 0.0)); print(g.status.label)")
+    # a derived function compiled through the same cache as the gait's shooting systems (small: quick to build)
+    code = ("from bounding import compiled as CC; import generated.flexible_body as F; "
+            "f = CC.cached('flexible_flight_rhs', lambda: F.flight_rhs); "
+            "print(repr(float(f([0.6, 0.1, 0.2, 0.3], [250, 18.4, 0.18, 0.19, 0.57, 8000, 9.81])[3])))")
     env = os.environ | {"CC": str(wrapper), "BOUNDING_CACHE": str(tmp_path / "cache")}
     first = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=300)
     calls = log.read_text().count("\n")
     second = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=300)
-    assert first.stdout.strip() == second.stdout.strip() == "success"
-    assert calls >= 2 and log.read_text().count("\n") == calls  # built once, then only loaded
+    import generated.flexible_body as F
+
+    vm = float(F.flight_rhs([0.6, 0.1, 0.2, 0.3], [250, 18.4, 0.18, 0.19, 0.57, 8000, 9.81])[3])
+    assert float(first.stdout) == float(second.stdout) == pytest.approx(vm, rel=1e-14), first.stderr
+    assert calls >= 1 and log.read_text().count("\n") == calls  # built once, then only loaded
     assert len(list((tmp_path / "cache").glob("*.so"))) == calls
     assert not list((tmp_path / "cache").glob(".build-*"))  # no half-written build left behind
 

@@ -5,6 +5,7 @@ import contextlib
 import io
 import json
 import math
+import os
 import time
 
 from hypothesis import given, settings
@@ -74,6 +75,16 @@ def _mostly(plausible):
        xdot=_mostly(st.floats(-3, 3)), thetadot=_mostly(st.floats(-3, 3)),
        k_leg=_mostly(st.floats(min_value=1e3, max_value=5e4)), family=st.booleans())
 def test_gait_commands_never_break_and_keep_their_time_budget(kt, E0, xdot, thetadot, k_leg, family):
+    # hostile input, not speed: CasADi's virtual machine (random speeds reach phase sequences whose
+    # libraries would be compiled only to be cut short by the budget)
+    os.environ["BOUNDING_COMPILE"] = "0"
+    try:
+        _gait_commands(kt, E0, xdot, thetadot, k_leg, family)
+    finally:
+        del os.environ["BOUNDING_COMPILE"]
+
+
+def _gait_commands(kt, E0, xdot, thetadot, k_leg, family):
     # a budget of 1.5 s: a gait that is neither refused nor found by then ends with exit 3 and its reason
     args = ["--E0", E0, "--xdot", xdot, "--thetadot", thetadot, "--k-leg", k_leg, "--json"]
     if family:
