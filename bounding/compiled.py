@@ -90,6 +90,16 @@ def cached(name: str, build: Callable[[], ca.Function]) -> ca.Function:
         return build()
     recipe = cache_dir() / f"{name}-{_code_key()}.recipe"
     try:
+        recipe.parent.mkdir(parents=True, exist_ok=True)
+        with open(recipe.parent / f".{recipe.name}.lock", "w") as lock:
+            _wait_for(lock)  # one process builds a recipe; the others wait, then load what it built
+            return _from_recipe(name, recipe, build)
+    except OSError:
+        return _from_recipe(name, recipe, build)
+
+
+def _from_recipe(name: str, recipe: pathlib.Path, build: Callable[[], ca.Function]) -> ca.Function:
+    try:
         path = cache_dir() / recipe.read_text().strip()
         if path.is_file():
             return _load(name, path)

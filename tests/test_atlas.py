@@ -93,12 +93,12 @@ def _workers(pid):
             "resource_tracker" not in " ".join(p.cmdline())]
 
 
-def _start(store, *extra):
-    return subprocess.Popen([sys.executable, "-m", "bounding.cli", "atlas", *GRID, "--store", store, "--workers", "2",
-                             "--json", *extra], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+def _start(store, workers=2):
+    return subprocess.Popen([sys.executable, "-m", "bounding.cli", "atlas", *GRID, "--store", store, "--workers",
+                             str(workers), "--json"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
-def _wait_for_workers(proc, count=2, timeout=60):
+def _wait_for_workers(proc, count, timeout=60):
     t0 = time.time()
     while time.time() - t0 < timeout:
         found = _workers(proc.pid)
@@ -119,8 +119,8 @@ def _wait_for_a_line(store, timeout=120):
 
 def test_a_worker_killed_mid_run_has_its_task_retried_and_the_atlas_matches_a_serial_run(reference, tmp_path):
     store = str(tmp_path / "killed.zarr")
-    proc = _start(store)
-    _wait_for_workers(proc)
+    proc = _start(store, workers=2)
+    _wait_for_workers(proc, 2)
     _wait_for_a_line(store)  # the cluster is up; the other lines are in flight on the workers
     victim = _workers(proc.pid)[0]
     victim.kill()
@@ -132,9 +132,10 @@ def test_a_worker_killed_mid_run_has_its_task_retried_and_the_atlas_matches_a_se
 
 
 def test_an_interrupted_atlas_leaves_a_valid_store_that_the_next_run_completes(reference, tmp_path, capsys):
+    # one worker here (two in the test above, synchronous in the reference): the same atlas, value for value
     store = str(tmp_path / "interrupted.zarr")
-    proc = _start(store)
-    _wait_for_workers(proc)
+    proc = _start(store, workers=1)
+    _wait_for_workers(proc, 1)
     _wait_for_a_line(store)  # interrupt once at least one line is in the store
     children = _descendants(proc.pid)
     proc.send_signal(signal.SIGINT)
@@ -145,13 +146,6 @@ def test_an_interrupted_atlas_leaves_a_valid_store_that_the_next_run_completes(r
     done = int(xr.open_zarr(store)["done"].values.sum())
     code, summary, _ = _atlas(capsys, *GRID, "--store", store, "--scheduler", "synchronous")
     assert code == 0 and summary["skipped"] == 5 * done and summary["computed"] == 15 - 5 * done
-    _same(_values(store), _values(reference))
-
-
-def test_one_worker_gives_the_same_atlas_value_for_value(reference, tmp_path, capsys):
-    store = str(tmp_path / "one.zarr")
-    code, summary, _ = _atlas(capsys, *GRID, "--store", store, "--workers", "1")
-    assert code == 0 and summary["computed"] == 15
     _same(_values(store), _values(reference))
 
 

@@ -1,9 +1,6 @@
 """generated/ is what `make derive` emits, byte for byte, and it computes what derive/ derived."""
 import difflib
-import os
 import pathlib
-import subprocess
-import sys
 
 import casadi as ca
 import numpy as np
@@ -45,13 +42,8 @@ def test_the_equations_page_is_current():
                                        for line in p.read_text().splitlines() if line.startswith("def _"))
 
 
-@pytest.mark.parametrize("seed", ["12345"])  # test_generated_is_current derives under this process's own seed
-def test_derive_is_deterministic_across_hash_seeds(tmp_path, seed):
-    env = dict(os.environ, PYTHONHASHSEED=seed)
-    subprocess.run([sys.executable, "-m", "derive", "--out", str(tmp_path), "--docs", str(tmp_path)], cwd=ROOT,
-                   env=env, check=True, capture_output=True)
-    for p in [*(ROOT / "generated").glob("*.py"), ROOT / "docs" / "equations.md"]:
-        assert (tmp_path / p.name).read_bytes() == p.read_bytes(), p.name
+# Determinism across hash seeds: test_generated_is_current derives in this process, whose PYTHONHASHSEED is
+# random (pytest and pytest-xdist set none), so every run of the suite checks another seed.
 
 
 def test_a_failing_derivation_leaves_files_untouched(tmp_path, monkeypatch):

@@ -28,7 +28,8 @@ def _alive(pid):
 @pytest.mark.parametrize("sig,code", [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
 def test_a_signal_stops_the_figures_sweep_and_leaves_no_worker(tmp_path, sig, code):
     proc = subprocess.Popen([BIN, "figures", "--out", str(tmp_path / "figs")], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+                            stderr=subprocess.PIPE, text=True,
+                            env=os.environ | {"BOUNDING_COMPILE": "0"})  # interrupted: nothing worth compiling
     deadline = time.time() + 60
     while len(_children(proc.pid)) < 2 and time.time() < deadline:  # the pool's workers are up
         time.sleep(0.2)
