@@ -48,7 +48,8 @@ def _unit(name: str) -> str:
 
 
 def _aligned(rows: list[list[str]]) -> str:
-    widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
+    # a long cell (a message) does not widen its column: it runs past the units instead
+    widths = [max([len(r[i]) for r in rows if len(r[i]) <= 40] or [0]) for i in range(len(rows[0]))]
     return "\n".join("  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip() for r in rows)
 
 
