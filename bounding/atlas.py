@@ -20,16 +20,17 @@ import math
 import os
 import sys
 import time
-import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from bounding.atlas_store import KINDS, SPECIAL, StoreMismatch, open_or_create, write_line
 from bounding.parameters import Parameters
 from bounding.results import Status
 
-SPECIAL = 8  # special points kept per line
-KINDS = ("fold", "branch_end", "grazing", "floquet_crossing")
+__all__ = ["AtlasSpec", "parse_axis", "spec_from_args", "run_line", "build", "StoreMismatch", "open_or_create",
+           "write_line", "SPECIAL", "KINDS"]
+
 STATUS = tuple(s.label for s in Status)
 
 # variable: (path into the result's as_dict(), unit, description)
@@ -138,6 +139,10 @@ class AtlasSpec:
         out.update({k: ("1", d) for k, (_, _, d) in RATIOS[self.model].items()})
         return out
 
+    def parameters(self) -> Parameters:
+        """The parameters fixed for the whole atlas (the paper's unless given)."""
+        return _params(self, {})
+
     def identity(self) -> str:
         """What makes two atlases the same grid (stored in the attributes, checked on resume)."""
         return json.dumps({"model": self.model, "axes": {k: [float(x) for x in v] for k, v in self.axes.items()},
@@ -156,8 +161,8 @@ def _pick(d, path):
 
 
 def _params(spec: AtlasSpec, at: dict) -> Parameters:
-    fixed = {k: v for k, v in spec.fixed.get("parameters", {}).items()}
-    return Parameters().replace(**fixed, **{k: at[k] for k in PARAMETER_AXES[spec.model] if k in at})
+    return Parameters().replace(**spec.fixed.get("parameters", {}),
+                                **{k: at[k] for k in PARAMETER_AXES[spec.model] if k in at})
 
 
 def run_line(spec: AtlasSpec, index: tuple) -> dict:
@@ -186,8 +191,7 @@ def run_line(spec: AtlasSpec, index: tuple) -> dict:
             out[name][j] = _pick(d, path)
         out["status"][j] = STATUS.index(d["status"])
         if spec.model == "gait" and d["peak_grf"] is not None:
-            out["peak_grf_max"][j] = max(d["peak_grf"])
-            out["impulse_vertical_max"][j] = max(d["impulse"]["hind_vertical"], d["impulse"]["fore_vertical"])
+            out["peak_grf_max"][j], out["impulse_vertical_max"][j] = _leg_maxima(d)
     for name, value in refs.items():
         out[name][:] = value
     for name, (num, ref, _) in RATIOS[spec.model].items():
@@ -196,6 +200,12 @@ def run_line(spec: AtlasSpec, index: tuple) -> dict:
         special_kt[k], special_kind[k] = sp["kt"], KINDS.index(sp["kind"]) if sp["kind"] in KINDS else np.nan
     out = {k: np.where(np.isfinite(v), v, np.nan) for k, v in out.items()}  # +-inf (a ratio by 0) is NaN too
     return {"index": index, "values": out, "special_kt": special_kt, "special_kind": special_kind}
+
+
+def _leg_maxima(gait: dict) -> tuple:
+    """(the larger peak GRF, the larger vertical impulse) of the two legs of a gait's as_dict()."""
+    return (float(max(gait["peak_grf"])),
+            float(max(gait["impulse"]["hind_vertical"], gait["impulse"]["fore_vertical"])))
 
 
 def _flexible_line(spec, at, params):
@@ -233,95 +243,10 @@ def _gait_line(spec, at, params):
         rigid = solve_gait(float(kts[0]), at["E0"], xdot, thetadot, params=params, model="rigid",
                            raise_on_failure=False)
         if rigid.success:
-            refs = {"rigid_peak_grf": float(max(rigid.peak_grf)),
-                    "rigid_impulse_vertical": float(max(rigid.impulse["hind_vertical"],
-                                                        rigid.impulse["fore_vertical"]))}
+            refs = dict(zip(("rigid_peak_grf", "rigid_impulse_vertical"), _leg_maxima(rigid.as_dict())))
     except ValueError:
         pass
     return [g.as_dict() for g in fam.members], fam.special_points, refs
-
-
-# ---- the store -----------------------------------------------------------------------------------
-class StoreMismatch(ValueError):
-    """The store at PATH holds another grid."""
-
-
-def _template(spec: AtlasSpec, command: str):
-    """The empty atlas as an xarray Dataset of lazy NaN (dask) arrays, one chunk per line."""
-    import dask.array as da
-    import xarray as xr
-
-    from bounding import __version__
-
-    dims = list(spec.axes)
-    line_dims = spec.line_axes
-    chunks = tuple([1] * len(line_dims) + [len(spec.axes["kt"])])
-    line_shape = spec.shape[:-1]
-    data = {}
-    for name, (unit, what) in spec.variables().items():
-        data[name] = xr.Variable(dims, da.full(spec.shape, np.nan, chunks=chunks), {"units": unit,
-                                                                                   "long_name": what})
-    sp_chunks = tuple([1] * len(line_dims) + [SPECIAL])
-    data["special_kt"] = xr.Variable(line_dims + ["special"], da.full(line_shape + (SPECIAL,), np.nan,
-                                                                       chunks=sp_chunks),
-                                     {"units": "N m/rad", "long_name": "k_t of the line's special points"})
-    data["special_kind"] = xr.Variable(line_dims + ["special"], da.full(line_shape + (SPECIAL,), np.nan,
-                                                                         chunks=sp_chunks),
-                                       {"long_name": "kind of each special point: " +
-                                                     ", ".join(f"{i} {k}" for i, k in enumerate(KINDS))})
-    data["done"] = xr.Variable(line_dims, da.zeros(line_shape, chunks=tuple([1] * len(line_dims)), dtype="int8"),
-                               {"long_name": "1: the line is written"})
-    coords = {a: (a, np.asarray(v, float), {"units": UNITS.get(a, "")}) for a, v in spec.axes.items()}
-    params = _params(spec, {})
-    attrs = {"atlas": spec.identity(), "model": spec.model, "toolkit_version": __version__, "command": command,
-             "parameters": json.dumps(params.as_dict()),
-             "kt_spacing": "geometric (log-spaced)", "conventions": "NaN where no orbit was found; booleans 1/0"}
-    return xr.Dataset(data, coords=coords, attrs=attrs)
-
-
-UNITS = {"kt": "N m/rad", "energy": "J", "phi": "rad", "E0": "J", "xdot": "m/s", "thetadot": "rad/s",
-         "thetadot_ratio": "rad/m", "m": "kg", "J": "kg m^2", "L": "m", "l": "m", "g": "m/s^2", "k_leg": "N/m"}
-
-
-def open_or_create(spec: AtlasSpec, path: str, command: str):
-    """The store at path for this grid: created (metadata and coordinates only) if missing; a StoreMismatch
-    if it holds another grid. Returns the done flags of the lines."""
-    import xarray as xr
-
-    if os.path.exists(path):
-        try:
-            ds = xr.open_zarr(path)
-        except Exception as exc:  # noqa: BLE001 - not a store: say so in one line
-            raise StoreMismatch(f"--store {path!r} exists and is not an atlas store ({type(exc).__name__})") from None
-        if ds.attrs.get("atlas") != spec.identity():
-            raise StoreMismatch(f"--store {path!r} holds another atlas grid (model, axes or fixed settings differ): "
-                                "give a new path")
-        return np.asarray(ds["done"].values, dtype=bool)
-    tmp = path.rstrip("/") + ".creating"
-    import shutil
-
-    shutil.rmtree(tmp, ignore_errors=True)
-    with warnings.catch_warnings():  # consolidated metadata is not in the Zarr 3 spec yet; xarray reads it
-        warnings.simplefilter("ignore")
-        _template(spec, command).to_zarr(tmp, compute=False, mode="w-", consolidated=True)
-    os.replace(tmp, path)  # a store appears whole, with its metadata, or not at all
-    return np.zeros(spec.shape[:-1], dtype=bool)
-
-
-def write_line(spec: AtlasSpec, path: str, result: dict):
-    """Region write of one finished line: its values and special points, then its done flag."""
-    import xarray as xr
-
-    index = result["index"]
-    region = {a: slice(i, i + 1) for a, i in zip(spec.line_axes, index)}
-    line = (1,) * len(index)
-    dims = spec.line_axes + ["kt"]
-    vars_ = {k: (dims, v.reshape(line + (-1,))) for k, v in result["values"].items()}
-    vars_["special_kt"] = (spec.line_axes + ["special"], result["special_kt"].reshape(line + (-1,)))
-    vars_["special_kind"] = (spec.line_axes + ["special"], result["special_kind"].reshape(line + (-1,)))
-    xr.Dataset(vars_).to_zarr(path, region={**region, "kt": slice(None), "special": slice(None)}, mode="r+")
-    done = np.ones(line, dtype="int8")
-    xr.Dataset({"done": (spec.line_axes, done)}).to_zarr(path, region=region, mode="r+")
 
 
 def build(spec: AtlasSpec, path: str, *, workers: int | None = None, scheduler: str | None = None,

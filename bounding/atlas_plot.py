@@ -8,7 +8,8 @@ import pathlib
 
 import numpy as np
 
-from bounding.atlas import KINDS
+from bounding import figure_io
+from bounding.atlas_store import KINDS
 
 PANELS = {
     "flexible": (("impulse_ratio", "impulse / rigid body's", "viridis"), ("period", "period [s]", "cividis"),
@@ -25,8 +26,6 @@ def plot_store(path: str, out_dir: str, name: str | None = None, title: str | No
     """Draw the atlas at `path` into out_dir/<name>.png (default: the store's name); returns the paths."""
     import xarray as xr
 
-    from bounding.figures import _plt
-
     ds = xr.open_zarr(path)
     model = ds.attrs["model"]
     line_axes = [d for d in ds["done"].dims]
@@ -36,7 +35,7 @@ def plot_store(path: str, out_dir: str, name: str | None = None, title: str | No
     sel = {a: 0 for a in rest}
     ds = ds.isel(sel).load()
     kt, y = ds["kt"].values, ds[y_axis].values
-    plt = _plt()
+    plt = figure_io.plt()
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.4), constrained_layout=True)
     bad = ~(ds["admissible"].values == 1)
     for ax, (var, label, cmap) in zip(axes, PANELS[model]):
@@ -67,12 +66,41 @@ def plot_store(path: str, out_dir: str, name: str | None = None, title: str | No
     fig.suptitle(title or f"atlas {os.path.basename(path.rstrip('/'))}: {model} model")
     out = pathlib.Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    png = out / f"{name or pathlib.Path(path.rstrip('/')).stem}.png"
-    tmp = out / f".{png.name}.part"
+    return [figure_io.save(plt, fig, out, name or pathlib.Path(path.rstrip("/")).stem, None, None, dpi=110,
+                           bbox_inches="tight")]
+
+
+FIGA1_KT = (20.0, 1000.0)
+FIGA1_ENERGY = (200.0, 400.0)
+
+
+def fig_a1(out: pathlib.Path, params, quick: bool, say=print):
+    """Fig. A1 of `make paper`: the flexible body atlas, n = 1, k_t 20-1000 N m/rad x E 200-400 J, on Dask
+    into figA1.zarr (reused by the next run when the grid is the same), with figA1.csv; the PNG's path."""
+    import shutil
+
+    import xarray as xr
+
+    from bounding import atlas as AT
+
+    fixed = {k: v for k, v in params.as_dict().items() if k != "k_t" and v is not None}
+    spec = AT.AtlasSpec("flexible", {"energy": np.linspace(*FIGA1_ENERGY, 6 if quick else 11),
+                                     "kt": np.geomspace(*FIGA1_KT, 10 if quick else 25)},
+                        {"parameters": fixed, "n": 1, "impact": "paper"})
+    store = out / "figA1.zarr"
+    run = dict(scheduler="synchronous" if quick else None, command="bounding figures")
     try:
-        fig.savefig(tmp, dpi=110, format="png", bbox_inches="tight")
-        os.replace(tmp, png)
-    finally:
-        plt.close(fig)
-        tmp.unlink(missing_ok=True)
-    return [png]
+        summary = AT.build(spec, str(store), **run)
+    except AT.StoreMismatch:  # a store of another grid or other parameters, from an earlier run: redo it
+        shutil.rmtree(store)
+        summary = AT.build(spec, str(store), **run)
+    say(f"Fig. A1 atlas: {summary['computed']} points computed, {summary['skipped']} reused from {store.name}")
+    png = plot_store(str(store), str(out), name="figA1",
+                     title="Fig. A1: flexible body atlas, n = 1 (shaded: no admissible orbit)")[0]
+    ds = xr.open_zarr(store).load()
+    names = ("impulse", "impulse_ratio", "period", "largest_floquet_modulus", "admissible", "success")
+    rows = [[float(E), float(kt), *[float(ds[v].values[i, j]) for v in names]]
+            for i, E in enumerate(ds["energy"].values) for j, kt in enumerate(ds["kt"].values)]
+    with figure_io.atomic(out / "figA1.csv") as tmp:
+        figure_io.write_csv(tmp, ["energy", "kt", *names], rows)
+    return png

@@ -8,9 +8,7 @@ branch ends), located on the traced curves, are drawn as black symbols and liste
 """
 from __future__ import annotations
 
-import csv
 import math
-import os
 import pathlib
 import sys
 import time
@@ -18,6 +16,7 @@ import time
 import numpy as np
 
 from bounding import approx as AP
+from bounding import figure_io
 from bounding.sweep import sweep
 from bounding.orbit import solve_orbit
 from bounding.parameters import PAPER, Parameters
@@ -26,40 +25,12 @@ BLUE, RED, GREEN, GREY, ORANGE = "tab:blue", "tab:red", "tab:green", "0.4", "tab
 
 
 def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-def _write_csv(path, header, rows):
-    """A CSV whose cells hold no NaN or infinity: a quantity that does not exist is an empty cell."""
-    def cell(v):
-        return "" if isinstance(v, (float, np.floating)) and not math.isfinite(v) else v
-
-    with open(path, "w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(header)
-        w.writerows([cell(v) for v in row] for row in rows)
+    return figure_io.plt()
 
 
 def _save(plt, fig, out, name, header, rows):
-    """Write the figure as name.png and the data behind it as name.csv, each under a temporary name in
-    the same folder and renamed into place (never half-written); return the PNG's path."""
-    png = out / f"{name}.png"
-    tmp_png, tmp_csv = out / f".{name}.png.part", out / f".{name}.csv.part"
-    try:
-        fig.savefig(tmp_png, dpi=120, format="png")
-        _write_csv(tmp_csv, header, rows)
-        os.replace(tmp_png, png)
-        os.replace(tmp_csv, out / f"{name}.csv")
-    finally:
-        plt.close(fig)
-        for t in (tmp_png, tmp_csv):
-            t.unlink(missing_ok=True)
-    return png
+    """name.png and name.csv, each written atomically (bounding.figure_io.save); the PNG's path."""
+    return figure_io.save(plt, fig, out, name, header, rows)
 
 
 def _marker(ax, x, y, color, admissible, label=None, **kw):
@@ -289,7 +260,7 @@ def make_all(out_dir, params: Parameters = PAPER, quick=False, which=FIGURES):
     draw = {2: lambda: fig2(out, params), 3: lambda: fig3(out, params, found), 4: lambda: fig4(out, params, found),
             5: lambda: fig5(out, params),
             6: lambda: fig6(out, params, [found[("fig6", xd, thd)] for xd, thd, _, _ in GAIT_CASES]),
-            7: lambda: fig7(out, params, found), "A1": lambda: fig_a1(out, params, quick)}
+            7: lambda: fig7(out, params, found), "A1": lambda: _fig_a1(out, params, quick)}
     written = []
     try:
         for k in sorted(which, key=str):
@@ -416,44 +387,7 @@ def _num(v):
     return math.nan if v is None else v
 
 
-# ---- a design atlas (bounding.atlas): Fig. A1 ------------------------------------------------------
-FIGA1_KT = (20.0, 1000.0)
-FIGA1_ENERGY = (200.0, 400.0)
+def _fig_a1(out, params, quick):
+    from bounding.atlas_plot import fig_a1
 
-
-def fig_a1(out: pathlib.Path, params: Parameters, quick: bool):
-    """Fig. A1: the flexible body atlas, n = 1, k_t 20-1000 N m/rad x E 200-400 J, on Dask into
-    figA1.zarr (reused by the next run when the grid is the same), drawn by bounding.atlas_plot."""
-    import shutil
-
-    from bounding import atlas as AT
-    from bounding.atlas_plot import plot_store
-
-    fixed = {k: v for k, v in params.as_dict().items() if k != "k_t" and v is not None}
-    spec = AT.AtlasSpec("flexible", {"energy": np.linspace(*FIGA1_ENERGY, 6 if quick else 11),
-                                     "kt": np.geomspace(*FIGA1_KT, 10 if quick else 25)},
-                        {"parameters": fixed, "n": 1, "impact": "paper"})
-    store = out / "figA1.zarr"
-    run = dict(scheduler="synchronous" if quick else None, command="bounding figures")
-    try:
-        summary = AT.build(spec, str(store), **run)
-    except AT.StoreMismatch:  # a store of another grid or other parameters, from an earlier run: redo it
-        shutil.rmtree(store)
-        summary = AT.build(spec, str(store), **run)
-    _say(f"Fig. A1 atlas: {summary['computed']} points computed, {summary['skipped']} reused from {store.name}")
-    png = plot_store(str(store), str(out), name="figA1",
-                     title="Fig. A1: flexible body atlas, n = 1 (shaded: no admissible orbit)")[0]
-    import xarray as xr
-
-    ds = xr.open_zarr(store).load()
-    names = ("impulse", "impulse_ratio", "period", "largest_floquet_modulus", "admissible", "success")
-    rows = [[float(E), float(kt), *[float(ds[v].values[i, j]) for v in names]]
-            for i, E in enumerate(ds["energy"].values) for j, kt in enumerate(ds["kt"].values)]
-    tmp = out / ".figA1.csv.part"
-    try:
-        _write_csv(tmp, ["energy", "kt", *names], rows)
-        os.replace(tmp, out / "figA1.csv")
-    finally:
-        tmp.unlink(missing_ok=True)
-    return png
-
+    return fig_a1(out, params, quick, say=_say)

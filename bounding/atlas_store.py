@@ -1,0 +1,99 @@
+"""The Zarr store of an atlas (bounding.atlas), through xarray: created whole (metadata and coordinates
+under a temporary name, then renamed), one chunk per line, each line written by a region write, its data
+before its done flag; a store of another grid is refused."""
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import warnings
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from bounding.atlas import AtlasSpec
+
+SPECIAL = 8  # special points kept per line
+KINDS = ("fold", "branch_end", "grazing", "floquet_crossing")
+
+
+class StoreMismatch(ValueError):
+    """The store at PATH holds another grid."""
+
+
+def _template(spec: AtlasSpec, command: str):
+    """The empty atlas as an xarray Dataset of lazy NaN (dask) arrays, one chunk per line."""
+    import dask.array as da
+    import xarray as xr
+
+    from bounding import __version__
+
+    dims = list(spec.axes)
+    line_dims = spec.line_axes
+    chunks = tuple([1] * len(line_dims) + [len(spec.axes["kt"])])
+    line_shape = spec.shape[:-1]
+    data = {}
+    for name, (unit, what) in spec.variables().items():
+        data[name] = xr.Variable(dims, da.full(spec.shape, np.nan, chunks=chunks), {"units": unit,
+                                                                                   "long_name": what})
+    sp_chunks = tuple([1] * len(line_dims) + [SPECIAL])
+    data["special_kt"] = xr.Variable(line_dims + ["special"], da.full(line_shape + (SPECIAL,), np.nan,
+                                                                       chunks=sp_chunks),
+                                     {"units": "N m/rad", "long_name": "k_t of the line's special points"})
+    data["special_kind"] = xr.Variable(line_dims + ["special"], da.full(line_shape + (SPECIAL,), np.nan,
+                                                                         chunks=sp_chunks),
+                                       {"long_name": "kind of each special point: " +
+                                                     ", ".join(f"{i} {k}" for i, k in enumerate(KINDS))})
+    data["done"] = xr.Variable(line_dims, da.zeros(line_shape, chunks=tuple([1] * len(line_dims)), dtype="int8"),
+                               {"long_name": "1: the line is written"})
+    coords = {a: (a, np.asarray(v, float), {"units": UNITS.get(a, "")}) for a, v in spec.axes.items()}
+    params = spec.parameters()
+    attrs = {"atlas": spec.identity(), "model": spec.model, "toolkit_version": __version__, "command": command,
+             "parameters": json.dumps(params.as_dict()),
+             "kt_spacing": "geometric (log-spaced)", "conventions": "NaN where no orbit was found; booleans 1/0"}
+    return xr.Dataset(data, coords=coords, attrs=attrs)
+
+
+UNITS = {"kt": "N m/rad", "energy": "J", "phi": "rad", "E0": "J", "xdot": "m/s", "thetadot": "rad/s",
+         "thetadot_ratio": "rad/m", "m": "kg", "J": "kg m^2", "L": "m", "l": "m", "g": "m/s^2", "k_leg": "N/m"}
+
+
+def open_or_create(spec: AtlasSpec, path: str, command: str):
+    """The store at path for this grid: created (metadata and coordinates only) if missing; a StoreMismatch
+    if it holds another grid. Returns the done flags of the lines."""
+    import xarray as xr
+
+    if os.path.exists(path):
+        try:
+            ds = xr.open_zarr(path)
+        except Exception as exc:  # noqa: BLE001 - not a store: say so in one line
+            raise StoreMismatch(f"--store {path!r} exists and is not an atlas store ({type(exc).__name__})") from None
+        if ds.attrs.get("atlas") != spec.identity():
+            raise StoreMismatch(f"--store {path!r} holds another atlas grid (model, axes or fixed settings differ): "
+                                "give a new path")
+        return np.asarray(ds["done"].values, dtype=bool)
+    tmp = path.rstrip("/") + ".creating"
+    shutil.rmtree(tmp, ignore_errors=True)
+    with warnings.catch_warnings():  # consolidated metadata is not in the Zarr 3 spec yet; xarray reads it
+        warnings.simplefilter("ignore")
+        _template(spec, command).to_zarr(tmp, compute=False, mode="w-", consolidated=True)
+    os.replace(tmp, path)  # a store appears whole, with its metadata, or not at all
+    return np.zeros(spec.shape[:-1], dtype=bool)
+
+
+def write_line(spec: AtlasSpec, path: str, result: dict):
+    """Region write of one finished line: its values and special points, then its done flag."""
+    import xarray as xr
+
+    index = result["index"]
+    region = {a: slice(i, i + 1) for a, i in zip(spec.line_axes, index)}
+    line = (1,) * len(index)
+    dims = spec.line_axes + ["kt"]
+    vars_ = {k: (dims, v.reshape(line + (-1,))) for k, v in result["values"].items()}
+    vars_["special_kt"] = (spec.line_axes + ["special"], result["special_kt"].reshape(line + (-1,)))
+    vars_["special_kind"] = (spec.line_axes + ["special"], result["special_kind"].reshape(line + (-1,)))
+    xr.Dataset(vars_).to_zarr(path, region={**region, "kt": slice(None), "special": slice(None)}, mode="r+")
+    done = np.ones(line, dtype="int8")
+    xr.Dataset({"done": (spec.line_axes, done)}).to_zarr(path, region=region, mode="r+")
