@@ -1,0 +1,292 @@
+"""The parsers of `bounding`: every command's flags with unit, default and valid range (argparse refusals
+state the range too), a description and an example per command."""
+from __future__ import annotations
+
+import argparse
+import re
+import sys
+
+
+class _Parser(argparse.ArgumentParser):
+    def __init__(self, *args, **kwargs):  # no abbreviations: --m is the mass, never --max-seconds
+        super().__init__(*args, **{"allow_abbrev": False, **kwargs})
+
+    def error(self, message):  # argparse's own errors: exit 2 with one line, like ours
+        flag, sep, rest = message.partition(": ")
+        name = flag[len("argument "):].split("/")[0] if flag.startswith("argument ") else ""
+        if sep and rest.startswith(name + " "):
+            message = rest  # our own type check already names the flag
+        elif name in VALID:
+            message += f" ({name} takes {VALID[name]})"  # e.g. "expected one argument": say what it takes
+        print(f"bounding: error: {message}", file=sys.stderr)
+        raise SystemExit(2)
+
+
+def _range(name: str) -> str:
+    """The valid range of a model parameter, from parameters.DOMAIN."""
+    from bounding.parameters import domain_text
+
+    return domain_text(name)
+
+
+VALID = {}
+"""The valid range of every numeric flag, as its help states it (for argparse's own refusals)."""
+
+
+def _number(flag: str, valid: str):
+    """argparse type: a float, or a refusal naming the flag as typed and its valid range."""
+    VALID[flag] = f"a number in {valid}"
+    def parse(text):
+        try:
+            return float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{flag} must be a number in {valid}, got {text!r}") from None
+    return parse
+
+
+def _integer(flag: str, lo: int, hi: int):
+    """argparse type: an integer in [lo, hi], or a refusal naming the flag and the range."""
+    VALID[flag] = f"an integer in [{lo}, {hi}]"
+    def parse(text):
+        try:
+            v = int(text)
+        except ValueError:
+            v = None
+        if v is None or not lo <= v <= hi:
+            raise argparse.ArgumentTypeError(f"{flag} must be an integer in [{lo}, {hi}], got {text!r}")
+        return v
+    return parse
+
+
+def _num(p, flag, valid, help, **kw):
+    dest = kw.pop("dest", flag.lstrip("-").replace("-", "_"))
+    default = kw.get("default")
+    text = f"{help}; in {valid}" + (f"; default {default}" if default is not None else "")
+    p.add_argument(flag, type=_number(flag, valid), dest=dest, metavar=dest.upper(), help=text, **kw)
+
+
+N_MAX = 20
+"""The largest n: beyond it the flow's steps (8 n per flight, doubled on refinement) make a solve take
+minutes, and at n = 40 it no longer converges."""
+MAX_POINTS = {"family": 10_000, "gait-family": 1_000}
+KT = "the torsional spring k_t [N m/rad]"
+
+
+def _add_params(p, leg=False):
+    g = p.add_argument_group("model parameters (default: the paper's, Sec. II-A)")
+    from generated.parameters import DEFAULTS
+
+    for name, what in (("m", "mass of each body"), ("J", "inertia of each body about its COM"),
+                       ("L", "distance from each body's COM to its hip (L < l)"), ("l", "leg length"),
+                       ("g", "gravity")):
+        valid = _range(name) + (" and < l" if name == "L" else "")
+        text = f"{what}; in {valid}; default {DEFAULTS[name]:g}"
+        g.add_argument(f"--{name}", type=_number(f"--{name}", valid), default=None,
+                       metavar=name.upper() if name != "l" else "LEG", help=text)
+    if leg:
+        g.add_argument("--k-leg", type=_number("--k-leg", _range("k_leg")), default=None, dest="k_leg",
+                       metavar="K_LEG", help=f"leg spring stiffness; in {_range('k_leg')}; default {DEFAULTS['k_leg']:g}")
+    p.add_argument("--json", action="store_true", help="print JSON (the public contract) instead of a table")
+
+
+def _kt_grid(p, points):
+    _num(p, "--kt-min", _range("k_t"), "least k_t of the grid [N m/rad]", required=True)
+    _num(p, "--kt-max", _range("k_t") + " and > --kt-min", "largest k_t of the grid [N m/rad]", required=True)
+    p.add_argument("--points", type=_integer("--points", 1, MAX_POINTS[p.prog.split()[-1]]), default=points,
+                   metavar="POINTS", help=f"k_t grid points, log-spaced (geometric) from --kt-min to --kt-max; "
+                                          f"in [1, {MAX_POINTS[p.prog.split()[-1]]}]; default {points}")
+    p.add_argument("--partial", action="store_true",
+                   help="exit 0 when some members were found (default: exit 3 unless every grid point has one)")
+
+
+def _gait_args(p):
+    _num(p, "--E0", "(2 m g l, inf) J", "E_0 = 2 m g y_c(0) + 2 k_t theta1(0)^2 at the apex [J]", required=True)
+    _num(p, "--xdot", "(-inf, inf) m/s, finite", "forward speed xdot_c(0) at the apex [m/s]", required=True)
+    _num(p, "--thetadot", "(-inf, inf) rad/s, finite", "pitch rate thetadot1(0) at the apex [rad/s]", required=True)
+    p.add_argument("--model", choices=("flexible", "rigid"), default="flexible",
+                   help="flexible: the spine joint with k_t; rigid: the joint locked (Sec. IV-C); default flexible")
+
+
+def _n(p):
+    p.add_argument("--n", type=_integer("--n", 1, N_MAX), default=1, metavar="N",
+                   help=f"body-spring oscillations per cycle (13); in [1, {N_MAX}]; default 1")
+
+
+def _impact(p):
+    p.add_argument("--impact", choices=("paper", "lagrangian"), default="paper",
+                   help="impact map: paper = (3) from (34)-(35); lagrangian = the constrained-Lagrangian one; "
+                        "default paper")
+
+
+EXAMPLES = {
+    "approx": "bounding approx --kt 500 --phi 1.5708",
+    "orbit": "bounding orbit --kt 500 --energy 300",
+    "thresholds": "bounding thresholds --J 0.2",
+    "family": "bounding family --n 1 --energy 300 --kt-min 20 --kt-max 1000 --points 50",
+    "gait": "bounding gait --kt 250 --E0 300 --xdot 1.0 --thetadot -0.4",
+    "gait-family": "bounding gait-family --kt-min 50 --kt-max 600 --points 12 --E0 300 --xdot 0 --thetadot 0",
+    "figures": "bounding figures --out figures --only 4 7",
+    "atlas": "bounding atlas --model flexible --n 1 --energy 200:400:21 --kt 20:1000:41 --store atlas.zarr --json",
+    "atlas-plot": "bounding atlas-plot atlas.zarr --out figures",
+    "export-c": "bounding export-c --model gait --out controller/",
+}
+DESCRIPTIONS = {
+    "approx": "The approximate periodic solution (17) of the linearized flexible body model for (k_t, n, phi), "
+              "with its energy (18), apex height (19), impulse (20) and Gamma (24). Closed form: instant.",
+    "orbit": "A periodic orbit of the nonlinear flexible body model (1)-(3) at (k_t, n), picked by one anchor: "
+             "the phase phi (9b), the energy, the apex height or the period. Solved by Newton on the derived "
+             "shooting residual, confirmed by an event-located simulation, with its Floquet multipliers.",
+    "thresholds": "The thresholds phi_E (22) and phi_Gamma (25) of the approximate solution.",
+    "family": "Nonlinear orbits along a k_t grid at fixed energy (Fig. 4), traced by pseudo-arclength "
+              "continuation; with --special-points the folds, Floquet crossings, grazing and branch ends.",
+    "gait": "A periodic bounding gait of the planar spring-leg model (Sec. IV-C) at k_t, from the apex "
+            "energy E0, forward speed and pitch rate: period, touchdown angles, duty factors, per-leg impulses "
+            "and peak ground reaction forces, Floquet multipliers.",
+    "gait-family": "Periodic gaits along a k_t grid (Fig. 7), traced by continuation from one gait.",
+    "figures": "Figs. 2-7 of the paper and the atlas Fig. A1 as PNG, each with the CSV of its numbers, written "
+               "atomically into --out.",
+    "atlas": "A design atlas: periodic orbits (flexible) or gaits (gait) over a grid of axes, one continuation "
+             "line along k_t per task, computed on Dask (an embedded LocalCluster, or --scheduler) and written "
+             "line by line into a Zarr store that xarray.open_zarr reads. Rerun the same command to complete an "
+             "interrupted atlas: only missing lines are computed. Axes are A:B:K (k_t log-spaced, the others "
+             "linear) or one value.",
+    "export-c": "The derived functions of one model (dynamics M(q), f(q, qdot), guards, impact maps, GRF, "
+                "energy, ...) as self-contained C (C99 and libm) with a header and a README, the parameters "
+                "an argument and every output dense, for embedding in a robot controller.",
+    "atlas-plot": "Heat maps of an atlas store over k_t and its other axis (the first value of any further "
+                  "axes): impulse relative to the rigid body, peak GRF (gait), largest Floquet modulus; no "
+                  "admissible orbit shaded, special points on top.",
+}
+
+
+def _sub(sub, name, help):
+    return sub.add_parser(name, help=help, description=DESCRIPTIONS[name], epilog=f"example: {EXAMPLES[name]}")
+
+
+def build(description: str) -> argparse.ArgumentParser:
+    """The parser of `bounding` and every command."""
+    from bounding import __version__
+
+    ap = _Parser(prog="bounding", description=description)
+    ap.add_argument("--version", action="version", version=f"bounding {__version__}")
+    ap.add_argument("--debug", action="store_true", help="show the traceback of an unexpected error")
+    ap.add_argument("--max-seconds", type=_number("--max-seconds", "(0, 86400] s"), default=3600.0,
+                    dest="max_seconds", metavar="S",
+                    help="time budget of the command: past it, stop with exit 3; in (0, 86400] s; default 3600")
+    ap.add_argument("--max-iterations", type=_integer("--max-iterations", 1, 1000), default=None,
+                    dest="max_iterations", metavar="N",
+                    help="cap on every Newton solve's iterations (a solve that reaches it ends not converged, with "
+                         "its residual: exit 3); in [1, 1000]; default each solver's own (40 for orbits)")
+    sub = ap.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    p = _sub(sub, "approx", "the approximate periodic solution (17) for (k_t, n, phi)")
+    _num(p, "--kt", _range("k_t"), KT, required=True)
+    _n(p)
+    _num(p, "--phi", "[1e-06, pi - 1e-06] rad", "phase of the body oscillation at take-off (9b) [rad]", required=True)
+    _add_params(p)
+
+    p = _sub(sub, "orbit", "a periodic orbit of the nonlinear model (1)-(3)")
+    _num(p, "--kt", _range("k_t"), KT, required=True)
+    _n(p)
+    anchor = p.add_mutually_exclusive_group(required=True)
+    _num(anchor, "--phi", "[1e-06, pi - 1e-06] rad", "anchor: phase at take-off, read as in (9b) [rad]")
+    _num(anchor, "--energy", "(E_floor(k_t), inf) J, E_floor the model at rest on its feet (below 2 m g l)",
+         "anchor: flight energy [J]")
+    _num(anchor, "--apex-height", "(l, inf) m", "anchor: COM height at the apex [m]", dest="apex_height")
+    _num(anchor, "--period", "(2 (n-1) pi, 2 n pi) / omega s, omega = sqrt(2 k_t / J)", "anchor: period [s]")
+    _impact(p)
+    p.add_argument("--sensitivities", action="store_true", help="add d(output)/d(parameter) at the fixed anchor")
+    _add_params(p)
+
+    p = _sub(sub, "thresholds", "phi_E (22) and phi_Gamma (25)")
+    _add_params(p)
+
+    p = _sub(sub, "family", "nonlinear orbits along k_t at fixed energy (Fig. 4)")
+    _n(p)
+    _num(p, "--energy", "(E_floor(--kt-min), inf) J", "flight energy of every member [J]", required=True)
+    _kt_grid(p, 50)
+    _impact(p)
+    p.add_argument("--special-points", action="store_true", dest="special_points",
+                   help='print {"members": [...], "special_points": [...]}: folds, Floquet crossings, grazing and '
+                        "branch ends, located on the traced curve")
+    _add_params(p)
+
+    p = _sub(sub, "gait", "a periodic gait of the bounding gait model (Sec. IV-C)")
+    _num(p, "--kt", _range("k_t"), KT, required=True)
+    _gait_args(p)
+    _add_params(p, leg=True)
+
+    p = _sub(sub, "gait-family", "periodic gaits along a k_t grid (Fig. 7)")
+    _kt_grid(p, 10)
+    p.add_argument("--special-points", action="store_true", dest="special_points",
+                   help='print {"members": [...], "special_points": [...]}: folds and branch ends located on the '
+                        "traced curve, Floquet crossings between members")
+    _gait_args(p)
+    _add_params(p, leg=True)
+
+    p = _sub(sub, "atlas", "a design atlas over a grid of axes, on Dask, stored as Zarr (resumable)")
+    p.add_argument("--model", choices=("flexible", "gait"), required=True,
+                   help="flexible: the flexible body model's orbits (Fig. 4's families); gait: the bounding gait "
+                        "model's gaits (Fig. 7's), each with the rigid body's for comparison")
+    axis = "A:B:K (K points from A to B) or one value"
+    p.add_argument("--kt", required=True, metavar="A:B:K",
+                   help=f"k_t axis [N m/rad]: {axis}, log-spaced (geometric); K >= 2; in {_range('k_t')}")
+    p.add_argument("--n", type=_integer("--n", 1, N_MAX), default=1, metavar="N",
+                   help=f"flexible: body-spring oscillations per cycle (13); in [1, {N_MAX}]; default 1")
+    _impact(p)
+    p.add_argument("--energy", metavar="A:B:K", help=f"flexible: energy axis [J], {axis}, linear; above the floor")
+    p.add_argument("--phi", metavar="A:B:K", help=f"flexible: phi axis [rad] instead of --energy, {axis}, linear")
+    p.add_argument("--E0", metavar="A:B:K", help=f"gait: E0 axis [J], {axis}, linear; above 2 m g l")
+    p.add_argument("--xdot", metavar="A:B:K", help=f"gait: forward speed axis [m/s], {axis}, linear")
+    p.add_argument("--thetadot-ratio", dest="thetadot_ratio", metavar="A:B:K",
+                   help=f"gait: thetadot1(0) / xdot_c(0) axis [rad/m], {axis}, linear (Fig. 7: -0.4)")
+    p.add_argument("--thetadot", metavar="A:B:K", help=f"gait: thetadot1(0) axis [rad/s] instead of the ratio, {axis}")
+    g = p.add_argument_group("model parameters as axes or fixed values (default: the paper's)")
+    for name in ("m", "J", "L", "l", "g", "k_leg"):
+        flag = "--k-leg" if name == "k_leg" else f"--{name}"
+        g.add_argument(flag, dest=name, metavar="A:B:K", help=f"{name}: {axis}, linear; in {_range(name)}")
+    p.add_argument("--store", required=True, help="the Zarr store (a folder; made if missing, completed if partial)")
+    p.add_argument("--workers", type=_integer("--workers", 1, 256), default=None, metavar="W",
+                   help="worker processes of the embedded Dask LocalCluster; in [1, 256]; default one per core")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="tcp://host:port of a running dask.distributed scheduler instead (its workers need only the "
+                        "installed package), or 'synchronous' (this process, Dask's synchronous scheduler)")
+    p.add_argument("--json", action="store_true",
+                   help="print {store, points, computed, skipped, failed, seconds} as JSON")
+
+    p = _sub(sub, "atlas-plot", "heat maps of an atlas store over its two last axes")
+    p.add_argument("path", help="the atlas store (bounding atlas --store)")
+    p.add_argument("--out", default="figures", help="folder for the PNG files (made if missing); default figures")
+
+    p = _sub(sub, "export-c", "the derived functions of a model as C sources and a header, for controllers")
+    p.add_argument("--model", choices=("flexible", "rigid", "gait", "gait-rigid"), required=True,
+                   help="flexible / rigid: Fig. 1(b) and Sec. IV-B; gait / gait-rigid: Fig. 1(a) with the joint "
+                        "free / locked")
+    p.add_argument("--out", required=True, help="folder for bounding_<model>.c, .h and README.md (made if missing)")
+
+    p = _sub(sub, "figures", "Figs. 2-7 and A1 as PNG with the CSV behind each")
+    p.add_argument("--out", default="figures", help="folder for the PNG and CSV files (made if missing); "
+                                                    "default figures")
+    p.add_argument("--quick", action="store_true", help="coarse grids, Floquet crossings of the gait families not "
+                                                        "located (the test suite's preview)")
+    p.add_argument("--only", nargs="+", choices=[str(k) for k in range(2, 8)] + ["A1"], default=None, metavar="K",
+                   help="draw only these of Figs. 2-7 and A1 (the atlas) (default: all)")
+    _add_params(p)
+    return ap
+
+
+_NEGATIVE = re.compile(r"^-(inf(inity)?|nan|\d|\.\d)", re.IGNORECASE)
+
+
+def join_negative_values(argv: list[str]) -> list[str]:
+    """`--kt -inf` as `--kt=-inf`: argparse would read a value such as -inf or -1e5 as an unknown flag."""
+    out, i = [], 0
+    while i < len(argv):
+        tok = argv[i]
+        if tok.startswith("--") and "=" not in tok and i + 1 < len(argv) and _NEGATIVE.match(argv[i + 1]):
+            out.append(f"{tok}={argv[i + 1]}")
+            i += 2
+        else:
+            out.append(tok)
+            i += 1
+    return out
