@@ -86,6 +86,16 @@ def _add_params(p, leg=False):
     if leg:
         g.add_argument("--k-leg", type=_number("--k-leg", _range("k_leg")), default=None, dest="k_leg",
                        metavar="K_LEG", help=f"leg spring stiffness; in {_range('k_leg')}; default {DEFAULTS['k_leg']:g}")
+        a = p.add_argument_group("fore/hind asymmetry (1 hind, 2 fore; default: the symmetric value above)")
+        for name, what in (("m", "mass of the {} body"), ("J", "inertia of the {} body about its COM"),
+                           ("L", "distance from the {} body's COM to the joint and to its hip"),
+                           ("l", "{} leg length"), ("k_leg", "{} leg spring stiffness")):
+            for side, which in (("1", "hind"), ("2", "fore")):
+                flag = f"--{name.replace('_', '-')}{side}"
+                valid = _range(name) + (f" and < l{side}" if name == "L" else "")
+                a.add_argument(flag, type=_number(flag, valid), default=None, dest=name + side,
+                               metavar=(name.upper() if name != "l" else "LEG") + side,
+                               help=f"{what.format(which)}; in {valid}; default --{name.replace('_', '-')}")
     p.add_argument("--json", action="store_true", help="print JSON (the public contract) instead of a table")
 
 
@@ -269,8 +279,8 @@ def build(description: str) -> argparse.ArgumentParser:
                                                     "default figures")
     p.add_argument("--quick", action="store_true", help="coarse grids, Floquet crossings of the gait families not "
                                                         "located (the test suite's preview)")
-    p.add_argument("--only", nargs="+", choices=[str(k) for k in range(2, 8)] + ["A1"], default=None, metavar="K",
-                   help="draw only these of Figs. 2-7 and A1 (the atlas) (default: all)")
+    p.add_argument("--only", nargs="+", choices=[str(k) for k in range(2, 9)] + ["A1"], default=None, metavar="K",
+                   help="draw only these of Figs. 2-7, 8 (fore/hind asymmetry) and A1 (the atlas) (default: all)")
     _add_params(p)
     return ap
 

@@ -85,7 +85,7 @@ class _OffCurve(Exception):
 
 
 def trace(system, X0, *, lo, hi, direction=+1, tests=(), tol=1e-10, ds=0.05, ds_max=0.2, ds_min=1e-6,
-          max_steps=2000, level=0, max_level=0, feasible=None, max_folds=12) -> Curve:
+          max_steps=2000, level=0, max_level=0, feasible=None, max_folds=12, show=None) -> Curve:
     """Pseudo-arclength continuation from X0 until u = X[-1] leaves [lo, hi].
 
     system(X, level) -> (G, J = [G_z, G_u]). Where the corrector fails even with small steps, the level
@@ -93,7 +93,9 @@ def trace(system, X0, *, lo, hi, direction=+1, tests=(), tol=1e-10, ds=0.05, ds_
     tests: Test functions evaluated at every accepted point; FOLD is always among them.
     max_folds: a curve that folds back more often than this inside the range (it zigzags, as the flexible
     body's families do near the energy floor) is traced no further: the branch ends there, with that reason.
+    show: u as the user reads it, in messages (default k_t = exp(u)).
     """
+    show = show or (lambda u: f"{math.exp(u):.6g}")
     tests = (FOLD,) + tuple(tests)
     scale = np.concatenate([np.maximum(np.abs(X0[:-1]), 1e-2), [1.0]])
     feasible = feasible or (lambda X: True)
@@ -104,7 +106,7 @@ def trace(system, X0, *, lo, hi, direction=+1, tests=(), tol=1e-10, ds=0.05, ds_
         t = -t
     points, levels, values = [X.copy()], [level], [[f.fn(X, level, t) for f in tests]]
     curve = Curve(np.zeros((0, X.size)), [])
-    end = f"left the range [{math.exp(lo):.6g}, {math.exp(hi):.6g}]"
+    end = f"left the range [{show(lo)}, {show(hi)}]"
     steps = 0
     while steps < max_steps and lo - 1e-12 <= X[-1] <= hi + 1e-12:
         check()

@@ -1,4 +1,5 @@
-"""The paper's Figs. 2-5, with the nonlinear solutions overlaid, as PNG plus the CSV behind each.
+"""The paper's Figs. 2-7 (with the nonlinear solutions overlaid), Fig. 8 (fore/hind asymmetry,
+bounding.asymmetry_figure) and the atlas Fig. A1, as PNG plus the CSV behind each.
 
 Lines are the approximate solution (17); markers are periodic orbits of the nonlinear model (1)-(3)
 with the paper's impact map (3), filled where admissible (the feet stay above the ground during the
@@ -235,7 +236,7 @@ def gait_tasks(params: Parameters, quick=False):
     return tasks
 
 
-FIGURES = (2, 3, 4, 5, 6, 7, "A1")
+FIGURES = (2, 3, 4, 5, 6, 7, 8, "A1")
 
 
 def make_all(out_dir, params: Parameters = PAPER, quick=False, which=FIGURES):
@@ -247,9 +248,13 @@ def make_all(out_dir, params: Parameters = PAPER, quick=False, which=FIGURES):
         tasks += [(key, ("family", kw)) for key, kw in family_tasks(params, quick)]
     if {6, 7} & set(which):
         tasks += gait_tasks(params, quick)
+    if 8 in which:
+        from bounding import asymmetry_figure
+
+        tasks += asymmetry_figure.tasks(params, GAIT_CASES, quick)
     t0 = time.perf_counter()
     if tasks:
-        _say(f"computing the families and gaits of Figs. {', '.join(str(k) for k in sorted(which, key=str) if k in (3, 4, 6, 7))}"
+        _say(f"computing the families and gaits of Figs. {', '.join(str(k) for k in sorted(which, key=str) if k in (3, 4, 6, 7, 8))}"
              f" ({len(tasks)} sweeps)")
     results = sweep([task for _, task in tasks], workers=1 if quick else None, desc="families and gaits")
     found = {key: res for (key, _), res in zip(tasks, results)}
@@ -260,7 +265,8 @@ def make_all(out_dir, params: Parameters = PAPER, quick=False, which=FIGURES):
     draw = {2: lambda: fig2(out, params), 3: lambda: fig3(out, params, found), 4: lambda: fig4(out, params, found),
             5: lambda: fig5(out, params),
             6: lambda: fig6(out, params, [found[("fig6", xd, thd)] for xd, thd, _, _ in GAIT_CASES]),
-            7: lambda: fig7(out, params, found), "A1": lambda: _fig_a1(out, params, quick)}
+            7: lambda: fig7(out, params, found), 8: lambda: _fig8(out, params, found, quick),
+            "A1": lambda: _fig_a1(out, params, quick)}
     written = []
     try:
         for k in sorted(which, key=str):
@@ -385,6 +391,13 @@ def fig7(out: pathlib.Path, params: Parameters, found):
 
 def _num(v):
     return math.nan if v is None else v
+
+
+def _fig8(out, params, found, quick):
+    from bounding import asymmetry_figure as AF
+
+    splits = {key: res for key, res in found.items() if isinstance(key, tuple) and key[0] in AF.SPLITS}
+    return AF.fig8(out, params, GAIT_CASES, splits, kts=(AF.SPLIT_KT,) if quick else AF.KTS)
 
 
 def _fig_a1(out, params, quick):

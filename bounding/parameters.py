@@ -10,10 +10,14 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from generated.parameters import DEFAULTS, NAMES
+from generated.parameters import DEFAULTS, GAIT_NAMES, NAMES
 
 INDEX = {name: i for i, name in enumerate(NAMES)}
 """Position of each parameter in the vector p of every generated function."""
+GAIT_INDEX = {name: i for i, name in enumerate(GAIT_NAMES)}
+"""Position of each parameter in the vector p of the asymmetric gait models (hind 1, fore 2)."""
+PAIRED = ("m", "J", "L", "l", "k_leg")
+"""The parameters the asymmetric gait model gives each body and leg its own value of (m -> m1, m2, ...)."""
 
 DOMAIN = {  # name: (lower bound, upper bound, unit); k_t only > 0; and L < l
     "k_t": (0.0, 1e5, "N m/rad"), "m": (1e-3, 1e4, "kg"), "J": (1e-6, 1e3, "kg m^2"), "L": (1e-3, 10.0, "m"),
@@ -30,15 +34,17 @@ def domain_text(name: str) -> str:
     return f"{'(0' if lower == 0 else f'[{lower:g}'}, {upper:g}] {unit}"
 
 
-def require_parameter(name: str, value) -> float:
-    """A parameter within its DOMAIN, or a ValueError naming it, its range and unit."""
+def require_parameter(name: str, value, label: str | None = None) -> float:
+    """A parameter within its DOMAIN, or a ValueError naming it (as label: m1 for the hind mass), its
+    range and unit."""
     lower, upper, _ = DOMAIN[name]
+    label = label or name
     try:
         v = float(value)
     except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number in {domain_text(name)}, got {value!r}") from None
+        raise ValueError(f"{label} must be a number in {domain_text(name)}, got {value!r}") from None
     if not (math.isfinite(v) and (0 < v if lower == 0 else lower <= v) and v <= upper):
-        raise ValueError(f"{name} must be in {domain_text(name)}, got {value!r}")
+        raise ValueError(f"{label} must be in {domain_text(name)}, got {value!r}")
     return v
 
 
@@ -113,30 +119,78 @@ class Parameters:
     k_leg: float = DEFAULTS["k_leg"]
     g: float = DEFAULTS["g"]
     k_t: float | None = None
+    # Fore/hind asymmetry (the gait model only): hind (1) and fore (2) values; None takes the symmetric one.
+    m1: float | None = None
+    m2: float | None = None
+    J1: float | None = None
+    J2: float | None = None
+    L1: float | None = None
+    L2: float | None = None
+    l1: float | None = None
+    l2: float | None = None
+    k_leg1: float | None = None
+    k_leg2: float | None = None
 
     def __post_init__(self):
         for name, value in asdict(self).items():
-            if value is not None or name != "k_t":
-                object.__setattr__(self, name, require_parameter(name, value))
-        if self.L >= self.l:
-            raise ValueError(f"L must be in (0, l) = (0, {self.l:g}) m (the hips above the feet), got {self.L!r}")
+            if value is not None:
+                object.__setattr__(self, name, require_parameter(name.rstrip("12"), value, name))
+            elif name != "k_t":
+                object.__setattr__(self, name, getattr(self, name.rstrip("12")))
+        for L, l, which in (("L", "l", "hips above the feet"), ("L1", "l1", "hind hip above its foot"),
+                            ("L2", "l2", "fore hip above its foot")):
+            if getattr(self, L) >= getattr(self, l):
+                raise ValueError(f"{L} must be in (0, {l}) = (0, {getattr(self, l):g}) m (the {which}), got "
+                                 f"{getattr(self, L)!r}")
 
     def vector(self, kt: float | None = None) -> np.ndarray:
         """The parameter vector p in the order of generated.parameters.NAMES (k_t: the argument, else the field)."""
         kt = require_parameter("k_t", self.k_t if kt is None else kt)
         return np.array([kt if name == "k_t" else getattr(self, name) for name in NAMES], dtype=float)
 
+    def gait_vector(self, kt: float | None = None) -> np.ndarray:
+        """The parameter vector of the asymmetric gait models, in the order of generated.parameters.GAIT_NAMES."""
+        kt = require_parameter("k_t", self.k_t if kt is None else kt)
+        return np.array([kt if name == "k_t" else getattr(self, name) for name in GAIT_NAMES], dtype=float)
+
     def as_dict(self, kt: float | None = None) -> dict:
-        """Every parameter by name, k_t included when known."""
-        return dict(zip(NAMES, self.vector(kt).tolist())) if (kt or self.k_t) else asdict(self)
+        """Every parameter by name, k_t included when known; the hind and fore values too where they differ."""
+        sym = dict(zip(NAMES, self.vector(kt).tolist())) if (kt or self.k_t) else \
+            {k: v for k, v in asdict(self).items() if not k.endswith(("1", "2"))}
+        return sym if self.symmetric else sym | {n: getattr(self, n) for n in GAIT_NAMES if n not in sym}
+
+    def gait_dict(self, kt: float | None = None) -> dict:
+        """Every value the gait models use, by name: k_t, the hind and fore values, g (and m, J, ... when
+        the two sides are equal)."""
+        own = dict(zip(GAIT_NAMES, self.gait_vector(kt).tolist()))
+        return (dict(zip(NAMES, self.vector(kt).tolist())) | own) if self.symmetric else own
 
     def replace(self, **changes) -> "Parameters":
-        return Parameters(**(asdict(self) | {k: v for k, v in changes.items() if v is not None}))
+        """A copy with these values; a symmetric value given here also replaces both sides' values that
+        followed it (m -> m1 and m2 where those equalled m)."""
+        now = asdict(self)
+        for name in PAIRED:
+            if changes.get(name) is not None:
+                for side in (name + "1", name + "2"):
+                    if now[side] == now[name] and changes.get(side) is None:
+                        now[side] = None
+        return Parameters(**(now | {k: v for k, v in changes.items() if v is not None}))
+
+    @property
+    def symmetric(self) -> bool:
+        """Fore and hind equal in every paired value (the paper's assumption)."""
+        return all(getattr(self, n + "1") == getattr(self, n) == getattr(self, n + "2") for n in PAIRED)
+
+    def mean(self) -> "Parameters":
+        """The symmetric model with each pair replaced by its mean: the start of the homotopy to asymmetry."""
+        means = {n: (getattr(self, n + "1") + getattr(self, n + "2")) / 2 for n in PAIRED}
+        return Parameters(**means, g=self.g, k_t=self.k_t)
 
     @property
     def ground_energy(self) -> float:
-        """2 m g l: the energy of the model standing on straight legs, the floor of every hop."""
-        return 2 * self.m * self.g * self.l
+        """2 m g l (g (m1 l1 + m2 l2) with asymmetry): the energy of the model standing level on straight
+        legs, the floor of every hop."""
+        return self.g * (self.m1 * self.l1 + self.m2 * self.l2) if not self.symmetric else 2 * self.m * self.g * self.l
 
 
 PAPER = Parameters()

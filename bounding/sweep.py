@@ -12,7 +12,8 @@ from bounding.progress import progress
 
 
 def run_task(task):
-    """One task of a sweep: ("family", kwargs), ("gait", kwargs) or ("gait_family", kwargs)."""
+    """One task of a sweep: ("family", kwargs), ("gait", kwargs), ("gait_family", kwargs) or ("asymmetry",
+    kwargs): a split of fore/hind parameters (bounding.asymmetry_figure)."""
     kind, kwargs = task
     if kind == "family":
         from bounding.family import family
@@ -26,6 +27,10 @@ def run_task(task):
         from bounding.gait import gait_family
 
         return gait_family(**kwargs)
+    if kind == "asymmetry":
+        from bounding.asymmetry_figure import members_along_split
+
+        return members_along_split(**kwargs)
     raise ValueError(f"unknown sweep task {kind!r}")
 
 

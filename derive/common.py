@@ -20,7 +20,26 @@ PARAMETERS = (
 )
 PARAMETER_NAMES = tuple(name for name, *_ in PARAMETERS)
 
+# The bounding gait model with fore/hind asymmetry (the paper's future work): hind (1) and fore (2) bodies
+# and legs each with their own values; the paper's values are the defaults of both.
+GAIT_PARAMETERS = (
+    ("k_t", "torsional spring constant of the body joint", "N m/rad", None),
+    ("m1", "mass of the hind body", "kg", 18.4),
+    ("m2", "mass of the fore body", "kg", 18.4),
+    ("J1", "moment of inertia of the hind body about its COM", "kg m^2", 0.18),
+    ("J2", "moment of inertia of the fore body about its COM", "kg m^2", 0.18),
+    ("L1", "distance from the hind body's COM to the joint and to the hind hip", "m", 0.19),
+    ("L2", "distance from the fore body's COM to the joint and to the fore hip", "m", 0.19),
+    ("l1", "natural length of the hind leg spring", "m", 0.57),
+    ("l2", "natural length of the fore leg spring", "m", 0.57),
+    ("k_leg1", "hind leg spring constant", "N/m", 8000.0),
+    ("k_leg2", "fore leg spring constant", "N/m", 8000.0),
+    ("g", "gravitational acceleration", "m/s^2", 9.81),
+)
+GAIT_PARAMETER_NAMES = tuple(name for name, *_ in GAIT_PARAMETERS)
+
 k_t, m, J, L, l, k_leg, g = PARAMETER_SYMBOLS = sp.symbols(PARAMETER_NAMES, positive=True)
+GAIT_PARAMETER_SYMBOLS = tuple(sp.Symbol(name, positive=True) for name in GAIT_PARAMETER_NAMES)  # k_t, g shared
 
 
 class CasadiPrinter(sp.printing.str.StrPrinter):

@@ -15,23 +15,34 @@ select the phase (flight, hind stance, fore stance, double stance).
 
 The rigid body counterpart (Fig. 7's dotted lines) locks the joint straight (theta1 = theta2 =
 theta): one body of mass 2m and inertia 2J + 2mL^2 about its COM, the same legs; q = [x_c, y_c, theta].
+
+Fore/hind asymmetry (the paper's future work, Sec. VI): the same derivation with the hind (1) and fore (2)
+bodies and legs each given their own m_i, J_i, L_i, l_i, k_leg_i (generated.parameters.GAIT_NAMES). q is
+still the whole-body COM and the pitch angles; the joint sits at
+(x_c, y_c) + (m1 L1 e1 - m2 L2 e2) / (m1 + m2), e_i = (cos theta_i, sin theta_i).
 """
 from __future__ import annotations
 
 import sympy as sp
 from sympy.physics.mechanics import LagrangesMethod, dynamicsymbols
 
-from derive.common import PARAMETER_SYMBOLS, Fn, J, L, g, k_leg, k_t, l, m
+from derive.common import GAIT_PARAMETER_SYMBOLS, PARAMETER_SYMBOLS, Fn, J, L, g, k_leg, k_t, l, m
 
 t = dynamicsymbols._t
 P = list(PARAMETER_SYMBOLS)
+P_ASYM = list(GAIT_PARAMETER_SYMBOLS)
+_, m1, m2, J1, J2, L1, L2, l1, l2, k_leg1, k_leg2, _g = P_ASYM
 s1, s2 = sp.symbols("s1 s2", nonnegative=True)  # stance flags
 f1, f2 = sp.symbols("foot1 foot2", real=True)  # foot x positions in stance
 gam1, gam2 = sp.symbols("gamma1 gamma2", real=True)  # touchdown angles
 
 
-def model(rigid: bool):
+def model(rigid: bool, asymmetric: bool = False):
     """Everything the runtime needs for one model, as SymPy expressions in plain state symbols."""
+    if asymmetric:
+        ms, Js, Ls, ls, ks, grav, kt = (m1, m2), (J1, J2), (L1, L2), (l1, l2), (k_leg1, k_leg2), _g, P_ASYM[0]
+    else:
+        ms, Js, Ls, ls, ks, grav, kt = (m, m), (J, J), (L, L), (l, l), (k_leg, k_leg), g, k_t
     if rigid:
         xc_, yc_, th_ = dynamicsymbols("x_c y_c theta")
         th1_, th2_ = th_, th_
@@ -51,43 +62,55 @@ def model(rigid: bool):
 
     e1 = sp.Matrix([sp.cos(th1_), sp.sin(th1_)])
     e2 = sp.Matrix([sp.cos(th2_), sp.sin(th2_)])
-    joint = sp.Matrix([xc_, yc_]) - L / 2 * (e2 - e1)
-    com1, com2 = joint - L * e1, joint + L * e2
-    assert sp.simplify((com1 + com2) / 2 - sp.Matrix([xc_, yc_])) == sp.zeros(2, 1)
-    hip1, hip2 = com1 - L * e1, com2 + L * e2
-    kin = sum((m / 2 * c.diff(t).dot(c.diff(t)) for c in (com1, com2)), sp.S.Zero)
-    kin += J / 2 * (th1_.diff(t) ** 2 + th2_.diff(t) ** 2)
+    total = ms[0] + ms[1]
+    joint = sp.Matrix([xc_, yc_]) + (ms[0] * Ls[0] * e1 - ms[1] * Ls[1] * e2) / total
+    com1, com2 = joint - Ls[0] * e1, joint + Ls[1] * e2
+    assert (ms[0] * com1 + ms[1] * com2 - total * sp.Matrix([xc_, yc_])).applyfunc(sp.cancel) == sp.zeros(2, 1)
+    hip1, hip2 = com1 - Ls[0] * e1, com2 + Ls[1] * e2
+    kin = sum((mi / 2 * c.diff(t).dot(c.diff(t)) for mi, c in zip(ms, (com1, com2))), sp.S.Zero)
+    kin += Js[0] / 2 * th1_.diff(t) ** 2 + Js[1] / 2 * th2_.diff(t) ** 2
     legs = []
-    for hip, foot, s in ((hip1, f1, s1), (hip2, f2, s2)):
+    for hip, foot, s, k_i, l_i in ((hip1, f1, s1, ks[0], ls[0]), (hip2, f2, s2, ks[1], ls[1])):
         d = hip - sp.Matrix([foot, 0])
-        legs.append((sp.sqrt(d.dot(d)), d, s))
-    pot = m * g * (com1[1] + com2[1]) + k_t / 2 * (th2_ - th1_) ** 2
-    pot += sum((s * k_leg / 2 * (l - length) ** 2 for length, _, s in legs), sp.S.Zero)
+        legs.append((sp.sqrt(d.dot(d)), d, s, k_i, l_i))
+    pot = grav * (ms[0] * com1[1] + ms[1] * com2[1]) + kt / 2 * (th2_ - th1_) ** 2
+    pot += sum((s * k_i / 2 * (l_i - length) ** 2 for length, _, s, k_i, l_i in legs), sp.S.Zero)
     lm = LagrangesMethod(kin - pot, coords)
     lm.form_lagranges_equations()
-    M = to_state(lm.mass_matrix).applyfunc(sp.simplify)
+    angles = sorted({a for a in qs if a.name.startswith("theta")}, key=str)
+
+    def tidy(e):
+        """sin^2 + cos^2 = 1 applied by substitution after expansion: deterministic and fast, where
+        sp.simplify takes from seconds to minutes depending on the hash seed's term order."""
+        e = sp.expand(e)
+        return sp.expand(e.subs({sp.sin(a) ** 2: 1 - sp.cos(a) ** 2 for a in angles}))
+
+    M = to_state(lm.mass_matrix).applyfunc(tidy)
     f = to_state(lm.forcing)
     x = list(qs) + list(qds)
     hips = sp.Matrix([to_state(hip1[0]), to_state(hip1[1]), to_state(hip2[0]), to_state(hip2[1])])
     hip_vel = sp.Matrix([to_state(h.diff(t)) for h in (hip1[0], hip1[1], hip2[0], hip2[1])])
-    lengths = sp.Matrix([to_state(length) for length, _, _ in legs])
-    length_rates = sp.Matrix([to_state(length.diff(t)) for length, _, _ in legs])
+    lengths = sp.Matrix([to_state(leg[0]) for leg in legs])
+    length_rates = sp.Matrix([to_state(leg[0].diff(t)) for leg in legs])
     # Ground reaction force on the leg's hip (the force the ground exerts through the leg).
     grf = []
-    for length, d, s in legs:
-        force = s * k_leg * (l - length) * d / length
+    for length, d, s, k_i, l_i in legs:
+        force = s * k_i * (l_i - length) * d / length
         grf += [to_state(force[0]), to_state(force[1])]
     grf = sp.Matrix(grf)
-    touchdown = sp.Matrix([hips[1] - l * sp.cos(gam1), hips[3] - l * sp.cos(gam2)])  # hip height = l cos(gamma)
-    swing_feet = sp.Matrix([hips[0] + l * sp.sin(gam1), hips[2] + l * sp.sin(gam2)])  # foot x at touchdown
-    energy = sp.simplify(to_state(kin)) + to_state(pot)
-    return dict(x=x, qs=qs, qds=qds, M=M, f=f, hips=hips, hip_vel=hip_vel, lengths=lengths,
+    touchdown = sp.Matrix([hips[1] - ls[0] * sp.cos(gam1), hips[3] - ls[1] * sp.cos(gam2)])  # hip height = l cos(gamma)
+    swing_feet = sp.Matrix([hips[0] + ls[0] * sp.sin(gam1), hips[2] + ls[1] * sp.sin(gam2)])  # foot x at touchdown
+    kinetic = tidy(to_state(kin))
+    energy = kinetic + to_state(pot)
+    return dict(x=x, qs=qs, qds=qds, M=M, f=f, p=P_ASYM if asymmetric else P, hips=hips, hip_vel=hip_vel, lengths=lengths,
                 length_rates=length_rates, grf=grf, touchdown=touchdown, swing_feet=swing_feet, energy=energy,
-                kinetic=sp.simplify(to_state(kin)), coms=sp.Matrix([to_state(c) for c in (*com1, *com2)]))
+                kinetic=kinetic, coms=sp.Matrix([to_state(c) for c in (*com1, *com2)]))
 
 
 FLEX = model(rigid=False)
 RIGID = model(rigid=True)
+FLEX_ASYM = model(rigid=False, asymmetric=True)
+RIGID_ASYM = model(rigid=True, asymmetric=True)
 
 # Apex section of Sec. IV-C: ydot_c = 0, posture (31) theta2 = -theta1, thetadot2 = thetadot1, and
 # E_0 = 2 m g y_c + 2 k_t theta1^2 given; y_c from E_0.
@@ -98,6 +121,14 @@ APEX_STATE_RIGID = sp.Matrix([0, (E0 / (2 * m * g)), 0, xdot_a, 0, thd1_a])  # t
 _sym_flight = {s1: 0, s2: 0}
 ENERGY_AT_APEX = sp.simplify(FLEX["energy"].subs(_sym_flight).subs(dict(zip(FLEX["x"], APEX_STATE))))  # (32)
 
+# Without the reversor the apex has no posture (31): theta1, theta2 and thetadot2 are free and E_0, the
+# potential energy there as in (32), gives y_c. The rigid body's pitch theta is free likewise.
+th2a, thd2_a = sp.symbols("theta2_apex thetadot2", real=True)
+_M = m1 + m2
+APEX_STATE_ASYM = sp.Matrix([0, (E0 - P_ASYM[0] / 2 * (th2a - th1a) ** 2) / (_M * _g), th1a, th2a, xdot_a, 0, thd1_a,
+                             thd2_a])
+APEX_STATE_RIGID_ASYM = sp.Matrix([0, E0 / (_M * _g), th1a, xdot_a, 0, thd1_a])
+
 
 def functions(mdl, tag):
     x, nx = mdl["x"], len(mdl["x"])
@@ -105,7 +136,7 @@ def functions(mdl, tag):
     feet = ("feet", [f1, f2])
     stance = ("stance", [s1, s2])
     gam = ("gamma", [gam1, gam2])
-    pp = ("p", P)
+    pp = ("p", mdl["p"])
     out = [
         Fn("dynamics", f"M(q) qddot = f(q, qdot) of the {tag}, legs in stance where the flags say.",
            [state, pp, feet, stance], [("M", mdl["M"]), ("f", mdl["f"])]),
@@ -121,10 +152,18 @@ def functions(mdl, tag):
         Fn("coms", "COMs of the hind and fore bodies [x1, y1, x2, y2] (the paper's x_i, y_i).",
            [state, pp], [("coms", mdl["coms"])]),
     ]
-    apex = APEX_STATE if nx == 8 else APEX_STATE_RIGID
-    out.append(Fn("apex_state", "Apex state of Sec. IV-C from (theta1, E_0, xdot_c, thetadot1) under (31).",
-                  [("theta1", [th1a]), ("E0", [E0]), ("xdot", [xdot_a]), ("thetadot1", [thd1_a]), pp],
-                  [("x", apex)]))
+    inputs = [("theta1", [th1a]), ("E0", [E0]), ("xdot", [xdot_a]), ("thetadot1", [thd1_a]), pp]
+    if mdl["p"] is P:
+        apex = APEX_STATE if nx == 8 else APEX_STATE_RIGID
+        out.append(Fn("apex_state", "Apex state of Sec. IV-C from (theta1, E_0, xdot_c, thetadot1) under (31).",
+                      inputs, [("x", apex)]))
+    elif nx == 8:
+        out.append(Fn("apex_state", "Apex state (ydot_c = 0) from theta1, E_0, xdot_c, thetadot1 and the free "
+                      "[theta2, thetadot2] (no posture (31) without the reversor).",
+                      inputs + [("rest", [th2a, thd2_a])], [("x", APEX_STATE_ASYM)]))
+    else:
+        out.append(Fn("apex_state", "Apex state (ydot_c = 0) from the pitch theta (free), E_0, xdot_c, thetadot.",
+                      inputs, [("x", APEX_STATE_RIGID_ASYM)]))
     return out
 
 
@@ -133,3 +172,9 @@ MODULE_DOC = (
     "parameters p as in generated.parameters."
 )
 RIGID_DOC = "Rigid body bounding model (joint locked): state x = [x_c, y_c, theta, and their rates]."
+ASYM_DOC = (
+    "Bounding gait model with fore/hind asymmetry: state x = [x_c, y_c, theta1, theta2, and their rates], "
+    "parameters p as in generated.parameters.GAIT_NAMES."
+)
+RIGID_ASYM_DOC = ("Rigid body bounding model with fore/hind asymmetry (joint locked): state x = [x_c, y_c, theta, "
+                  "and their rates], parameters p as in generated.parameters.GAIT_NAMES.")

@@ -186,11 +186,12 @@ def _energy():
     s1 = stance[0]
     s2 = stance[1]
     t_0 = thetadot**2
-    t_1 = 2*L
-    t_2 = t_1*sin(theta)
-    t_3 = t_1*cos(theta)
-    t_4 = k_leg/2
-    E = SX(vertcat(t_0*J + m*x_cdot**2 + m*y_cdot**2 + t_0*m*L**2 + t_4*s1*(l - sqrt((y_c - t_2)**2 + (x_c - t_3 - foot1)**2))**2 + t_4*s2*(l - sqrt((t_2 + y_c)**2 + (t_3 + x_c - foot2)**2))**2 + 2*y_c*g*m))
+    t_1 = L*sin(theta)
+    t_2 = -y_c
+    t_3 = 2*t_1
+    t_4 = 2*L*cos(theta)
+    t_5 = k_leg/2
+    E = SX(vertcat(t_0*J + g*(m*(t_1 + y_c) + m*(-t_1 - t_2)) + m*x_cdot**2 + m*y_cdot**2 + t_0*m*L**2 + t_5*s1*(l - sqrt((-t_2 - t_3)**2 + (x_c - t_4 - foot1)**2))**2 + t_5*s2*(l - sqrt((t_3 + y_c)**2 + (t_4 + x_c - foot2)**2))**2))
     return Function('gait_rigid_energy', [x, p, feet, stance], [E], ['x', 'p', 'feet', 'stance'], ['E'])
 
 

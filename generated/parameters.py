@@ -13,3 +13,20 @@ PARAMETERS = (
 )
 NAMES = tuple(row[0] for row in PARAMETERS)
 DEFAULTS = {row[0]: row[3] for row in PARAMETERS if row[3] is not None}
+
+# The vector p of the asymmetric bounding gait models (hind 1, fore 2).
+GAIT_PARAMETERS = (
+    ('k_t', 'torsional spring constant of the body joint', 'N m/rad', None),
+    ('m1', 'mass of the hind body', 'kg', 18.4),
+    ('m2', 'mass of the fore body', 'kg', 18.4),
+    ('J1', 'moment of inertia of the hind body about its COM', 'kg m^2', 0.18),
+    ('J2', 'moment of inertia of the fore body about its COM', 'kg m^2', 0.18),
+    ('L1', "distance from the hind body's COM to the joint and to the hind hip", 'm', 0.19),
+    ('L2', "distance from the fore body's COM to the joint and to the fore hip", 'm', 0.19),
+    ('l1', 'natural length of the hind leg spring', 'm', 0.57),
+    ('l2', 'natural length of the fore leg spring', 'm', 0.57),
+    ('k_leg1', 'hind leg spring constant', 'N/m', 8000.0),
+    ('k_leg2', 'fore leg spring constant', 'N/m', 8000.0),
+    ('g', 'gravitational acceleration', 'm/s^2', 9.81),
+)
+GAIT_NAMES = tuple(row[0] for row in GAIT_PARAMETERS)

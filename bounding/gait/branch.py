@@ -11,7 +11,7 @@ import numpy as np
 from bounding.continuation import Test, trace
 from bounding.gait.model import EVENTS
 from bounding.gait.result import Gait
-from bounding.gait.segments import full_shooting
+from bounding.gait.segments import durations, full_shooting, kt_direction
 from bounding.gait.shooting import TOLERANCE, extra_rows, shoot
 from bounding.results import Status
 
@@ -21,19 +21,19 @@ MAX_LEVEL = 1  # steps per phase double at most once along a branch
 def _system(gait):
     """(X, level) -> (G, [G_w, G_log kt]) of the gait's shooting with its well-posedness rows."""
     cond = np.array([gait.E0, gait.xdot, gait.thetadot])
-    rows = extra_rows(gait)
+    rows, e_kt = extra_rows(gait), kt_direction(gait.dynamics)
 
     def system(X, level):
         kt = math.exp(X[-1])
-        newton = full_shooting(gait.model, tuple(gait.segments), gait.steps * 2**level)[0]
-        G, Gw, Gkt, _ = (np.array(v) for v in newton(X[:-1], cond, gait.params.vector(kt)))
+        newton = full_shooting(gait.model, tuple(gait.segments), gait.steps * 2**level, gait.asymmetric)[0]
+        G, Gw, Gkt, _ = (np.array(v) for v in newton(X[:-1], cond, gait.dynamics.vector(gait.params, kt), e_kt))
         G = np.r_[G.ravel(), rows @ X[:-1]]
         J = np.vstack([np.hstack([Gw, Gkt * kt]), np.hstack([rows, np.zeros((len(rows), 1))])])
         return G, J
     return system
 
 
-def _tests(gait):
+def duration_tests(gait):
     """Durations through zero, as terminal test functions on the curve: the branch's ends."""
     names = [" and ".join(EVENTS[e] for e in seg.guards) or "mid stance" for seg in gait.segments]
     return [Test(f"duration_{k + 1}", "branch_end", (lambda X, level, t, k=k: float(X[3 + k])),
@@ -46,14 +46,13 @@ def trace_branch(centre: Gait, kt_lo: float, kt_hi: float) -> list:
     X0 = np.r_[centre.w, math.log(centre.kt)]
     angles_in_range = lambda X: bool(np.all(np.abs(X[1:3]) < math.pi / 2))  # noqa: E731
     lo, hi = math.log(min(kt_lo, centre.kt)), math.log(max(kt_hi, centre.kt))
-    return [trace(_system(centre), X0, lo=lo - 1e-9, hi=hi + 1e-9, direction=d, tests=_tests(centre), tol=TOLERANCE,
+    return [trace(_system(centre), X0, lo=lo - 1e-9, hi=hi + 1e-9, direction=d, tests=duration_tests(centre), tol=TOLERANCE,
                   ds_max=0.3, feasible=angles_in_range, max_level=MAX_LEVEL) for d in (-1, +1)]
 
 
 def _as_guess(centre, w, level):
-    g = Gait(centre.kt, centre.E0, centre.xdot, centre.thetadot, centre.model, centre.params, np.array(w, float),
-             centre.segments, 0.0, 0, True, steps=centre.steps * 2**level)
-    return g
+    return Gait(centre.kt, centre.E0, centre.xdot, centre.thetadot, centre.model, centre.params, np.array(w, float),
+                centre.segments, 0.0, 0, True, steps=centre.steps * 2**level, asymmetric=centre.asymmetric)
 
 
 def member_at(kt, curves, centre):
@@ -85,6 +84,7 @@ def special_point(sp, centre) -> dict:
     curve: theta1(0), touchdown angles, durations, period)."""
     w = sp.X[:-1]
     member = {"kt": math.exp(sp.X[-1]), "theta1_0": float(w[0]), "touchdown_angles": [float(w[1]), float(w[2])],
-              "durations": [float(v) for v in w[3:]], "period": float(np.sum(w[3:])),
+              "durations": [float(v) for v in durations(w, centre.segments)],
+              "period": float(np.sum(durations(w, centre.segments))),
               "phase_sequence": [EVENTS[e] for g in centre.ends for e in g]}
     return {"kind": sp.kind, "kt": math.exp(sp.X[-1]), "reason": sp.reason, "test": sp.test, "member": member}

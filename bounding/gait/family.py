@@ -12,7 +12,6 @@ import numpy as np
 from bounding.continuation import SPECIAL_TOLERANCE
 from bounding.gait.branch import member_at, special_point, trace_branch
 from bounding.gait.measure import apex_floquet
-from bounding.gait.model import model as model_of
 from bounding.gait.model import validate
 from bounding.gait.result import Gait
 from bounding.gait.shooting import shoot, solve_cycle
@@ -40,13 +39,14 @@ def _floquet_tests(gait) -> dict:
 def _multipliers_at(kt, near: Gait):
     """(w, Floquet test functions) of the shooting solution at kt from the neighbour `near`, without the
     confirmation (the located point is solved and confirmed afterwards)."""
-    cond, p = np.array([near.E0, near.xdot, near.thetadot]), near.params.vector(kt)
-    sol, poincare = solve_cycle(near.model, near.segments, near.steps, near.w, cond, p, max_iter=30)
+    mdl = near.dynamics
+    cond, p = np.array([near.E0, near.xdot, near.thetadot]), mdl.vector(near.params, kt)
+    sol, poincare = solve_cycle(near.model, near.segments, near.steps, near.w, cond, p, max_iter=30,
+                                asymmetric=near.asymmetric)
     if not sol.converged:
         return None, {}
-    mdl = model_of(near.model)
-    x0 = np.array(mdl.apex(sol.x[0], *cond, p)).ravel()
-    return sol.x, crossing_tests(apex_floquet(mdl, poincare, x0, sol.x, p).nontrivial)
+    x0 = np.array(mdl.apex_of(sol.x, len(near.segments), cond, p)).ravel()
+    return sol.x, crossing_tests(apex_floquet(mdl, poincare, x0, sol.x, p, len(near.segments)).nontrivial)
 
 
 def _floquet_crossings(fam):
@@ -75,7 +75,7 @@ def _floquet_crossings(fam):
             except ArithmeticError:
                 continue
             guess = Gait(a.kt, a.E0, a.xdot, a.thetadot, a.model, a.params, trials[u], a.segments, 0.0, 0, True,
-                         steps=a.steps)
+                         steps=a.steps, asymmetric=a.asymmetric)
             g = shoot(math.exp(u), a.E0, a.xdot, a.thetadot, params=a.params, model=a.model, guess=guess)
             if g.found:
                 out.append({"kind": "floquet_crossing", "kt": g.kt, "reason": f"a Floquet multiplier crosses {where}",

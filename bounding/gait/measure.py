@@ -8,7 +8,6 @@ import math
 import numpy as np
 
 from bounding.gait.model import APEX_KEYS, section_indices
-from bounding.gait.model import model as model_of
 from bounding.gait.simulate import simulate
 from bounding.locate import stationary_point
 from bounding.results import status_of
@@ -20,14 +19,15 @@ OVEREXTENSION_TOLERANCE = 1e-9  # m
 
 def confirm_and_measure(gait, poincare):
     """Simulate the gait from its apex, list violations and flags, set its status and measure it."""
-    mdl = model_of(gait.model)
+    mdl = gait.dynamics
     nx, nq = mdl.nx, mdl.nq
-    p = gait.params.vector(gait.kt)
+    p, legs = gait.p, mdl.leg_lengths(gait.params)
     x0 = gait.apex_state()
-    T = float(np.sum(gait.w[3:]))
+    T = float(np.sum(gait.durations))
     gait.period = T
     try:
-        sim = simulate(x0, gait.w[1:3], gait.kt, gait.params, gait.model, t_max=3.0, h=5e-3)
+        sim = simulate(x0, gait.w[1:3], gait.kt, gait.params, gait.model, t_max=3.0, h=5e-3,
+                       asymmetric=gait.asymmetric)
     except ValueError as exc:  # the shooting solution starts with a swing foot in the ground
         gait.violations = ["starts_below_ground"]
         gait.checks = {"start": str(exc)}
@@ -40,13 +40,13 @@ def confirm_and_measure(gait, poincare):
     clearance = []
     hips = _along(mdl.guard, sim.X, p, gait.w[1:3], out=2)  # every sample's hips in one call
     both = (sim.stance[1:] == 1) & (sim.stance[:-1] == 1)  # stance legs never longer than l inside a stance
-    lengths = [math.hypot(hips[k + 1, 2 * leg] - sim.X[k + 1, nx + leg], hips[k + 1, 2 * leg + 1]) - gait.params.l
+    lengths = [math.hypot(hips[k + 1, 2 * leg] - sim.X[k + 1, nx + leg], hips[k + 1, 2 * leg + 1]) - legs[leg]
                for k, leg in zip(*np.nonzero(both))]  # sample k + 1, whose leg was in stance at k too
     for t_e, name in sim.events:  # swing foot clearance right after each liftoff
         if name.endswith("liftoff"):
             leg = 0 if name.startswith("hind") else 1
             hips = np.array(mdl.guard(sim.X[int(np.searchsorted(sim.t, t_e))], p, gait.w[1:3])[2]).ravel()
-            clearance.append(float(hips[2 * leg + 1] - gait.params.l * math.cos(gait.w[1 + leg])))
+            clearance.append(float(hips[2 * leg + 1] - legs[leg] * math.cos(gait.w[1 + leg])))
     checks["max_stance_overextension"] = max(lengths) if lengths else None
     checks["swing_clearance_after_liftoff"] = clearance
     checks["energy_drift"] = _energy_drift(mdl, sim, p)
@@ -79,16 +79,17 @@ def confirm_and_measure(gait, poincare):
     gait.impulse = {"hind_vertical": float(I[1]), "fore_vertical": float(I[3]), "hind_horizontal": float(I[0]),
                     "fore_horizontal": float(I[2]), "total_vertical": float(I[1] + I[3]),
                     "total_magnitude": float(I[4] + I[5]),
-                    "definition": "integrals over one cycle of each leg's GRF; total_vertical = 2 m g T by momentum balance"}
+                    "definition": "integrals over one cycle of each leg's GRF; total_vertical = (m1 + m2) g T by "
+                                  "momentum balance"}
     gait.energy_b = float(mdl.energy(sim.X[0], p, sim.stance[0]))
-    fl = apex_floquet(mdl, poincare, x0, gait.w, p)
+    fl = apex_floquet(mdl, poincare, x0, gait.w, p, len(gait.segments))
     gait.floquet, gait.floquet_nontrivial, gait.stability = fl.multipliers, fl.nontrivial, fl.stability
 
 
-def apex_floquet(mdl, poincare, x0, w, p):
+def apex_floquet(mdl, poincare, x0, w, p, n_segments):
     """Floquet multipliers of the apex-to-apex map at the apex state x0 (angles fixed, event times implicit);
     energy conservation gives the trivial 1."""
-    S_s, S_t, C_s, C_t = (np.array(v) for v in poincare(x0, w[1:3], w[3:], p))
+    S_s, S_t, C_s, C_t = (np.array(v) for v in poincare(x0, w[1:3], w[3:3 + n_segments], p))
     DP = return_map_jacobian(S_s, S_t, C_s, C_t)[:, section_indices(mdl.nq)]
     return floquet(DP, section_zero=False, family_one=True)
 
@@ -139,9 +140,9 @@ def peaks(gait):
     """Peak |GRF| of each leg, as the root of d|F|/dt = F . Fdot / |F| next to the simulation's largest
     sample (same phase). Returns [(peak, segment k, fraction of segment k)] for hind and fore: where
     `gait_sensitivities` differentiates."""
-    mdl = model_of(gait.model)
-    sim, p = gait.simulation, gait.params.vector(gait.kt)
-    starts = np.cumsum([0.0] + list(gait.w[3:]))
+    mdl = gait.dynamics
+    sim, p = gait.simulation, gait.p
+    starts = np.cumsum([0.0] + list(gait.durations))
     out = []
     for leg in range(2):
         mags = np.hypot(sim.grf[:, 2 * leg], sim.grf[:, 2 * leg + 1])

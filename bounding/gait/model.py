@@ -15,11 +15,14 @@ import functools
 import casadi as ca
 
 import generated.bounding_gait as GF
+import generated.bounding_gait_asymmetric as GFA
 import generated.bounding_gait_rigid as GR
+import generated.bounding_gait_rigid_asymmetric as GRA
 from bounding.integrate import gbs_step
-from bounding.parameters import INDEX
+from bounding.parameters import GAIT_INDEX, INDEX
 
 MODELS = {"flexible": GF, "rigid": GR}
+ASYMMETRIC = {"flexible": GFA, "rigid": GRA}  # fore/hind asymmetric: p over generated.parameters.GAIT_NAMES
 EVENTS = ("hind_touchdown", "fore_touchdown", "hind_liftoff", "fore_liftoff", "apex")
 NQUAD = 6
 APEX_KEYS = {"flexible": ("y_c", "theta1", "theta2", "xdot_c", "thetadot1", "thetadot2"),
@@ -30,21 +33,28 @@ STATE_KEYS = {"flexible": ("x_c", "y_c", "theta1", "theta2", "xdot_c", "ydot_c",
 
 class GaitModel:
     """SX functions of one model (phase right-hand side, one order-12 step, guards, GRF, energy) and the
-    flow / guards / reset interface of bounding.hybrid."""
+    flow / guards / reset interface of bounding.hybrid. asymmetric: the fore/hind asymmetric derivation,
+    whose apex has no posture (31): its flexible body's w ends with the free [theta2(0), thetadot2(0)]."""
 
-    def __init__(self, kind: str):
-        mod = MODELS[kind]
-        self.kind = kind
+    def __init__(self, kind: str, asymmetric: bool = False):
+        mod = (ASYMMETRIC if asymmetric else MODELS)[kind]
+        self.kind, self.asymmetric = kind, asymmetric
         self.nx = nx = mod.dynamics.size1_in(0)
         self.nq = nq = nx // 2
-        X, p, stance, gam, h = (ca.SX.sym("X", nx + 2 + NQUAD), ca.SX.sym("p", 7), ca.SX.sym("stance", 2),
+        self.np = npar = mod.dynamics.size1_in(1)
+        self.n_rest = 2 if asymmetric and nq == 4 else 0  # apex unknowns after the durations
+        X, p, stance, gam, h = (ca.SX.sym("X", nx + 2 + NQUAD), ca.SX.sym("p", npar), ca.SX.sym("stance", 2),
                                 ca.SX.sym("gamma", 2), ca.SX.sym("h"))
         x, feet = X[:nx], X[nx:nx + 2]
         M, f = mod.dynamics(x, p, feet, stance)
         F = mod.grf(x, p, feet, stance)
         hips, hip_vel, lengths, length_rates = mod.legs(x, p, feet)
-        k_leg, l = p[INDEX["k_leg"]], p[INDEX["l"]]
-        mags = ca.vertcat(stance[0] * k_leg * (l - lengths[0]), stance[1] * k_leg * (l - lengths[1]))
+        if asymmetric:
+            k_leg = [p[GAIT_INDEX["k_leg1"]], p[GAIT_INDEX["k_leg2"]]]
+            l = ca.vertcat(p[GAIT_INDEX["l1"]], p[GAIT_INDEX["l2"]])  # noqa: E741
+        else:
+            k_leg, l = [p[INDEX["k_leg"]]] * 2, p[INDEX["l"]]  # noqa: E741
+        mags = ca.vertcat(stance[0] * k_leg[0] * (l[0] - lengths[0]), stance[1] * k_leg[1] * (l[-1] - lengths[1]))
         rhs = ca.vertcat(x[nq:], ca.solve(M, f), ca.SX.zeros(2), F, mags)
         self.rhs = ca.Function("rhs", [X, p, stance], [rhs], ["X", "p", "stance"], ["Xdot"])
         self.step = ca.Function("step", [X, h, p, stance], [gbs_step(lambda z: self.rhs(z, p, stance), X, h)],
@@ -69,10 +79,25 @@ class GaitModel:
         # The same step as an MX function calling the right-hand side (one AD direction at a time): looped
         # over a phase with `fold`, it generates compact C (bounding.compiled) instead of an expanded graph.
         rhs1 = ca.Function("rhs1", [X, p, stance], [rhs], {"max_num_dir": 1})
-        Xm, hm, pm, sm = ca.MX.sym("X", X.shape[0]), ca.MX.sym("h"), ca.MX.sym("p", 7), ca.MX.sym("stance", 2)
+        Xm, hm, pm, sm = ca.MX.sym("X", X.shape[0]), ca.MX.sym("h"), ca.MX.sym("p", npar), ca.MX.sym("stance", 2)
         self.step_mx = ca.Function("step_mx", [Xm, hm, pm, sm], [gbs_step(lambda z: rhs1(z, pm, sm), Xm, hm)],
                                    {"max_num_dir": 1})
         self._loops = {}
+
+    def vector(self, params, kt):
+        """The model's parameter vector p of these Parameters at k_t."""
+        return params.gait_vector(kt) if self.asymmetric else params.vector(kt)
+
+    def leg_lengths(self, params):
+        """The natural lengths (l1, l2) of the hind and fore legs."""
+        return (params.l1, params.l2) if self.asymmetric else (params.l, params.l)
+
+    def apex_of(self, w, n_segments, cond, p):
+        """The apex state x(0) of the unknowns w = [theta1(0), gamma1, gamma2, tau_1..tau_K, (theta2(0),
+        thetadot2(0))] and cond = [E0, xdot_c(0), thetadot1(0)]."""
+        if self.n_rest:
+            return self.apex(w[0], cond[0], cond[1], cond[2], p, w[3 + n_segments:3 + n_segments + 2])
+        return self.apex(w[0], cond[0], cond[1], cond[2], p)
 
     # ---- bounding.hybrid interface ----
     def flow(self, mode, X, tau, p, steps):
@@ -125,11 +150,12 @@ def section_indices(nq: int) -> list[int]:
 
 
 @functools.lru_cache(maxsize=None)
-def model(kind: str) -> GaitModel:
-    """The model of that kind ("flexible" or "rigid"), built once."""
+def model(kind: str, asymmetric: bool = False) -> GaitModel:
+    """The model of that kind ("flexible" or "rigid"), symmetric (the paper's) or fore/hind asymmetric,
+    built once."""
     if kind not in MODELS:
         raise ValueError(f"model must be one of {tuple(MODELS)}, got {kind!r}")
-    return GaitModel(kind)
+    return GaitModel(kind, bool(asymmetric))
 
 
 def validate(kt, E0, xdot, thetadot, params, model_kind):

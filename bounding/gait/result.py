@@ -47,12 +47,28 @@ class Gait(Verdict):
     floquet_nontrivial: np.ndarray = field(default_factory=lambda: np.zeros(0, complex))  # without energy's 1
     simulation: object = None
     peaks: list = field(default_factory=list)  # (peak, segment k, fraction of segment k) per leg
+    asymmetric: bool = False  # solved in the fore/hind asymmetric model (w ends with theta2(0), thetadot2(0))
 
     @classmethod
     def not_found(cls, kt, E0, xdot, thetadot, model, params, message, residual=math.inf,
                   status=Status.NO_START) -> "Gait":
         """A request without a periodic gait: no numbers, the status and the reason."""
-        return cls(kt, E0, xdot, thetadot, model, params, None, (), residual, 0, False, status, message)
+        return cls(kt, E0, xdot, thetadot, model, params, None, (), residual, 0, False, status, message,
+                   asymmetric=not params.symmetric)
+
+    @property
+    def dynamics(self):
+        """The GaitModel this gait was solved in (symmetric or fore/hind asymmetric)."""
+        return model_of(self.model, self.asymmetric)
+
+    @property
+    def p(self) -> np.ndarray:
+        """The parameter vector of `dynamics` at this gait's k_t."""
+        return self.dynamics.vector(self.params, self.kt)
+
+    @property
+    def durations(self) -> np.ndarray:
+        return np.asarray(self.w[3:3 + len(self.segments)], float)
 
     @property
     def phases(self) -> list:
@@ -71,16 +87,16 @@ class Gait(Verdict):
         return None if self.w is None else [float(self.w[1]), float(self.w[2])]
 
     def apex_state(self) -> np.ndarray:
-        """The apex state (31) of the gait, x = [q, qdot]."""
-        p = self.params.vector(self.kt)
-        return np.array(model_of(self.model).apex(self.w[0], self.E0, self.xdot, self.thetadot, p)).ravel()
+        """The apex state of the gait (under (31) in the symmetric model), x = [q, qdot]."""
+        return np.array(self.dynamics.apex_of(self.w, len(self.segments), [self.E0, self.xdot, self.thetadot],
+                                              self.p)).ravel()
 
     def trajectory(self, h=None):
         """One cycle from the apex by the event-located simulation, sampled every h (default T/400)."""
         from bounding.gait.simulate import simulate
 
         return simulate(self.apex_state(), self.w[1:3], self.kt, self.params, self.model, t_max=3 * self.period,
-                        h=h or self.period / 400)
+                        h=h or self.period / 400, asymmetric=self.asymmetric)
 
     @property
     def largest_floquet_modulus(self) -> float | None:
@@ -101,8 +117,10 @@ class Gait(Verdict):
             "largest_floquet_modulus": self.largest_floquet_modulus, "stability": m(self.stability),
             "kt": self.kt, "E0": self.E0, "xdot": self.xdot, "thetadot": self.thetadot, "model": self.model,
             "checks": _finite(self.checks), "joint_oscillations": self.checks.get("joint_oscillations"),
-            "apex_state": dict(zip(STATE_KEYS[self.model], map(float, self.apex_state()))) if found else None,
-            "parameters": self.params.as_dict(self.kt), "steps_per_phase": self.steps,
+            "apex_state": [float(v) for v in self.apex_state()] if found else None,
+            "apex_state_keys": list(STATE_KEYS[self.model]),
+            "parameters": self.params.gait_dict(self.kt), "asymmetric": self.asymmetric,
+            "steps_per_phase": self.steps,
             **discipline(self),
         }
 

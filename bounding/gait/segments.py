@@ -3,7 +3,9 @@
 A gait is a list of Segments from the apex (31) back to the apex: each a stance mode, the events that
 end it and the touchdowns they pin. Unknowns w = [theta1(0), gamma1, gamma2, tau_1..tau_K]; with E0,
 xdot_c(0) and thetadot1(0) fixed (Sec. IV-C) the apex state follows from theta1(0). Residuals: the
-guards that end each segment, and the apex state after the cycle equal to the initial one.
+guards that end each segment, and the apex state after the cycle equal to the initial one. The fore/hind
+asymmetric model has no posture (31): its w ends with the free [theta2(0), thetadot2(0)] (the rigid body's
+theta(0) is free instead of 0).
 
 The reversor R (fore-aft mirror with time reversal) fixes the apex posture (31), so a gait that leaves
 Fix(R) and meets it again half a cycle later (double stance, feet mirror images) is periodic: HALF
@@ -57,29 +59,40 @@ def half_cycle(segments, w):
     return None
 
 
+def durations(w, segments) -> np.ndarray:
+    """The segment durations tau_1..tau_K within the unknowns w."""
+    return w[3:3 + len(segments)]
+
+
 def _apex_and_cycle(mdl, segments, steps, w, cond, p, residuals, looped=False):
-    x0 = mdl.apex(w[0], cond[0], cond[1], cond[2], p)
+    x0 = mdl.apex_of(w, len(segments), cond, p)
     X0 = ca.vertcat(x0, ca.MX.zeros(2 + NQUAD))
-    return x0, compose(Looped(mdl) if looped else mdl, segments, X0, w[3:], p, w[1:3], steps, residuals)
+    return x0, compose(Looped(mdl) if looped else mdl, segments, X0, durations(w, segments), p, w[1:3], steps,
+                       residuals)
 
 
-def _tag(kind, segments, steps) -> str:
+def _tag(kind, segments, steps, asymmetric=False) -> str:
     """A C identifier naming one shooting system."""
-    return f"{kind}_{hashlib.sha1(repr(segments).encode()).hexdigest()[:10]}_{steps}"
+    return f"{kind}{'_asymmetric' if asymmetric else ''}_{hashlib.sha1(repr(segments).encode()).hexdigest()[:10]}_{steps}"
 
 
-def _cycle(kind, segments, steps, looped):
-    mdl = model_of(kind)
-    w, cond, p = ca.MX.sym("w", 3 + len(segments)), ca.MX.sym("cond", 3), ca.MX.sym("p", 7)
+def _unknowns(mdl, segments):
+    return ca.MX.sym("w", 3 + len(segments) + mdl.n_rest), ca.MX.sym("cond", 3), ca.MX.sym("p", mdl.np)
+
+
+def _cycle(kind, segments, steps, looped, asymmetric=False):
+    mdl = model_of(kind, asymmetric)
+    w, cond, p = _unknowns(mdl, segments)
     res = []
     x0, X = _apex_and_cycle(mdl, segments, steps, w, cond, p, res, looped)
     res.append(mdl.section(X[:mdl.nx]) - mdl.section(x0))
     return w, cond, p, ca.vertcat(*res), X
 
 
-def _poincare(kind, segments, steps, looped, name):
-    mdl = model_of(kind)
-    s0, tau, gm, p = ca.MX.sym("s0", mdl.nx), ca.MX.sym("tau", len(segments)), ca.MX.sym("gamma", 2), ca.MX.sym("p", 7)
+def _poincare(kind, segments, steps, looped, name, asymmetric=False):
+    mdl = model_of(kind, asymmetric)
+    s0, tau, gm, p = (ca.MX.sym("s0", mdl.nx), ca.MX.sym("tau", len(segments)), ca.MX.sym("gamma", 2),
+                      ca.MX.sym("p", mdl.np))
     guards = []
     Xs = compose(Looped(mdl) if looped else mdl, segments, ca.vertcat(s0, ca.MX.zeros(2 + NQUAD)), tau, p, gm,
                  steps, guards)
@@ -90,30 +103,37 @@ def _poincare(kind, segments, steps, looped, name):
 
 
 @functools.lru_cache(maxsize=None)
-def full_shooting(kind: str, segments: tuple, steps: int):
-    """The hot functions of the full-cycle shooting G(w; cond = [E0, xdot_c, thetadot1], p): the residual
-    and Jacobians (G, G_w, G_kt, X_end) and the apex-to-apex map's Jacobian pieces at fixed angles
+def full_shooting(kind: str, segments: tuple, steps: int, asymmetric: bool = False):
+    """The hot functions of the full-cycle shooting G(w; cond = [E0, xdot_c, thetadot1], p): the residual,
+    its Jacobian and its derivative along a direction d of p (G, G_w, G_d, X_end; d = e_kt for k_t, the
+    homotopy's direction for asymmetry), and the apex-to-apex map's Jacobian pieces at fixed angles
     (S_s, S_t, C_s, C_t), compiled to C where that is possible (bounding.compiled), with the steps as
     loops."""
     looped = CC.active()
-    tag = _tag(kind, segments, steps)
+    tag = _tag(kind, segments, steps, asymmetric)
 
     def newton():
-        w, cond, p, G, X = _cycle(kind, segments, steps, looped)
-        return ca.Function(f"gait_shooting_{tag}", [w, cond, p],
-                           [G, ca.jacobian(G, w), ca.jtimes(G, p, ca.DM.eye(7)[:, 0]), X],
-                           ["w", "cond", "p"], ["G", "G_w", "G_kt", "X_end"])
+        w, cond, p, G, X = _cycle(kind, segments, steps, looped, asymmetric)
+        d = ca.MX.sym("d", p.shape[0])
+        return ca.Function(f"gait_shooting_{tag}", [w, cond, p, d], [G, ca.jacobian(G, w), ca.jtimes(G, p, d), X],
+                           ["w", "cond", "p", "d"], ["G", "G_w", "G_d", "X_end"])
 
     return (CC.cached(f"gait_shooting_{tag}", newton),
-            CC.cached(f"gait_poincare_{tag}", lambda: _poincare(kind, segments, steps, looped, f"gait_poincare_{tag}")))
+            CC.cached(f"gait_poincare_{tag}", lambda: _poincare(kind, segments, steps, looped, f"gait_poincare_{tag}",
+                                                                asymmetric)))
+
+
+def kt_direction(model) -> np.ndarray:
+    """d = e_kt: the direction of p along which full_shooting's G_d is dG/dk_t (k_t is first in every p)."""
+    return np.eye(model.np)[0]
 
 
 @functools.lru_cache(maxsize=None)
-def shooting_sensitivity(kind: str, segments: tuple, steps: int) -> ca.Function:
+def shooting_sensitivity(kind: str, segments: tuple, steps: int, asymmetric: bool = False) -> ca.Function:
     """(G_w, G_p, I, I_w, I_p) of the full-cycle shooting, I the GRF quadratures: for
     `gait_sensitivities` only, so built on first use (virtual machine)."""
-    w, cond, p, G, X = _cycle(kind, segments, steps, looped=False)
-    quad = X[model_of(kind).nx + 2:]
+    w, cond, p, G, X = _cycle(kind, segments, steps, False, asymmetric)
+    quad = X[model_of(kind, asymmetric).nx + 2:]
     return ca.Function("gait_sensitivity", [w, cond, p], [ca.jacobian(G, w), ca.jacobian(G, p), quad,
                                                           ca.jacobian(quad, w), ca.jacobian(quad, p)],
                        ["w", "cond", "p"], ["G_w", "G_p", "I", "I_w", "I_p"])
@@ -131,7 +151,7 @@ def half_shooting(kind: str, key: str, steps: int):
         mdl = model_of(kind)
         nx, nq = mdl.nx, mdl.nq
         segments = HALF[key]
-        w, cond, p = ca.MX.sym("w", 3 + len(segments)), ca.MX.sym("cond", 3), ca.MX.sym("p", 7)
+        w, cond, p = _unknowns(mdl, segments)
         res = []
         _, X = _apex_and_cycle(mdl, segments, steps, w, cond, p, res, looped=CC.active())
         res += [X[nq + 1], X[2] + X[3], X[nq + 2] - X[nq + 3]] if nq == 4 else [X[nq + 1], X[2]]

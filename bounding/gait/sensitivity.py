@@ -8,10 +8,10 @@ import numpy as np
 
 from bounding.gait.model import NQUAD
 from bounding.gait.model import model as model_of
-from bounding.gait.segments import full_shooting, shooting_sensitivity
-from bounding.gait.shooting import extra_rows, well_posed
+from bounding.gait.segments import full_shooting, kt_direction, shooting_sensitivity
+from bounding.gait.shooting import extra_rows, posedness_rows, well_posed
 from bounding.hybrid import compose
-from bounding.parameters import INDEX
+from bounding.parameters import GAIT_INDEX, INDEX
 from bounding.sensitivity import implicit_derivatives
 
 GAIT_SENSITIVITY_PARAMETERS = ("k_t", "k_leg", "m", "J", "L")
@@ -20,11 +20,12 @@ IMPULSE_NAMES = ("hind_horizontal", "hind_vertical", "fore_horizontal", "fore_ve
 
 
 @functools.lru_cache(maxsize=None)
-def grf_at(kind: str, segments: tuple, steps: int, k: int, leg: int):
+def grf_at(kind: str, segments: tuple, steps: int, k: int, leg: int, asymmetric: bool = False):
     """|F_leg| at the fraction `frac` of segment k of the cycle from the apex, and its Jacobians in w and p."""
-    mdl = model_of(kind)
-    w, frac, cond, p = ca.MX.sym("w", 3 + len(segments)), ca.MX.sym("frac"), ca.MX.sym("cond", 3), ca.MX.sym("p", 7)
-    x0 = mdl.apex(w[0], cond[0], cond[1], cond[2], p)
+    mdl = model_of(kind, asymmetric)
+    w, frac, cond, p = (ca.MX.sym("w", 3 + len(segments) + mdl.n_rest), ca.MX.sym("frac"), ca.MX.sym("cond", 3),
+                        ca.MX.sym("p", mdl.np))
+    x0 = mdl.apex_of(w, len(segments), cond, p)
     X = compose(mdl, segments[:k], ca.vertcat(x0, ca.MX.zeros(2 + NQUAD)), w[3:3 + k], p, w[1:3], steps, [])
     X = mdl.flow(segments[k].mode, X, frac * w[3 + k], p, steps)
     F = mdl.grf(X, p, ca.DM(segments[k].mode))
@@ -33,29 +34,46 @@ def grf_at(kind: str, segments: tuple, steps: int, k: int, leg: int):
                        ["w", "frac", "cond", "p"], ["F", "F_w", "F_p"])
 
 
-def gait_sensitivities(gait) -> dict:
+def _directions(gait, extra) -> tuple[list, np.ndarray]:
+    """(names, D): the directions in p of GAIT_SENSITIVITY_PARAMETERS (both sides at once in the asymmetric
+    model: d/dm = d/dm1 + d/dm2) and of `extra` (name: vector in p), as the columns of D."""
+    n_p = gait.dynamics.np
+    cols = []
+    for name in GAIT_SENSITIVITY_PARAMETERS:
+        d = np.zeros(n_p)
+        for key in ((name,) if not gait.asymmetric or name == "k_t" else (name + "1", name + "2")):
+            d[(GAIT_INDEX if gait.asymmetric else INDEX)[key]] = 1.0
+        cols.append(d)
+    extra = dict(extra or {})
+    return list(GAIT_SENSITIVITY_PARAMETERS) + list(extra), np.array(cols + [np.asarray(v, float) for v in extra.values()]).T
+
+
+def gait_sensitivities(gait, directions: dict | None = None) -> dict:
     """d(period, impulses, peak GRF)/d(k_t, k_leg, m, J, L) at fixed E0, xdot_c(0), thetadot1(0), by the
     implicit function theorem on the shooting system with its well-posedness rows (which do not depend
-    on p). The impulses are quadratures carried by the flow, I(w, p); the peak GRF moves with w and p at
-    its located time (at the peak d|F|/dt = 0: the envelope theorem)."""
+    on p); also along each of `directions` (name: a vector in the gait's p, e.g. a mass split). The
+    impulses are quadratures carried by the flow, I(w, p); the peak GRF moves with w and p at its located
+    time (at the peak d|F|/dt = 0: the envelope theorem)."""
     if not gait.found or not gait.peaks:
         raise ValueError(f"no sensitivities of a gait that was not found and measured ({gait.message})")
-    sens = shooting_sensitivity(gait.model, tuple(gait.segments), gait.steps)
-    cond, p = np.array([gait.E0, gait.xdot, gait.thetadot]), gait.params.vector(gait.kt)
+    sens = shooting_sensitivity(gait.model, tuple(gait.segments), gait.steps, gait.asymmetric)
+    cond, p = np.array([gait.E0, gait.xdot, gait.thetadot]), gait.p
     Gw, Gp, _, Iw, Ip = (np.array(v) for v in sens(gait.w, cond, p))
     rows = extra_rows(gait)
-    Gw, Gp = np.vstack([Gw, rows]), np.vstack([Gp, np.zeros((len(rows), Gp.shape[1]))])
-    cols = [INDEX[n] for n in GAIT_SENSITIVITY_PARAMETERS]
-    n_w = len(gait.w)
-    dT = implicit_derivatives(Gw, Gp[:, cols], np.r_[np.zeros(3), np.ones(n_w - 3)][None, :], np.zeros((1, len(cols))))
-    dI = implicit_derivatives(Gw, Gp[:, cols], Iw, Ip[:, cols])
-    out = {"period": dict(zip(GAIT_SENSITIVITY_PARAMETERS, map(float, dT[0])))}
+    names, D = _directions(gait, directions)
+    Gw, Gd = np.vstack([Gw, rows]), np.vstack([Gp @ D, np.zeros((len(rows), D.shape[1]))])
+    n_w, K = len(gait.w), len(gait.segments)
+    dT = implicit_derivatives(Gw, Gd, np.r_[np.zeros(3), np.ones(K), np.zeros(n_w - 3 - K)][None, :],
+                              np.zeros((1, len(names))))
+    dI = implicit_derivatives(Gw, Gd, Iw, Ip @ D)
+    out = {"period": dict(zip(names, map(float, dT[0])))}
     for k, name in enumerate(IMPULSE_NAMES):
-        out[f"impulse_{name}"] = dict(zip(GAIT_SENSITIVITY_PARAMETERS, map(float, dI[k])))
+        out[f"impulse_{name}"] = dict(zip(names, map(float, dI[k])))
     for leg, (name, (_, k, frac)) in enumerate(zip(("hind", "fore"), gait.peaks)):
-        _, Fw, Fp = (np.array(v) for v in grf_at(gait.model, tuple(gait.segments), gait.steps, k, leg)(gait.w, frac, cond, p))
-        dF = implicit_derivatives(Gw, Gp[:, cols], Fw, Fp[:, cols])
-        out[f"peak_grf_{name}"] = dict(zip(GAIT_SENSITIVITY_PARAMETERS, map(float, dF[0])))
+        fn = grf_at(gait.model, tuple(gait.segments), gait.steps, k, leg, gait.asymmetric)
+        _, Fw, Fp = (np.array(v) for v in fn(gait.w, frac, cond, p))
+        dF = implicit_derivatives(Gw, Gd, Fw, Fp @ D)
+        out[f"peak_grf_{name}"] = dict(zip(names, map(float, dF[0])))
     return out
 
 
@@ -64,8 +82,10 @@ def rank_report(gait) -> dict:
 
     family_dimension = unknowns - rank: 1 for hopping (the family the extra condition cuts), 0 for
     bounding (isolated gaits)."""
-    fn = well_posed(full_shooting(gait.model, tuple(gait.segments), gait.steps)[0], False, gait.model == "rigid")
-    _, Gw, _ = fn(gait.w, np.array([gait.E0, gait.xdot, gait.thetadot]), gait.params.vector(gait.kt))
+    rows = posedness_rows(len(gait.w), False, gait.model == "rigid", gait.asymmetric)
+    fn = well_posed(full_shooting(gait.model, tuple(gait.segments), gait.steps, gait.asymmetric)[0], rows,
+                    kt_direction(gait.dynamics))
+    _, Gw, _ = fn(gait.w, np.array([gait.E0, gait.xdot, gait.thetadot]), gait.p)
     sv = np.linalg.svd(np.array(Gw), compute_uv=False)
     rank = int(np.sum(sv > 1e-8 * sv[0]))
     return {"unknowns": len(gait.w), "conditions": int(np.array(Gw).shape[0]), "rank": rank,

@@ -14,7 +14,7 @@ from bounding.gait.measure import confirm_and_measure
 from bounding.gait.model import model as model_of
 from bounding.gait.model import validate
 from bounding.gait.result import Gait
-from bounding.gait.segments import STEPS, full_cycle, full_shooting, half_cycle, half_shooting
+from bounding.gait.segments import STEPS, full_cycle, full_shooting, half_cycle, half_shooting, kt_direction
 from bounding.gait.simulate import simulate
 from bounding.gait.starts import NoStart, _free, feasible, newton_half, symmetric_start
 from bounding.newton import solve
@@ -23,35 +23,37 @@ TOLERANCE = 1e-9  # max |G| of the full-cycle shooting
 MAX_REFINEMENTS = 2  # doublings of the steps per phase when a nearly converged shooting stalls
 
 
-def posedness_rows(n: int, hopping: bool, rigid: bool) -> np.ndarray:
+def posedness_rows(n: int, hopping: bool, rigid: bool, asymmetric: bool = False) -> np.ndarray:
     """The linear rows that make the shooting well posed, on w of length n: gamma1 = gamma2 (hopping) and
-    theta1(0) = 0 (rigid body). They do not depend on the parameters."""
+    theta1(0) = 0 (the symmetric rigid body, whose pitch (31) fixes; free with asymmetry). They do not
+    depend on the parameters."""
     eye = np.eye(n)
-    rows = ([eye[1] - eye[2]] if hopping else []) + ([eye[0]] if rigid else [])
+    rows = ([eye[1] - eye[2]] if hopping else []) + ([eye[0]] if rigid and not asymmetric else [])
     return np.array(rows).reshape(-1, n)
 
 
-def well_posed(fn, hopping: bool, rigid: bool):
-    """(w, cond, p) -> (G, G_w, extra) of the shooting system plus its `posedness_rows`."""
+def well_posed(fn, rows: np.ndarray, d: np.ndarray):
+    """(w, cond, p) -> (G, G_w, extra) of the shooting system fn (full_shooting's, along d) plus the
+    `posedness_rows` rows."""
     def evaluate(w, cond, p):
-        G, Gw, _, X = fn(w, cond, p)
-        R = posedness_rows(len(w), hopping, rigid)
-        return np.r_[np.array(G).ravel(), R @ w], np.vstack([np.array(Gw), R]), X
+        G, Gw, _, X = fn(w, cond, p, d)
+        return np.r_[np.array(G).ravel(), rows @ w], np.vstack([np.array(Gw), rows]), X
     return evaluate
 
 
 def extra_rows(gait) -> np.ndarray:
     """The `posedness_rows` of a gait."""
-    return posedness_rows(len(gait.w), gait.xdot == 0 and gait.thetadot == 0, gait.model == "rigid")
+    return posedness_rows(len(gait.w), gait.xdot == 0 and gait.thetadot == 0, gait.model == "rigid", gait.asymmetric)
 
 
-def solve_cycle(model, segments, steps, w, cond, p, max_iter=60):
+def solve_cycle(model, segments, steps, w, cond, p, max_iter=60, asymmetric=False):
     """(Solution, poincare) of the full-cycle shooting with its well-posedness rows from w: Levenberg-Marquardt
     within the feasible set (bounding.newton)."""
-    newton, poincare = full_shooting(model, tuple(segments), steps)
-    system = well_posed(newton, cond[1] == 0 and cond[2] == 0, model == "rigid")
-    sol = solve(lambda v: system(v, cond, p), w, tol=TOLERANCE, max_iter=max_iter, feasible=feasible, damped=True,
-                stall=False)
+    newton, poincare = full_shooting(model, tuple(segments), steps, asymmetric)
+    rows = posedness_rows(len(w), cond[1] == 0 and cond[2] == 0, model == "rigid", asymmetric)
+    system = well_posed(newton, rows, kt_direction(model_of(model, asymmetric)))
+    sol = solve(lambda v: system(v, cond, p), w, tol=TOLERANCE, max_iter=max_iter,
+                feasible=lambda v: feasible(v, len(segments)), damped=True, stall=False)
     return sol, poincare
 
 
@@ -60,7 +62,7 @@ def _start(kt, E0, xdot, thetadot, params, model, guess, steps, cond, p, progres
     hopping = xdot == 0 and thetadot == 0
     if isinstance(guess, Gait) and guess.segments:  # a neighbour: its own segment list, its half cycle first
         segments, w = tuple(guess.segments), np.array(guess.w, float)
-        half = half_cycle(segments, w)
+        half = None if guess.asymmetric else half_cycle(segments, w)
         if half is not None:  # square, three phases instead of five
             key, wh = half
             free = _free(model, angles=not hopping) + list(range(3, len(wh)))
@@ -89,9 +91,14 @@ def _start(kt, E0, xdot, thetadot, params, model, guess, steps, cond, p, progres
 def shoot(kt, E0, xdot, thetadot, *, params, model, guess=None, steps=STEPS, progress=False) -> Gait:
     """The gait from a start: a neighbouring Gait (its segment list; its half cycle first), a guess
     (theta1(0), gamma1, gamma2) whose simulation gives the segment list, or None (`symmetric_start`).
-    Never raises on a failed solve: the Gait says what happened."""
+    A neighbour in the fore/hind asymmetric model (Gait.asymmetric) is solved in that model, by the full
+    cycle only. Never raises on a failed solve: the Gait says what happened."""
     kt, E0, xdot, thetadot = validate(kt, E0, xdot, thetadot, params, model)
-    p, cond = params.vector(kt), np.array([E0, xdot, thetadot])
+    asymmetric = isinstance(guess, Gait) and guess.asymmetric
+    if not (asymmetric or params.symmetric):
+        raise ValueError("fore/hind asymmetric parameters need a start in the asymmetric model "
+                         "(bounding.gait.asymmetry.solve_asymmetric reaches one from the symmetric gait)")
+    p, cond = model_of(model, asymmetric).vector(params, kt), np.array([E0, xdot, thetadot])
     if isinstance(guess, Gait):
         steps = max(steps, guess.steps)
     start = _start(kt, E0, xdot, thetadot, params, model, guess, steps, cond, p, progress)
@@ -99,12 +106,12 @@ def shoot(kt, E0, xdot, thetadot, *, params, model, guess=None, steps=STEPS, pro
         return start
     segments, w = start
     for level in range(MAX_REFINEMENTS + 1):  # the steps per phase double while the flow's error stalls Newton
-        sol, poincare = solve_cycle(model, segments, steps, w, cond, p)
+        sol, poincare = solve_cycle(model, segments, steps, w, cond, p, asymmetric=asymmetric)
         if sol.converged or sol.residual > 1e-5 or level == MAX_REFINEMENTS:
             break
         w, steps = sol.x, steps * 2  # nearly converged: go on from there with a finer flow
     gait = Gait(kt, E0, xdot, thetadot, model, params, sol.x, tuple(segments), sol.residual, sol.iterations,
-                sol.converged, steps=steps)
+                sol.converged, steps=steps, asymmetric=asymmetric)
     if not gait.converged:
         gait.message = f"gait at k_t = {kt} did not converge: residual {sol.residual:.3e} > {TOLERANCE:g} after " \
                        f"{sol.iterations} iterations"

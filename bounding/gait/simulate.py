@@ -89,11 +89,12 @@ class _Events:
 
 
 def simulate(x0, gamma, kt, params: Parameters = PAPER, model="flexible", stance=(0, 0), feet=(0.0, 0.0),
-             t_max=2.0, h=2e-3, stop_at_apex=True, min_time=1e-6, stop_at_bottom=False):
+             t_max=2.0, h=2e-3, stop_at_apex=True, min_time=1e-6, stop_at_bottom=False, asymmetric=None):
     """Event-located simulation (bounding.hybrid.simulate) from x0 with touchdown angles gamma, until the
-    next apex (or t_max, or a fall; stop_at_bottom: the step after the COM turns upwards in a stance)."""
-    mdl = model_of(model)
-    p = params.vector(kt)
+    next apex (or t_max, or a fall; stop_at_bottom: the step after the COM turns upwards in a stance).
+    asymmetric: in the fore/hind asymmetric model (default: where the parameters are asymmetric)."""
+    mdl = model_of(model, (not params.symmetric) if asymmetric is None else asymmetric)
+    p, legs = mdl.vector(params, kt), mdl.leg_lengths(params)
     gamma = np.asarray(gamma, float)
     for i, gi in enumerate(gamma):
         if not -math.pi / 2 < gi < math.pi / 2:
@@ -102,9 +103,9 @@ def simulate(x0, gamma, kt, params: Parameters = PAPER, model="flexible", stance
     hips0 = np.array(mdl.guard(X, p, gamma)[2]).ravel()
     for i in range(2):
         hip_y = float(hips0[2 * i + 1])
-        if stance[i] == 0 and hip_y - params.l * math.cos(gamma[i]) < -1e-12:
+        if stance[i] == 0 and hip_y - legs[i] * math.cos(gamma[i]) < -1e-12:
             raise ValueError(f"the {'hind' if i == 0 else 'fore'} swing foot starts below the ground "
-                             f"(hip height {hip_y:.4g} m < l cos(gamma) = {params.l * math.cos(gamma[i]):.4g} m)")
+                             f"(hip height {hip_y:.4g} m < l cos(gamma) = {legs[i] * math.cos(gamma[i]):.4g} m)")
     traj = run(_Events(mdl, p, gamma, stance, stop_at_apex, stop_at_bottom), X, tuple(float(v) for v in stance), t_max=t_max, h=h,
                min_time=min_time)
     status = "apex" if traj.status == "terminal" else traj.status

@@ -39,8 +39,17 @@ def solve_gait(kt, E0, xdot, thetadot, *, params: Parameters = PAPER, model="fle
     guess: a neighbouring Gait, or (theta1(0), gamma1, gamma2) whose simulation gives the phase sequence;
     by default `symmetric_start` (the paper's branch: the body joint oscillates once a cycle). A cold
     solve whose start does not give a gait of the paper's branch is continued in k_t from the cold gait at
-    REFERENCE_KT (Fig. 6's k_t) instead, and says so in its message.
+    REFERENCE_KT (Fig. 6's k_t) instead, and says so in its message. Fore/hind asymmetric parameters
+    (Parameters.symmetric False): the gait at the pairs' means continued to them
+    (bounding.gait.asymmetry), unless the guess is a gait of the asymmetric model.
     """
+    if not params.symmetric and not (isinstance(guess, Gait) and guess.asymmetric):
+        from bounding.gait.asymmetry import solve_asymmetric
+
+        gait = solve_asymmetric(kt, E0, xdot, thetadot, params=params, model=model, progress=progress)
+        if raise_on_failure and not gait.found:
+            raise GaitNotFound(gait)
+        return gait
     gait = shoot(kt, E0, xdot, thetadot, params=params, model=model, guess=guess, steps=steps, progress=progress)
     if guess is None and not on_paper_branch(gait) and kt != REFERENCE_KT:
         ref = shoot(REFERENCE_KT, E0, xdot, thetadot, params=params, model=model, progress=progress)

@@ -31,9 +31,11 @@ class NoStart(RuntimeError):
     status = Status.NO_START
 
 
-def feasible(w) -> bool:
-    """Positive durations and touchdown angles in (-pi/2, pi/2)."""
-    return bool(np.all(w[3:] > 0) and np.all(np.abs(w[1:3]) < math.pi / 2))
+def feasible(w, n_segments=None) -> bool:
+    """Positive durations (the n_segments after the angles; default all the rest) and touchdown angles in
+    (-pi/2, pi/2)."""
+    tau = w[3:] if n_segments is None else w[3:3 + n_segments]
+    return bool(np.all(tau > 0) and np.all(np.abs(w[1:3]) < math.pi / 2))
 
 
 def newton_half(fns, w, cond, p, free, tol=1e-11, max_iter=30):

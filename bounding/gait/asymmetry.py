@@ -1,0 +1,241 @@
+"""Fore/hind asymmetry (the paper's future work): gaits of the asymmetric model, reached by continuation
+from the paper's symmetric ones.
+
+Without the reversor R there is no half cycle and no posture (31): the full cycle is shot on the apex
+section (ydot_c = 0 in flight) with E0, xdot_c(0) and thetadot1(0) fixed as in Sec. IV-C, and theta1(0),
+theta2(0), thetadot2(0), gamma1, gamma2 and the durations unknown (bounding.gait.segments). Why that is
+well posed: the apex-to-apex map acts on the section's 5-dimensional energy level (y_c follows from E0);
+its fixed points with both touchdown angles free form a 2-parameter set, and fixing xdot_c(0) and
+thetadot1(0) leaves isolated gaits (`rank_report`: family_dimension 0 for bounding). The hop keeps a
+1-parameter family, time reversal being a reversor without the fore-aft mirror, and keeps its extra
+condition gamma1 = gamma2 (bounding.gait.shooting.posedness_rows). The rigid body's pitch theta(0) is
+free.
+
+A homotopy p(s) = (1 - s) p_a + s p_b in the model's parameter vector (linear: dG/ds = G_p (p_b - p_a),
+one AD direction) carries a gait from p_a (s = 0) to p_b (s = 1); it is traced by bounding.continuation
+in X = [w, s], its folds and ends (a duration through zero) located on the way.
+
+Events that the symmetry makes simultaneous (the hop's and the rigid body's touchdowns and liftoffs of
+both legs together) separate with asymmetry: such a segment is split in two, the second of duration 0 at
+s = 0, and the order of the two events is the one in which that duration grows along the tangent.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from bounding.continuation import trace
+from bounding.gait.branch import duration_tests
+from bounding.gait.result import Gait
+from bounding.gait.segments import durations, full_shooting
+from bounding.hybrid import Segment
+from bounding.continuation import tangent
+from bounding.gait.shooting import TOLERANCE, extra_rows, shoot
+from bounding.parameters import GAIT_INDEX, PAIRED, Parameters
+from bounding.results import Status
+
+
+def parameters_of(vector) -> Parameters:
+    """The Parameters of an asymmetric gait model's vector p (generated.parameters.GAIT_NAMES); the
+    symmetric fields are the pairs' means."""
+    v = {name: float(vector[i]) for name, i in GAIT_INDEX.items()}
+    means = {n: (v[n + "1"] + v[n + "2"]) / 2 for n in PAIRED}
+    return Parameters(**means, g=v["g"], **{k: x for k, x in v.items() if k[-1] in "12"})
+
+
+def _after(mode, event):
+    """The stance flags after one event: a touchdown (0, 1) loads its leg, a liftoff (2, 3) unloads it."""
+    st = list(mode)
+    st[event % 2] = 1 if event < 2 else 0
+    return tuple(st)
+
+
+def split(segments, w, flips=()):
+    """(segments, w) with every segment that ends on two events at once split in two (the second of
+    duration 0); flips: the indices of those segments whose second event goes first."""
+    new, taus, zero = [], [], []
+    tau = durations(w, segments)
+    for k, seg in enumerate(segments):
+        if len(seg.guards) == 2:
+            a, b = seg.guards[::-1] if k in flips else seg.guards
+            new += [Segment(seg.mode, (a,)), Segment(_after(seg.mode, a), (b,))]
+            taus += [tau[k], 0.0]
+            zero.append((k, len(new) - 1))
+        else:
+            new.append(seg)
+            taus.append(tau[k])
+    return tuple(new), np.r_[w[:3], taus, w[3 + len(segments):]], zero
+
+
+def lift(gait: Gait) -> Gait:
+    """A gait of the symmetric model as the same gait of the asymmetric model at equal parameters (w gains
+    theta2(0) = -theta1(0), thetadot2(0) = thetadot1(0) from (31)), solved and confirmed there."""
+    if gait.asymmetric:
+        return gait
+    w = np.r_[gait.w, [-gait.w[0], gait.thetadot]] if gait.model == "flexible" else np.array(gait.w, float)
+    guess = Gait(gait.kt, gait.E0, gait.xdot, gait.thetadot, gait.model, gait.params, w, gait.segments, 0.0, 0, True,
+                 steps=gait.steps, asymmetric=True)
+    return shoot(gait.kt, gait.E0, gait.xdot, gait.thetadot, params=gait.params, model=gait.model, guess=guess)
+
+
+@dataclass
+class Homotopy:
+    """The straight line p(s) = (1 - s) p_a + s p_b between two parameter vectors of the asymmetric model."""
+
+    p_a: np.ndarray
+    p_b: np.ndarray
+
+    def at(self, s: float) -> np.ndarray:
+        return (1 - s) * self.p_a + s * self.p_b
+
+    @property
+    def direction(self) -> np.ndarray:
+        return self.p_b - self.p_a
+
+
+def _system(gait, line: Homotopy):
+    """(X = [w, s], level) -> (G, [G_w, G_s]) of the gait's full-cycle shooting along the homotopy, with its
+    well-posedness rows."""
+    cond, rows, d = np.array([gait.E0, gait.xdot, gait.thetadot]), extra_rows(gait), line.direction
+
+    def system(X, level):
+        newton = full_shooting(gait.model, tuple(gait.segments), gait.steps * 2**level, True)[0]
+        G, Gw, Gs, _ = (np.array(v) for v in newton(X[:-1], cond, line.at(X[-1]), d))
+        J = np.vstack([np.hstack([Gw, Gs]), np.hstack([rows, np.zeros((len(rows), 1))])])
+        return np.r_[G.ravel(), rows @ X[:-1]], J
+    return system
+
+
+@dataclass
+class AsymmetryBranch:
+    """Gaits along a homotopy in the parameters: the members at the requested s, the special points
+    (folds, branch ends) located on the traced curve, and the curve."""
+
+    line: Homotopy
+    s: np.ndarray
+    members: list
+    special_points: list = field(default_factory=list)  # dicts: kind, s, reason, test
+    pieces: list = field(default_factory=list)  # (the gait whose segment list a curve has, the Curve)
+
+
+MAX_SWITCHES = 4  # event-order swaps followed along one homotopy
+
+
+def trace_homotopy(start: Gait, line: Homotopy, s_values) -> AsymmetryBranch:
+    """The branch of the asymmetric model's gaits through `start` (a found gait at p_a, either model), traced
+    from s = 0 to max(s_values), and its members at s_values (solved from the curve and confirmed). Where a
+    phase between two events of different legs shrinks to nothing, the two events swap order and the
+    branch goes on in the new phase sequence (`swap`), up to MAX_SWITCHES times."""
+    lifted = lift(start)
+    s_values = np.asarray(s_values, float)
+    if not lifted.found:
+        return AsymmetryBranch(line, s_values, [_not_found(start, line, s, f"no start: {lifted.message}")
+                                                for s in s_values])
+    hi = float(max(s_values.max(), 0.0)) + 1e-9
+    gait, X0, pieces, specials = _separated(lifted, line), np.r_[_separated(lifted, line).w, 0.0], [], []
+    while True:
+        curve = trace(_system(gait, line), X0, lo=-1e-9, hi=hi, tests=duration_tests(gait), tol=TOLERANCE, ds=0.1,
+                      ds_max=0.25, feasible=_angles_in_range, max_level=1, show=lambda u: f"s = {u:.6g}")
+        pieces.append((gait, curve))
+        specials += [{"kind": sp.kind, "s": float(sp.X[-1]), "test": sp.test, "reason": sp.reason if sp.kind != "fold"
+                      else "s turns back: two gaits of the branch meet, and beyond it the branch has none"}
+                     for sp in curve.specials]
+        ends = [sp for sp in curve.specials if sp.kind == "branch_end" and sp.test.startswith("duration_")]
+        swapped = swap(gait.segments, ends[-1].X[:-1], int(ends[-1].test.split("_")[1]) - 1) if ends else None
+        if swapped is None or len(pieces) > MAX_SWITCHES:
+            break
+        gait = _with(gait, *swapped)
+        X0 = np.r_[swapped[1], ends[-1].X[-1]]
+        specials[-1] = specials[-1] | {"kind": "event_swap", "reason": specials[-1]["reason"].split(":")[0] +
+                                       ": the two events swap order and the branch goes on"}
+    members = [lifted if s == 0 else _member(pieces, line, float(s)) for s in s_values]
+    return AsymmetryBranch(line, s_values, members, specials, pieces)
+
+
+def _angles_in_range(X) -> bool:
+    return bool(np.all(np.abs(X[1:3]) < math.pi / 2))
+
+
+def swap(segments, w, k):
+    """(segments, w) with the events ending segments k - 1 and k (of different legs) in the other order,
+    segment k's duration set to 0: the phase sequence beyond a point where segment k shrinks to nothing;
+    None where that is no such pair (a flight at either end of the cycle)."""
+    if not 0 < k < len(segments) - 1 or len(segments[k].guards) != 1 or len(segments[k - 1].guards) != 1:
+        return None
+    a, b = segments[k - 1].guards[0], segments[k].guards[0]
+    if a % 2 == b % 2:
+        return None
+    new = list(segments)
+    new[k - 1] = Segment(segments[k - 1].mode, (b,))
+    new[k] = Segment(_after(segments[k - 1].mode, b), (a,))
+    w = np.array(w, float)
+    w[3 + k] = 0.0
+    return tuple(new), w
+
+
+def _with(gait, segments, w) -> Gait:
+    """The gait's fields with another segment list and unknowns (a start for the shooting)."""
+    return Gait(gait.kt, gait.E0, gait.xdot, gait.thetadot, gait.model, gait.params, w, segments, gait.residual,
+                gait.iterations, True, gait.status, gait.message, steps=gait.steps, asymmetric=True)
+
+
+def _separated(start: Gait, line: Homotopy) -> Gait:
+    """The start with its simultaneous events split (`split`), each pair ordered so that the new phase's
+    duration grows with s along the tangent; the start itself where it has none."""
+    if not start.found:
+        return start
+    segments, w, zero = split(start.segments, start.w)
+    if not zero:
+        return start
+    G, J = _system(_with(start, segments, w), line)(np.r_[w, 0.0], 0)
+    t = tangent(J)
+    flips = tuple(k for k, j in zero if t[3 + j] * t[-1] < 0)
+    return _with(start, *split(start.segments, start.w, flips)[:2])
+
+
+def _member(pieces, line, s) -> Gait:
+    """The gait at s from the traced curves (interpolated, then solved and confirmed); not found beyond them."""
+    params = parameters_of(line.at(s))
+    for start, curve in pieces:
+        us = curve.X[:, -1]
+        for i in range(len(us)):
+            j = min(i + 1, len(us) - 1)
+            a, b = us[i], us[j]
+            if min(a, b) - 1e-12 <= s <= max(a, b) + 1e-12:
+                f = (s - a) / (b - a) if b != a else 0.0
+                w = (1 - f) * curve.X[i, :-1] + f * curve.X[j, :-1]
+                guess = Gait(start.kt, start.E0, start.xdot, start.thetadot, start.model, params, w, start.segments,
+                             0.0, 0, True, steps=start.steps * 2**max(curve.levels[i], curve.levels[j]),
+                             asymmetric=True)
+                return shoot(start.kt, start.E0, start.xdot, start.thetadot, params=params, model=start.model,
+                             guess=guess)
+    start, curve = pieces[-1]
+    reach = max(float(c.X[:, -1].max()) for _, c in pieces)
+    folds = [sp for _, c in pieces for sp in c.specials if sp.kind == "fold"]
+    why = f"it folds back at s = {folds[0].X[-1]:.6g}" if folds else f"it ends at s = {reach:.6g} ({curve.end})"
+    return _not_found(start, line, s, f"not on the branch continued from the symmetric gait: {why}, short of "
+                                      f"s = {s:.6g}")
+
+
+def _not_found(start, line, s, message):
+    return Gait.not_found(start.kt, start.E0, start.xdot, start.thetadot, start.model, parameters_of(line.at(s)),
+                          message, status=Status.NO_START)
+
+
+def solve_asymmetric(kt, E0, xdot, thetadot, *, params: Parameters, model="flexible", progress=False) -> Gait:
+    """The gait of the asymmetric model at these parameters: the paper's gait (cold solve) at the pairs'
+    means, continued along the straight homotopy to the requested values. Never raises on a failed solve."""
+    from bounding.gait.solve import solve_gait
+
+    mean = params.mean()
+    sym = solve_gait(kt, E0, xdot, thetadot, params=mean, model=model, raise_on_failure=False, progress=progress)
+    line = Homotopy(mean.gait_vector(kt), params.gait_vector(kt))
+    if not sym.found:
+        return Gait.not_found(kt, E0, xdot, thetadot, model, params, "no symmetric gait at the mean parameters to "
+                              f"continue from: {sym.message}", residual=sym.residual, status=sym.status)
+    gait = trace_homotopy(sym, line, [1.0]).members[0]
+    if gait.found:
+        gait.message += " (continued from the symmetric gait at the mean fore/hind parameters)"
+    return gait

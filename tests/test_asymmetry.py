@@ -1,0 +1,162 @@
+"""Fore/hind asymmetry (issue 11): the asymmetric derivation reduces to the paper's model, conserves E_b in
+every phase, and its gaits (reached by continuation from the paper's) are smooth in the split, balance
+momentum and are confirmed by the event-located simulation."""
+import json
+import pathlib
+import subprocess
+import sys
+
+import casadi as ca
+import numpy as np
+import pytest
+
+import generated.bounding_gait as GS
+import generated.bounding_gait_asymmetric as GA
+import generated.bounding_gait_rigid as GRS
+import generated.bounding_gait_rigid_asymmetric as GRA
+from bounding.asymmetry_figure import R_MAX, split_parameters
+from bounding.gait import gait_sensitivities, rank_report, solve_gait
+from bounding.gait.asymmetry import Homotopy, lift, trace_homotopy
+from bounding.gait.shooting import shoot
+from bounding.parameters import GAIT_INDEX, INDEX, PAPER
+
+pytestmark = pytest.mark.xdist_group("asymmetry")
+RNG = np.random.default_rng(11)
+
+
+def _equal(p_sym):
+    """The asymmetric model's p with both sides at the symmetric p's values."""
+    names = {"m1": "m", "m2": "m", "J1": "J", "J2": "J", "L1": "L", "L2": "L", "l1": "l", "l2": "l",
+             "k_leg1": "k_leg", "k_leg2": "k_leg", "k_t": "k_t", "g": "g"}
+    return np.array([p_sym[INDEX[names[n]]] for n in GAIT_INDEX])
+
+
+def _random_inputs(fn, p_sym):
+    args = []
+    for i in range(fn.n_in()):
+        name, n = fn.name_in(i), fn.size1_in(i)
+        args.append(p_sym if name == "p" else (RNG.integers(0, 2, n).astype(float) if name == "stance"
+                                              else RNG.uniform(-0.6, 0.6, n) + (0.8 if name == "x" else 0)))
+    return args
+
+
+@pytest.mark.parametrize("sym, asym", [(GS, GA), (GRS, GRA)], ids=["flexible", "rigid"])
+@pytest.mark.parametrize("name", ["dynamics", "legs", "touchdown", "grf", "energy", "coms"])
+def test_equal_fore_and_hind_parameters_give_the_papers_functions(sym, asym, name):
+    f_sym, f_asym = getattr(sym, name), getattr(asym, name)
+    for _ in range(30):
+        p = np.r_[RNG.uniform(50, 1000), RNG.uniform(5, 30), RNG.uniform(0.05, 0.5), RNG.uniform(0.1, 0.3),
+                  RNG.uniform(0.4, 0.8), RNG.uniform(2e3, 2e4), 9.81]
+        args = _random_inputs(f_sym, p)
+        got = f_asym(*[_equal(a) if f_sym.name_in(i) == "p" else a for i, a in enumerate(args)])
+        want = f_sym(*args)
+        for g, w in zip(got if isinstance(got, tuple) else [got], want if isinstance(want, tuple) else [want]):
+            g, w = np.array(g), np.array(w)
+            assert np.allclose(g, w, rtol=1e-12, atol=1e-12 * max(1.0, np.abs(w).max()))
+
+
+def test_the_asymmetric_apex_under_31_is_the_papers():
+    p = PAPER.vector(250.0)
+    for th1, E0, xd, thd in RNG.uniform([-0.5, 250, -1, -1], [0.5, 400, 1, 1], (10, 4)):
+        want = np.array(GS.apex_state(th1, E0, xd, thd, p)).ravel()
+        got = np.array(GA.apex_state(th1, E0, xd, thd, _equal(p), [-th1, thd])).ravel()
+        assert np.allclose(got, want, rtol=1e-13, atol=1e-13)
+        rigid = np.array(GRA.apex_state(0.0, E0, xd, thd, _equal(p))).ravel()
+        assert np.allclose(rigid, np.array(GRS.apex_state(0.0, E0, xd, thd, p)).ravel(), rtol=1e-13, atol=1e-13)
+
+
+@pytest.mark.parametrize("mod", [GA, GRA], ids=["flexible", "rigid"])
+def test_every_phase_conserves_E_b_with_asymmetry(mod):
+    nx = mod.dynamics.size1_in(0)
+    x, p, feet, st = ca.SX.sym("x", nx), ca.SX.sym("p", 12), ca.SX.sym("feet", 2), ca.SX.sym("s", 2)
+    M, f = mod.dynamics(x, p, feet, st)
+    xdot = ca.vertcat(x[nx // 2:], ca.solve(M, f))
+    E = mod.energy(x, p, feet, st)
+    rate = ca.Function("rate", [x, p, feet, st], [ca.jtimes(E, x, xdot), ca.norm_2(ca.gradient(E, x)) *
+                                                  ca.norm_2(xdot)])
+    for mode in ((0, 0), (1, 0), (0, 1), (1, 1)):
+        for _ in range(10):
+            pv = PAPER.gait_vector(RNG.uniform(50, 1000)) * np.r_[1, RNG.uniform(0.7, 1.3, 10), 1]
+            xv = np.r_[RNG.uniform(-0.1, 0.1), RNG.uniform(0.45, 0.6), RNG.uniform(-0.4, 0.4, nx // 2 - 2),
+                       RNG.uniform(-1, 1, nx // 2)]
+            dE, scale = (float(v) for v in rate(xv, pv, RNG.uniform(-0.3, 0.3, 2), mode))
+            assert abs(dE) <= 1e-11 * scale
+
+
+@pytest.fixture(scope="module")
+def bounding_case():
+    """Case 2 of Fig. 6 (k_t = 250, E0 = 300 J), and its branch along the mass split to R_MAX."""
+    sym = solve_gait(250.0, 300.0, 0.5, -0.2)
+    line = Homotopy(PAPER.gait_vector(250.0), split_parameters(PAPER, "m", R_MAX).gait_vector(250.0))
+    return sym, line, trace_homotopy(sym, line, [0.0, 1 / 3, 1.0])
+
+
+def test_the_symmetric_limit_equals_the_papers_gait(bounding_case):
+    sym, _, branch = bounding_case
+    same = branch.members[0]
+    assert same.asymmetric and same.success
+    assert abs(same.period - sym.period) <= 1e-9
+    for key in ("hind_vertical", "fore_vertical", "total_vertical"):
+        assert abs(same.impulse[key] - sym.impulse[key]) <= 1e-9
+    assert np.allclose(same.peak_grf, sym.peak_grf, rtol=0, atol=1e-9)
+
+
+def test_asymmetric_gaits_are_confirmed_and_balance_momentum(bounding_case):
+    _, _, branch = bounding_case
+    for g in branch.members:
+        assert g.success and g.checks["same_phase_sequence"] and g.checks["period_match"] < 1e-8, g.message
+        M = g.params.m1 + g.params.m2
+        assert abs(g.impulse["total_vertical"] - M * g.params.g * g.period) <= 1e-8 * M * g.params.g * g.period
+        assert abs(g.impulse["hind_horizontal"] + g.impulse["fore_horizontal"]) <= 1e-8
+    heavy = branch.members[-1]
+    assert heavy.params.m2 > heavy.params.m1 and heavy.impulse["fore_vertical"] > heavy.impulse["hind_vertical"]
+
+
+def test_the_gait_moves_smoothly_with_the_mass_split(bounding_case):
+    """The implicit-function derivative along the mass split matches central finite differences."""
+    _, line, branch = bounding_case
+    g = branch.members[1]  # r = 0.55
+    d = line.direction  # dp/ds
+    ift = gait_sensitivities(g, directions={"split": d})
+    h = 1e-3  # the solves converge to |G| ~ 1e-10 and the smallest singular value of G_w is ~ 1e-3: smaller h is noise
+    from bounding.gait.asymmetry import parameters_of
+
+    s = 1 / 3
+    sides = [shoot(g.kt, g.E0, g.xdot, g.thetadot, params=parameters_of(line.at(s + e)), model=g.model, guess=g)
+             for e in (h, -h)]
+    assert all(x.success for x in sides)
+    fd_T = (sides[0].period - sides[1].period) / (2 * h)
+    assert abs(ift["period"]["split"] - fd_T) <= 1e-3 * abs(fd_T)
+    for leg, key in ((0, "hind"), (1, "fore")):
+        fd = (sides[0].impulse[f"{key}_vertical"] - sides[1].impulse[f"{key}_vertical"]) / (2 * h)
+        assert abs(ift[f"impulse_{key}_vertical"]["split"] - fd) <= 1e-3 * abs(fd)
+        fd = (sides[0].peak_grf[leg] - sides[1].peak_grf[leg]) / (2 * h)
+        assert abs(ift[f"peak_grf_{key}"]["split"] - fd) <= 1e-3 * abs(fd)
+
+
+def test_asymmetric_bounding_is_isolated_and_the_hop_keeps_its_family(bounding_case):
+    _, _, branch = bounding_case
+    report = rank_report(branch.members[-1])
+    assert report["family_dimension"] == 0 and report["unknowns"] == 3 + len(branch.members[-1].segments) + 2
+    hop = solve_gait(250.0, 300.0, 0.0, 0.0, params=PAPER.replace(m1=16.4, m2=20.4))
+    assert hop.success and len(hop.segments) == 5  # the legs no longer touch down and lift off together
+    assert rank_report(hop)["family_dimension"] == 1 and hop.w[1] == pytest.approx(hop.w[2], abs=1e-9)
+
+
+def test_lift_keeps_a_symmetric_gait(bounding_case):
+    sym, _, _ = bounding_case
+    g = lift(sym)
+    assert g.asymmetric and np.allclose(g.w[-2:], [-sym.w[0], sym.thetadot], atol=1e-9)
+
+
+def test_the_issues_command_returns_a_confirmed_asymmetric_gait():
+    cmd = [str(pathlib.Path(sys.executable).parent / "bounding"), "gait", "--m1", "16.4", "--m2", "20.4", "--kt", "250", "--E0", "300",
+           "--xdot", "0.5", "--thetadot", "-0.2", "--json"]
+    out = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    d = json.loads(out.stdout)
+    assert d["success"] and d["asymmetric"] and d["parameters"]["m1"] == 16.4 and d["parameters"]["m2"] == 20.4
+    assert len(d["apex_state"]) == 8 and d["apex_state"][5] == 0.0 and d["apex_state"][4] == 0.5
+    assert d["impulse"]["fore_vertical"] > d["impulse"]["hind_vertical"] and len(d["peak_grf"]) == 2
+    bad = subprocess.run(cmd[:-1] + ["--L2", "0.6"], capture_output=True, text=True, timeout=60)
+    assert bad.returncode == 2 and bad.stderr.strip().count("\n") == 0 and "--L2" in bad.stderr
