@@ -28,11 +28,16 @@ def split_parameters(params: Parameters, pair: str, r: float) -> Parameters:
     return params.replace(**{pair + "1": total * (1 - r), pair + "2": total * r})
 
 
+def quick_cases(cases):
+    """The cases of the quick Fig. 8 (the test suite's): the first bounding case only, at k_t = SPLIT_KT."""
+    return cases[1:2]
+
+
 def tasks(params: Parameters, cases, quick=False):
     """[(key, (kind, kwargs))] for bounding.sweep: one homotopy per case, model, k_t and split."""
     ratios = tuple(np.linspace(0.5, R_MAX, 3 if quick else 7))
     out = []
-    for xd, thd, *_ in cases:
+    for xd, thd, *_ in (quick_cases(cases) if quick else cases):
         for split in (("mass",) if quick else tuple(SPLITS)):
             kts = (KTS if not quick else (SPLIT_KT,)) if split == "mass" else (SPLIT_KT,)
             for model, kt in [("flexible", kt) for kt in kts] + [("rigid", SPLIT_KT)]:
@@ -47,9 +52,14 @@ def members_along_split(kt, E0, xdot, thetadot, model, params, split, ratios) ->
     largest Floquet modulus and the period; and the special points met (folds, event swaps, branch ends)."""
     from bounding.gait import solve_gait
     from bounding.gait.asymmetry import Homotopy, trace_homotopy
+    from bounding.gait.result import Gait
+    from bounding.gait.solve import on_paper_branch
 
     pair = SPLITS[split]
     start = solve_gait(kt, E0, xdot, thetadot, params=params, model=model, raise_on_failure=False)
+    if start.found and not on_paper_branch(start):  # e.g. case 3 beyond its branch's end at k_t = 410
+        start = Gait.not_found(kt, E0, xdot, thetadot, model, params, "the paper's branch has no gait here "
+                               f"({start.message})")
     line = Homotopy(params.gait_vector(kt), split_parameters(params, pair, R_MAX).gait_vector(kt))
     s = [(r - 0.5) / (R_MAX - 0.5) for r in ratios]
     branch = trace_homotopy(start, line, s)

@@ -78,7 +78,8 @@ RATIOS = {  # ratio: (numerator, rigid reference, description)
              "impulse_ratio": ("impulse_vertical_max", "rigid_impulse_vertical",
                                "larger per-leg vertical impulse / the rigid-body gait's")},
 }
-PARAMETER_AXES = {"flexible": ("m", "J", "L", "l", "g"), "gait": ("m", "J", "L", "l", "g", "k_leg")}
+SIDES = tuple(f"{n}{i}" for n in ("m", "J", "L", "l", "k_leg") for i in (1, 2))  # fore/hind asymmetry (#11)
+PARAMETER_AXES = {"flexible": ("m", "J", "L", "l", "g"), "gait": ("m", "J", "L", "l", "g", "k_leg") + SIDES}
 
 
 def parse_axis(flag: str, text, log: bool = False, bounds=(-math.inf, math.inf), max_points: int = 1000):
@@ -335,7 +336,8 @@ def spec_from_args(args) -> AtlasSpec:
     flexible_only = {"energy": args.energy, "phi": args.phi}
     gait_only = {"E0": args.E0, "xdot": args.xdot, "thetadot_ratio": args.thetadot_ratio, "thetadot": args.thetadot}
     if model == "flexible":
-        wrong = [k for k, v in gait_only.items() if v is not None] + (["k_leg"] if args.k_leg is not None else [])
+        wrong = [k for k, v in gait_only.items() if v is not None] + [
+            k for k in ("k_leg",) + SIDES if getattr(args, k, None) is not None]
         if (args.energy is None) == (args.phi is None):
             raise ValueError("atlas --model flexible needs exactly one of --energy, --phi")
     else:
@@ -358,10 +360,10 @@ def spec_from_args(args) -> AtlasSpec:
         axes[key] = parse_axis("--" + key.replace("_", "-"), getattr(args, key), bounds=(-100.0, 100.0))
     fixed_params = {}
     for name in PARAMETER_AXES[model]:
-        text = getattr(args, name)
+        text = getattr(args, name, None)
         if text is None:
             continue
-        lower, upper, _ = DOMAIN[name]
+        lower, upper, _ = DOMAIN[name.rstrip("12")]
         values = parse_axis("--" + name.replace("_", "-"), text, bounds=(lower * (1 - 1e-12) if lower else 0.0, upper))
         if len(values) == 1:
             fixed_params[name] = float(values[0])

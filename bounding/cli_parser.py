@@ -255,6 +255,10 @@ def build(description: str) -> argparse.ArgumentParser:
     for name in ("m", "J", "L", "l", "g", "k_leg"):
         flag = "--k-leg" if name == "k_leg" else f"--{name}"
         g.add_argument(flag, dest=name, metavar="A:B:K", help=f"{name}: {axis}, linear; in {_range(name)}")
+    for name in ("m", "J", "L", "l", "k_leg"):
+        for side, which in (("1", "hind"), ("2", "fore")):
+            g.add_argument(f"--{name.replace('_', '-')}{side}", dest=name + side, metavar="A:B:K",
+                           help=f"gait: {which} {name}: {axis}, linear; in {_range(name)}; default --{name}")
     p.add_argument("--store", required=True, help="the Zarr store (a folder; made if missing, completed if partial)")
     p.add_argument("--workers", type=_integer("--workers", 1, 256), default=None, metavar="W",
                    help="worker processes of the embedded Dask LocalCluster; in [1, 256]; default one per core")

@@ -397,7 +397,9 @@ def _fig8(out, params, found, quick):
     from bounding import asymmetry_figure as AF
 
     splits = {key: res for key, res in found.items() if isinstance(key, tuple) and key[0] in AF.SPLITS}
-    return AF.fig8(out, params, GAIT_CASES, splits, kts=(AF.SPLIT_KT,) if quick else AF.KTS)
+    if quick:
+        return AF.fig8(out, params, AF.quick_cases(GAIT_CASES), splits, kts=(AF.SPLIT_KT,))
+    return AF.fig8(out, params, GAIT_CASES, splits)
 
 
 def _fig_a1(out, params, quick):

@@ -160,3 +160,39 @@ def test_the_issues_command_returns_a_confirmed_asymmetric_gait():
     assert d["impulse"]["fore_vertical"] > d["impulse"]["hind_vertical"] and len(d["peak_grf"]) == 2
     bad = subprocess.run(cmd[:-1] + ["--L2", "0.6"], capture_output=True, text=True, timeout=60)
     assert bad.returncode == 2 and bad.stderr.strip().count("\n") == 0 and "--L2" in bad.stderr
+
+
+@pytest.fixture(scope="module")
+def fig8(tmp_path_factory):
+    """`bounding figures --quick --only 8`: bounding case 2's mass split at k_t = 250 and the rigid body's, three
+    ratios (make paper: all three cases at k_t = 100, 250, 500, seven ratios, and the other splits)."""
+    from bounding.cli import main
+
+    out = tmp_path_factory.mktemp("fig8")
+    assert main(["figures", "--out", str(out), "--quick", "--only", "8"]) == 0
+    return out
+
+
+def test_fig8_png_and_csv_and_its_finding(fig8):
+    """The README's finding, on the CSV: with more mass at the front the fore leg takes the larger vertical
+    impulse, and the flexible body's peak GRF stays below the rigid body's at every split both have."""
+    import csv
+
+    from tests.test_figures_flexible import png_and_csv
+
+    png_and_csv(fig8, 8)
+    rows = [r for r in csv.DictReader(open(fig8 / "fig8.csv")) if r["status"] == "success"]
+    assert all(r[k] not in ("nan", "inf") for r in rows for k in r)
+    cases = {(r["xdot"], r["thetadot"]) for r in rows}
+    assert cases == {("0.5", "-0.2")}
+    for r in rows:
+        assert abs(float(r["momentum_balance_residual"])) < 1e-7
+        if float(r["ratio"]) > 0.5:
+            assert float(r["impulse_fore_vertical"]) > float(r["impulse_hind_vertical"])
+    for case in cases:
+        flex = {r["ratio"]: r for r in rows if (r["xdot"], r["thetadot"]) == case and r["model"] == "flexible"}
+        rigid = {r["ratio"]: r for r in rows if (r["xdot"], r["thetadot"]) == case and r["model"] == "rigid"}
+        assert len(flex) == 3
+        for ratio in set(flex) & set(rigid):
+            peak = lambda r: max(float(r["peak_grf_hind"]), float(r["peak_grf_fore"]))  # noqa: E731
+            assert peak(flex[ratio]) < peak(rigid[ratio])

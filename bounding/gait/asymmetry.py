@@ -72,7 +72,7 @@ def split(segments, w, flips=()):
 def lift(gait: Gait) -> Gait:
     """A gait of the symmetric model as the same gait of the asymmetric model at equal parameters (w gains
     theta2(0) = -theta1(0), thetadot2(0) = thetadot1(0) from (31)), solved and confirmed there."""
-    if gait.asymmetric:
+    if gait.asymmetric or not gait.found:
         return gait
     w = np.r_[gait.w, [-gait.w[0], gait.thetadot]] if gait.model == "flexible" else np.array(gait.w, float)
     guess = Gait(gait.kt, gait.E0, gait.xdot, gait.thetadot, gait.model, gait.params, w, gait.segments, 0.0, 0, True,
@@ -134,7 +134,8 @@ def trace_homotopy(start: Gait, line: Homotopy, s_values) -> AsymmetryBranch:
         return AsymmetryBranch(line, s_values, [_not_found(start, line, s, f"no start: {lifted.message}")
                                                 for s in s_values])
     hi = float(max(s_values.max(), 0.0)) + 1e-9
-    gait, X0, pieces, specials = _separated(lifted, line), np.r_[_separated(lifted, line).w, 0.0], [], []
+    gait = _separated(lifted, line)
+    X0, pieces, specials = np.r_[gait.w, 0.0], [], []
     while True:
         curve = trace(_system(gait, line), X0, lo=-1e-9, hi=hi, tests=duration_tests(gait), tol=TOLERANCE, ds=0.1,
                       ds_max=0.25, feasible=_angles_in_range, max_level=1, show=lambda u: f"s = {u:.6g}")
