@@ -29,7 +29,8 @@ def split_parameters(params: Parameters, pair: str, r: float) -> Parameters:
 
 
 def quick_cases(cases):
-    """The cases of the quick Fig. 8 (the test suite's): the first bounding case only, at k_t = SPLIT_KT."""
+    """The cases of the quick Fig. 8 (the test suite's): the first bounding case only, at k_t = SPLIT_KT, the
+    flexible body only (the rigid body's branch of that case folds at a mass split of 0.54)."""
     return cases[1:2]
 
 
@@ -40,7 +41,7 @@ def tasks(params: Parameters, cases, quick=False):
     for xd, thd, *_ in (quick_cases(cases) if quick else cases):
         for split in (("mass",) if quick else tuple(SPLITS)):
             kts = (KTS if not quick else (SPLIT_KT,)) if split == "mass" else (SPLIT_KT,)
-            for model, kt in [("flexible", kt) for kt in kts] + [("rigid", SPLIT_KT)]:
+            for model, kt in [("flexible", kt) for kt in kts] + ([] if quick else [("rigid", SPLIT_KT)]):
                 out.append(((split, xd, thd, model, kt), ("asymmetry", dict(
                     kt=kt, E0=E0, xdot=xd, thetadot=thd, model=model, params=params, split=split, ratios=ratios))))
     return out

@@ -175,24 +175,18 @@ def fig8(tmp_path_factory):
 
 def test_fig8_png_and_csv_and_its_finding(fig8):
     """The README's finding, on the CSV: with more mass at the front the fore leg takes the larger vertical
-    impulse, and the flexible body's peak GRF stays below the rigid body's at every split both have."""
+    impulse, and the flexible body's peak GRF stays below the rigid body's (its symmetric gait here: its
+    branch folds at a split of 0.54) at every split."""
     import csv
 
-    from tests.test_figures_flexible import png_and_csv
-
-    png_and_csv(fig8, 8)
+    png = fig8 / "fig8.png"
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 20_000
     rows = [r for r in csv.DictReader(open(fig8 / "fig8.csv")) if r["status"] == "success"]
     assert all(r[k] not in ("nan", "inf") for r in rows for k in r)
-    cases = {(r["xdot"], r["thetadot"]) for r in rows}
-    assert cases == {("0.5", "-0.2")}
+    assert {(r["xdot"], r["thetadot"], r["model"]) for r in rows} == {("0.5", "-0.2", "flexible")} and len(rows) == 3
+    rigid = solve_gait(250.0, 300.0, 0.5, -0.2, model="rigid")
     for r in rows:
         assert abs(float(r["momentum_balance_residual"])) < 1e-7
+        assert max(float(r["peak_grf_hind"]), float(r["peak_grf_fore"])) < min(rigid.peak_grf)
         if float(r["ratio"]) > 0.5:
             assert float(r["impulse_fore_vertical"]) > float(r["impulse_hind_vertical"])
-    for case in cases:
-        flex = {r["ratio"]: r for r in rows if (r["xdot"], r["thetadot"]) == case and r["model"] == "flexible"}
-        rigid = {r["ratio"]: r for r in rows if (r["xdot"], r["thetadot"]) == case and r["model"] == "rigid"}
-        assert len(flex) == 3
-        for ratio in set(flex) & set(rigid):
-            peak = lambda r: max(float(r["peak_grf_hind"]), float(r["peak_grf_fore"]))  # noqa: E731
-            assert peak(flex[ratio]) < peak(rigid[ratio])

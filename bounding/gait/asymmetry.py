@@ -52,13 +52,14 @@ def _after(mode, event):
     return tuple(st)
 
 
-def split(segments, w, flips=()):
+def split(segments, w, flips=(), keep=()):
     """(segments, w) with every segment that ends on two events at once split in two (the second of
-    duration 0); flips: the indices of those segments whose second event goes first."""
+    duration 0); flips: the indices of those segments whose second event goes first; keep: those left
+    whole."""
     new, taus, zero = [], [], []
     tau = durations(w, segments)
     for k, seg in enumerate(segments):
-        if len(seg.guards) == 2:
+        if len(seg.guards) == 2 and k not in keep:
             a, b = seg.guards[::-1] if k in flips else seg.guards
             new += [Segment(seg.mode, (a,)), Segment(_after(seg.mode, a), (b,))]
             taus += [tau[k], 0.0]
@@ -140,17 +141,24 @@ def trace_homotopy(start: Gait, line: Homotopy, s_values) -> AsymmetryBranch:
         curve = trace(_system(gait, line), X0, lo=-1e-9, hi=hi, tests=duration_tests(gait), tol=TOLERANCE, ds=0.1,
                       ds_max=0.25, feasible=_angles_in_range, max_level=1, show=lambda u: f"s = {u:.6g}")
         pieces.append((gait, curve))
-        specials += [{"kind": sp.kind, "s": float(sp.X[-1]), "test": sp.test, "reason": sp.reason if sp.kind != "fold"
-                      else "s turns back: two gaits of the branch meet, and beyond it the branch has none"}
-                     for sp in curve.specials]
-        ends = [sp for sp in curve.specials if sp.kind == "branch_end" and sp.test.startswith("duration_")]
+        terminal = [sp for sp in curve.specials if sp.kind == "branch_end"]
+        if terminal:  # the located end belongs to the curve: members up to it are interpolated from it
+            curve.X, curve.levels = np.vstack([curve.X, terminal[-1].X]), curve.levels + [terminal[-1].level]
+        ends = [sp for sp in terminal if sp.test.startswith("duration_")]
         swapped = swap(gait.segments, ends[-1].X[:-1], int(ends[-1].test.split("_")[1]) - 1) if ends else None
-        if swapped is None or len(pieces) > MAX_SWITCHES:
+        if swapped is not None and len(pieces) > MAX_SWITCHES:
+            swapped = None
+        for sp in curve.specials:
+            reason = ("s turns back: two gaits of the branch meet, and beyond it the branch has none"
+                      if sp.kind == "fold" else sp.reason)
+            kind = sp.kind
+            if swapped is not None and sp is ends[-1]:
+                kind, reason = "event_swap", reason.split(":")[0] + ": the two events swap order and the branch goes on"
+            specials.append({"kind": kind, "s": float(sp.X[-1]), "test": sp.test, "reason": reason})
+        if swapped is None:
             break
         gait = _with(gait, *swapped)
         X0 = np.r_[swapped[1], ends[-1].X[-1]]
-        specials[-1] = specials[-1] | {"kind": "event_swap", "reason": specials[-1]["reason"].split(":")[0] +
-                                       ": the two events swap order and the branch goes on"}
     members = [lifted if s == 0 else _member(pieces, line, float(s)) for s in s_values]
     return AsymmetryBranch(line, s_values, members, specials, pieces)
 
@@ -193,7 +201,9 @@ def _separated(start: Gait, line: Homotopy) -> Gait:
     G, J = _system(_with(start, segments, w), line)(np.r_[w, 0.0], 0)
     t = tangent(J)
     flips = tuple(k for k, j in zero if t[3 + j] * t[-1] < 0)
-    return _with(start, *split(start.segments, start.w, flips)[:2])
+    # events the homotopy does not separate (the rigid body's inertia split changes nothing) stay together
+    keep = tuple(k for k, j in zero if abs(t[3 + j]) <= 1e-9 * abs(t[-1]))
+    return _with(start, *split(start.segments, start.w, flips, keep)[:2])
 
 
 def _member(pieces, line, s) -> Gait:
