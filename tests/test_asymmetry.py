@@ -92,8 +92,8 @@ def bounding_case():
 
 
 def test_the_symmetric_limit_equals_the_papers_gait(bounding_case):
-    sym, _, branch = bounding_case
-    same = branch.members[0]
+    sym, _, _ = bounding_case
+    same = lift(sym)  # solved again in the asymmetric model at equal parameters
     assert same.asymmetric and same.success
     assert abs(same.period - sym.period) <= 1e-9
     for key in ("hind_vertical", "fore_vertical", "total_vertical"):

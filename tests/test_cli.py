@@ -47,6 +47,7 @@ def test_thresholds_json(capsys):
     assert 2.2 < d["phi_E"] < 2.35 and 2.15 < d["phi_Gamma"] < 2.25
 
 
+@pytest.mark.xdist_group("flexible")  # shares the flows built for Figs. 2-5
 def test_family_json(capsys):
     code, out, _ = run(capsys, "family", "--n", "1", "--energy", "300", "--kt-min", "200", "--kt-max", "400",
                        "--points", "5", "--json")
@@ -136,6 +137,7 @@ def test_inadmissible_orbit_exits_3_and_names_its_violation(capsys):
     assert d["margin"] > 0 and d["period"] > 0
 
 
+@pytest.mark.xdist_group("flexible")  # shares the flows built for Figs. 2-5
 def test_family_special_points_json(capsys):
     code, out, _ = run(capsys, "family", "--n", "2", "--energy", "300", "--kt-min", "150", "--kt-max", "1000",
                        "--points", "6", "--special-points", "--partial", "--json")

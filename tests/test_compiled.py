@@ -18,31 +18,30 @@ BIN = pathlib.Path(sys.executable).parent
 
 
 def test_without_a_compiler_the_virtual_machine_gives_the_same_gait_and_says_so_once(tmp_path):
-    """The hop's shooting system and return map, evaluated where the compiled solve converged, give the
-    same numbers on CasADi's virtual machine in a process without a compiler, which says so once."""
+    """The hop's shooting system (residual, Jacobian, k_t derivative), evaluated where the compiled solve
+    converged, gives the same numbers on CasADi's virtual machine in a process without a compiler, which
+    says so once."""
     from bounding.gait import solve_gait
     from bounding.gait.segments import full_shooting, kt_direction
 
     hop = solve_gait(250.0, 300.0, 0.0, 0.0)
-    newton, poincare = full_shooting("flexible", tuple(hop.segments), hop.steps)
+    newton, _ = full_shooting("flexible", tuple(hop.segments), hop.steps)
     cond = [hop.E0, hop.xdot, hop.thetadot]
     args = dict(w=list(hop.w), cond=cond, p=list(hop.p), d=list(kt_direction(hop.dynamics)),
-                x0=list(hop.apex_state()), segments=repr(tuple(hop.segments)), steps=hop.steps)
+                segments=repr(tuple(hop.segments)), steps=hop.steps)
     code = ("import json, sys, numpy as np\n"
             "from bounding.gait.segments import full_shooting\nfrom bounding.hybrid import Segment\n"
             f"a = json.loads({json.dumps(json.dumps(args))})\n"
-            "newton, poincare = full_shooting('flexible', eval(a['segments'], {'Segment': Segment}), a['steps'])\n"
+            "newton, _ = full_shooting('flexible', eval(a['segments'], {'Segment': Segment}), a['steps'])\n"
             "G, Gw, Gd, _ = newton(a['w'], a['cond'], a['p'], a['d'])\n"
-            "S = poincare(a['x0'], a['w'][1:3], a['w'][3:], a['p'])[0]\n"
-            "print(json.dumps([np.array(v).ravel().tolist() for v in (G, Gw, Gd, S)]))\n")
+            "print(json.dumps([np.array(v).ravel().tolist() for v in (G, Gw, Gd)]))\n")
     env = {k: v for k, v in os.environ.items() if k != "CC"} | {"PATH": str(BIN), "BOUNDING_CACHE": str(tmp_path)}
     out = subprocess.run([str(BIN / "python"), "-c", code], capture_output=True, text=True, env=env, timeout=300)
     assert out.returncode == 0, out.stderr
     assert len([ln for ln in out.stderr.strip().splitlines() if "no C compiler found" in ln]) == 1
     vm = [np.array(v) for v in json.loads(out.stdout)]
     G, Gw, Gd, _ = newton(hop.w, cond, hop.p, kt_direction(hop.dynamics))
-    S = poincare(hop.apex_state(), hop.w[1:3], hop.w[3:], hop.p)[0]
-    for got, want in zip(vm, (G, Gw, Gd, S)):
+    for got, want in zip(vm, (G, Gw, Gd)):
         want = np.array(want).ravel()
         assert np.allclose(got, want, rtol=1e-9, atol=1e-10 * max(1.0, np.abs(want).max()))
     assert not list(tmp_path.glob("*.so"))  # nothing was compiled

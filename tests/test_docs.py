@@ -2,9 +2,12 @@
 import pathlib
 import re
 
+import pytest
+
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 
 
+@pytest.mark.xdist_group("flexible")  # its n = 2 family shares the flows built for Figs. 2-5
 def test_the_tutorial_runs(capsys):
     text = (ROOT / "docs" / "tutorial.md").read_text()
     blocks = re.findall(r"```python\n(.*?)```", text, re.S)

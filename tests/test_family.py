@@ -6,6 +6,8 @@ from bounding import approx as AP
 from bounding.family import family
 from bounding.sweep import sweep
 
+pytestmark = pytest.mark.xdist_group("flexible")  # with Figs. 2-5: one worker builds the flows of n = 1, 2 once
+
 
 def test_n2_family_at_fixed_energy_follows_the_fold():
     fam = family(2, energy=300.0, kt_min=150.0, kt_max=1000.0, points=25)

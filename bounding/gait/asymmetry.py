@@ -26,12 +26,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from bounding.continuation import trace
+from bounding.continuation import tangent, trace
 from bounding.gait.branch import duration_tests
 from bounding.gait.result import Gait
-from bounding.gait.segments import durations, full_shooting
+from bounding.gait.segments import durations, full_shooting, shooting_once
 from bounding.hybrid import Segment
-from bounding.continuation import tangent
 from bounding.gait.shooting import TOLERANCE, extra_rows, shoot
 from bounding.parameters import GAIT_INDEX, PAIRED, Parameters
 from bounding.results import Status
@@ -70,15 +69,22 @@ def split(segments, w, flips=(), keep=()):
     return tuple(new), np.r_[w[:3], taus, w[3 + len(segments):]], zero
 
 
-def lift(gait: Gait) -> Gait:
-    """A gait of the symmetric model as the same gait of the asymmetric model at equal parameters (w gains
-    theta2(0) = -theta1(0), thetadot2(0) = thetadot1(0) from (31)), solved and confirmed there."""
+def lifted(gait: Gait) -> Gait:
+    """A found gait of the symmetric model as a start in the asymmetric model at equal parameters (w gains
+    theta2(0) = -theta1(0), thetadot2(0) = thetadot1(0) from (31)), not solved again."""
     if gait.asymmetric or not gait.found:
         return gait
     w = np.r_[gait.w, [-gait.w[0], gait.thetadot]] if gait.model == "flexible" else np.array(gait.w, float)
-    guess = Gait(gait.kt, gait.E0, gait.xdot, gait.thetadot, gait.model, gait.params, w, gait.segments, 0.0, 0, True,
-                 steps=gait.steps, asymmetric=True)
-    return shoot(gait.kt, gait.E0, gait.xdot, gait.thetadot, params=gait.params, model=gait.model, guess=guess)
+    return _with(gait, gait.segments, w)
+
+
+def lift(gait: Gait) -> Gait:
+    """A gait of the symmetric model as the same gait of the asymmetric model at equal parameters,
+    solved and confirmed there (`lifted`, then the shooting)."""
+    start = lifted(gait)
+    if start is gait:
+        return gait
+    return shoot(gait.kt, gait.E0, gait.xdot, gait.thetadot, params=gait.params, model=gait.model, guess=start)
 
 
 @dataclass
@@ -96,13 +102,14 @@ class Homotopy:
         return self.p_b - self.p_a
 
 
-def _system(gait, line: Homotopy):
+def _system(gait, line: Homotopy, once=False):
     """(X = [w, s], level) -> (G, [G_w, G_s]) of the gait's full-cycle shooting along the homotopy, with its
-    well-posedness rows."""
+    well-posedness rows (once: on the virtual machine, for a single evaluation)."""
     cond, rows, d = np.array([gait.E0, gait.xdot, gait.thetadot]), extra_rows(gait), line.direction
 
     def system(X, level):
-        newton = full_shooting(gait.model, tuple(gait.segments), gait.steps * 2**level, True)[0]
+        newton = (shooting_once if once else lambda *a: full_shooting(*a)[0])(
+            gait.model, tuple(gait.segments), gait.steps * 2**level, True)
         G, Gw, Gs, _ = (np.array(v) for v in newton(X[:-1], cond, line.at(X[-1]), d))
         J = np.vstack([np.hstack([Gw, Gs]), np.hstack([rows, np.zeros((len(rows), 1))])])
         return np.r_[G.ravel(), rows @ X[:-1]], J
@@ -126,16 +133,16 @@ MAX_SWITCHES = 4  # event-order swaps followed along one homotopy
 
 def trace_homotopy(start: Gait, line: Homotopy, s_values) -> AsymmetryBranch:
     """The branch of the asymmetric model's gaits through `start` (a found gait at p_a, either model), traced
-    from s = 0 to max(s_values), and its members at s_values (solved from the curve and confirmed). Where a
+    from s = 0 to max(s_values), and its members at s_values (solved from the curve and confirmed; at s = 0,
+    start itself: the asymmetric model there is the paper's, to 1e-12). Where a
     phase between two events of different legs shrinks to nothing, the two events swap order and the
     branch goes on in the new phase sequence (`swap`), up to MAX_SWITCHES times."""
-    lifted = lift(start)
     s_values = np.asarray(s_values, float)
-    if not lifted.found:
-        return AsymmetryBranch(line, s_values, [_not_found(start, line, s, f"no start: {lifted.message}")
+    if not start.found:
+        return AsymmetryBranch(line, s_values, [_not_found(start, line, s, f"no start: {start.message}")
                                                 for s in s_values])
     hi = float(max(s_values.max(), 0.0)) + 1e-9
-    gait = _separated(lifted, line)
+    gait = _separated(lifted(start), line)
     X0, pieces, specials = np.r_[gait.w, 0.0], [], []
     while True:
         curve = trace(_system(gait, line), X0, lo=-1e-9, hi=hi, tests=duration_tests(gait), tol=TOLERANCE, ds=0.1,
@@ -159,7 +166,7 @@ def trace_homotopy(start: Gait, line: Homotopy, s_values) -> AsymmetryBranch:
             break
         gait = _with(gait, *swapped)
         X0 = np.r_[swapped[1], ends[-1].X[-1]]
-    members = [lifted if s == 0 else _member(pieces, line, float(s)) for s in s_values]
+    members = [start if s == 0 else _member(pieces, line, float(s)) for s in s_values]
     return AsymmetryBranch(line, s_values, members, specials, pieces)
 
 
@@ -198,7 +205,7 @@ def _separated(start: Gait, line: Homotopy) -> Gait:
     segments, w, zero = split(start.segments, start.w)
     if not zero:
         return start
-    G, J = _system(_with(start, segments, w), line)(np.r_[w, 0.0], 0)
+    G, J = _system(_with(start, segments, w), line, once=True)(np.r_[w, 0.0], 0)
     t = tangent(J)
     flips = tuple(k for k, j in zero if t[3 + j] * t[-1] < 0)
     # events the homotopy does not separate (the rigid body's inertia split changes nothing) stay together

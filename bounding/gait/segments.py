@@ -111,16 +111,24 @@ def full_shooting(kind: str, segments: tuple, steps: int, asymmetric: bool = Fal
     loops."""
     looped = CC.active()
     tag = _tag(kind, segments, steps, asymmetric)
-
-    def newton():
-        w, cond, p, G, X = _cycle(kind, segments, steps, looped, asymmetric)
-        d = ca.MX.sym("d", p.shape[0])
-        return ca.Function(f"gait_shooting_{tag}", [w, cond, p, d], [G, ca.jacobian(G, w), ca.jtimes(G, p, d), X],
-                           ["w", "cond", "p", "d"], ["G", "G_w", "G_d", "X_end"])
-
+    newton = functools.partial(_newton, kind, segments, steps, looped, asymmetric, f"gait_shooting_{tag}")
     return (CC.cached(f"gait_shooting_{tag}", newton),
             CC.cached(f"gait_poincare_{tag}", lambda: _poincare(kind, segments, steps, looped, f"gait_poincare_{tag}",
                                                                 asymmetric)))
+
+
+def _newton(kind, segments, steps, looped, asymmetric, name):
+    """(w, cond, p, d) -> (G, G_w, G_d, X_end) of the full-cycle shooting (see full_shooting)."""
+    w, cond, p, G, X = _cycle(kind, segments, steps, looped, asymmetric)
+    d = ca.MX.sym("d", p.shape[0])
+    return ca.Function(name, [w, cond, p, d], [G, ca.jacobian(G, w), ca.jtimes(G, p, d), X],
+                       ["w", "cond", "p", "d"], ["G", "G_w", "G_d", "X_end"])
+
+
+def shooting_once(kind: str, segments: tuple, steps: int, asymmetric: bool = False) -> ca.Function:
+    """full_shooting's first function on CasADi's virtual machine, built but never compiled: for a
+    segment list evaluated once (cheaper than compiling it)."""
+    return _newton(kind, segments, steps, False, asymmetric, "gait_shooting_once")
 
 
 def kt_direction(model) -> np.ndarray:
