@@ -64,12 +64,14 @@ def _warn_once(key: str, message: str):
         print(f"bounding: {message}", file=sys.stderr)
 
 
-def _source(fn: ca.Function) -> str:
+def _source(fns) -> str:
+    """C source of the functions, in one file (the code they share, such as a loop's body, once)."""
     with tempfile.TemporaryDirectory() as tmp:
-        gen = ca.CodeGenerator(f"{fn.name()}.c", {"with_header": False})
-        gen.add(fn)
+        gen = ca.CodeGenerator("f.c", {"with_header": False})
+        for fn in fns:
+            gen.add(fn)
         gen.generate(tmp + os.sep)
-        return pathlib.Path(tmp, f"{fn.name()}.c").read_text()
+        return pathlib.Path(tmp, "f.c").read_text()
 
 
 def compiled(fn: ca.Function) -> ca.Function:
@@ -77,7 +79,7 @@ def compiled(fn: ca.Function) -> ca.Function:
     compilation is off, impossible or fails (said once on stderr)."""
     if not active():
         return fn
-    path = _library(fn)
+    path = _library([fn], fn.name())
     return fn if path is None else _load(fn.name(), path)
 
 
@@ -86,8 +88,14 @@ def cached(name: str, build: Callable[[], ca.Function]) -> ca.Function:
     generated/), CasADi and the flags are those that built its library before, the library is loaded
     without calling build (building the symbolic graph and its Jacobians is most of a cold start). A
     small recipe file in the cache names the library (itself keyed by its C source)."""
+    return cached_many(name, lambda: (build(),))[0]
+
+
+def cached_many(name: str, build: Callable[[], tuple]) -> tuple:
+    """`cached` for several functions in one library: one compiler run, and the code they share (the
+    flow's loop body, the model's derivatives) compiled once."""
     if not active():
-        return build()
+        return tuple(build())
     recipe = cache_dir() / f"{name}-{_code_key()}.recipe"
     try:
         recipe.parent.mkdir(parents=True, exist_ok=True)
@@ -98,24 +106,25 @@ def cached(name: str, build: Callable[[], ca.Function]) -> ca.Function:
         return _from_recipe(name, recipe, build)
 
 
-def _from_recipe(name: str, recipe: pathlib.Path, build: Callable[[], ca.Function]) -> ca.Function:
+def _from_recipe(name: str, recipe: pathlib.Path, build: Callable[[], tuple]) -> tuple:
     try:
-        path = cache_dir() / recipe.read_text().strip()
-        if path.is_file():
-            return _load(name, path)
-    except OSError:
+        lib, *names = recipe.read_text().split()
+        path = cache_dir() / lib
+        if path.is_file() and names:
+            return tuple(_load(n, path) for n in names)
+    except (OSError, ValueError):
         pass
-    fn = build()
-    path = _library(fn)
+    fns = tuple(build())
+    path = _library(fns, name)
     if path is None:
-        return fn
+        return fns
     try:
         with tempfile.NamedTemporaryFile("w", dir=recipe.parent, prefix=".recipe-", delete=False) as fh:
-            fh.write(path.name)
+            fh.write("\n".join([path.name, *(fn.name() for fn in fns)]))
         os.replace(fh.name, recipe)  # atomic, like the libraries
     except OSError:
         pass
-    return _load(name, path)
+    return tuple(_load(fn.name(), path) for fn in fns)
 
 
 @functools.lru_cache(maxsize=None)
@@ -130,18 +139,18 @@ def _code_key() -> str:
 
 
 def _load(name: str, path: pathlib.Path) -> ca.Function:
-    if str(path) not in _loaded:
-        _loaded[str(path)] = ca.external(name, str(path))
-    return _loaded[str(path)]
+    if (str(path), name) not in _loaded:
+        _loaded[(str(path), name)] = ca.external(name, str(path))
+    return _loaded[(str(path), name)]
 
 
-def _library(fn: ca.Function) -> pathlib.Path | None:
-    """The cached library of fn (keyed by its C source, the flags and CasADi's version), built if missing;
-    None where compiling fails (said once on stderr)."""
+def _library(fns, name: str) -> pathlib.Path | None:
+    """The cached library of the functions fns (keyed by their C source, the flags and CasADi's version),
+    built if missing; None where compiling fails (said once on stderr)."""
     try:
-        source = _source(fn)
+        source = _source(fns)
         key = hashlib.sha256("\n".join([source, " ".join(FLAGS), ca.__version__]).encode()).hexdigest()[:20]
-        path = cache_dir() / f"{fn.name()}-{key}.so"
+        path = cache_dir() / f"{name}-{key}.so"
         if not path.exists():
             path.parent.mkdir(parents=True, exist_ok=True)
             with open(path.parent / f".{path.name}.lock", "w") as lock:
@@ -150,7 +159,7 @@ def _library(fn: ca.Function) -> pathlib.Path | None:
                     _build(source, path)
         return path
     except (OSError, subprocess.SubprocessError, RuntimeError) as exc:
-        _warn_once("fail", f"compiling {fn.name()} failed ({str(exc).splitlines()[0][:120]}): "
+        _warn_once("fail", f"compiling {name} failed ({str(exc).splitlines()[0][:120]}): "
                            "running CasADi's virtual machine")
         return None
 

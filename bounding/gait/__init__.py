@@ -5,7 +5,8 @@ simulation), `segments` (segment lists, the reversor's half cycles, the shooting
 (cold starts: hops, branch points), `shooting` (one shooting solve, confirmed), `measure` (what a gait
 is measured by), `result` (the Gait), `branch` (one branch continued in k_t, its special points),
 `solve` (`solve_gait`: cold, warm, or continued from the reference k_t), `family` (gaits on a k_t grid),
-`sensitivity` (IFT sensitivities, rank).
+`sensitivity` (IFT sensitivities, rank), `asymmetry` (fore/hind asymmetric gaits by continuation from the
+paper's).
 """
 from bounding.gait.family import GaitFamily, gait_family
 from bounding.gait.model import EVENTS, model

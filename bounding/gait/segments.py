@@ -111,10 +111,9 @@ def full_shooting(kind: str, segments: tuple, steps: int, asymmetric: bool = Fal
     loops."""
     looped = CC.active()
     tag = _tag(kind, segments, steps, asymmetric)
-    newton = functools.partial(_newton, kind, segments, steps, looped, asymmetric, f"gait_shooting_{tag}")
-    return (CC.cached(f"gait_shooting_{tag}", newton),
-            CC.cached(f"gait_poincare_{tag}", lambda: _poincare(kind, segments, steps, looped, f"gait_poincare_{tag}",
-                                                                asymmetric)))
+    return CC.cached_many(f"gait_{tag}", lambda: (
+        _newton(kind, segments, steps, looped, asymmetric, f"gait_shooting_{tag}"),
+        _poincare(kind, segments, steps, looped, f"gait_poincare_{tag}", asymmetric)))
 
 
 def _newton(kind, segments, steps, looped, asymmetric, name):
@@ -166,13 +165,11 @@ def half_shooting(kind: str, key: str, steps: int):
         res.append(X[nx] + X[nx + 1] - 2 * X[0])
         return w, cond, p, ca.vertcat(*res)
 
-    def function(name, outputs, names):
-        def build():  # the symbolic system only when a library must be built
-            w, cond, p, G = system()
-            return ca.Function(name, [w, cond, p], outputs(w, cond, G), ["w", "cond", "p"], names)
-        return build
+    def build():  # the symbolic system only when the library must be built
+        w, cond, p, G = system()
+        return tuple(ca.Function(name, [w, cond, p], outputs, ["w", "cond", "p"], names) for name, outputs, names in (
+            (f"half_cycle_{tag}", [G], ["G"]),
+            (f"half_cycle_jacobian_{tag}", [G, ca.jacobian(G, w)], ["G", "G_w"]),
+            (f"half_cycle_directions_{tag}", [ca.jacobian(G, w), ca.jacobian(G, cond)], ["G_w", "G_cond"])))
 
-    return tuple(CC.cached(name, function(name, outputs, names)) for name, outputs, names in (
-        (f"half_cycle_{tag}", lambda w, c, G: [G], ["G"]),
-        (f"half_cycle_jacobian_{tag}", lambda w, c, G: [G, ca.jacobian(G, w)], ["G", "G_w"]),
-        (f"half_cycle_directions_{tag}", lambda w, c, G: [ca.jacobian(G, w), ca.jacobian(G, c)], ["G_w", "G_cond"])))
+    return CC.cached_many(f"half_cycle_{tag}", build)
