@@ -8,7 +8,6 @@ integrated over s in [0, 1].
 """
 from __future__ import annotations
 
-import casadi as ca
 
 LEVELS = (2, 4, 6, 8, 10, 12)
 
@@ -28,12 +27,11 @@ def gbs_step(rhs, x, h, levels=LEVELS):
     return table[-1][-1]
 
 
-def flow(rhs, x0, tau, steps, record=False):
-    """x(tau) from x(0) = x0 under x' = rhs(x), as an SX expression; with record, every macro step."""
+def flow(rhs, x0, tau, steps):
+    """x(tau) from x(0) = x0 under x' = rhs(x), as an SX expression."""
     h = 1.0 / steps
     scaled = lambda x: tau * rhs(x)  # noqa: E731
-    x, path = x0, [x0]
+    x = x0
     for _ in range(steps):
         x = gbs_step(scaled, x, h)
-        path.append(x)
-    return ca.horzcat(*path) if record else x
+    return x
