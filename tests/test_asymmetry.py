@@ -190,3 +190,18 @@ def test_fig8_png_and_csv_and_its_finding(fig8):
         assert max(float(r["peak_grf_hind"]), float(r["peak_grf_fore"])) < min(rigid.peak_grf)
         if float(r["ratio"]) > 0.5:
             assert float(r["impulse_fore_vertical"]) > float(r["impulse_hind_vertical"])
+
+
+def test_the_atlas_takes_the_fore_and_hind_parameters_as_axes():
+    from bounding import atlas as AT
+    from bounding.cli import parser
+
+    args = parser().parse_args(["atlas", "--model", "gait", "--E0", "300", "--xdot", "0.5", "--thetadot-ratio", "-0.4",
+                                "--kt", "200:300:2", "--m2", "18.4:20.4:3", "--k-leg1", "9000", "--store", "x.zarr"])
+    spec = AT.spec_from_args(args)
+    assert list(spec.axes["m2"]) == [18.4, 19.4, 20.4] and spec.fixed["parameters"] == {"k_leg1": 9000.0}
+    params = AT._params(spec, {"m2": 20.4})
+    assert (params.m1, params.m2, params.k_leg1, params.k_leg2) == (18.4, 20.4, 9000.0, 8000.0)
+    with pytest.raises(ValueError, match="--m2"):
+        AT.spec_from_args(parser().parse_args(["atlas", "--model", "flexible", "--energy", "300", "--kt", "200:300:2",
+                                               "--m2", "20", "--store", "x.zarr"]))
