@@ -231,10 +231,18 @@ def _member(pieces, line, s) -> Gait:
                              guess=guess)
     start, curve = pieces[-1]
     reach = max(float(c.X[:, -1].max()) for _, c in pieces)
-    folds = [sp for _, c in pieces for sp in c.specials if sp.kind == "fold"]
-    why = f"it folds back at s = {folds[0].X[-1]:.6g}" if folds else f"it ends at s = {reach:.6g} ({curve.end})"
+    folds = [float(sp.X[-1]) for _, c in pieces for sp in c.specials if sp.kind == "fold"]
+    at = folds[0] if folds else reach
+    why = (f"it folds back at s = {at:.6g} ({_values(line, at)})" if folds else
+           f"it ends at s = {at:.6g} ({_values(line, at)}; {curve.end})")
     return _not_found(start, line, s, f"not on the branch continued from the symmetric gait: {why}, short of "
-                                      f"s = {s:.6g}")
+                                      f"s = {s:.6g} ({_values(line, s)})")
+
+
+def _values(line: Homotopy, s: float) -> str:
+    """The parameters the homotopy moves, at s, as text ('k_leg1 = 6800, k_leg2 = 8800')."""
+    p = line.at(s)
+    return ", ".join(f"{name} = {p[i]:.6g}" for name, i in GAIT_INDEX.items() if line.direction[i] != 0)
 
 
 def _not_found(start, line, s, message):

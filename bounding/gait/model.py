@@ -169,6 +169,7 @@ def validate(kt, E0, xdot, thetadot, params, model_kind):
     if model_kind not in MODELS:
         raise ValueError(f"model must be one of {tuple(MODELS)}, got {model_kind!r}")
     if E0 <= params.ground_energy:
-        raise ValueError(f"E0 must be in (2 m g l, inf) = ({params.ground_energy:.6g}, inf) J: below it the legs "
-                         f"cannot leave the ground, got {E0!r}")
+        raise ValueError(f"E0 must be in (2 m g l, inf) = ({params.ground_energy:.6g}, inf) J: below it the hips "
+                         "sit lower than l at the apex, where no hop with vertical legs (the start of every gait "
+                         f"branch found here) leaves the ground, got {E0!r}")
     return kt, E0, xdot, thetadot
