@@ -144,7 +144,12 @@ class Parameters:
                                  f"{getattr(self, L)!r}")
 
     def vector(self, kt: float | None = None) -> np.ndarray:
-        """The parameter vector p in the order of generated.parameters.NAMES (k_t: the argument, else the field)."""
+        """The parameter vector p in the order of generated.parameters.NAMES (k_t: the argument, else the field).
+        Only for equal fore and hind values: the symmetric models have one of each."""
+        if not self.symmetric:
+            differ = [n for n in PAIRED if not getattr(self, n + "1") == getattr(self, n) == getattr(self, n + "2")]
+            raise ValueError(f"the fore and hind values of {', '.join(differ)} differ: only the bounding gait model "
+                             "has fore/hind asymmetry (Parameters.gait_vector, bounding.gait.solve_gait)")
         kt = require_parameter("k_t", self.k_t if kt is None else kt)
         return np.array([kt if name == "k_t" else getattr(self, name) for name in NAMES], dtype=float)
 
@@ -155,8 +160,11 @@ class Parameters:
 
     def as_dict(self, kt: float | None = None) -> dict:
         """Every parameter by name, k_t included when known; the hind and fore values too where they differ."""
-        sym = dict(zip(NAMES, self.vector(kt).tolist())) if (kt or self.k_t) else \
-            {k: v for k, v in asdict(self).items() if not k.endswith(("1", "2"))}
+        if kt or self.k_t:
+            k_t = require_parameter("k_t", self.k_t if kt is None else kt)
+            sym = {n: (k_t if n == "k_t" else getattr(self, n)) for n in NAMES}
+        else:
+            sym = {k: v for k, v in asdict(self).items() if not k.endswith(("1", "2"))}
         return sym if self.symmetric else sym | {n: getattr(self, n) for n in GAIT_NAMES if n not in sym}
 
     def gait_dict(self, kt: float | None = None) -> dict:

@@ -205,3 +205,11 @@ def test_the_atlas_takes_the_fore_and_hind_parameters_as_axes():
     with pytest.raises(ValueError, match="--m2"):
         AT.spec_from_args(parser().parse_args(["atlas", "--model", "flexible", "--energy", "300", "--kt", "200:300:2",
                                                "--m2", "20", "--store", "x.zarr"]))
+
+
+def test_models_without_asymmetry_refuse_unequal_fore_and_hind_values():
+    from bounding.orbit import solve_orbit
+
+    with pytest.raises(ValueError, match="fore and hind values of m differ"):
+        solve_orbit(500.0, 1, phi=1.5, params=PAPER.replace(m1=16.4, m2=20.4))
+    assert PAPER.replace(m=20.0).symmetric and PAPER.replace(m=20.0).m2 == 20.0  # the sides follow m
