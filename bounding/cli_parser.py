@@ -273,7 +273,8 @@ def build(description: str) -> argparse.ArgumentParser:
     p.add_argument("--out", default="figures", help="folder for the PNG files (made if missing); default figures")
 
     p = _sub(sub, "export-c", "the derived functions of a model as C sources and a header, for controllers")
-    p.add_argument("--model", choices=("flexible", "rigid", "gait", "gait-rigid"), required=True,
+    p.add_argument("--model", choices=("flexible", "rigid", "gait", "gait-rigid", "gait-asymmetric",
+                                       "gait-rigid-asymmetric"), required=True,
                    help="flexible / rigid: Fig. 1(b) and Sec. IV-B; gait / gait-rigid: Fig. 1(a) with the joint "
                         "free / locked")
     p.add_argument("--out", required=True, help="folder for bounding_<model>.c, .h and README.md (made if missing)")
