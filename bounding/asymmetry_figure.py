@@ -101,7 +101,7 @@ def fig8(out, params: Parameters, cases, found, kts=KTS):
             csv.append([split, xd, thd, model, kt, sp["ratio"], sp["kind"]] + [math.nan] * 6 +
                        [math.nan, "", math.nan, math.nan, sp["reason"]])
     for c, (xd, thd, _, label) in enumerate(cases):
-        ax = axes[c]
+        ax, missing = axes[c], []
         for model, kt in [("flexible", k) for k in kts] + [("rigid", SPLIT_KT)]:
             res = found.get(("mass", xd, thd, model, kt))
             if res is None:
@@ -110,6 +110,9 @@ def fig8(out, params: Parameters, cases, found, kts=KTS):
             r = [row["ratio"] for row in ok]
             color = colors.get(kt, "k") if model == "flexible" else "k"
             name = f"k_t = {kt:g}" if model == "flexible" else "rigid"
+            if not ok:
+                missing.append(name)
+                continue
             style = dict(color=color, marker="o", ms=3)
             if model == "rigid":
                 style |= dict(marker="s", mfc="none")
@@ -128,6 +131,8 @@ def fig8(out, params: Parameters, cases, found, kts=KTS):
             ax[k].set_xlabel("mass split m2 / (m1 + m2)")
             ax[k].grid(alpha=0.3)
         ax[0].set_title(label, fontsize=9)
+        if missing:
+            ax[1].set_title(f"no gait of the paper's branch at {', '.join(missing)}", fontsize=8)
         ax[3].set_yscale("log")
         ax[0].legend(fontsize=6)
         ax[3].legend(fontsize=6)
