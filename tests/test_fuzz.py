@@ -73,20 +73,23 @@ def _mostly(plausible):
 @settings(max_examples=8, deadline=None)
 @given(kt=_mostly(PLAUSIBLE), E0=_mostly(st.floats(min_value=150.0, max_value=600.0)),
        xdot=_mostly(st.floats(-3, 3)), thetadot=_mostly(st.floats(-3, 3)),
-       k_leg=_mostly(st.floats(min_value=1e3, max_value=5e4)), family=st.booleans())
-def test_gait_commands_never_break_and_keep_their_time_budget(kt, E0, xdot, thetadot, k_leg, family):
+       k_leg=_mostly(st.floats(min_value=1e3, max_value=5e4)), family=st.booleans(),
+       m2=st.one_of(st.none(), _mostly(st.floats(min_value=5.0, max_value=40.0))))
+def test_gait_commands_never_break_and_keep_their_time_budget(kt, E0, xdot, thetadot, k_leg, family, m2):
     # hostile input, not speed: CasADi's virtual machine (random speeds reach phase sequences whose
     # libraries would be compiled only to be cut short by the budget)
     os.environ["BOUNDING_COMPILE"] = "0"
     try:
-        _gait_commands(kt, E0, xdot, thetadot, k_leg, family)
+        _gait_commands(kt, E0, xdot, thetadot, k_leg, family, m2)
     finally:
         del os.environ["BOUNDING_COMPILE"]
 
 
-def _gait_commands(kt, E0, xdot, thetadot, k_leg, family):
-    # a budget of 1.5 s: a gait that is neither refused nor found by then ends with exit 3 and its reason
+def _gait_commands(kt, E0, xdot, thetadot, k_leg, family, m2=None):
+    # a budget of 1.5 s: a gait that is neither refused nor found by then ends with exit 3 and its reason;
+    # m2: a fore body of another mass (fore/hind asymmetry, continued from the symmetric gait)
     args = ["--E0", E0, "--xdot", xdot, "--thetadot", thetadot, "--k-leg", k_leg, "--json"]
+    args += [] if m2 is None else ["--m2", m2]
     if family:
         _check(["--max-seconds", 1.5, "gait-family", "--kt-min", kt, "--kt-max", 1000.0, "--points", 2, *args])
     else:
