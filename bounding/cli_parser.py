@@ -110,7 +110,8 @@ def _kt_grid(p, points):
 
 
 def _gait_args(p):
-    _num(p, "--E0", "(2 m g l, inf) J", "E_0 = 2 m g y_c(0) + 2 k_t theta1(0)^2 at the apex [J]", required=True)
+    _num(p, "--E0", "(E0_floor(k_t), inf) J, E0_floor = min over theta1 of 2 m g (l + L sin theta1) + 2 k_t theta1^2 "
+         "(2 m g l for --model rigid)", "E_0 = 2 m g y_c(0) + 2 k_t theta1(0)^2 at the apex [J]", required=True)
     _num(p, "--xdot", "(-inf, inf) m/s, finite", "forward speed xdot_c(0) at the apex [m/s]", required=True)
     _num(p, "--thetadot", "(-inf, inf) rad/s, finite", "pitch rate thetadot1(0) at the apex [rad/s]", required=True)
     p.add_argument("--model", choices=("flexible", "rigid"), default="flexible",
@@ -246,7 +247,7 @@ def build(description: str) -> argparse.ArgumentParser:
     _impact(p)
     p.add_argument("--energy", metavar="A:B:K", help=f"flexible: energy axis [J], {axis}, linear; above the floor")
     p.add_argument("--phi", metavar="A:B:K", help=f"flexible: phi axis [rad] instead of --energy, {axis}, linear")
-    p.add_argument("--E0", metavar="A:B:K", help=f"gait: E0 axis [J], {axis}, linear; above 2 m g l")
+    p.add_argument("--E0", metavar="A:B:K", help=f"gait: E0 axis [J], {axis}, linear; above E0_floor(k_t) (see gait)")
     p.add_argument("--xdot", metavar="A:B:K", help=f"gait: forward speed axis [m/s], {axis}, linear")
     p.add_argument("--thetadot-ratio", dest="thetadot_ratio", metavar="A:B:K",
                    help=f"gait: thetadot1(0) / xdot_c(0) axis [rad/m], {axis}, linear (Fig. 7: -0.4)")

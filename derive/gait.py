@@ -129,6 +129,12 @@ APEX_STATE_ASYM = sp.Matrix([0, (E0 - P_ASYM[0] / 2 * (th2a - th1a) ** 2) / (_M 
                              thd2_a])
 APEX_STATE_RIGID_ASYM = sp.Matrix([0, E0 / (_M * _g), th1a, xdot_a, 0, thd1_a])
 
+# The floor of E_0: the apex (31) at which both hips stand at height l, so that vertical legs (the hops
+# every branch starts from) just touch the ground; its minimum over theta1 is the domain's lower bound.
+_apex_hips = FLEX["hips"].subs(dict(zip(FLEX["x"], APEX_STATE)))
+assert sp.simplify(_apex_hips[1] - _apex_hips[3]) == 0  # (31): both hips at one height
+VERTICAL_LEG_FLOOR = sp.solve(sp.Eq(_apex_hips[1], l), E0)[0]
+
 
 def functions(mdl, tag):
     x, nx = mdl["x"], len(mdl["x"])
@@ -157,6 +163,11 @@ def functions(mdl, tag):
         apex = APEX_STATE if nx == 8 else APEX_STATE_RIGID
         out.append(Fn("apex_state", "Apex state of Sec. IV-C from (theta1, E_0, xdot_c, thetadot1) under (31).",
                       inputs, [("x", apex)]))
+        if nx == 8:
+            out.append(Fn("vertical_leg_floor", "E_0 of the apex (31) with both hips at height l (vertical legs "
+                          "touching the ground), and dE_0/dtheta1: its minimum over theta1 is the floor of E_0.",
+                          [("theta1", [th1a]), pp], [("E0", sp.Matrix([VERTICAL_LEG_FLOOR])),
+                                                     ("dE0", sp.Matrix([VERTICAL_LEG_FLOOR.diff(th1a)]))]))
     elif nx == 8:
         out.append(Fn("apex_state", "Apex state (ydot_c = 0) from theta1, E_0, xdot_c, thetadot1 and the free "
                       "[theta2, thetadot2] (no posture (31) without the reversor).",

@@ -359,3 +359,24 @@ def _apex_state():
 
 
 apex_state = _apex_state()
+
+def _vertical_leg_floor():
+    """E_0 of the apex (31) with both hips at height l (vertical legs touching the ground), and dE_0/dtheta1: its minimum over theta1 is the floor of E_0."""
+    theta1 = SX.sym('theta1', 1)
+    theta1_apex = theta1[0]
+    p = SX.sym('p', 7)
+    k_t = p[0]
+    m = p[1]
+    J = p[2]
+    L = p[3]
+    l = p[4]
+    k_leg = p[5]
+    g = p[6]
+    t_0 = 2*g*m
+    t_1 = t_0*L
+    E0 = SX(vertcat(t_0*l + t_1*sin(theta1_apex) + 2*k_t*theta1_apex**2))
+    dE0 = SX(vertcat(t_1*cos(theta1_apex) + 4*theta1_apex*k_t))
+    return Function('gait_vertical_leg_floor', [theta1, p], [E0, dE0], ['theta1', 'p'], ['E0', 'dE0'])
+
+
+vertical_leg_floor = _vertical_leg_floor()

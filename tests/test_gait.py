@@ -270,3 +270,21 @@ def test_gait_family_locates_where_the_bounding_branch_ends(bounds):
     first, last = fam.members
     assert first.success and first.period == pytest.approx(bounds[(0.5, -0.2)].period, rel=1e-9)
     assert not last.found and "ends at k_t" in last.message and last.as_dict()["period"] is None
+
+
+def test_the_E0_floor_is_derived_from_the_gait_model_and_equals_the_flexible_bodys():
+    """E0's lower bound: the apex (31) with both hips at height l (vertical legs touching), minimised over
+    theta1, from the gait model's own derivation; it equals the flexible body model's energy floor (the
+    model at rest on its feet), lies below 2 m g l, and is where the CLI refuses."""
+    from bounding import approx as AP
+    from bounding.gait.model import energy_floor, validate
+
+    for kt in (20.0, 250.0, 1000.0):
+        floor, _ = energy_floor(kt, PAPER)
+        assert floor == pytest.approx(AP.energy_floor(kt, PAPER), rel=1e-12) and floor < PAPER.ground_energy
+    floor = energy_floor(250.0, PAPER)[0]
+    validate(250.0, floor + 1e-6, 0.0, 0.0, PAPER, "flexible")
+    with pytest.raises(ValueError, match=r"E0_floor\(k_t = 250\)"):
+        validate(250.0, floor - 1e-6, 0.0, 0.0, PAPER, "flexible")
+    with pytest.raises(ValueError, match="2 m g l"):
+        validate(250.0, PAPER.ground_energy - 1e-6, 0.0, 0.0, PAPER, "rigid")

@@ -11,6 +11,7 @@ at hip_x + l sin(gamma_i); a liftoff swings the leg to gamma_i (nothing to store
 from __future__ import annotations
 
 import functools
+import math
 
 import casadi as ca
 
@@ -158,18 +159,37 @@ def model(kind: str, asymmetric: bool = False) -> GaitModel:
     return GaitModel(kind, bool(asymmetric))
 
 
+def energy_floor(kt, params, model_kind="flexible") -> tuple[float, str]:
+    """(floor, its name) of E_0: below it no apex has its hips above l, where the vertical-leg hops that
+    start every gait branch leave the ground. Flexible body: the minimum over theta1 of the derived
+    vertical_leg_floor, 2 m g (l + L sin theta1) + 2 k_t theta1^2 under (31) (below 2 m g l by about
+    (m g L)^2 / (2 k_t); it equals the flexible body model's energy floor, tested); rigid body: 2 m g l
+    (theta = 0 under (31)); fore/hind asymmetry: g (m1 l1 + m2 l2)."""
+    from bounding.locate import stationary_point
+
+    if not params.symmetric:
+        return params.ground_energy, "g (m1 l1 + m2 l2)"
+    if model_kind == "rigid":
+        return params.ground_energy, "2 m g l"
+    p = params.vector(kt)
+    theta = stationary_point(lambda th: float(GF.vertical_leg_floor(th, p)[1]), -math.pi / 2, 0.0)
+    floor = float(GF.vertical_leg_floor(0.0 if theta is None else theta, p)[0])
+    return floor, f"E0_floor(k_t = {kt:g})"
+
+
 def validate(kt, E0, xdot, thetadot, params, model_kind):
-    """The request (k_t, E0, xdot_c(0), thetadot1(0)) checked against the model's domain."""
+    """The request (k_t, E0, xdot_c(0), thetadot1(0)) checked against the model's domain (energy_floor)."""
     from bounding.parameters import require_finite, require_parameter
 
     kt = require_parameter("k_t", kt)
-    E0 = require_finite("E0", E0, "(2 m g l, inf)")
+    E0 = require_finite("E0", E0, "(E0_floor(k_t), inf)")
     xdot = require_finite("xdot", xdot)
     thetadot = require_finite("thetadot", thetadot)
     if model_kind not in MODELS:
         raise ValueError(f"model must be one of {tuple(MODELS)}, got {model_kind!r}")
-    if E0 <= params.ground_energy:
-        raise ValueError(f"E0 must be in (2 m g l, inf) = ({params.ground_energy:.6g}, inf) J: below it the hips "
-                         "sit lower than l at the apex, where no hop with vertical legs (the start of every gait "
-                         f"branch found here) leaves the ground, got {E0!r}")
+    floor, what = energy_floor(kt, params, model_kind)
+    if E0 <= floor:
+        raise ValueError(f"E0 must be in ({what}, inf) = ({floor:.6g}, inf) J: below it no apex has its hips above l, "
+                         "where the vertical-leg hops that start every gait branch leave the ground, got "
+                         f"{E0!r}")
     return kt, E0, xdot, thetadot
