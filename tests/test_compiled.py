@@ -18,32 +18,30 @@ BIN = pathlib.Path(sys.executable).parent
 
 
 def test_without_a_compiler_the_virtual_machine_gives_the_same_gait_and_says_so_once(tmp_path):
-    """The hop's shooting system (residual, Jacobian, k_t derivative), evaluated where the compiled solve
-    converged, gives the same numbers on CasADi's virtual machine in a process without a compiler, which
-    says so once."""
+    """The hop's half-cycle residual, evaluated where the compiled solve converged and 1e-3 off it, gives the
+    same numbers on CasADi's virtual machine in a process without a compiler, which says so once."""
     from bounding.gait import solve_gait
-    from bounding.gait.segments import full_shooting, kt_direction
+    from bounding.gait.segments import half_cycle, half_shooting
 
     hop = solve_gait(250.0, 300.0, 0.0, 0.0)
-    newton, _ = full_shooting("flexible", tuple(hop.segments), hop.steps)
+    key, wh = half_cycle(tuple(hop.segments), hop.w)
+    points = [list(wh), list(np.asarray(wh) + 1e-3)]
     cond = [hop.E0, hop.xdot, hop.thetadot]
-    args = dict(w=list(hop.w), cond=cond, p=list(hop.p), d=list(kt_direction(hop.dynamics)),
-                segments=repr(tuple(hop.segments)), steps=hop.steps)
-    code = ("import json, sys, numpy as np\n"
-            "from bounding.gait.segments import full_shooting\nfrom bounding.hybrid import Segment\n"
+    args = dict(points=points, cond=cond, p=list(hop.p), key=key, steps=hop.steps)
+    code = ("import json, numpy as np\n"
+            "from bounding.gait.segments import half_shooting\n"
             f"a = json.loads({json.dumps(json.dumps(args))})\n"
-            "newton, _ = full_shooting('flexible', eval(a['segments'], {'Segment': Segment}), a['steps'])\n"
-            "G, Gw, Gd, _ = newton(a['w'], a['cond'], a['p'], a['d'])\n"
-            "print(json.dumps([np.array(v).ravel().tolist() for v in (G, Gw, Gd)]))\n")
+            "G = half_shooting('flexible', a['key'], a['steps'])[0]\n"
+            "print(json.dumps([np.array(G(w, a['cond'], a['p'])).ravel().tolist() for w in a['points']]))\n")
     env = {k: v for k, v in os.environ.items() if k != "CC"} | {"PATH": str(BIN), "BOUNDING_CACHE": str(tmp_path)}
     out = subprocess.run([str(BIN / "python"), "-c", code], capture_output=True, text=True, env=env, timeout=300)
     assert out.returncode == 0, out.stderr
     assert len([ln for ln in out.stderr.strip().splitlines() if "no C compiler found" in ln]) == 1
-    vm = [np.array(v) for v in json.loads(out.stdout)]
-    G, Gw, Gd, _ = newton(hop.w, cond, hop.p, kt_direction(hop.dynamics))
-    for got, want in zip(vm, (G, Gw, Gd)):
-        want = np.array(want).ravel()
-        assert np.allclose(got, want, rtol=1e-9, atol=1e-10 * max(1.0, np.abs(want).max()))
+    G = half_shooting("flexible", key, hop.steps)[0]
+    for got, w in zip(json.loads(out.stdout), points):
+        want = np.array(G(w, cond, hop.p)).ravel()
+        assert np.allclose(got, want, rtol=1e-10, atol=1e-12)
+    assert np.max(np.abs(json.loads(out.stdout)[1])) > 1e-4  # off the solution: a comparison of real numbers
     assert not list(tmp_path.glob("*.so"))  # nothing was compiled
 
 
