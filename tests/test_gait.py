@@ -10,10 +10,12 @@ import generated.bounding_gait as GG
 from bounding import gait as GT
 from bounding.parameters import PAPER
 from bounding.results import Status
-from derive import gait as DG
+from tests.lazy import LazyModule
 from tests import paper as P
 
 RNG = np.random.default_rng(31)
+DG = LazyModule("derive.gait")
+ON_DERIVE = pytest.mark.xdist_group("derive")  # the tests of the derivation itself: where derive/ is imported
 pytestmark = pytest.mark.xdist_group("gait")  # with test_figures.py: one worker, whose cold starts they share
 
 
@@ -35,6 +37,7 @@ def test_flight_reduces_to_eq1_under_the_constraint_of_sec2b():
         assert a[3] == pytest.approx(f1b(0.8, th, yd, thd, kt, *[PAPER.m, PAPER.J, PAPER.L, PAPER.l, PAPER.g]), rel=1e-12)
 
 
+@ON_DERIVE
 def test_kinetic_energy_reduces_to_the_flexible_models():
     th, thd, yd = sp.symbols("theta thetadot ydot", real=True)
     subs = {DG.FLEX["qs"][2]: -th, DG.FLEX["qs"][3]: th, DG.FLEX["qds"][0]: 0, DG.FLEX["qds"][1]: yd,
@@ -44,12 +47,14 @@ def test_kinetic_energy_reduces_to_the_flexible_models():
     assert sp.simplify(T - paper.subs({P.thetadot: thd, P.theta: th, P.ydot: yd})) == 0
 
 
+@ON_DERIVE
 def test_eq32_energy_at_the_apex():
     E0, xd, th1, thd1 = DG.E0, DG.xdot_a, DG.th1a, DG.thd1_a
     printed = E0 + P.m * xd**2 + (P.J + P.m * P.L**2 * sp.cos(th1) ** 2) * thd1**2  # (32)
     assert sp.simplify(DG.ENERGY_AT_APEX - printed) == 0
 
 
+@ON_DERIVE
 def test_rigid_counterpart_inertia():
     assert sp.simplify(DG.RIGID["M"][2, 2] - (2 * P.J + 2 * P.m * P.L**2)) == 0
 
@@ -133,6 +138,7 @@ def test_bad_touchdown_angle_and_foot_below_ground():
         GT.simulate(low, [0.0, 0.0], 250.0)
 
 
+@ON_DERIVE
 def test_generated_gait_functions_match_the_sympy_derivation():
     mdl = DG.FLEX
     syms = list(mdl["x"]) + list(DG.P) + [DG.f1, DG.f2, DG.s1, DG.s2]

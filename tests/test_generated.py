@@ -11,8 +11,10 @@ from hypothesis import strategies as st
 
 import generated.flexible_body as GF
 import generated.rigid_body as GR
-from derive import flexible as D
-from derive import rigid as R
+from tests.lazy import LazyModule
+
+D = LazyModule("derive.flexible")
+R = LazyModule("derive.rigid")
 from derive.__main__ import equations, sources
 from generated.parameters import DEFAULTS, NAMES
 
@@ -84,16 +86,17 @@ def sym_eval(expr, values):
     return float(expr.subs(values).evalf(30))
 
 
-CASES = [
-    (GF.flight_rhs, "qdot", D.FLIGHT_RHS), (GF.contact, "r", [D.CONTACT]),
-    (GF.impact_paper, "q_plus", D.IMPACT_PAPER), (GF.impact_lagrangian, "q_plus", D.IMPACT_LAGRANGIAN),
-    (GF.energy, "E", [D.ENERGY]), (GF.energy_linear, "E", [D.ENERGY_LINEAR]),
-    (GF.flight_rhs_linear, "qdot", D.FLIGHT_RHS_LINEAR), (GF.contact_linear, "r", [D.CONTACT_LINEAR]),
+CASES = [  # (generated function, its output, the derivation's expressions by name; a list: one scalar)
+    (GF.flight_rhs, "qdot", "FLIGHT_RHS"), (GF.contact, "r", ["CONTACT"]),
+    (GF.impact_paper, "q_plus", "IMPACT_PAPER"), (GF.impact_lagrangian, "q_plus", "IMPACT_LAGRANGIAN"),
+    (GF.energy, "E", ["ENERGY"]), (GF.energy_linear, "E", ["ENERGY_LINEAR"]),
+    (GF.flight_rhs_linear, "qdot", "FLIGHT_RHS_LINEAR"), (GF.contact_linear, "r", ["CONTACT_LINEAR"]),
 ]
 
 
-@pytest.mark.parametrize("fn,out,exprs", CASES, ids=[c[0].name() for c in CASES])
-def test_state_functions_match_sympy(fn, out, exprs):
+@pytest.mark.parametrize("fn,out,name", CASES, ids=[c[0].name() for c in CASES])
+def test_state_functions_match_sympy(fn, out, name):
+    exprs = [getattr(D, name[0])] if isinstance(name, list) else getattr(D, name)
     for _ in range(100):
         p = random_p()
         q = np.array([RNG.uniform(0.3, 1), RNG.uniform(-1, 1), RNG.uniform(-3, 3), RNG.uniform(-20, 20)])

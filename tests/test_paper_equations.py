@@ -8,9 +8,12 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from derive import flexible as D
-from derive import rigid as R
 from tests import paper as P
+from tests.lazy import LazyModule
+
+D = LazyModule("derive.flexible")
+R = LazyModule("derive.rigid")
+pytestmark = pytest.mark.xdist_group("derive")  # with tests/test_generated.py: one worker imports derive/
 
 RNG = np.random.default_rng(20181)
 RANGES = {
