@@ -2,9 +2,6 @@
 every phase, and its gaits (reached by continuation from the paper's) are smooth in the split, balance
 momentum and are confirmed by the event-located simulation."""
 import json
-import pathlib
-import subprocess
-import sys
 
 import casadi as ca
 import numpy as np
@@ -149,17 +146,21 @@ def test_lift_keeps_a_symmetric_gait(bounding_case):
     assert g.asymmetric and np.allclose(g.w[-2:], [-sym.w[0], sym.thetadot], atol=1e-9)
 
 
-def test_the_issues_command_returns_a_confirmed_asymmetric_gait():
-    cmd = [str(pathlib.Path(sys.executable).parent / "bounding"), "gait", "--m1", "16.4", "--m2", "20.4", "--kt", "250", "--E0", "300",
-           "--xdot", "0.5", "--thetadot", "-0.2", "--json"]
-    out = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
-    assert out.returncode == 0, out.stderr
-    d = json.loads(out.stdout)
+def test_the_issues_command_returns_a_confirmed_asymmetric_gait(capsys):
+    """`bounding gait --m1 16.4 --m2 20.4 --kt 250 --E0 300 --xdot 0.5 --thetadot -0.2 --json` (in this
+    process: the console script is tested in tests/test_cli.py)."""
+    from bounding.cli import main
+
+    cmd = ["gait", "--m1", "16.4", "--m2", "20.4", "--kt", "250", "--E0", "300", "--xdot", "0.5", "--thetadot",
+           "-0.2", "--json"]
+    assert main(cmd) == 0
+    d = json.loads(capsys.readouterr().out)
     assert d["success"] and d["asymmetric"] and d["parameters"]["m1"] == 16.4 and d["parameters"]["m2"] == 20.4
     assert len(d["apex_state"]) == 8 and d["apex_state"][5] == 0.0 and d["apex_state"][4] == 0.5
     assert d["impulse"]["fore_vertical"] > d["impulse"]["hind_vertical"] and len(d["peak_grf"]) == 2
-    bad = subprocess.run(cmd[:-1] + ["--L2", "0.6"], capture_output=True, text=True, timeout=60)
-    assert bad.returncode == 2 and bad.stderr.strip().count("\n") == 0 and "--L2" in bad.stderr
+    assert main(cmd[:-1] + ["--L2", "0.6"]) == 2
+    err = capsys.readouterr().err
+    assert err.strip().count("\n") == 0 and "--L2" in err
 
 
 @pytest.fixture(scope="module")
