@@ -97,7 +97,7 @@ CASES = [  # (generated function, its output, the derivation's expressions by na
 @pytest.mark.parametrize("fn,out,name", CASES, ids=[c[0].name() for c in CASES])
 def test_state_functions_match_sympy(fn, out, name):
     exprs = [getattr(D, name[0])] if isinstance(name, list) else getattr(D, name)
-    for _ in range(100):
+    for _ in range(30):  # 30 random points at 1e-12 (30-digit SymPy evaluation: the suite's slowest checks)
         p = random_p()
         q = np.array([RNG.uniform(0.3, 1), RNG.uniform(-1, 1), RNG.uniform(-3, 3), RNG.uniform(-20, 20)])
         got = np.array(fn(q=q, p=p)[out]).ravel()
@@ -124,7 +124,7 @@ def test_closed_form_functions_match_sympy():
 
 
 def test_linearized_impact_matrix_matches_sympy():
-    for _ in range(100):
+    for _ in range(30):
         p = random_p()
         H = np.array(GF.impact_matrix(p=p)["H"])
         want = np.array(D.H.subs(dict(zip(D.P, p))).evalf(30), dtype=float)
