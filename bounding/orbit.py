@@ -30,7 +30,8 @@ import numpy as np
 import generated.flexible_body as F
 from bounding.anchors import ANCHORS, anchor_expr, initial_guess, phase_of, validate_anchor
 from bounding.hybrid import Segment, compose, reproduces, simulate
-from bounding.integrate import flow, gbs_step
+from bounding.flight import flight_flow, recorded_flight
+from bounding.integrate import flow
 from bounding.locate import illinois, stationary_point
 from bounding.newton import solve
 from bounding.parameters import INDEX, PAPER, Parameters, require_n, require_parameter
@@ -58,14 +59,6 @@ def steps_for(n: int, level: int = 0) -> int:
 
 MAX_LEVEL = 3
 INTEGRATION_TOLERANCE = 1e-11  # a flight whose flow changes by more when its steps double is refined
-
-
-def flight_flow(q0, tau, p, steps):
-    """q(tau) from q(0) = q0: y in closed form (1a), the pitch (1b) by the fixed-step flow (unrolled SX: the
-    shooting's hot path; _recorded_flight gives every macro step)."""
-    x = flow(lambda v: F.pitch_rhs(v, p), ca.vertcat(q0[1], q0[3]), tau, steps)
-    yy = F.ballistic(q0, tau, p)
-    return ca.vertcat(yy[0], x[0], yy[1], x[1])
 
 
 def _outputs(z, p, qminus):
@@ -149,30 +142,11 @@ def _functions(impact: str, kind: str, n: int, level: int = 0):
                                            ca.jacobian(Y, z), ca.jacobian(Y, p)],
                        ["z", "p", "c"], ["G_z", "G_p", "G_c", "Y", "Y_z", "Y_p"])
     zm, pm = ca.MX.sym("z", 5), ca.MX.sym("p", 7)
-    path, r_path = _recorded_flight(zm[:4], zm[4], pm, steps)
-    finer = _recorded_flight(zm[:4], zm[4], pm, 2 * steps)[0][:, -1]
+    path, r_path = recorded_flight(zm[:4], zm[4], pm, steps)
+    finer = recorded_flight(zm[:4], zm[4], pm, 2 * steps)[0][:, -1]
     check = ca.Function("check", [zm, pm], [finer, path, r_path], ["z", "p"], ["q_minus_fine", "q", "r"])
     record = ca.Function("record", [zm, pm], [path, r_path], ["z", "p"], ["q", "r"])
     return Shooting(newton, continuation, sens, check, record)
-
-
-@functools.lru_cache(maxsize=None)
-def _pitch_step() -> ca.Function:
-    """One order-12 step of the pitch flow (1b), scaled by the flight time tau (bounding.integrate)."""
-    x, tau, h, p = ca.SX.sym("x", 2), ca.SX.sym("tau"), ca.SX.sym("h"), ca.SX.sym("p", 7)
-    return ca.Function("pitch_step", [x, tau, h, p], [gbs_step(lambda v: tau * F.pitch_rhs(v, p), x, h)])
-
-
-def _recorded_flight(q0, tau, p, steps):
-    """The states q at every macro step of the flight from q0 (y in closed form (1a), the pitch by
-    _pitch_step looped with mapaccum: built in no time, unlike `steps` unrolled steps) and r there."""
-    X = _pitch_step().mapaccum("pitch_flow", steps)(ca.vertcat(q0[1], q0[3]), ca.repmat(tau, 1, steps),
-                                                    ca.repmat(1.0 / steps, 1, steps), ca.repmat(p, 1, steps))
-    x = ca.horzcat(ca.vertcat(q0[1], q0[3]), X)
-    ts = tau * ca.DM(np.arange(steps + 1) / steps).T
-    yy = F.ballistic.map(steps + 1)(ca.repmat(q0, 1, steps + 1), ts, ca.repmat(p, 1, steps + 1))
-    q = ca.vertcat(yy[0, :], x[0, :], yy[1, :], x[1, :])
-    return q, F.contact.map(steps + 1)(q, ca.repmat(p, 1, steps + 1))
 
 
 def return_map_jacobian_from(G_z: np.ndarray) -> np.ndarray:
@@ -194,7 +168,7 @@ def _event_functions():
 @functools.lru_cache(maxsize=None)
 def _sampler(n: int, level: int):
     x, s, p = ca.MX.sym("x", 4), ca.MX.sym("s"), ca.MX.sym("p", 7)
-    return ca.Function("sample", [x, s, p], [_recorded_flight(x, s, p, steps_for(n, level))[0][:, -1]])
+    return ca.Function("sample", [x, s, p], [recorded_flight(x, s, p, steps_for(n, level))[0][:, -1]])
 
 
 @dataclass
