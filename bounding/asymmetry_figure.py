@@ -47,10 +47,11 @@ def tasks(params: Parameters, cases, quick=False):
     return out
 
 
-def members_along_split(kt, E0, xdot, thetadot, model, params, split, ratios) -> list[dict]:
+def members_along_split(kt, E0, xdot, thetadot, model, params, split, ratios) -> dict:
     """The gaits at each ratio of one split (bounding.gait.asymmetry.trace_homotopy from the paper's gait),
-    as flat rows: ratio, found, status, message, per-leg vertical impulse and peak GRF, duty factors, the
-    largest Floquet modulus and the period; and the special points met (folds, event swaps, branch ends)."""
+    as {"rows": flat rows (ratio, found, status, message, per-leg vertical impulse and peak GRF, duty
+    factors, the largest Floquet modulus, the period), "special_points": the folds, event swaps and branch
+    ends met}."""
     from bounding.gait import solve_gait
     from bounding.gait.asymmetry import Homotopy, trace_homotopy
     from bounding.gait.result import Gait
@@ -95,7 +96,8 @@ def fig8(out, params: Parameters, cases, found, kts=KTS):
         for row in res["rows"]:
             csv.append([split, xd, thd, model, kt, row["ratio"], row["status"]] +
                        [row.get(k, math.nan) for k in KEYS[:6]] +
-                       [_num(row.get("floquet")), row.get("stability", ""), _num(row["period"]),
+                       [figure_io.nan_if_none(row.get("floquet")), row.get("stability", ""),
+                        figure_io.nan_if_none(row["period"]),
                         row.get("momentum_balance", math.nan), "" if row["success"] else row["message"]])
         for sp in res["special_points"]:
             csv.append([split, xd, thd, model, kt, sp["ratio"], sp["kind"]] + [math.nan] * 6 +
@@ -120,7 +122,7 @@ def fig8(out, params: Parameters, cases, found, kts=KTS):
                                               ("duty_hind", "duty_fore"))):
                 ax[k].plot(r, [row[hind] for row in ok], ls="-", label=f"{name}, hind", **style)
                 ax[k].plot(r, [row[fore] for row in ok], ls="--", label=f"{name}, fore", **style)
-            ax[3].plot(r, [_num(row["floquet"]) for row in ok], ls="-", label=name, **style)
+            ax[3].plot(r, [figure_io.nan_if_none(row["floquet"]) for row in ok], ls="-", label=name, **style)
             for sp in res["special_points"]:
                 if sp["kind"] in ("fold", "branch_end"):
                     for a in ax:
@@ -140,7 +142,3 @@ def fig8(out, params: Parameters, cases, found, kts=KTS):
                  "solid, fore dashed; rigid body black squares; dotted verticals: a branch ends (fold)", fontsize=9)
     fig.tight_layout()
     return figure_io.save(plt, fig, out, "fig8", COLUMNS, csv)
-
-
-def _num(v):
-    return math.nan if v is None else v

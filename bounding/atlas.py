@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from bounding.atlas_store import KINDS, SPECIAL, StoreMismatch, open_or_create, write_line
-from bounding.parameters import Parameters
+from bounding.parameters import SIDES, Parameters
 from bounding.results import Status
 
 __all__ = ["AtlasSpec", "parse_axis", "spec_from_args", "run_line", "build", "StoreMismatch", "open_or_create",
@@ -78,7 +78,6 @@ RATIOS = {  # ratio: (numerator, rigid reference, description)
              "impulse_ratio": ("impulse_vertical_max", "rigid_impulse_vertical",
                                "larger per-leg vertical impulse / the rigid-body gait's")},
 }
-SIDES = tuple(f"{n}{i}" for n in ("m", "J", "L", "l", "k_leg") for i in (1, 2))  # fore/hind asymmetry (#11)
 PARAMETER_AXES = {"flexible": ("m", "J", "L", "l", "g"), "gait": ("m", "J", "L", "l", "g", "k_leg") + SIDES}
 
 

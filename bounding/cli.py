@@ -11,7 +11,7 @@ import sys
 
 from bounding.cli_parser import build as _build_parser
 from bounding.cli_parser import join_negative_values
-from bounding.parameters import Parameters
+from bounding.parameters import SIDES, Parameters
 
 
 def parser():
@@ -22,9 +22,8 @@ def parser():
 def _params(args) -> Parameters:
     if args.command in ("atlas", "atlas-plot", "export-c"):
         return Parameters()  # the atlas reads its parameter axes itself; the C export takes p as an argument
-    sides = {f"{n}{i}": getattr(args, f"{n}{i}", None) for n in ("m", "J", "L", "l", "k_leg") for i in (1, 2)}
     return Parameters().replace(m=args.m, J=args.J, L=args.L, l=args.l, g=args.g, k_leg=getattr(args, "k_leg", None),
-                                **sides)
+                                **{side: getattr(args, side, None) for side in SIDES})
 
 
 def _clean(obj):
@@ -160,7 +159,7 @@ def run(args) -> int:
 FLAGS = {"k_t": "--kt", "kt_min": "--kt-min", "kt_max": "--kt-max", "points": "--points", "n": "--n", "phi": "--phi",
          "energy": "--energy", "apex_height": "--apex-height", "period": "--period", "E0": "--E0", "xdot": "--xdot",
          "thetadot": "--thetadot", "k_leg": "--k-leg", "m": "--m", "J": "--J", "L": "--L", "l": "--l", "g": "--g",
-         **{f"{n}{i}": f"--{n.replace('_', '-')}{i}" for n in ("m", "J", "L", "l", "k_leg") for i in (1, 2)}}
+         **{side: "--" + side.replace("_", "-") for side in SIDES}}
 
 
 def _as_typed(message: str) -> str:

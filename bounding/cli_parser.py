@@ -256,7 +256,9 @@ def build(description: str) -> argparse.ArgumentParser:
     for name in ("m", "J", "L", "l", "g", "k_leg"):
         flag = "--k-leg" if name == "k_leg" else f"--{name}"
         g.add_argument(flag, dest=name, metavar="A:B:K", help=f"{name}: {axis}, linear; in {_range(name)}")
-    for name in ("m", "J", "L", "l", "k_leg"):
+    from bounding.parameters import PAIRED
+
+    for name in PAIRED:
         for side, which in (("1", "hind"), ("2", "fore")):
             g.add_argument(f"--{name.replace('_', '-')}{side}", dest=name + side, metavar="A:B:K",
                            help=f"gait: {which} {name}: {axis}, linear; in {_range(name)}; default --{name}")

@@ -32,6 +32,11 @@ def atomic(path: pathlib.Path):
         tmp.unlink(missing_ok=True)
 
 
+def nan_if_none(v):
+    """v, or NaN for a quantity that does not exist (drawn as a gap, written as an empty CSV cell)."""
+    return math.nan if v is None else v
+
+
 def write_csv(path, header, rows):
     """A CSV whose cells hold no NaN or infinity: a quantity that does not exist is an empty cell."""
     def cell(v):

@@ -348,8 +348,8 @@ def fig7(out: pathlib.Path, params: Parameters, found):
                 peaks = g.peak_grf or [math.nan, math.nan]
                 rows.append([E0, xd, thd, model, g.kt if model == "flexible" else "any",
                              imp.get("total_vertical", math.nan), imp.get("total_magnitude", math.nan),
-                             _num(g.jump_height), _num(g.period), peaks[0], peaks[1], g.converged, g.admissible,
-                             g.swing_foot_below_ground, g.status.label, "", "" if g.success else g.message])
+                             figure_io.nan_if_none(g.jump_height), figure_io.nan_if_none(g.period), peaks[0], peaks[1],
+                             g.converged, g.admissible, g.swing_foot_below_ground, g.status.label, "", "" if g.success else g.message])
             ok = [g for g in fam.members if g.success]
             kt = [g.kt for g in ok]
             imp = [g.impulse["total_vertical"] for g in ok]
@@ -387,10 +387,6 @@ def fig7(out: pathlib.Path, params: Parameters, found):
                                   "impulse_total_magnitude", "jump_height", "period", "peak_grf_hind", "peak_grf_fore",
                                   "converged", "admissible", "swing_foot_below_ground", "status", "special_point",
                                   "note"], rows)
-
-
-def _num(v):
-    return math.nan if v is None else v
 
 
 def _fig8(out, params, found, quick):

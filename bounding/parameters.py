@@ -18,6 +18,8 @@ GAIT_INDEX = {name: i for i, name in enumerate(GAIT_NAMES)}
 """Position of each parameter in the vector p of the asymmetric gait models (hind 1, fore 2)."""
 PAIRED = ("m", "J", "L", "l", "k_leg")
 """The parameters the asymmetric gait model gives each body and leg its own value of (m -> m1, m2, ...)."""
+SIDES = tuple(f"{n}{i}" for n in PAIRED for i in (1, 2))
+"""Their hind (1) and fore (2) names: m1, m2, J1, ..."""
 
 DOMAIN = {  # name: (lower bound, upper bound, unit); k_t only > 0; and L < l
     "k_t": (0.0, 1e5, "N m/rad"), "m": (1e-3, 1e4, "kg"), "J": (1e-6, 1e3, "kg m^2"), "L": (1e-3, 10.0, "m"),
@@ -147,22 +149,26 @@ class Parameters:
         """The parameter vector p in the order of generated.parameters.NAMES (k_t: the argument, else the field).
         Only for equal fore and hind values: the symmetric models have one of each."""
         if not self.symmetric:
-            differ = [n for n in PAIRED if not getattr(self, n + "1") == getattr(self, n) == getattr(self, n + "2")]
-            raise ValueError(f"the fore and hind values of {', '.join(differ)} differ: only the bounding gait model "
-                             "has fore/hind asymmetry (Parameters.gait_vector, bounding.gait.solve_gait)")
-        kt = require_parameter("k_t", self.k_t if kt is None else kt)
-        return np.array([kt if name == "k_t" else getattr(self, name) for name in NAMES], dtype=float)
+            raise ValueError(f"the fore and hind values of {', '.join(self._unequal())} differ: only the bounding "
+                             "gait model has fore/hind asymmetry (Parameters.gait_vector, bounding.gait.solve_gait)")
+        return self._vector(NAMES, kt)
 
     def gait_vector(self, kt: float | None = None) -> np.ndarray:
         """The parameter vector of the asymmetric gait models, in the order of generated.parameters.GAIT_NAMES."""
+        return self._vector(GAIT_NAMES, kt)
+
+    def _vector(self, names, kt) -> np.ndarray:
         kt = require_parameter("k_t", self.k_t if kt is None else kt)
-        return np.array([kt if name == "k_t" else getattr(self, name) for name in GAIT_NAMES], dtype=float)
+        return np.array([kt if name == "k_t" else getattr(self, name) for name in names], dtype=float)
+
+    def _unequal(self) -> list[str]:
+        """The paired parameters whose hind, symmetric and fore values are not all equal."""
+        return [n for n in PAIRED if not getattr(self, n + "1") == getattr(self, n) == getattr(self, n + "2")]
 
     def as_dict(self, kt: float | None = None) -> dict:
         """Every parameter by name, k_t included when known; the hind and fore values too where they differ."""
         if kt or self.k_t:
-            k_t = require_parameter("k_t", self.k_t if kt is None else kt)
-            sym = {n: (k_t if n == "k_t" else getattr(self, n)) for n in NAMES}
+            sym = dict(zip(NAMES, self._vector(NAMES, kt).tolist()))
         else:
             sym = {k: v for k, v in asdict(self).items() if not k.endswith(("1", "2"))}
         return sym if self.symmetric else sym | {n: getattr(self, n) for n in GAIT_NAMES if n not in sym}
@@ -187,7 +193,7 @@ class Parameters:
     @property
     def symmetric(self) -> bool:
         """Fore and hind equal in every paired value (the paper's assumption)."""
-        return all(getattr(self, n + "1") == getattr(self, n) == getattr(self, n + "2") for n in PAIRED)
+        return not self._unequal()
 
     def mean(self) -> "Parameters":
         """The symmetric model with each pair replaced by its mean: the start of the homotopy to asymmetry."""

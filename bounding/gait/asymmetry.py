@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from bounding.continuation import tangent, trace
-from bounding.gait.branch import duration_tests
+from bounding.gait.branch import as_guess, duration_tests, on_curve
 from bounding.gait.result import Gait
 from bounding.gait.segments import durations, full_shooting, shooting_once
 from bounding.hybrid import Segment
@@ -217,18 +217,10 @@ def _member(pieces, line, s) -> Gait:
     """The gait at s from the traced curves (interpolated, then solved and confirmed); not found beyond them."""
     params = parameters_of(line.at(s))
     for start, curve in pieces:
-        us = curve.X[:, -1]
-        for i in range(len(us)):
-            j = min(i + 1, len(us) - 1)
-            a, b = us[i], us[j]
-            if min(a, b) - 1e-12 <= s <= max(a, b) + 1e-12:
-                f = (s - a) / (b - a) if b != a else 0.0
-                w = (1 - f) * curve.X[i, :-1] + f * curve.X[j, :-1]
-                guess = Gait(start.kt, start.E0, start.xdot, start.thetadot, start.model, params, w, start.segments,
-                             0.0, 0, True, steps=start.steps * 2**max(curve.levels[i], curve.levels[j]),
-                             asymmetric=True)
-                return shoot(start.kt, start.E0, start.xdot, start.thetadot, params=params, model=start.model,
-                             guess=guess)
+        found = on_curve(curve, s)
+        if found is not None:
+            return shoot(start.kt, start.E0, start.xdot, start.thetadot, params=params, model=start.model,
+                         guess=as_guess(start, *found, params=params))
     start, curve = pieces[-1]
     reach = max(float(c.X[:, -1].max()) for _, c in pieces)
     folds = [float(sp.X[-1]) for _, c in pieces for sp in c.specials if sp.kind == "fold"]

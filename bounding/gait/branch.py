@@ -50,27 +50,35 @@ def trace_branch(centre: Gait, kt_lo: float, kt_hi: float) -> list:
                   ds_max=0.3, feasible=angles_in_range, max_level=MAX_LEVEL) for d in (-1, +1)]
 
 
-def _as_guess(centre, w, level):
-    return Gait(centre.kt, centre.E0, centre.xdot, centre.thetadot, centre.model, centre.params, np.array(w, float),
-                centre.segments, 0.0, 0, True, steps=centre.steps * 2**level, asymmetric=centre.asymmetric)
+def as_guess(centre, w, level, params=None):
+    """A start for the shooting: centre's gait with the unknowns w (steps doubled `level` times), at params
+    (default centre's)."""
+    return Gait(centre.kt, centre.E0, centre.xdot, centre.thetadot, centre.model, params or centre.params,
+                np.array(w, float), centre.segments, 0.0, 0, True, steps=centre.steps * 2**level,
+                asymmetric=centre.asymmetric)
+
+
+def on_curve(curve, u):
+    """(w, step level) interpolated on a traced curve where its parameter X[-1] equals u (the first chord
+    that holds u); None where the curve does not reach u."""
+    us = curve.X[:, -1]
+    for i in range(len(us)):
+        j = min(i + 1, len(us) - 1)
+        a, b = us[i], us[j]
+        if min(a, b) - 1e-12 <= u <= max(a, b) + 1e-12:
+            f = (u - a) / (b - a) if b != a else 0.0
+            return (1 - f) * curve.X[i, :-1] + f * curve.X[j, :-1], max(curve.levels[i], curve.levels[j])
+    return None
 
 
 def member_at(kt, curves, centre):
     """The gait at kt from the traced curves (interpolated, then solved and confirmed); not found beyond them."""
     u = math.log(kt)
     for c in curves:
-        us = c.X[:, -1]
-        for i in range(len(us) - 1):
-            a, b = us[i], us[i + 1]
-            if min(a, b) - 1e-12 <= u <= max(a, b) + 1e-12:
-                s = (u - a) / (b - a) if b != a else 0.0
-                w = (1 - s) * c.X[i, :-1] + s * c.X[i + 1, :-1]
-                guess = _as_guess(centre, w, max(c.levels[i], c.levels[i + 1]))
-                return shoot(kt, centre.E0, centre.xdot, centre.thetadot, params=centre.params, model=centre.model,
-                              guess=guess)
-        if abs(us[0] - u) < 1e-12:
+        found = on_curve(c, u)
+        if found is not None:
             return shoot(kt, centre.E0, centre.xdot, centre.thetadot, params=centre.params, model=centre.model,
-                          guess=_as_guess(centre, c.X[0, :-1], c.levels[0]))
+                         guess=as_guess(centre, *found))
     c = curves[0] if u < math.log(centre.kt) else curves[1]
     ends = [sp for sp in c.specials if sp.kind == "branch_end"]
     where = ends[-1].X[-1] if ends else c.X[-1, -1]  # the located end, else the last point traced

@@ -52,10 +52,11 @@ class GaitModel:
         hips, hip_vel, lengths, length_rates = mod.legs(x, p, feet)
         if asymmetric:
             k_leg = [p[GAIT_INDEX["k_leg1"]], p[GAIT_INDEX["k_leg2"]]]
-            l = ca.vertcat(p[GAIT_INDEX["l1"]], p[GAIT_INDEX["l2"]])  # noqa: E741
+            l_leg = [p[GAIT_INDEX["l1"]], p[GAIT_INDEX["l2"]]]
         else:
-            k_leg, l = [p[INDEX["k_leg"]]] * 2, p[INDEX["l"]]  # noqa: E741
-        mags = ca.vertcat(stance[0] * k_leg[0] * (l[0] - lengths[0]), stance[1] * k_leg[1] * (l[-1] - lengths[1]))
+            k_leg, l_leg = [p[INDEX["k_leg"]]] * 2, [p[INDEX["l"]]] * 2
+        l = ca.vertcat(*l_leg)  # noqa: E741 (the legs' natural lengths: the liftoff guards are lengths - l)
+        mags = ca.vertcat(*(stance[i] * k_leg[i] * (l_leg[i] - lengths[i]) for i in range(2)))
         rhs = ca.vertcat(x[nq:], ca.solve(M, f), ca.SX.zeros(2), F, mags)
         self.rhs = ca.Function("rhs", [X, p, stance], [rhs], ["X", "p", "stance"], ["Xdot"])
         self.step = ca.Function("step", [X, h, p, stance], [gbs_step(lambda z: self.rhs(z, p, stance), X, h)],
