@@ -14,6 +14,7 @@ import numpy as np
 
 import generated.flexible_body as F
 import generated.rigid_body as R
+from bounding.buffered import Buffered
 from bounding.parameters import PHI_MARGIN, PAPER, Parameters, require_n, require_parameter, require_phi, require_positive
 from bounding.locate import illinois, stationary_point
 
@@ -56,8 +57,7 @@ class ApproxSolution:
 def approx(kt: float, n: int, phi: float, params: Parameters = PAPER) -> ApproxSolution:
     """The approximate periodic solution (17) for (k_t, n, phi)."""
     kt, n, phi = require_parameter("k_t", kt), require_n(n), require_phi(phi)
-    out = F.approx(n=n, phi=phi, p=params.vector(kt))
-    f = {k: float(v) if v.numel() == 1 else np.array(v).ravel() for k, v in out.items()}
+    f = dict(zip(F.approx.name_out(), _APPROX(n, phi, params.vector(kt))))
     return ApproxSolution(kt, n, phi, params, f["omega"], f["a"], f["b"], f["A"], f["T"], f["q0"], f["E"],
                           f["h"], f["impulse"], f["Gamma"])
 
@@ -74,6 +74,7 @@ def _roots_on_grid(fun, lo, hi, points=801, tol=1e-14):
             for i in np.nonzero(np.sign(vs[:-1]) * np.sign(vs[1:]) < 0)[0]]
 
 
+_APPROX = Buffered(F.approx)
 _MAPPED = {}
 
 
@@ -83,10 +84,9 @@ def _phi_fn(key, kt, n, params):
 
     def f(phis):
         size = phis.size
-        if size not in _MAPPED:
-            _MAPPED[size] = F.approx.map(size)
-        out = _MAPPED[size](n=n, phi=phis[None, :], p=p)
-        return np.array(out[key]).ravel()
+        if size not in _MAPPED:  # over phi; n and p the same for all
+            _MAPPED[size] = Buffered(F.approx.map(f"approx_{size}", "serial", size, [0, 2], []))
+        return np.ravel(_MAPPED[size](n, phis, p)[F.approx.index_out(key)])
 
     return f
 

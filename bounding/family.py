@@ -17,7 +17,8 @@ import numpy as np
 from bounding import approx as AP
 from bounding.continuation import Test, trace
 from bounding.anchors import initial_guess, validate_anchor
-from bounding.orbit import IMPACTS, MAX_LEVEL, TOLERANCE, _functions, flight_margin, refine, return_map_jacobian_from
+from bounding.orbit import MAX_LEVEL, TOLERANCE, flight_margin, refine, return_map_jacobian_from
+from bounding.shooting import IMPACTS, functions
 from bounding.parameters import PAPER, Parameters, require_kt_grid, require_n
 from bounding.progress import progress as _progress
 from bounding.sensitivity import crossing_tests, floquet
@@ -47,8 +48,8 @@ def _system(impact, kind, n, params, value):
     """(X, level) -> (G, [G_z, dG/dlog k_t]) at X = [z, log k_t]."""
     def system(X, level):
         kt = math.exp(X[5])
-        G, Gz, Gkt = (np.array(v) for v in _functions(impact, kind, n, level).continuation(X[:5], params.vector(kt), value))
-        return G.ravel(), np.hstack([Gz, Gkt * kt])
+        G, Gz, Gkt = functions(impact, kind, n, level).continuation(X[:5], params.vector(kt), value)
+        return G, np.column_stack([Gz, Gkt * kt])
     return system
 
 
@@ -68,7 +69,7 @@ def _tests(impact, kind, n, params, value):
 
     def grazing(X, level, t):
         p = params.vector(math.exp(X[5]))
-        path, r = (np.array(v) for v in _functions(impact, kind, n, level).record(X[:5], p))
+        path, r = functions(impact, kind, n, level).record(X[:5], p)
         margin = flight_margin(X[4], p, path, r.ravel())[0]
         return -1.0 if margin is None else margin
 

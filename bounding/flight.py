@@ -1,6 +1,6 @@
 """The flexible body model's flight (1a), (1b): y in closed form, the pitch by the fixed-step order-12 flow
-(bounding.integrate). `flight_flow` is the shooting's hot path, unrolled in SX; `recorded_flight` gives
-every macro step, as a CasADi mapaccum of one step (built in no time)."""
+(bounding.integrate). `flight_flow` is the shooting's hot path; `recorded_flight` gives every macro step,
+as a CasADi mapaccum of one step (built in no time)."""
 from __future__ import annotations
 
 import functools
@@ -12,10 +12,15 @@ import generated.flexible_body as F
 from bounding.integrate import flow, gbs_step
 
 
-def flight_flow(q0, tau, p, steps):
-    """q(tau) from q(0) = q0: y in closed form (1a), the pitch (1b) by the fixed-step flow (unrolled SX: the
-    shooting's hot path; recorded_flight gives every macro step)."""
-    x = flow(lambda v: F.pitch_rhs(v, p), ca.vertcat(q0[1], q0[3]), tau, steps)
+def flight_flow(q0, tau, p, steps, looped=False):
+    """q(tau) from q(0) = q0: y in closed form (1a), the pitch (1b) by the fixed-step flow: unrolled SX, or
+    (looped, MX) a `fold` of _pitch_step, which generates compact C (bounding.compiled)."""
+    x0 = ca.vertcat(q0[1], q0[3])
+    if looped:
+        x = _pitch_step().fold(steps)(x0, ca.repmat(tau, 1, steps), ca.repmat(1.0 / steps, 1, steps),
+                                      ca.repmat(p, 1, steps))
+    else:
+        x = flow(lambda v: F.pitch_rhs(v, p), x0, tau, steps)
     yy = F.ballistic(q0, tau, p)
     return ca.vertcat(yy[0], x[0], yy[1], x[1])
 

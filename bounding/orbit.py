@@ -10,8 +10,8 @@ q0 = [y, theta, ydot, thetadot] and the flight duration. Residuals G(z) (6 of th
 
 The family is one-dimensional (reversibility; with the Lagrangian impact also energy), so the
 periodicity rows are rank-deficient by one and the anchor restores full column rank; Gauss-Newton
-on the consistent 6 x 5 system converges quadratically (bounding.newton). Jacobians come from CasADi AD
-through the fixed-step flow of bounding.integrate; Floquet multipliers and sensitivities from
+on the consistent 6 x 5 system converges quadratically (bounding.newton). Residuals and Jacobians come
+from bounding.shooting (CasADi AD through the fixed-step flow of bounding.integrate, compiled); Floquet multipliers and sensitivities from
 bounding.sensitivity. Results follow bounding.results: each orbit is run through the event-located
 simulation of bounding.hybrid with its own guard; an orbit with the feet below the ground mid-flight is
 found but not admissible (violations `foot_below_ground_in_flight`, and `period_not_reproduced` where
@@ -22,23 +22,20 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass, field
-from typing import NamedTuple
 
 import casadi as ca
 import numpy as np
 
-import generated.flexible_body as F
-from bounding.anchors import ANCHORS, anchor_expr, initial_guess, phase_of, validate_anchor
-from bounding.hybrid import Segment, compose, reproduces, simulate
-from bounding.flight import flight_flow, recorded_flight
-from bounding.integrate import flow
+from bounding.anchors import ANCHORS, initial_guess, phase_of, validate_anchor
+from bounding.flight import recorded_flight
+from bounding.hybrid import reproduces, simulate
 from bounding.locate import illinois, stationary_point
 from bounding.newton import solve
 from bounding.parameters import INDEX, PAPER, Parameters, require_n, require_parameter
 from bounding.results import Status, Verdict, discipline, status_of
 from bounding.sensitivity import floquet, implicit_derivatives, return_map_jacobian as _rmj
+from bounding.shooting import CONTACT, CYCLE, IMPACTS, MEASURES, OUTPUT_NAMES, event_functions, functions, steps_for
 
-IMPACTS = {"paper": F.impact_paper, "lagrangian": F.impact_lagrangian}
 TOLERANCE = 1e-10
 SENSITIVITY_PARAMETERS = ("k_t", "m", "J", "L", "l", "g")
 
@@ -52,67 +49,22 @@ class ConvergenceError(RuntimeError):
         self.residual, self.iterations, self.result = residual, iterations, result
 
 
-def steps_for(n: int, level: int = 0) -> int:
-    """Macro steps of the flight flow: 16 n at level 0, doubled at each level."""
-    return 16 * n * 2**level
-
-
 MAX_LEVEL = 3
 INTEGRATION_TOLERANCE = 1e-11  # a flight whose flow changes by more when its steps double is refined
-
-
-def _outputs(z, p, qminus):
-    """Period, impulse 2m(ydot+ - ydot-), apex height, flight energy, q0."""
-    q0, tau = z[:4], z[4]
-    m, g = p[INDEX["m"]], p[INDEX["g"]]
-    return ca.vertcat(tau, 2 * m * (q0[2] - qminus[2]), q0[0] + q0[2] ** 2 / (2 * g), F.energy(q0, p), q0)
-
-
-OUTPUT_NAMES = ("period", "impulse", "apex_height", "energy", "y0", "theta0", "ydot0", "thetadot0")
-_z, _p, _qm = ca.SX.sym("z", 5), ca.SX.sym("p", 7), ca.SX.sym("q_minus", 4)
-OUTPUTS = ca.Function("outputs", [_z, _p, _qm], [_outputs(_z, _p, _qm)], ["z", "p", "q_minus"], ["Y"])
-
-
-class Shooting(NamedTuple):
-    newton: ca.Function  # (z, p, c) -> G, G_z, q(tau-)
-    continuation: ca.Function  # (z, p, c) -> G, G_z, dG/dk_t
-    sens: ca.Function  # (z, p, c) -> G_z, G_p, G_c, Y, Y_z, Y_p
-    check: ca.Function  # (z, p) -> q(tau-) with twice the steps; states and r at every macro step
-    record: ca.Function  # (z, p) -> states and r at every macro step
-
-
-class FlightModel:
-    """The flexible body model as a hybrid system of one mode: the flight (y ballistic, the pitch (1b)),
-    the guard r(q) = 0 (touchdown), the reset = the impact map `impact`."""
-
-    def __init__(self, impact: str):
-        self.impact = IMPACTS[impact]
-
-    def flow(self, mode, q, tau, p, steps):
-        return flight_flow(q, tau, p, steps)
-
-    def guards(self, q, p, u):
-        return [F.contact(q, p)]
-
-    def reset(self, segment, q, g, p, u):
-        return self.impact(q, p)[0]
-
-
-CYCLE = (Segment("flight", (0,), "impact"),)  # the flexible body orbit: one segment
 
 
 class FlightEvents:
     """The flight's events for bounding.hybrid.simulate: touchdown where r rises through 0 (terminal)."""
 
     def __init__(self, p):
-        self.p, self.local = p, _event_functions()
+        self.p, self.local = p, event_functions()
 
     def advance(self, mode, q, h):
         qn, r, _ = self.local(q, h, self.p)  # the guard at the new state comes with the step
-        return np.array(qn).ravel(), np.array([float(r)])
+        return qn, np.array([r])
 
     def guards(self, q):
-        return np.array([float(F.contact(q, self.p))])
+        return np.array([CONTACT(q, self.p)[0]])
 
     def crossed(self, mode, g_old, g_new, events):
         return [0] if g_old[0] < 0 <= g_new[0] else []
@@ -124,45 +76,10 @@ class FlightEvents:
         return None
 
 
-@functools.lru_cache(maxsize=None)
-def _functions(impact: str, kind: str, n: int, level: int = 0):
-    """SX functions of the shooting problem for one impact map, anchor kind, n and step level (built once)."""
-    z, p, c = ca.SX.sym("z", 5), ca.SX.sym("p", 7), ca.SX.sym("c")
-    steps = steps_for(n, level)
-    guards, ends = [], []
-    qplus = compose(FlightModel(impact), CYCLE, z[:4], [z[4]], p, None, steps, guards, ends)
-    qminus = ends[0]
-    G = ca.vertcat(qplus - z[:4], *guards, anchor_expr(kind, z, p, c))
-    G_z = ca.jacobian(G, z)
-    newton = ca.Function("newton", [z, p, c], [G, G_z, qminus], ["z", "p", "c"], ["G", "G_z", "q_minus"])
-    continuation = ca.Function("continuation", [z, p, c], [G, G_z, ca.jacobian(G, p[0])], ["z", "p", "c"],
-                               ["G", "G_z", "G_kt"])
-    Y = _outputs(z, p, qminus)
-    sens = ca.Function("sens", [z, p, c], [G_z, ca.jacobian(G, p), ca.jacobian(G, c), Y,
-                                           ca.jacobian(Y, z), ca.jacobian(Y, p)],
-                       ["z", "p", "c"], ["G_z", "G_p", "G_c", "Y", "Y_z", "Y_p"])
-    zm, pm = ca.MX.sym("z", 5), ca.MX.sym("p", 7)
-    path, r_path = recorded_flight(zm[:4], zm[4], pm, steps)
-    finer = recorded_flight(zm[:4], zm[4], pm, 2 * steps)[0][:, -1]
-    check = ca.Function("check", [zm, pm], [finer, path, r_path], ["z", "p"], ["q_minus_fine", "q", "r"])
-    record = ca.Function("record", [zm, pm], [path, r_path], ["z", "p"], ["q", "r"])
-    return Shooting(newton, continuation, sens, check, record)
-
-
 def return_map_jacobian_from(G_z: np.ndarray) -> np.ndarray:
     """Jacobian of P(q0) = impact(flow(q0, tau(q0))), tau from the guard, out of the shooting Jacobian:
     S_s = G_z[:4, :4] + I, S_t = G_z[:4, 4], and the guard row C = G_z[4] (bounding.sensitivity)."""
     return _rmj(G_z[:4, :4] + np.eye(4), G_z[:4, 4:5], G_z[4:5, :4], G_z[4:5, 4:5])
-
-
-@functools.lru_cache(maxsize=None)
-def _event_functions():
-    """Short flows from a grid point, with r and dr/dt there."""
-    x, s, p = ca.SX.sym("x", 4), ca.SX.sym("s"), ca.SX.sym("p", 7)
-    rhs = lambda v: F.flight_rhs(v, p)  # noqa: E731
-    xs = flow(rhs, x, s, 2)
-    rdot = ca.mtimes(F.contact_gradient(xs, p), rhs(xs))
-    return ca.Function("local", [x, s, p], [xs, F.contact(xs, p), rdot], ["x", "s", "p"], ["q", "r", "rdot"])
 
 
 @functools.lru_cache(maxsize=None)
@@ -254,7 +171,7 @@ def refine(kt, n, impact, anchor, value, params, z0, level=0) -> Orbit:
     p = params.vector(kt)
     z, its = np.asarray(z0, dtype=float), 0
     while True:
-        fns = _functions(impact, anchor, n, level)
+        fns = functions(impact, anchor, n, level)
         sol = gauss_newton(fns.newton, z, p, value)
         its += sol.iterations
         z, res, Gz, qm = sol.x, sol.residual, sol.jacobian, np.asarray(sol.extra).ravel()
@@ -263,7 +180,7 @@ def refine(kt, n, impact, anchor, value, params, z0, level=0) -> Orbit:
                 level += 1
                 continue
             break
-        fine, path, r = (np.array(v) for v in fns.check(z, p))
+        fine, path, r = fns.check(z, p)
         err = float(np.max(np.abs(fine.ravel() - qm)) / max(1.0, np.max(np.abs(qm))))
         if err <= INTEGRATION_TOLERANCE or level == MAX_LEVEL:
             break
@@ -368,11 +285,9 @@ def _complete(orbit: Orbit, G_z, qminus, path, r):
     """Derived quantities, admissibility (from the recorded flight), Floquet multipliers."""
     p, z, prm = orbit.p, orbit.z, orbit.params
     orbit.q_minus = qminus
-    orbit.period, orbit.impulse, orbit.apex_height, orbit.energy = \
-        (float(v) for v in np.array(OUTPUTS(z, p, qminus)).ravel()[:4])
+    Y, orbit.touchdown_speed = MEASURES(z, p, qminus)
+    orbit.period, orbit.impulse, orbit.apex_height, orbit.energy = (float(v) for v in Y[:4])
     orbit.phi = phase_of(z[:4], orbit.kt, prm)
-    fminus = np.array(F.flight_rhs(qminus, p)).ravel()
-    orbit.touchdown_speed = float(np.array(F.contact_gradient(qminus, p)).ravel() @ fminus)
     orbit.margin, orbit.n_observed = flight_margin(orbit.period, p, path, r.ravel())
     # one event-located step is two order-12 substeps: 8 n steps resolve the flight as the shooting does
     sim = simulate(FlightEvents(p), z[:4], "flight", t_max=1.5 * z[4], h=z[4] / (8 * orbit.n * 2**orbit.level))
@@ -391,15 +306,15 @@ def flight_margin(period, p, path, r):
     """
     thd = path[3, 1:-1]
     oscillations = (int(np.count_nonzero(np.sign(thd[1:]) * np.sign(thd[:-1]) < 0)) + 1) // 2
-    loc = _event_functions()
+    loc = event_functions()
     h = period / (r.size - 1)
     best = None
     for i in range(1, r.size - 1):
         if not (r[i] >= r[i - 1] and r[i] >= r[i + 1]):
             continue
         x = path[:, i - 1]
-        s = stationary_point(lambda s, x=x: float(loc(x=x, s=s, p=p)["rdot"]), 0.0, 2 * h)
-        value = float(loc(x=x, s=h if s is None else s, p=p)["r"])
+        s = stationary_point(lambda s, x=x: loc(x, s, p)[2], 0.0, 2 * h)
+        value = loc(x, h if s is None else s, p)[1]
         best = value if best is None else max(best, value)
     return best, oscillations
 
@@ -413,7 +328,7 @@ def classify_multipliers(orbit: Orbit, DP: np.ndarray):
 
 def return_map_jacobian(orbit: Orbit) -> np.ndarray:
     """Jacobian of the impact-to-impact map at the orbit's post-impact state (its Floquet matrix)."""
-    fns = _functions(orbit.impact, orbit.anchor, orbit.n, orbit.level)
+    fns = functions(orbit.impact, orbit.anchor, orbit.n, orbit.level)
     return return_map_jacobian_from(np.array(fns.newton(orbit.z, orbit.p, orbit.anchor_value)[1]))
 
 
@@ -426,9 +341,9 @@ def sensitivities(orbit: Orbit) -> dict:
     """
     if not orbit.found:
         raise ValueError(f"no sensitivities of an orbit that was not found ({orbit.message})")
-    sens = _functions(orbit.impact, orbit.anchor, orbit.n, orbit.level).sens
+    sens = functions(orbit.impact, orbit.anchor, orbit.n, orbit.level).sens
     Gz, Gp, Gc, Y, Yz, Yp = (np.array(v) for v in sens(orbit.z, orbit.p, orbit.anchor_value))
     cols = [INDEX[name] for name in SENSITIVITY_PARAMETERS]
-    dY = implicit_derivatives(Gz, np.hstack([Gp[:, cols], Gc]), Yz, np.hstack([Yp[:, cols], np.zeros((Y.size, 1))]))
+    dY = implicit_derivatives(Gz, np.column_stack([Gp[:, cols], Gc]), Yz, np.hstack([Yp[:, cols], np.zeros((Y.size, 1))]))
     names = list(SENSITIVITY_PARAMETERS) + [orbit.anchor]
     return {out: {name: float(dY[i, j]) for j, name in enumerate(names)} for i, out in enumerate(OUTPUT_NAMES)}

@@ -91,3 +91,66 @@ def test_a_cached_recipe_loads_its_library_without_building_the_function_again(t
     CC._loaded.clear()
     CC.cached("recipe_probe", build)
     assert len(built) == 2
+
+
+def test_without_a_compiler_the_flexible_body_shooting_gives_the_same_numbers(tmp_path):
+    """The flexible body's shooting residual and Jacobian (one library for every impact and anchor, the
+    selector picking them) on CasADi's virtual machine, in a process without a compiler, at an orbit and
+    1e-3 off it: the numbers of this process (compiled where a compiler exists)."""
+    from bounding.orbit import solve_orbit
+    from bounding.shooting import functions
+
+    orbit = solve_orbit(300.0, 1, energy=320.0, impact="lagrangian")
+    points = [list(orbit.z), list(orbit.z + 1e-3)]
+    args = dict(points=points, p=list(orbit.p), c=orbit.anchor_value, level=orbit.level)
+    code = ("import json\n"
+            "from bounding.shooting import functions\n"
+            f"a = json.loads({json.dumps(json.dumps(args))})\n"
+            "f = functions('lagrangian', 'energy', 1, a['level']).newton\n"
+            "print(json.dumps([[v.ravel().tolist() for v in f(z, a['p'], a['c'])] for z in a['points']]))\n")
+    env = {k: v for k, v in os.environ.items() if k != "CC"} | {"PATH": str(BIN), "BOUNDING_CACHE": str(tmp_path)}
+    out = subprocess.run([str(BIN / "python"), "-c", code], capture_output=True, text=True, env=env, timeout=300)
+    assert out.returncode == 0, out.stderr
+    assert len([ln for ln in out.stderr.strip().splitlines() if "no C compiler found" in ln]) == 1
+    newton = functions("lagrangian", "energy", 1, orbit.level).newton
+    for got, z in zip(json.loads(out.stdout), points):
+        for g, want in zip(got, newton(z, orbit.p, orbit.anchor_value)):
+            assert np.allclose(g, want.ravel(), rtol=1e-10, atol=1e-12)
+    assert np.max(np.abs(json.loads(out.stdout)[1][0])) > 1e-4  # off the orbit: real numbers compared
+    assert not list(tmp_path.glob("*.so"))
+
+
+def test_a_buffered_call_gives_the_plain_calls_numbers_in_every_shape_and_thread():
+    """bounding.buffered: dense and sparse matrices, vectors and 1 x 1 outputs as the plain CasADi call
+    gives them (column-major inputs read as such), from four threads at once."""
+    import threading
+
+    import casadi as ca
+
+    from bounding.buffered import Buffered
+
+    x, A = ca.SX.sym("x", 3), ca.SX.sym("A", 2, 3)
+    sparse = ca.SX(3, 3)
+    sparse[0, 2], sparse[2, 1] = x[0] * x[1], ca.sin(x[2])
+    fn = ca.Function("probe", [x, A], [ca.mtimes(A, x), ca.jacobian(ca.sin(x) * x[0], x), sparse,
+                                       ca.sumsqr(x), A.T])
+    fast = Buffered(fn)
+    rng = np.random.default_rng(5)
+    cases = [(rng.normal(size=3), rng.normal(size=(2, 3))) for _ in range(40)]
+    want = [[np.array(v) for v in fn(xv, Av)] for xv, Av in cases]
+    got = [None] * len(cases)
+
+    def work(k):
+        for i in range(k, len(cases), 4):
+            got[i] = fast(*cases[i])
+
+    threads = [threading.Thread(target=work, args=(k,)) for k in range(4)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    for g, w in zip(got, want):
+        assert g[0].shape == (2,) and isinstance(g[3], float) and g[4].shape == (3, 2)
+        for a, b in zip(g, w):
+            assert np.array_equal(np.reshape(a, b.shape), b)
+    assert np.count_nonzero(want[0][2]) == 2  # the sparse output really is sparse

@@ -1,0 +1,147 @@
+"""The flexible body orbit's shooting functions (bounding.orbit): the residual G(z) of its one segment
+(bounding.hybrid: the flight, the touchdown guard r = 0, the impact map), its Jacobians and the flow
+checks, for every impact map and anchor in one library per step count.
+
+The impact map and the anchor are chosen at run time by a one-hot selector over IMPACTS + ANCHORS (each
+is a few operations next to the flow): an orbit of any n, step level, impact and anchor with the same
+number of macro steps uses the same functions. Compiled, the flow is a CasADi `fold` of one order-12
+step (compact C, bounding.compiled); on CasADi's virtual machine the flow is an unrolled SX graph (it
+runs there fastest).
+"""
+from __future__ import annotations
+
+import functools
+from typing import NamedTuple
+
+import casadi as ca
+import numpy as np
+
+import generated.flexible_body as F
+from bounding import compiled as CC
+from bounding.anchors import ANCHORS, anchor_expr
+from bounding.buffered import Buffered
+from bounding.flight import flight_flow, recorded_flight
+from bounding.hybrid import Segment, compose
+from bounding.integrate import flow
+from bounding.parameters import INDEX
+
+IMPACTS = {"paper": F.impact_paper, "lagrangian": F.impact_lagrangian}
+CYCLE = (Segment("flight", (0,), "impact"),)  # the flexible body orbit: one segment
+
+
+def steps_for(n: int, level: int = 0) -> int:
+    """Macro steps of the flight flow: 16 n at level 0, doubled at each level."""
+    return 16 * n * 2**level
+
+
+def outputs(z, p, qminus):
+    """Period, impulse 2m(ydot+ - ydot-), apex height, flight energy, q0."""
+    q0, tau = z[:4], z[4]
+    m, g = p[INDEX["m"]], p[INDEX["g"]]
+    return ca.vertcat(tau, 2 * m * (q0[2] - qminus[2]), q0[0] + q0[2] ** 2 / (2 * g), F.energy(q0, p), q0)
+
+
+OUTPUT_NAMES = ("period", "impulse", "apex_height", "energy", "y0", "theta0", "ydot0", "thetadot0")
+_z, _p, _qm = ca.SX.sym("z", 5), ca.SX.sym("p", 7), ca.SX.sym("q_minus", 4)
+# (z, p, q(tau-)) -> (the outputs Y of OUTPUT_NAMES, dr/dt at touchdown)
+MEASURES = Buffered(ca.Function("measures", [_z, _p, _qm], [outputs(_z, _p, _qm), ca.mtimes(
+    F.contact_gradient(_qm, _p), F.flight_rhs(_qm, _p))], ["z", "p", "q_minus"], ["Y", "touchdown_speed"]))
+CONTACT = Buffered(F.contact)  # (q, p) -> r
+
+
+class FlightModel:
+    """The flexible body model as a hybrid system of one mode: the flight (y ballistic, the pitch (1b)),
+    the guard r(q) = 0 (touchdown), the reset = the impact map the selector picks."""
+
+    def __init__(self, selector, looped: bool):
+        self.selector, self.looped = selector, looped
+
+    def flow(self, mode, q, tau, p, steps):
+        return flight_flow(q, tau, p, steps, self.looped)
+
+    def guards(self, q, p, u):
+        return [F.contact(q, p)]
+
+    def reset(self, segment, q, g, p, u):
+        return sum(self.selector[i] * impact(q, p)[0] for i, impact in enumerate(IMPACTS.values()))
+
+
+class Shooting(NamedTuple):
+    """The shooting functions of one orbit kind; numpy in, numpy out."""
+
+    newton: object  # (z, p, c) -> G, G_z, q(tau-)
+    continuation: object  # (z, p, c) -> G, G_z, dG/dk_t
+    sens: object  # (z, p, c) -> G_z, G_p, G_c, Y, Y_z, Y_p
+    check: object  # (z, p) -> q(tau-) with twice the steps; states and r at every macro step
+    record: object  # (z, p) -> states and r at every macro step
+
+
+def selector(impact: str, kind: str) -> np.ndarray:
+    """The one-hot vector over IMPACTS + ANCHORS that picks an impact map and an anchor."""
+    return np.array([name == impact for name in IMPACTS] + [name == kind for name in ANCHORS], float)
+
+
+@functools.lru_cache(maxsize=None)
+def functions(impact: str, kind: str, n: int, level: int = 0) -> Shooting:
+    """The shooting functions of one impact map, anchor kind, n and step level (z = [q0, tau], p, c the
+    anchor's value)."""
+    sel = selector(impact, kind)
+    lib = _library(steps_for(n, level))
+    return Shooting(*(_with(fn, sel) for fn in lib[:3]), *lib[3:])
+
+
+def _with(fn, sel):
+    """fn(z, p, c) with the selector as its last argument."""
+    return lambda z, p, c: fn(z, p, c, sel)
+
+
+@functools.lru_cache(maxsize=None)
+def _library(steps: int) -> tuple:
+    """_build's functions, compiled where that is possible, called through their buffers (numpy out)."""
+    if CC.active():
+        fns = CC.cached_many(f"flexible_shooting_{steps}", lambda: _build(steps, looped=True))
+    else:
+        fns = _build(steps, looped=False)
+    return tuple(Buffered(fn) for fn in fns)
+
+
+def _build(steps: int, looped: bool) -> tuple:
+    """(newton, continuation, sens, check, record) with `steps` macro steps, the first three with the
+    selector `sel` as their last input."""
+    S = ca.MX if looped else ca.SX
+    z, p, c, sel = S.sym("z", 5), S.sym("p", 7), S.sym("c"), S.sym("sel", len(IMPACTS) + len(ANCHORS))
+    guards, ends = [], []
+    qplus = compose(FlightModel(sel, looped), CYCLE, z[:4], [z[4]], p, None, steps, guards, ends)
+    qminus = ends[0]
+    anchor = sum(sel[len(IMPACTS) + k] * anchor_expr(kind, z, p, c) for k, kind in enumerate(ANCHORS))
+    G = ca.vertcat(qplus - z[:4], *guards, anchor)
+    G_z = ca.jacobian(G, z)
+    args, names = [z, p, c, sel], ["z", "p", "c", "sel"]
+    Y = outputs(z, p, qminus)
+    shooting = (
+        ca.Function(f"newton_{steps}", args, [G, G_z, qminus], names, ["G", "G_z", "q_minus"]),
+        ca.Function(f"continuation_{steps}", args, [G, G_z, ca.jtimes(G, p, ca.DM(np.eye(7)[:, 0]))], names,
+                    ["G", "G_z", "G_kt"]),
+        ca.Function(f"sens_{steps}", args, [G_z, ca.jacobian(G, p), ca.jacobian(G, c), Y, ca.jacobian(Y, z),
+                                            ca.jacobian(Y, p)], names, ["G_z", "G_p", "G_c", "Y", "Y_z", "Y_p"]))
+    zm, pm = ca.MX.sym("z", 5), ca.MX.sym("p", 7)
+    path, r_path = recorded_flight(zm[:4], zm[4], pm, steps)
+    finer = recorded_flight(zm[:4], zm[4], pm, 2 * steps)[0][:, -1]
+    return shooting + (
+        ca.Function(f"check_{steps}", [zm, pm], [finer, path, r_path], ["z", "p"], ["q_minus_fine", "q", "r"]),
+        ca.Function(f"record_{steps}", [zm, pm], [path, r_path], ["z", "p"], ["q", "r"]))
+
+
+@functools.lru_cache(maxsize=None)
+def event_functions() -> Buffered:
+    """(x, s, p) -> (q(s), r, dr/dt there): a short flow from a grid point (the event-located simulation's
+    step), compiled where that is possible."""
+    return Buffered(CC.cached("flexible_events", _local))
+
+
+def _local() -> ca.Function:
+    x, s, p = ca.SX.sym("x", 4), ca.SX.sym("s"), ca.SX.sym("p", 7)
+    rhs = lambda v: F.flight_rhs(v, p)  # noqa: E731
+    xs = flow(rhs, x, s, 2)
+    rdot = ca.mtimes(F.contact_gradient(xs, p), rhs(xs))
+    return ca.Function("local", [x, s, p], [xs, F.contact(xs, p), rdot], ["x", "s", "p"], ["q", "r", "rdot"])
