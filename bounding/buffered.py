@@ -58,3 +58,14 @@ class Buffered:
         out = np.zeros(shape)
         out[triplet if len(shape) == 2 else triplet[0]] = r
         return out
+
+
+_BUFFERED: dict = {}
+
+
+def buffered(fn: ca.Function) -> Buffered:
+    """The one Buffered of fn (made on first use)."""
+    entry = _BUFFERED.get(id(fn))
+    if entry is None or entry[0] is not fn:
+        entry = _BUFFERED[id(fn)] = (fn, Buffered(fn))
+    return entry[1]

@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 
+from bounding.buffered import buffered
 from bounding.gait.model import APEX_KEYS, section_indices
 from bounding.gait.simulate import simulate
 from bounding.locate import stationary_point
@@ -89,7 +90,7 @@ def confirm_and_measure(gait, poincare):
 def apex_floquet(mdl, poincare, x0, w, p, n_segments):
     """Floquet multipliers of the apex-to-apex map at the apex state x0 (angles fixed, event times implicit);
     energy conservation gives the trivial 1."""
-    S_s, S_t, C_s, C_t = (np.array(v) for v in poincare(x0, w[1:3], w[3:3 + n_segments], p))
+    S_s, S_t, C_s, C_t = buffered(poincare)(x0, w[1:3], w[3:3 + n_segments], p)
     DP = return_map_jacobian(S_s, S_t, C_s, C_t)[:, section_indices(mdl.nq)]
     return floquet(DP, section_zero=False, family_one=True)
 
@@ -125,7 +126,7 @@ def _bracket(sim, i):
 
 def _from_sample(mdl, sim, i, p, s):
     """The state s seconds after (or before) sample i, by one order-12 step in its phase."""
-    return np.array(mdl.step(sim.X[i], s, p, sim.stance[i])).ravel() if s else sim.X[i]
+    return buffered(mdl.step)(sim.X[i], s, p, sim.stance[i])[0] if s else sim.X[i]
 
 
 def lowest_com(mdl, sim, p) -> float:
@@ -150,13 +151,13 @@ def peaks(gait):
         lo, hi = _bracket(sim, i)
 
         def rate(s, leg=leg, i=i):
-            F, Fdot = (np.array(v).ravel() for v in mdl.grf_rate(_from_sample(mdl, sim, i, p, s), p, sim.stance[i]))
+            F, Fdot = buffered(mdl.grf_rate)(_from_sample(mdl, sim, i, p, s), p, sim.stance[i])
             return float(F[2 * leg] * Fdot[2 * leg] + F[2 * leg + 1] * Fdot[2 * leg + 1])
 
         s = stationary_point(rate, lo, hi)
         peak = float(mags[i])
         if s is not None:
-            F = np.array(mdl.grf(_from_sample(mdl, sim, i, p, s), p, sim.stance[i])).ravel()
+            F = buffered(mdl.grf)(_from_sample(mdl, sim, i, p, s), p, sim.stance[i])[0]
             peak = max(peak, math.hypot(F[2 * leg], F[2 * leg + 1]))
         else:
             s = 0.0

@@ -97,9 +97,10 @@ def _poincare(kind, segments, steps, looped, name, asymmetric=False):
     Xs = compose(Looped(mdl) if looped else mdl, segments, ca.vertcat(s0, ca.MX.zeros(2 + NQUAD)), tau, p, gm,
                  steps, guards)
     C, Sx = ca.vertcat(*guards), mdl.section(Xs[:mdl.nx])
-    return ca.Function(name, [s0, gm, tau, p], [ca.jacobian(Sx, s0), ca.jacobian(Sx, tau), ca.jacobian(C, s0),
-                                                ca.jacobian(C, tau)], ["s0", "gamma", "tau", "p"],
-                       ["S_s", "S_t", "C_s", "C_t"])
+    J = ca.jacobian(ca.vertcat(Sx, C), ca.vertcat(s0, tau))  # one sweep of AD for the four blocks
+    ns, nx = Sx.shape[0], mdl.nx
+    return ca.Function(name, [s0, gm, tau, p], [J[:ns, :nx], J[:ns, nx:], J[ns:, :nx], J[ns:, nx:]],
+                       ["s0", "gamma", "tau", "p"], ["S_s", "S_t", "C_s", "C_t"])
 
 
 @functools.lru_cache(maxsize=None)

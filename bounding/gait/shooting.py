@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from bounding.buffered import buffered
 from bounding.gait.measure import confirm_and_measure
 from bounding.gait.model import model as model_of
 from bounding.gait.model import validate
@@ -35,8 +36,10 @@ def posedness_rows(n: int, hopping: bool, rigid: bool, asymmetric: bool = False)
 def well_posed(fn, rows: np.ndarray, d: np.ndarray):
     """(w, cond, p) -> (G, G_w, extra) of the shooting system fn (full_shooting's, along d) plus the
     `posedness_rows` rows."""
+    call = buffered(fn)
+
     def evaluate(w, cond, p):
-        G, Gw, _, X = fn(w, cond, p, d)
+        G, Gw, _, X = call(w, cond, p, d)
         return np.r_[np.array(G).ravel(), rows @ w], np.vstack([np.array(Gw), rows]), X
     return evaluate
 

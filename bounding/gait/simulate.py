@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from bounding.buffered import buffered
 from bounding.gait.model import EVENTS, NQUAD
 from bounding.gait.model import model as model_of
 from bounding.hybrid import simulate as run
@@ -56,11 +57,10 @@ class _Events:
         self.stop_at_bottom = stop_at_bottom
 
     def advance(self, mode, X, h):
-        Xn, g = self.mdl.advance(X, h, self.p, np.array(mode, float), self.gamma)
-        return np.array(Xn).ravel(), np.array(g).ravel()
+        return buffered(self.mdl.advance)(X, h, self.p, mode, self.gamma)
 
     def guards(self, X):  # the five guards, then the hip heights for the stop rule
-        return np.array(self.mdl.event_values(X, self.p, self.gamma)).ravel()
+        return buffered(self.mdl.event_values)(X, self.p, self.gamma)[0]
 
     def crossed(self, mode, g_old, g_new, events):
         touched = self.start | {e for _, e in events if e < 2}  # the section counts after both stances (IV-C)
@@ -68,7 +68,7 @@ class _Events:
 
     def jump(self, mode, X, together):
         st, X = list(mode), X.copy()
-        feet = np.array(self.mdl.guard(X, self.p, self.gamma)[1]).ravel()
+        feet = buffered(self.mdl.guard)(X, self.p, self.gamma)[1]
         for e in together:
             if e < 2:  # touchdown: pin the foot at hip_x + l sin(gamma_i)
                 X[self.mdl.nx + e] = feet[e]

@@ -13,6 +13,7 @@ import math
 
 import numpy as np
 
+from bounding.buffered import buffered
 from bounding.gait.model import model as model_of
 from bounding.gait.model import validate
 from bounding.gait.segments import STEPS, full_cycle, half_shooting
@@ -41,8 +42,9 @@ def feasible(w, n_segments=None) -> bool:
 def newton_half(fns, w, cond, p, free, tol=1e-11, max_iter=30):
     """The half cycle's Newton solve on the unknowns `free`; gives up early when six steps leave
     |G| > 1e-3 (a start off the branch). Returns (w, max |G|)."""
-    sol = solve(lambda v: (*fns[1](v, cond, p), None), w, tol=tol, max_iter=max_iter, free=free, feasible=feasible,
-                residual=lambda v: fns[0](v, cond, p), give_up=(6, 1e-3), stall=False)
+    G, G_w = buffered(fns[0]), buffered(fns[1])
+    sol = solve(lambda v: (*G_w(v, cond, p), None), w, tol=tol, max_iter=max_iter, free=free, feasible=feasible,
+                residual=lambda v: G(v, cond, p)[0], give_up=(6, 1e-3), stall=False)
     return sol.x, sol.residual
 
 
