@@ -16,7 +16,7 @@ import generated.flexible_body as F
 import generated.rigid_body as R
 from bounding.buffered import Buffered
 from bounding.parameters import PHI_MARGIN, PAPER, Parameters, require_n, require_parameter, require_phi, require_positive
-from bounding.locate import illinois, stationary_point
+from bounding.locate import bracketed_root, stationary_point
 
 
 @dataclass(frozen=True)
@@ -63,14 +63,14 @@ def approx(kt: float, n: int, phi: float, params: Parameters = PAPER) -> ApproxS
 
 
 def _roots_on_grid(fun, lo, hi, points=801, tol=1e-14):
-    """Every root of a smooth scalar function on (lo, hi): sign changes on a grid, then regula falsi.
+    """Every root of a smooth scalar function on (lo, hi): sign changes on a grid, then Brent's method.
 
     fun takes an array of abscissae and returns the values there (one vectorized call for the grid).
     """
     xs = np.linspace(lo, hi, points)
     vs = fun(xs)
     scalar = lambda x: float(fun(np.array([x]))[0])  # noqa: E731
-    return [illinois(scalar, xs[i], xs[i + 1], vs[i], vs[i + 1], xtol=tol)
+    return [bracketed_root(scalar, xs[i], xs[i + 1], vs[i], vs[i + 1], xtol=tol)
             for i in np.nonzero(np.sign(vs[:-1]) * np.sign(vs[1:]) < 0)[0]]
 
 

@@ -29,7 +29,7 @@ import numpy as np
 from bounding.anchors import ANCHORS, initial_guess, phase_of, validate_anchor
 from bounding.flight import recorded_flight
 from bounding.hybrid import reproduces, simulate
-from bounding.locate import illinois, stationary_point
+from bounding.locate import bracketed_root, stationary_point
 from bounding.newton import solve
 from bounding.parameters import INDEX, PAPER, Parameters, require_n, require_parameter
 from bounding.results import Status, Verdict, discipline, status_of
@@ -251,7 +251,7 @@ def solve_orbit(kt: float, n: int = 1, *, phi=None, energy=None, apex_height=Non
 def _energy_along_periods(kt, n, impact, energy, params, points=24):
     """The energy anchor where (17) is a poor guess (low k_t, near the energy floor): march the period anchor
     from the short end of the family's period range (T in (2(n-1) pi, 2 n pi) / omega, by (17c)) until E(T)
-    brackets the energy, locate it on T (Illinois) and solve with the energy anchor from there.
+    brackets the energy, locate it on T (Brent) and solve with the energy anchor from there.
     Returns (orbit or None, the energies the march saw)."""
     omega = math.sqrt(2 * kt / params.J)
     lo, hi = 2 * (n - 1) * math.pi / omega, 2 * n * math.pi / omega
@@ -272,7 +272,7 @@ def _energy_along_periods(kt, n, impact, energy, params, points=24):
                 at[t] = refine(kt, n, impact, "period", t, params, a.z)
                 return at[t].energy - energy if at[t].found else math.nan
 
-            t = illinois(excess, prev.period, o.period, prev.energy - energy, o.energy - energy,
+            t = bracketed_root(excess, prev.period, o.period, prev.energy - energy, o.energy - energy,
                          xtol=1e-9 * o.period, ftol=1e-7 * energy, max_iter=30)  # a start the energy anchor polishes
             start = at.get(t, prev) if at.get(t, prev).found else prev
             member = refine(kt, n, impact, "energy", energy, params, start.z)

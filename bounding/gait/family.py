@@ -16,7 +16,7 @@ from bounding.gait.model import validate
 from bounding.gait.result import Gait
 from bounding.gait.shooting import shoot, solve_cycle
 from bounding.gait.solve import REFERENCE_KT, solve_gait
-from bounding.locate import illinois
+from bounding.locate import bracketed_root
 from bounding.parameters import PAPER, Parameters, require_kt_grid
 from bounding.progress import progress as _progress
 from bounding.sensitivity import crossing_tests
@@ -50,7 +50,7 @@ def _multipliers_at(kt, near: Gait):
 
 
 def _floquet_crossings(fam):
-    """Floquet crossings between neighbouring found members, located by the Illinois method on log k_t
+    """Floquet crossings between neighbouring found members, located by Brent's method on log k_t
     (each trial a warm shooting solve and its Floquet matrix) to SPECIAL_TOLERANCE, then solved and
     confirmed there."""
     out = []
@@ -71,7 +71,7 @@ def _floquet_crossings(fam):
                 return tests[key]
 
             try:
-                u = illinois(f, math.log(a.kt), math.log(b.kt), fa, fb, xtol=SPECIAL_TOLERANCE, max_iter=40)
+                u = bracketed_root(f, math.log(a.kt), math.log(b.kt), fa, fb, xtol=SPECIAL_TOLERANCE, max_iter=40)
             except ArithmeticError:
                 continue
             guess = Gait(a.kt, a.E0, a.xdot, a.thetadot, a.model, a.params, trials[u], a.segments, 0.0, 0, True,
