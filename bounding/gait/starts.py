@@ -96,7 +96,7 @@ def _scan_hops(kt, E0, params, model, progress):
             for i in range(1, len(sim.t)):
                 if td and sim.t[i] > td[0] and sim.X[i - 1, nq + 1] < 0 <= sim.X[i, nq + 1]:
                     a = sim.X[i - 1, nq + 1] / (sim.X[i - 1, nq + 1] - sim.X[i, nq + 1])
-                    rate = (1 - a) * sim.X[i - 1, nq] + a * sim.X[i, nq]
+                    rate = (1 - a) * sim.X[i - 1, nq + 2] + a * sim.X[i, nq + 2]  # thetadot1
                     bottom = (rate, [theta1, 0.0, 0.0, td[0], sim.t[i - 1] + a * (sim.t[i] - sim.t[i - 1]) - td[0]])
                     break
         except ValueError:
