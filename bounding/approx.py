@@ -14,7 +14,7 @@ import numpy as np
 
 import generated.flexible_body as F
 import generated.rigid_body as R
-from bounding.buffered import Buffered
+from bounding.buffered import Buffered, buffered
 from bounding.parameters import PHI_MARGIN, PAPER, Parameters, require_n, require_parameter, require_phi, require_positive
 from bounding.locate import bracketed_root, stationary_point
 
@@ -63,7 +63,7 @@ def approx(kt: float, n: int, phi: float, params: Parameters = PAPER) -> ApproxS
 
 
 def _roots_on_grid(fun, lo, hi, points=801, tol=1e-14):
-    """Every root of a smooth scalar function on (lo, hi): sign changes on a grid, then Brent's method.
+    """Every root of a smooth scalar function on (lo, hi): sign changes on a grid, then Illinois (bounding.locate).
 
     fun takes an array of abscissae and returns the values there (one vectorized call for the grid).
     """
@@ -115,8 +115,9 @@ def energy_floor(kt: float, params: Parameters = PAPER) -> float:
     derived standing energy (the model at rest on its feet; convex in theta on [0, pi/2]). No orbit exists
     at or below it. It lies below 2 m g l, the rigid body's floor, by about (m g L)^2 / (2 k_t)."""
     p = params.vector(kt)
-    theta = stationary_point(lambda th: float(F.standing_energy(th, p)[1]), 0.0, math.pi / 2)
-    return float(F.standing_energy(theta, p)[0])
+    standing = buffered(F.standing_energy)
+    theta = stationary_point(lambda th: standing(th, p)[1], 0.0, math.pi / 2)
+    return standing(theta, p)[0]
 
 
 def require_energy(E: float, params: Parameters = PAPER, kt: float | None = None) -> float:

@@ -4,7 +4,7 @@ A family is the curve G(z, u) = 0 in X = [z, u] (u = log k_t here). From an acce
 predictor steps along the tangent t (the null vector of [G_z, G_u], oriented as before); the corrector
 is bounding.newton on G = 0 plus t . (Y - X_pred) = 0, so folds in u are followed, not jumped. Each accepted
 point carries test functions (COCO's events): a sign change between two points is a special point,
-located by Brent's method on the chord between them, each trial corrected back onto the curve,
+located by Illinois (bounding.locate) on the chord between them, each trial corrected back onto the curve,
 until u is known to `SPECIAL_TOLERANCE`. The fold's test function is the tangent's u component; models
 add their own (Floquet crossings, grazing, a duration through zero). A test marked terminal ends the
 branch where it vanishes (the phase sequence stops existing there).
@@ -158,7 +158,7 @@ def trace(system, X0, *, lo, hi, direction=+1, tests=(), tol=1e-10, ds=0.05, ds_
 
 
 def _locate(system, Xa, Xb, t, scale, level, tol, test, fa, fb):
-    """The zero of a test function between two accepted points: Brent's method on the chord fraction, each trial
+    """The zero of a test function between two accepted points: Illinois on the chord fraction, each trial
     corrected onto the curve in the hyperplane orthogonal to the chord."""
     chord = (Xb - Xa) / scale
     chord /= np.linalg.norm(chord)

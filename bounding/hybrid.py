@@ -66,7 +66,7 @@ class Trajectory:
 def simulate(model, x0, mode, *, t_max: float, h: float, min_time: float = 1e-6) -> Trajectory:
     """The one event-located simulation of a hybrid model, from x0 in `mode` until a terminal event,
     t_max or the model's stop rule. Each step is model.advance(mode, X, h); where a guard crosses in its
-    direction the event time is located by Brent's method on the step length (to 1e-14 s),
+    direction the event time is located by Illinois (bounding.locate) on the step length (to 1e-14 s),
     events within 1e-9 s of the first go with it, and model.jump applies the reset and picks the next
     mode. The model (numeric, not CasADi expressions) provides:
 
@@ -111,7 +111,7 @@ def simulate(model, x0, mode, *, t_max: float, h: float, min_time: float = 1e-6)
 
 
 def _locate(model, mode, X, h, e, g0, g1):
-    """The step length s in (0, h] at which guard e vanishes (Brent's method)."""
+    """The step length s in (0, h] at which guard e vanishes (safeguarded Illinois)."""
     return bracketed_root(lambda s: float(model.advance(mode, X, s)[1][e]), 0.0, h, g0, g1,
                     xtol=1e-14, ftol=1e-15, max_iter=100)
 

@@ -11,8 +11,8 @@ q0 = [y, theta, ydot, thetadot] and the flight duration. Residuals G(z) (6 of th
 The family is one-dimensional (reversibility; with the Lagrangian impact also energy), so the
 periodicity rows are rank-deficient by one and the anchor restores full column rank; Gauss-Newton
 on the consistent 6 x 5 system converges quadratically (bounding.newton). Residuals and Jacobians come
-from bounding.shooting (CasADi AD through the fixed-step flow of bounding.integrate, compiled); Floquet multipliers and sensitivities from
-bounding.sensitivity. Results follow bounding.results: each orbit is run through the event-located
+from bounding.shooting (CasADi AD through the fixed-step flow of bounding.integrate, compiled); Floquet
+multipliers and sensitivities from bounding.sensitivity. Results follow bounding.results: each orbit is run through the event-located
 simulation of bounding.hybrid with its own guard; an orbit with the feet below the ground mid-flight is
 found but not admissible (violations `foot_below_ground_in_flight`, and `period_not_reproduced` where
 the simulation touches down early).
@@ -251,7 +251,7 @@ def solve_orbit(kt: float, n: int = 1, *, phi=None, energy=None, apex_height=Non
 def _energy_along_periods(kt, n, impact, energy, params, points=24):
     """The energy anchor where (17) is a poor guess (low k_t, near the energy floor): march the period anchor
     from the short end of the family's period range (T in (2(n-1) pi, 2 n pi) / omega, by (17c)) until E(T)
-    brackets the energy, locate it on T (Brent) and solve with the energy anchor from there.
+    brackets the energy, locate it on T (safeguarded Illinois) and solve with the energy anchor from there.
     Returns (orbit or None, the energies the march saw)."""
     omega = math.sqrt(2 * kt / params.J)
     lo, hi = 2 * (n - 1) * math.pi / omega, 2 * n * math.pi / omega

@@ -50,7 +50,7 @@ def _multipliers_at(kt, near: Gait):
 
 
 def _floquet_crossings(fam):
-    """Floquet crossings between neighbouring found members, located by Brent's method on log k_t
+    """Floquet crossings between neighbouring found members, located by Illinois (bounding.locate) on log k_t
     (each trial a warm shooting solve and its Floquet matrix) to SPECIAL_TOLERANCE, then solved and
     confirmed there."""
     out = []

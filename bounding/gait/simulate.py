@@ -1,7 +1,7 @@
 """Event-located simulation of the bounding gait model: the check that a shooting solution is a gait.
 
 It runs bounding.hybrid.simulate (the one event-located simulation of both models) with the gait's
-events: each step one order-12 extrapolated midpoint step, each event located by Brent's method on
+events: each step one order-12 extrapolated midpoint step, each event located by Illinois (bounding.locate) on
 the step length and its reset applied. Run free, it discovers the phase sequence (the cold and guessed
 starts); the caller compares its segments with those of a shooting solution.
 """
