@@ -2,7 +2,7 @@
 
 G(x) = 0 with G consistent and of full column rank on the unknowns solved for. Steps are Gauss-Newton
 (least squares) with backtracking on max |G|, or Levenberg-Marquardt (damped normal equations, for
-starts far from the root); both keep the iterate inside a feasible set (positive durations, angles in
+starts far from the root, down to max |G| = UNDAMPED_BELOW; below it Gauss-Newton); both keep the iterate inside a feasible set (positive durations, angles in
 range) and stop early where a small residual stalls (the discretized system is then inconsistent at
 that resolution, and the caller refines it) or where a large one does not fall (a start off the
 branch).
@@ -16,6 +16,9 @@ from typing import Any, Callable
 import numpy as np
 
 from bounding.budget import check, iterations
+
+
+UNDAMPED_BELOW = 1e-5  # max |G| below which a damped solve takes Gauss-Newton steps
 
 
 @dataclass
@@ -70,7 +73,10 @@ def solve(evaluate: Callable, x0, *, tol: float, max_iter: int = 40, free=None, 
             why = "the Jacobian is not finite"
             break
         it += 1
-        trial = _damped_trial if damped else _backtracking_trial if backtrack else _full_step
+        # Levenberg-Marquardt far from the root; near it Gauss-Newton, whose step the damping would
+        # shorten along the Jacobian's small singular directions (a crawl at 1e-6 where G_w is ill-conditioned)
+        trial = _damped_trial if damped and res > UNDAMPED_BELOW else _backtracking_trial if backtrack or damped \
+            else _full_step
         out = trial(evaluate, line, x, G, J, free, feasible, res, mu)
         if out is None:
             why = "no step reduces the residual"
