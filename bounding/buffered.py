@@ -64,7 +64,8 @@ _BUFFERED: dict = {}
 
 
 def buffered(fn: ca.Function) -> Buffered:
-    """The one Buffered of fn (made on first use)."""
+    """The one Buffered of fn (made on first use, kept with fn: for functions that live as long as the
+    process, such as a model's or a cached library's)."""
     entry = _BUFFERED.get(id(fn))
     if entry is None or entry[0] is not fn:
         entry = _BUFFERED[id(fn)] = (fn, Buffered(fn))

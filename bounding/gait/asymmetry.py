@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from bounding.buffered import Buffered, buffered
 from bounding.continuation import tangent, trace
 from bounding.gait.branch import as_guess, duration_tests, on_curve
 from bounding.gait.result import Gait
@@ -110,9 +111,9 @@ def _system(gait, line: Homotopy, once=False):
     def system(X, level):
         newton = (shooting_once if once else lambda *a: full_shooting(*a)[0])(
             gait.model, tuple(gait.segments), gait.steps * 2**level, True)
-        G, Gw, Gs, _ = (np.array(v) for v in newton(X[:-1], cond, line.at(X[-1]), d))
-        J = np.vstack([np.hstack([Gw, Gs]), np.hstack([rows, np.zeros((len(rows), 1))])])
-        return np.r_[G.ravel(), rows @ X[:-1]], J
+        G, Gw, Gs, _ = (Buffered if once else buffered)(newton)(X[:-1], cond, line.at(X[-1]), d)  # once: not kept
+        J = np.vstack([np.column_stack([Gw, Gs]), np.hstack([rows, np.zeros((len(rows), 1))])])
+        return np.r_[G, rows @ X[:-1]], J
     return system
 
 

@@ -8,6 +8,7 @@ import math
 
 import numpy as np
 
+from bounding.buffered import buffered
 from bounding.continuation import Test, trace
 from bounding.gait.model import EVENTS
 from bounding.gait.result import Gait
@@ -26,9 +27,9 @@ def _system(gait):
     def system(X, level):
         kt = math.exp(X[-1])
         newton = full_shooting(gait.model, tuple(gait.segments), gait.steps * 2**level, gait.asymmetric)[0]
-        G, Gw, Gkt, _ = (np.array(v) for v in newton(X[:-1], cond, gait.dynamics.vector(gait.params, kt), e_kt))
-        G = np.r_[G.ravel(), rows @ X[:-1]]
-        J = np.vstack([np.hstack([Gw, Gkt * kt]), np.hstack([rows, np.zeros((len(rows), 1))])])
+        G, Gw, Gkt, _ = buffered(newton)(X[:-1], cond, gait.dynamics.vector(gait.params, kt), e_kt)
+        G = np.r_[G, rows @ X[:-1]]
+        J = np.vstack([np.column_stack([Gw, Gkt * kt]), np.hstack([rows, np.zeros((len(rows), 1))])])
         return G, J
     return system
 
