@@ -1,14 +1,34 @@
-"""`make compile`: build the compiled shooting libraries (bounding.compiled) that the paper's gaits use,
-by solving them once: the hop and both bounding cases at k_t = 250 N m/rad, E0 = 300 J, flexible and
-rigid. Later processes load them from the cache without calling the compiler."""
+"""`make compile`: build the compiled libraries (bounding.compiled) that the paper's figures use, over
+all cores: the flexible body's shooting at 16-128 macro steps (n = 1 at step levels 0-3, n = 2 at 0-1)
+and its event step, and the gaits' by solving them once (the hop and both bounding cases at k_t = 250
+N m/rad, E0 = 300 J, flexible and rigid). Later processes load them from the cache without calling the
+compiler; two processes that need one library build it once (bounding.compiled's locks)."""
 from __future__ import annotations
 
+import os
 import time
+from concurrent.futures import ProcessPoolExecutor
 
 from bounding import compiled as CC
-from bounding.gait import solve_gait
 
 CASES = ((0.0, 0.0), (0.5, -0.2), (1.0, -0.4))
+TASKS = [("flexible", steps) for steps in (16, 32, 64, 128)] + [
+    (model, case) for model in ("flexible", "rigid") for case in CASES]
+
+
+def build(task) -> str:
+    """One task of TASKS: a flexible body shooting library, or a gait solved once (its libraries built)."""
+    what, arg = task
+    if isinstance(arg, int):
+        from bounding import shooting
+
+        shooting._library(arg)
+        shooting.event_functions()
+        return f"flexible body shooting, {arg} steps"
+    from bounding.gait import solve_gait
+
+    gait = solve_gait(250.0, 300.0, *arg, model=what, raise_on_failure=False)
+    return f"{what} gait ({arg[0]:g}, {arg[1]:g}): {gait.status.label}"
 
 
 def main():
@@ -16,10 +36,9 @@ def main():
     if not CC.active():
         print("bounding: compilation is off or impossible; nothing to build")
         return
-    for model in ("flexible", "rigid"):
-        for xdot, thetadot in CASES:
-            gait = solve_gait(250.0, 300.0, xdot, thetadot, model=model, raise_on_failure=False)
-            print(f"{model:8s} ({xdot:g}, {thetadot:g}): {gait.status.label}")
+    with ProcessPoolExecutor(max_workers=os.cpu_count() or 1) as pool:
+        for line in pool.map(build, TASKS):
+            print(f"{line} ({time.perf_counter() - t0:.1f} s)")
     libs = sorted(CC.cache_dir().glob("*.so"))
     print(f"{len(libs)} compiled libraries in {CC.cache_dir()} ({time.perf_counter() - t0:.1f} s)")
 

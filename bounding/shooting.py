@@ -85,9 +85,10 @@ def selector(impact: str, kind: str) -> np.ndarray:
 def functions(impact: str, kind: str, n: int, level: int = 0) -> Shooting:
     """The shooting functions of one impact map, anchor kind, n and step level (z = [q0, tau], p, c the
     anchor's value)."""
-    sel = selector(impact, kind)
-    lib = _library(steps_for(n, level))
-    return Shooting(*(_with(fn, sel) for fn in lib[:3]), *lib[3:])
+    sel, steps = selector(impact, kind), steps_for(n, level)
+    newton, continuation, check, record = _library(steps)
+    return Shooting(_with(newton, sel), _with(continuation, sel), _with(lambda *a: _sens(steps)(*a), sel),
+                    check, record)
 
 
 def _with(fn, sel):
@@ -97,12 +98,22 @@ def _with(fn, sel):
 
 @functools.lru_cache(maxsize=None)
 def _library(steps: int) -> tuple:
-    """_build's functions, compiled where that is possible, called through their buffers (numpy out)."""
+    """_build's functions but sens, compiled where that is possible, called through their buffers."""
+    def build():
+        newton, continuation, _, check, record = _build(steps, looped=True)
+        return newton, continuation, check, record
+
     if CC.active():
-        fns = CC.cached_many(f"flexible_shooting_{steps}", lambda: _build(steps, looped=True))
-    else:
-        fns = _build(steps, looped=False)
-    return tuple(Buffered(fn) for fn in fns)
+        return tuple(Buffered(fn) for fn in CC.cached_many(f"flexible_shooting_{steps}", build))
+    newton, continuation, _, check, record = _build(steps, looped=False)
+    return tuple(Buffered(fn) for fn in (newton, continuation, check, record))
+
+
+@functools.lru_cache(maxsize=None)
+def _sens(steps: int) -> Buffered:
+    """sens on CasADi's virtual machine, built on first use: sensitivities are asked for rarely, and its
+    Jacobian in p would double the compiled library's C (and its compile time, 1.6 -> 4.4 s)."""
+    return Buffered(_build(steps, looped=False)[2])
 
 
 def _build(steps: int, looped: bool) -> tuple:
