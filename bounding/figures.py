@@ -243,16 +243,16 @@ def make_all(out_dir, params: Parameters = PAPER, quick=False, which=FIGURES):
     """Figs. `which` (of 2-7 and the atlas A1) into out_dir, PNG + CSV each. quick: coarse grids, no Floquet crossings
     located along the gait families, all computed in this process (it shares cold starts)."""
     out = pathlib.Path(out_dir)
-    tasks = []
-    if {3, 4} & set(which):
-        tasks += [(key, ("family", kw)) for key, kw in family_tasks(params, quick)]
-    if {6, 7} & set(which):
-        tasks += gait_tasks(params, quick)
+    tasks = []  # the longest first (Fig. 8's homotopies, then the gaits), so no worker idles at the end
     if 8 in which:
         from bounding import asymmetry_figure
 
         tasks += asymmetry_figure.tasks(params, GAIT_CASES, quick)
-    t0 = time.perf_counter()
+    if {6, 7} & set(which):
+        tasks += gait_tasks(params, quick)
+    if {3, 4} & set(which):
+        tasks += [(key, ("family", kw)) for key, kw in family_tasks(params, quick)]
+    t0 = start = time.perf_counter()
     if tasks:
         _say(f"computing the families and gaits of Figs. {', '.join(str(k) for k in sorted(which, key=str) if k in (3, 4, 6, 7, 8))}"
              f" ({len(tasks)} sweeps)")
@@ -273,6 +273,7 @@ def make_all(out_dir, params: Parameters = PAPER, quick=False, which=FIGURES):
             t0 = time.perf_counter()
             written.append(draw[k]())
             _say(f"Fig. {k} computed and drawn in {time.perf_counter() - t0:.1f} s")
+        _say(f"{len(written)} figures in {time.perf_counter() - start:.1f} s")
     except BaseException:
         if created and not any(out.iterdir()):
             out.rmdir()  # a failed run leaves no empty folder behind
