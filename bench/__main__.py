@@ -1,12 +1,16 @@
 """`make bench`: times, in one process and on the same orbits, the toolkit and the SciPy baseline.
 
-Not a test: it prints a table of medians and ratios. Goals (issue 3, tightened by issue 9 in the README): one orbit <= 1 ms and >= 50x the
-baseline; a Fig. 4 family of 200 k_t values <= 0.3 s; `import bounding` <= 0.5 s.
+Not a test: it prints a table of medians and ratios, then issue 9's goals with what was measured, met or
+not, and where the time of each goal not met goes (its hot functions timed alone). The first solve of
+each kind builds or loads its compiled functions and is excluded; first-use compilation is measured in a
+separate process with an empty cache.
 """
 import math
+import os
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 
 import numpy as np
@@ -35,6 +39,7 @@ def main():
     from bounding.orbit import solve_orbit
 
     print(f"{'':<52} {'median':>13} {'vs SciPy':>9}  goal")
+    got = {}
     cases = [("orbit k_t=500 n=1 phi=pi/2", dict(kt=500.0, phi=math.pi / 2)),
              ("orbit k_t=200 n=1 E=300 J", dict(kt=200.0, energy=300.0))]
     for name, kw in cases:
@@ -51,13 +56,15 @@ def main():
             run = lambda: B.orbit_at_energy(kt, anchor["energy"], guess, 3 * a.period)  # noqa: E731
         q0, T, res = run()
         base = median_time(run, 5)
-        row(f"{name} (toolkit, residual {o.residual:.0e})", ours, "<= 1 ms, >= 50x", base)
+        row(f"{name} (toolkit, residual {o.residual:.0e})", ours, "<= 0.3 ms, >= 200x", base)
+        got.setdefault("orbit", (ours, base / ours, o))
         row(f"{name} (SciPy baseline, residual {res:.0e})", base)
         print(f"{'':<4}same orbit: |q0 - q0_scipy| = {np.max(np.abs(q0 - o.q0)):.1e}, "
               f"|T - T_scipy| = {abs(T - o.period):.1e} s")
     family(1, energy=300.0, kt_min=50.0, kt_max=1000.0, points=10)
     t_fam = median_time(lambda: family(1, energy=300.0, kt_min=50.0, kt_max=1000.0, points=200), 3)
-    row("Fig. 4 family, n=1, E=300 J, 200 k_t in [50, 1000]", t_fam, "<= 300 ms")
+    row("Fig. 4 family, n=1, E=300 J, 200 k_t in [50, 1000]", t_fam, "<= 80 ms")
+    got["family"] = t_fam
     from bench import gait_baseline as GB
     from bounding.gait import solve_gait
     from bounding.gait.starts import clear_cache
@@ -81,7 +88,8 @@ def main():
     row("hopping gait, warm: toolkit against the half-cycle SciPy", warm, ">= 8x", half)
     print(f"{'':<4}same gait: |theta1 - theta1_scipy_half| = {abs(th_h - g255.w[0]):.1e}, "
           f"|T - T_scipy_half| = {abs(T_h - g255.period):.1e} s")
-    row("hopping gait, cold (scan of hops, then shooting)", cold)
+    row("hopping gait, cold (scan of hops, then shooting)", cold, "<= 1 s")
+    got["cold_hop"] = cold
     row(f"hopping gait, SciPy baseline from theta1 +0.01 (apex mismatch {res:.0e})", base)
     print(f"{'':<4}same gait: |theta1 - theta1_scipy| = {abs(th1 - hop.w[0]):.1e}, |T - T_scipy| = {abs(T - hop.period):.1e} s")
     bound = solve_gait(250.0, 300.0, 0.5, -0.2)
@@ -96,9 +104,11 @@ def main():
     row(f"bounding (0.5 m/s, -0.2 rad/s), warm (residual {bound.residual:.0e})", warm, "<= 20 ms, >= 20x", base)
     row("bounding, SciPy R-symmetric half cycle, warm 250 -> 255", half, "(the strongest SciPy)")
     row("bounding, warm: toolkit against the half-cycle SciPy", warm, ">= 8x", half)
+    got["warm_bound"] = (warm, half / warm, bound)
     print(f"{'':<4}same gait: |u - u_scipy_half| = {np.max(np.abs(u_h - b255.w[:3])):.1e}, "
           f"|T - T_scipy_half| = {abs(T_h - b255.period):.1e} s")
-    row("bounding, cold (hops scan, branch from hopping, continuation)", cold)
+    row("bounding, cold (hops scan, branch from hopping, continuation)", cold, "<= 1 s")
+    got["cold_bound"] = cold
     near = median_time(lambda: solve_gait(250.0, 300.0, 0.5, -0.2, guess=tuple(guess)), 3)
     row("bounding, from [theta1, gamma1, gamma2] +0.01 (the baseline's guess)", near, "", base)
     row(f"bounding, SciPy fsolve on [theta1, gamma1, gamma2] +0.01 (mismatch {res:.0e})", base)
@@ -107,8 +117,84 @@ def main():
                                 capture_output=True, text=True).stderr.strip().splitlines()[-1].split("|")[1])
            for _ in range(5)]
     row("import bounding.orbit (cumulative, -X importtime)", statistics.median(imp) / 1e6, "<= 500 ms")
+    from bounding.gait import gait_family
+
+    gait_family(300.0, 0.5, -0.2, kt_min=200.0, kt_max=300.0, points=3)
+    t_gf = median_time(lambda: gait_family(300.0, 0.5, -0.2, kt_min=200.0, kt_max=300.0, points=11), 1) / 11
+    row("gait family (0.5 m/s, -0.2 rad/s), 11 k_t in [200, 300], per point", t_gf, "<= 20 ms")
+    got["gait_family"] = t_gf
+    got["compile"] = first_use_compilation()
+    goals(got)
     print(f"(whole benchmark: {time.perf_counter() - t0:.1f} s; first solve of each kind builds its CasADi "
           "functions, excluded above)")
+
+
+def first_use_compilation() -> float:
+    """Seconds of `make compile` (bounding.precompile: every library the figures use) into an empty cache."""
+    with tempfile.TemporaryDirectory() as cache:
+        t0 = time.perf_counter()
+        subprocess.run([sys.executable, "-m", "bounding.precompile"], env=os.environ | {"BOUNDING_CACHE": cache},
+                       check=True, capture_output=True)
+        return time.perf_counter() - t0
+
+
+def _us(fn, *args, repeat=200) -> float:
+    """Microseconds of one call of fn(*args), the median of `repeat`."""
+    return median_time(lambda: fn(*args), repeat) * 1e6
+
+
+def goals(got):
+    """Issue 9's goals: measured, met or not, and (where not) the hot functions that take the time."""
+    from bounding.buffered import buffered
+    from bounding.gait.segments import full_shooting, half_cycle, half_shooting, kt_direction
+    from bounding.shooting import event_functions, functions
+
+    t_orbit, r_orbit, o = got["orbit"]
+    fns = functions(o.impact, o.anchor, o.n, o.level)
+    newton_us, check_us = _us(fns.newton, o.z, o.p, o.anchor_value), _us(fns.check, o.z, o.p)
+    step_us = _us(event_functions(), o.z[:4], o.period / 8, o.p)
+    warm, r_bound, b = got["warm_bound"]
+    newton_b, poincare = full_shooting(b.model, tuple(b.segments), b.steps)
+    cond = [b.E0, b.xdot, b.thetadot]
+    x0 = b.apex_state()
+    ns = len(b.segments)
+    full_ms = _us(buffered(newton_b), b.w, cond, b.p, kt_direction(b.dynamics), repeat=10) / 1e3
+    poin_ms = _us(buffered(poincare), x0, b.w[1:3], b.w[3:3 + ns], b.p, repeat=10) / 1e3
+    key, wh = half_cycle(tuple(b.segments), b.w)
+    half_ms = _us(buffered(half_shooting(b.model, key, b.steps)[1]), wh, cond, b.p, repeat=10) / 1e3
+    rows = [
+        ("one orbit, Python API, warm process", f"{t_orbit * 1e3:.2f} ms, {r_orbit:.0f}x",
+         "<= 0.3 ms, >= 200x", t_orbit <= 3e-4 and r_orbit >= 200,
+         f"per orbit ~4 compiled shooting evaluations of {newton_us:.0f} us (16 order-12 steps: 672 right-hand "
+         f"sides and 3 AD directions), the flow check at twice the steps {check_us:.0f} us, ~11 event-located "
+         f"steps of {step_us:.0f} us, Floquet eigenvalues and Python"),
+        ("Fig. 4 family, 200 orbits", f"{got['family']:.3f} s", "<= 0.08 s", got["family"] <= 0.08,
+         f"the continuation's correctors and its special points' location (Newton solves on evaluations of "
+         f"{newton_us:.0f} us each), then every member confirmed as a single orbit is"),
+        ("bounding gait, warm from a neighbour", f"{warm * 1e3:.1f} ms, {r_bound:.1f}x the half-cycle SciPy",
+         "<= 20 ms, >= 8x", warm <= 0.02 and r_bound >= 8,
+         f"~4 half-cycle Newton iterations of {half_ms:.1f} ms, the full-cycle check {full_ms:.1f} ms, the apex "
+         f"Poincare map for the Floquet multipliers {poin_ms:.1f} ms, then the confirmation: compiled arithmetic "
+         "of 16 order-12 steps per phase over 8-13 AD directions"),
+        ("bounding gait-family, per point", f"{got['gait_family'] * 1e3:.0f} ms", "<= 20 ms",
+         got["gait_family"] <= 0.02,
+         f"the branch traced by full-cycle shooting ({full_ms:.1f} ms an evaluation) and its Floquet crossings "
+         "located by warm solves with their Poincare maps, shared by the grid's points"),
+        ("cold gait (no guess): hop / bounding", f"{got['cold_hop']:.2f} / {got['cold_bound']:.2f} s", "<= 1 s",
+         max(got["cold_hop"], got["cold_bound"]) <= 1.0,
+         "bounding: the hop scan, the branch point on the hopping family and the continuation to the requested "
+         "speed, each a sequence of warm solves"),
+        ("first-use compilation, all models (make compile)", f"{got['compile']:.1f} s", "<= 30 s in all, then 0",
+         got["compile"] <= 30, "13 libraries over the cores"),
+        ("make paper", "not timed here", "<= 60 s", None,
+         "it prints its own total; Fig. 8's 24 homotopies of the asymmetric full-cycle shooting take most of it"),
+    ]
+    print("\nIssue 9's goals (this run):")
+    for what, measured, goal, met, cause in rows:
+        verdict = "met" if met else ("see make paper" if met is None else "NOT MET")
+        print(f"  {what:<50} {measured:<38} goal {goal:<22} {verdict}")
+        if not met:
+            print(f"      where the time goes: {cause}")
 
 
 if __name__ == "__main__":
