@@ -55,6 +55,7 @@ class Test:
     fn: Callable
     reason: str
     terminal: bool = False
+    same_as: tuple = ()  # tests whose zero, where they change sign in the same step, is this test's too
 
 
 def tangent(J, prev=None):
@@ -126,12 +127,15 @@ def trace(system, X0, *, lo, hi, direction=+1, tests=(), tol=1e-10, ds=0.05, ds_
         t_new = tangent(J * scale, t)
         vals = [f.fn(Y, level, t_new) for f in tests]
         found = []
-        for k, f in enumerate(tests):
-            a, b = values[-1][k], vals[k]
-            if math.isfinite(a) and math.isfinite(b) and a * b < 0:
-                sp = _locate(system, X, Y, t, scale, level, tol, f, a, b)
-                if sp is not None:
-                    found.append((sp, f.terminal))
+        changed = [k for k, f in enumerate(tests) if math.isfinite(values[-1][k]) and math.isfinite(vals[k])
+                   and values[-1][k] * vals[k] < 0]
+        for k in sorted(changed, key=lambda k: bool(tests[k].same_as)):  # the tests others may share first
+            f = tests[k]
+            shared = [sp for sp, _ in found if sp.test in f.same_as]
+            sp = (SpecialPoint(f.kind, f.name, shared[0].X, shared[0].level, f.reason, shared[0].theta) if shared
+                  else _locate(system, X, Y, t, scale, level, tol, f, values[-1][k], vals[k]))
+            if sp is not None:
+                found.append((sp, f.terminal))
         terminal = [sp.theta for sp, term in found if term]
         if terminal:  # the branch ends at its first terminal point: nothing beyond it belongs to it
             first = min(terminal)

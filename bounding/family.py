@@ -73,9 +73,12 @@ def _tests(impact, kind, n, params, value):
         margin = flight_margin(X[4], p, path, r.ravel())[0]
         return -1.0 if margin is None else margin
 
+    # a multiplier that leaves the unit circle where a +-1 test changes sign leaves it through +-1: that
+    # zero is the unit-circle test's too (max |lambda| - 1 has a square-root kink there, slow to locate)
     tests = [Test(f"floquet_{key}", "floquet_crossing", (lambda X, level, t, key=key: multipliers(X, level).get(key, math.nan)),
-                  f"a Floquet multiplier crosses {where}") for key, where in (("+1", "+1"), ("-1", "-1"),
-                                                                             ("unit_circle", "the unit circle"))]
+                  f"a Floquet multiplier crosses {where}", same_as=same)
+             for key, where, same in (("+1", "+1", ()), ("-1", "-1", ()),
+                                      ("unit_circle", "the unit circle", ("floquet_+1", "floquet_-1")))]
     tests.append(Test("grazing", "grazing", grazing, "the feet graze the ground mid-flight: the edge of admissibility"))
     tests.append(Test("flight_duration", "branch_end", lambda X, level, t: float(X[4]),
                       "the flight shrinks to zero duration", terminal=True))

@@ -57,9 +57,14 @@ def _floquet_crossings(fam):
     found = [g for g in fam.members if g.found]
     for a, b in zip(found, found[1:]):
         ta, tb = _floquet_tests(a), _floquet_tests(b)
+        here = []  # crossings located between a and b
         for key, where in (("+1", "+1"), ("-1", "-1"), ("unit_circle", "the unit circle")):
             fa, fb = ta.get(key, math.nan), tb.get(key, math.nan)
             if not (math.isfinite(fa) and math.isfinite(fb) and fa * fb < 0):
+                continue
+            if key == "unit_circle" and here:  # it leaves the circle through +-1: that crossing (bounding.family)
+                out.append({**here[0], "test": "floquet_unit_circle",
+                            "reason": f"a Floquet multiplier crosses {where}"})
                 continue
             trials = {}
 
@@ -78,8 +83,9 @@ def _floquet_crossings(fam):
                          steps=a.steps, asymmetric=a.asymmetric)
             g = shoot(math.exp(u), a.E0, a.xdot, a.thetadot, params=a.params, model=a.model, guess=guess)
             if g.found:
-                out.append({"kind": "floquet_crossing", "kt": g.kt, "reason": f"a Floquet multiplier crosses {where}",
-                            "test": f"floquet_{key}", "member": g.as_dict()})
+                here.append({"kind": "floquet_crossing", "kt": g.kt, "reason": f"a Floquet multiplier crosses {where}",
+                             "test": f"floquet_{key}", "member": g.as_dict()})
+                out.append(here[-1])
     return out
 
 
