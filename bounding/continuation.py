@@ -22,6 +22,7 @@ from bounding.locate import bracketed_root
 from bounding.newton import solve
 
 SPECIAL_TOLERANCE = 1e-7  # in u = log k_t: 1e-7 relative in k_t
+TEST_ROUNDOFF = 1e-13  # |test function| below which it is zero (the tests are of order 1e-3 to 10 elsewhere)
 
 
 @dataclass
@@ -182,7 +183,8 @@ def _locate(system, Xa, Xb, t, scale, level, tol, test, fa, fb):
 
     du = abs(Xb[-1] - Xa[-1])
     try:
-        theta = bracketed_root(f, 0.0, 1.0, fa, fb, xtol=min(1e-6, SPECIAL_TOLERANCE / du) if du else 1e-6, max_iter=60)
+        theta = bracketed_root(f, 0.0, 1.0, fa, fb, xtol=min(1e-6, SPECIAL_TOLERANCE / du) if du else 1e-6,
+                               ftol=TEST_ROUNDOFF, max_iter=60)
     except _OffCurve:
         return None
     if theta not in found:
