@@ -17,6 +17,16 @@ pytestmark = pytest.mark.xdist_group("gait")  # shares the compiled hop with tes
 BIN = pathlib.Path(sys.executable).parent
 
 
+def _without_a_compiler(cache, code: str) -> subprocess.CompletedProcess:
+    """Python code run in a process with no C compiler on its PATH and an empty cache; it succeeded and said
+    once that it runs the virtual machine."""
+    env = {k: v for k, v in os.environ.items() if k != "CC"} | {"PATH": str(BIN), "BOUNDING_CACHE": str(cache)}
+    out = subprocess.run([str(BIN / "python"), "-c", code], capture_output=True, text=True, env=env, timeout=300)
+    assert out.returncode == 0, out.stderr
+    assert len([ln for ln in out.stderr.strip().splitlines() if "no C compiler found" in ln]) == 1
+    return out
+
+
 def test_without_a_compiler_the_virtual_machine_gives_the_same_gait_and_says_so_once(tmp_path):
     """The hop's half-cycle residual, evaluated where the compiled solve converged and 1e-3 off it, gives the
     same numbers on CasADi's virtual machine in a process without a compiler, which says so once."""
@@ -33,10 +43,7 @@ def test_without_a_compiler_the_virtual_machine_gives_the_same_gait_and_says_so_
             f"a = json.loads({json.dumps(json.dumps(args))})\n"
             "G = half_shooting('flexible', a['key'], a['steps'])[0]\n"
             "print(json.dumps([np.array(G(w, a['cond'], a['p'])).ravel().tolist() for w in a['points']]))\n")
-    env = {k: v for k, v in os.environ.items() if k != "CC"} | {"PATH": str(BIN), "BOUNDING_CACHE": str(tmp_path)}
-    out = subprocess.run([str(BIN / "python"), "-c", code], capture_output=True, text=True, env=env, timeout=300)
-    assert out.returncode == 0, out.stderr
-    assert len([ln for ln in out.stderr.strip().splitlines() if "no C compiler found" in ln]) == 1
+    out = _without_a_compiler(tmp_path, code)
     G = half_shooting("flexible", key, hop.steps)[0]
     for got, w in zip(json.loads(out.stdout), points):
         want = np.array(G(w, cond, hop.p)).ravel()
@@ -108,10 +115,7 @@ def test_without_a_compiler_the_flexible_body_shooting_gives_the_same_numbers(tm
             f"a = json.loads({json.dumps(json.dumps(args))})\n"
             "f = functions('lagrangian', 'energy', 1, a['level']).newton\n"
             "print(json.dumps([[v.ravel().tolist() for v in f(z, a['p'], a['c'])] for z in a['points']]))\n")
-    env = {k: v for k, v in os.environ.items() if k != "CC"} | {"PATH": str(BIN), "BOUNDING_CACHE": str(tmp_path)}
-    out = subprocess.run([str(BIN / "python"), "-c", code], capture_output=True, text=True, env=env, timeout=300)
-    assert out.returncode == 0, out.stderr
-    assert len([ln for ln in out.stderr.strip().splitlines() if "no C compiler found" in ln]) == 1
+    out = _without_a_compiler(tmp_path, code)
     newton = functions("lagrangian", "energy", 1, orbit.level).newton
     for got, z in zip(json.loads(out.stdout), points):
         for g, want in zip(got, newton(z, orbit.p, orbit.anchor_value)):
