@@ -297,16 +297,17 @@ def _distributed(spec, todo, workers, scheduler, finished, errors, progress):
     from dask.distributed import Client, LocalCluster, as_completed
 
     cluster = None
+    show = progress and sys.stderr.isatty()  # the scheduler and its dashboard, once, on a terminal only
     if scheduler:
         client = Client(scheduler, timeout=30)
     else:
-        # ":0": the scheduler's HTTP server (and the dashboard, with bokeh) on a free port; the default 8787
-        # would warn on stderr whenever another cluster holds it
+        # ":0": the dashboard (bokeh) on a free port, where someone can look at it; the default 8787 would
+        # warn on stderr whenever another cluster holds it
         cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                               dashboard_address=":0", silence_logs=logging.CRITICAL)
+                               dashboard_address=":0" if show else None, silence_logs=logging.CRITICAL)
         client = Client(cluster)
     try:
-        if progress and sys.stderr.isatty():  # once, on a terminal only
+        if show:
             import importlib.util
 
             link = client.dashboard_link if importlib.util.find_spec("bokeh") else None
