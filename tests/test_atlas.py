@@ -153,3 +153,29 @@ def test_atlas_plot_draws_the_maps(reference, tmp_path, capsys):
     assert main(["atlas-plot", reference, "--out", str(tmp_path)]) == 0
     png = tmp_path / "reference.png"
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 20_000
+
+
+def test_on_a_terminal_the_atlas_names_its_scheduler_and_dashboard_once(tmp_path):
+    """Run on a pseudo-terminal, `bounding atlas` prints one line with the scheduler and the address of Dask's
+    dashboard (bokeh is installed), then its summary; piped, it prints neither (the other tests)."""
+    import pty
+
+    leader, follower = pty.openpty()
+    proc = subprocess.Popen([sys.executable, "-m", "bounding.cli", "atlas", *GRID, "--store", str(tmp_path / "t.zarr"),
+                             "--workers", "1"], stdin=follower, stdout=follower, stderr=follower, close_fds=True)
+    os.close(follower)
+    chunks = []
+    while True:
+        try:
+            data = os.read(leader, 4096)
+        except OSError:  # the terminal closed with the process
+            break
+        if not data:
+            break
+        chunks.append(data)
+    assert proc.wait(timeout=120) == 0
+    os.close(leader)
+    text = b"".join(chunks).decode(errors="replace")
+    lines = [ln for ln in text.splitlines() if "dashboard:" in ln]
+    assert len(lines) == 1 and "http://127.0.0.1:" in lines[0] and "tcp://" in lines[0], text
+    assert "computed" in text
