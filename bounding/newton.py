@@ -29,8 +29,8 @@ class Solution:
     residual: float  # max |G(x)|
     iterations: int
     converged: bool  # residual <= tol
-    jacobian: np.ndarray  # G_x at x (all columns)
-    extra: Any  # whatever evaluate() returned third, at x
+    jacobian: np.ndarray | None  # G_x at x (all columns); None where the start met the tolerance by residual
+    extra: Any  # whatever evaluate() returned third, at x (None there too)
     message: str
 
 
@@ -45,7 +45,7 @@ def solve(evaluate: Callable, x0, *, tol: float, max_iter: int = 40, free=None, 
     """Solve G(x) = 0 from x0.
 
     evaluate(x) -> (G, G_x, extra); residual(x) -> G, a cheaper evaluation for the line search (default:
-    evaluate); free: indices of the unknowns solved for (default all); feasible(x) -> bool keeps the
+    evaluate) and for the start (one that meets tol returns at once, with jacobian and extra None); free: indices of the unknowns solved for (default all); feasible(x) -> bool keeps the
     iterate in the model's domain; damped: Levenberg-Marquardt instead of Gauss-Newton steps;
     give_up = (k, level): stop when after k iterations max |G| is still above level; stall: stop when
     a residual below 1e-6 falls by less than half over three iterations; backtrack=False: full Newton
@@ -56,6 +56,11 @@ def solve(evaluate: Callable, x0, *, tol: float, max_iter: int = 40, free=None, 
     free = np.arange(x.size) if free is None else np.asarray(list(free), int)
     feasible = feasible or (lambda v: True)
     line = residual  # None: the line search evaluates the full system once per trial
+    if residual is not None:  # a start that already meets the tolerance costs one residual, no Jacobian
+        G = np.asarray(residual(x), float).ravel()
+        if _max_abs(G) <= tol:
+            return Solution(x, _max_abs(G), 0, True, None, None, f"converged: residual {_max_abs(G):.2e} <= {tol:g} "
+                            "at the start")
     G, Gx, extra = evaluate(x)
     G, Gx = np.asarray(G, float).ravel(), np.asarray(Gx, float)
     res = _max_abs(G)

@@ -107,14 +107,21 @@ def _poincare(kind, segments, steps, looped, name, asymmetric=False):
 def full_shooting(kind: str, segments: tuple, steps: int, asymmetric: bool = False):
     """The hot functions of the full-cycle shooting G(w; cond = [E0, xdot_c, thetadot1], p): the residual,
     its Jacobian and its derivative along a direction d of p (G, G_w, G_d, X_end; d = e_kt for k_t, the
-    homotopy's direction for asymmetry), and the apex-to-apex map's Jacobian pieces at fixed angles
-    (S_s, S_t, C_s, C_t), compiled to C where that is possible (bounding.compiled), with the steps as
+    homotopy's direction for asymmetry), the apex-to-apex map's Jacobian pieces at fixed angles
+    (S_s, S_t, C_s, C_t), and the residual G alone, compiled to C where that is possible (bounding.compiled), with the steps as
     loops."""
     looped = CC.active()
     tag = _tag(kind, segments, steps, asymmetric)
     return CC.cached_many(f"gait_{tag}", lambda: (
         _newton(kind, segments, steps, looped, asymmetric, f"gait_shooting_{tag}"),
-        _poincare(kind, segments, steps, looped, f"gait_poincare_{tag}", asymmetric)))
+        _poincare(kind, segments, steps, looped, f"gait_poincare_{tag}", asymmetric),
+        _residual(kind, segments, steps, looped, asymmetric, f"gait_residual_{tag}")))
+
+
+def _residual(kind, segments, steps, looped, asymmetric, name):
+    """(w, cond, p) -> G of the full-cycle shooting, without derivatives: a start checked at a ninth of the cost."""
+    w, cond, p, G, _ = _cycle(kind, segments, steps, looped, asymmetric)
+    return ca.Function(name, [w, cond, p], [G], ["w", "cond", "p"], ["G"])
 
 
 def _newton(kind, segments, steps, looped, asymmetric, name):

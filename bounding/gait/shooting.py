@@ -52,11 +52,12 @@ def extra_rows(gait) -> np.ndarray:
 def solve_cycle(model, segments, steps, w, cond, p, max_iter=60, asymmetric=False):
     """(Solution, poincare) of the full-cycle shooting with its well-posedness rows from w: Levenberg-Marquardt
     within the feasible set (bounding.newton)."""
-    newton, poincare = full_shooting(model, tuple(segments), steps, asymmetric)
+    newton, poincare, residual = full_shooting(model, tuple(segments), steps, asymmetric)
     rows = posedness_rows(len(w), cond[1] == 0 and cond[2] == 0, model == "rigid", asymmetric)
-    system = well_posed(newton, rows, kt_direction(model_of(model, asymmetric)))
+    system, G = well_posed(newton, rows, kt_direction(model_of(model, asymmetric))), buffered(residual)
     sol = solve(lambda v: system(v, cond, p), w, tol=TOLERANCE, max_iter=max_iter,
-                feasible=lambda v: feasible(v, len(segments)), damped=True, stall=False)
+                feasible=lambda v: feasible(v, len(segments)), damped=True, stall=False,
+                residual=lambda v: np.r_[G(v, cond, p)[0], rows @ v])
     return sol, poincare
 
 
