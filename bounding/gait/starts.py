@@ -121,7 +121,7 @@ def _scan_hops(kt, E0, params, model, progress):
 def _orientation(fn, w, cond, p, free, target, psi_prev):
     """b = psi^T dG/dcond . target on the hopping family, psi the left null vector of G_w (oriented like
     psi_prev): bounding branches leave the family where b = 0 (Lyapunov-Schmidt)."""
-    Gw, Gc = (np.array(v) for v in fn[2](w, cond, p))
+    Gw, Gc = buffered(fn[2])(w, cond, p)
     U = np.linalg.svd(Gw[:, free])[0]
     psi = U[:, -1]
     if psi_prev is not None and psi @ psi_prev < 0:
