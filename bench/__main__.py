@@ -154,7 +154,7 @@ def goals(got):
     newton_us, check_us = _us(fns.newton, o.z, o.p, o.anchor_value), _us(fns.check, o.z, o.p)
     step_us = _us(event_functions(), o.z[:4], o.period / 8, o.p)
     warm, r_bound, b = got["warm_bound"]
-    newton_b, poincare = full_shooting(b.model, tuple(b.segments), b.steps)
+    newton_b, poincare, _ = full_shooting(b.model, tuple(b.segments), b.steps)
     cond = [b.E0, b.xdot, b.thetadot]
     x0 = b.apex_state()
     ns = len(b.segments)
