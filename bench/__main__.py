@@ -154,11 +154,12 @@ def goals(got):
     newton_us, check_us = _us(fns.newton, o.z, o.p, o.anchor_value), _us(fns.check, o.z, o.p)
     step_us = _us(event_functions(), o.z[:4], o.period / 8, o.p)
     warm, r_bound, b = got["warm_bound"]
-    newton_b, poincare, _ = full_shooting(b.model, tuple(b.segments), b.steps)
+    newton_b, poincare, residual_b = full_shooting(b.model, tuple(b.segments), b.steps)
     cond = [b.E0, b.xdot, b.thetadot]
     x0 = b.apex_state()
     ns = len(b.segments)
     full_ms = _us(buffered(newton_b), b.w, cond, b.p, kt_direction(b.dynamics), repeat=10) / 1e3
+    residual_ms = _us(buffered(residual_b), b.w, cond, b.p, repeat=10) / 1e3
     poin_ms = _us(buffered(poincare), x0, b.w[1:3], b.w[3:3 + ns], b.p, repeat=10) / 1e3
     key, wh = half_cycle(tuple(b.segments), b.w)
     half_ms = _us(buffered(half_shooting(b.model, key, b.steps)[1]), wh, cond, b.p, repeat=10) / 1e3
@@ -173,7 +174,8 @@ def goals(got):
          f"{newton_us:.0f} us each), then every member confirmed as a single orbit is"),
         ("bounding gait, warm from a neighbour", f"{warm * 1e3:.1f} ms, {r_bound:.1f}x the half-cycle SciPy",
          "<= 20 ms, >= 8x", warm <= 0.02 and r_bound >= 8,
-         f"~4 half-cycle Newton iterations of {half_ms:.1f} ms, the full-cycle check {full_ms:.1f} ms, the apex "
+         f"~4 half-cycle Newton iterations of {half_ms:.1f} ms, the full-cycle check by its residual "
+         f"{residual_ms:.1f} ms (with its Jacobian {full_ms:.1f} ms, where Newton must iterate), the apex "
          f"Poincare map for the Floquet multipliers {poin_ms:.1f} ms, then the confirmation: compiled arithmetic "
          "of 16 order-12 steps per phase over 8-13 AD directions"),
         ("bounding gait-family, per point", f"{got['gait_family'] * 1e3:.0f} ms", "<= 20 ms",
