@@ -67,6 +67,25 @@ def tangent(J, prev=None):
     return t
 
 
+def point_at(X: np.ndarray, i: int, u: float) -> np.ndarray:
+    """The curve's point where its parameter X[:, -1] equals u, on the chord from point i to i + 1: the
+    quadratic in u through the chord and its neighbouring point on either side where u runs the same way
+    over all three (no fold between them); the chord itself otherwise. Returns X[:, :-1] there."""
+    us = X[:, -1]
+    a, b = us[i], us[i + 1]
+    if a == b:
+        return X[i, :-1].copy()
+    for idx in ((i, i + 1, i + 2), (i - 1, i, i + 1)):
+        if idx[0] < 0 or idx[2] >= len(us) or (us[idx[2]] - us[idx[1]]) * (us[idx[1]] - us[idx[0]]) <= 0:
+            continue
+        x0, x1, x2 = us[list(idx)]
+        weights = ((u - x1) * (u - x2) / ((x0 - x1) * (x0 - x2)), (u - x0) * (u - x2) / ((x1 - x0) * (x1 - x2)),
+                   (u - x0) * (u - x1) / ((x2 - x0) * (x2 - x1)))
+        return sum(wk * X[k, :-1] for wk, k in zip(weights, idx))
+    w = (u - a) / (b - a)
+    return (1 - w) * X[i, :-1] + w * X[i + 1, :-1]
+
+
 FOLD = Test("fold", "fold", lambda X, level, t: float(t[-1]), "k_t turns back: two members of the family meet")
 
 

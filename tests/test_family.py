@@ -67,3 +67,16 @@ def test_special_points_are_located_on_the_curve_not_read_off_the_grid():
     assert grazing and all(abs(s["member"].margin) < 1e-8 for s in grazing)
     for s in a.special_points:
         assert s["member"].found and s["reason"]
+
+
+def test_a_point_on_a_traced_curve_is_the_quadratic_through_three_points_and_the_chord_across_a_fold():
+    """continuation.point_at: exact on a curve quadratic in u (from either neighbour), linear on the chord where
+    u turns back next to it (a fold between the points)."""
+    from bounding.continuation import point_at
+
+    u = np.array([0.0, 0.3, 0.7, 1.2])
+    X = np.column_stack([2 * u ** 2 - u + 1, np.sin(u), u])
+    for i, at in ((0, 0.1), (1, 0.5), (2, 1.0)):
+        assert point_at(X, i, at)[0] == pytest.approx(2 * at ** 2 - at + 1, rel=1e-13)
+    fold = np.array([[0.0, 0.0], [1.0, 1.0], [3.0, 0.5]])
+    assert point_at(fold, 0, 0.5)[0] == pytest.approx(0.5, rel=1e-13)

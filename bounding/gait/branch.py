@@ -9,7 +9,7 @@ import math
 import numpy as np
 
 from bounding.buffered import buffered
-from bounding.continuation import Test, trace
+from bounding.continuation import Test, point_at, trace
 from bounding.gait.model import EVENTS
 from bounding.gait.result import Gait
 from bounding.gait.segments import durations, full_shooting, kt_direction
@@ -67,8 +67,7 @@ def on_curve(curve, u):
         j = min(i + 1, len(us) - 1)
         a, b = us[i], us[j]
         if min(a, b) - 1e-12 <= u <= max(a, b) + 1e-12:
-            f = (u - a) / (b - a) if b != a else 0.0
-            return (1 - f) * curve.X[i, :-1] + f * curve.X[j, :-1], max(curve.levels[i], curve.levels[j])
+            return (point_at(curve.X, i, u) if j > i else curve.X[i, :-1].copy()), max(curve.levels[i], curve.levels[j])
     return None
 
 
