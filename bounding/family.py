@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from bounding import approx as AP
-from bounding.continuation import Test, trace
+from bounding.continuation import Test, point_at, trace
 from bounding.anchors import initial_guess, validate_anchor
 from bounding.orbit import MAX_LEVEL, TOLERANCE, flight_margin, refine, return_map_jacobian_from
 from bounding.shooting import IMPACTS, functions
@@ -106,8 +106,7 @@ def _cut(c, kts, n, anchor, value, impact, params, bar=None):
         a, b = curve[i, 5], curve[i + 1, 5]
         for j, u in enumerate(us):
             if min(a, b) <= u <= max(a, b):
-                w = (u - a) / (b - a) if b != a else 0.0
-                z0 = (1 - w) * curve[i, :5] + w * curve[i + 1, :5]
+                z0 = point_at(c.X, i, u)
                 level = int(max(curve[i, 6], curve[i + 1, 6]))
                 orbit = refine(float(kts[j]), n, impact, anchor, value, params, z0, level=level)
                 if not orbit.found:  # includes orbits that left the family of n oscillations
