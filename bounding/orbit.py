@@ -12,10 +12,10 @@ The family is one-dimensional (reversibility; with the Lagrangian impact also en
 periodicity rows are rank-deficient by one and the anchor restores full column rank; Gauss-Newton
 on the consistent 6 x 5 system converges quadratically (bounding.newton). Residuals and Jacobians come
 from bounding.shooting (CasADi AD through the fixed-step flow of bounding.integrate, compiled); Floquet
-multipliers and sensitivities from bounding.sensitivity. Results follow bounding.results: each orbit is run through the event-located
-simulation of bounding.hybrid with its own guard; an orbit with the feet below the ground mid-flight is
-found but not admissible (violations `foot_below_ground_in_flight`, and `period_not_reproduced` where
-the simulation touches down early).
+multipliers and sensitivities from bounding.sensitivity. Results follow bounding.results: each orbit is run
+through the event-located simulation of bounding.hybrid with its own guard; an orbit with the feet below
+the ground mid-flight is found but not admissible (violations `foot_below_ground_in_flight`, and
+`period_not_reproduced` where the simulation touches down early).
 """
 from __future__ import annotations
 
@@ -289,8 +289,11 @@ def _complete(orbit: Orbit, G_z, qminus, path, r):
     orbit.period, orbit.impulse, orbit.apex_height, orbit.energy = (float(v) for v in Y[:4])
     orbit.phi = phase_of(z[:4], orbit.kt, prm)
     orbit.margin, orbit.n_observed = flight_margin(orbit.period, p, path, r.ravel())
-    # one event-located step is two order-12 substeps: 8 n steps resolve the flight as the shooting does
-    sim = simulate(FlightEvents(p), z[:4], "flight", t_max=1.5 * z[4], h=z[4] / (8 * orbit.n * 2**orbit.level))
+    # one event-located step is two order-12 substeps: 8 n steps resolve the flight as the shooting does; the
+    # extra half step keeps the touchdown off a step's end, where round-off in r (1e-16) would decide whether
+    # the guard has crossed
+    h = z[4] / (8 * orbit.n * 2**orbit.level + 0.5)
+    sim = simulate(FlightEvents(p), z[:4], "flight", t_max=1.5 * z[4], h=h)
     orbit.violations = [name for name, bad in (
         ("foot_below_ground_in_flight", orbit.margin is not None and orbit.margin >= 0),
         ("no_descent_at_touchdown", not orbit.touchdown_speed > 0)) if bad] + reproduces(sim, CYCLE, z[4])

@@ -44,6 +44,18 @@ def test_admissibility_and_margin_match_a_dense_scipy_flight(kt, n, phi):
     assert o.admissible == (n == 1)  # the paper's n = 2 orbits put the feet through the ground mid-flight
 
 
+@pytest.mark.parametrize("kt", [849.5903740312706, 1000.0])
+def test_an_orbit_that_touches_down_exactly_at_a_grid_time_is_confirmed(kt):
+    """At E = 380 J, n = 1 (the atlas grid's k_t) the touchdown of these orbits fell exactly on the end of an
+    event-located step (h = tau / 8), where r came out as -4e-16: the simulation missed the crossing and
+    stepped over the foot's short rise, and an orbit whose feet stay clear (a dense SciPy flight says so) was
+    called not admissible. The steps now end half a step away from the touchdown."""
+    o = solve_orbit(kt, 1, energy=380.0)
+    _, _, sol = REF.return_map(o.q0, kt, 2 * o.period, t_min=0.8 * o.period)
+    r = np.array([REF.contact(q, kt) for q in sol.sol(np.linspace(0, o.period, 4001)[1:-1]).T])
+    assert np.all(r < 0) and o.admissible and not o.violations, o.message
+
+
 def test_anchors_pick_the_member_they_name():
     for kw, check in ((dict(energy=250.0), lambda o: o.energy), (dict(apex_height=0.6), lambda o: o.apex_height),
                       (dict(period=0.03), lambda o: o.period)):
