@@ -111,7 +111,7 @@ def simulate(model, x0, mode, *, t_max: float, h: float, min_time: float = 1e-6)
 
 
 def _locate(model, mode, X, h, e, g0, g1):
-    """The step length s in (0, h] at which guard e vanishes (safeguarded Illinois)."""
+    """The step length s in (0, h] at which guard e vanishes (bounding.locate)."""
     return bracketed_root(lambda s: float(model.advance(mode, X, s)[1][e]), 0.0, h, g0, g1,
                     xtol=1e-14, ftol=1e-15, max_iter=100)
 

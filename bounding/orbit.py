@@ -251,7 +251,7 @@ def solve_orbit(kt: float, n: int = 1, *, phi=None, energy=None, apex_height=Non
 def _energy_along_periods(kt, n, impact, energy, params, points=24):
     """The energy anchor where (17) is a poor guess (low k_t, near the energy floor): march the period anchor
     from the short end of the family's period range (T in (2(n-1) pi, 2 n pi) / omega, by (17c)) until E(T)
-    brackets the energy, locate it on T (safeguarded Illinois) and solve with the energy anchor from there.
+    brackets the energy, locate it on T (bounding.locate) and solve with the energy anchor from there.
     Returns (orbit or None, the energies the march saw)."""
     omega = math.sqrt(2 * kt / params.J)
     lo, hi = 2 * (n - 1) * math.pi / omega, 2 * n * math.pi / omega
