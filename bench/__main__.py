@@ -171,7 +171,7 @@ def goals(got):
          f"steps of {step_us:.0f} us, Floquet eigenvalues and Python"),
         ("Fig. 4 family, 200 orbits", f"{got['family']:.3f} s", "<= 0.08 s", got["family"] <= 0.08,
          f"the continuation's correctors and its special points' location (Newton solves on evaluations of "
-         f"{newton_us:.0f} us each), then every member confirmed as a single orbit is"),
+         f"{newton_us:.0f} us each), then every member's confirmation by its own event-located simulation"),
         ("bounding gait, warm from a neighbour", f"{warm * 1e3:.1f} ms, {r_bound:.1f}x the half-cycle SciPy",
          "<= 20 ms, >= 8x", warm <= 0.02 and r_bound >= 8,
          f"~4 half-cycle Newton iterations of {half_ms:.1f} ms, the full-cycle check by its residual "

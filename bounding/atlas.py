@@ -301,10 +301,11 @@ def _distributed(spec, todo, workers, scheduler, finished, errors, progress):
     if scheduler:
         client = Client(scheduler, timeout=30)
     else:
-        # ":0": the dashboard (bokeh) on a free port, where someone can look at it; the default 8787 would
-        # warn on stderr whenever another cluster holds it
+        # ":0": the scheduler's HTTP server on a free port (the default 8787 would warn on stderr whenever
+        # another cluster holds it); the dashboard (bokeh) on it only where someone can look at it
         cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                               dashboard_address=":0" if show else None, silence_logs=logging.CRITICAL)
+                               dashboard_address=":0", scheduler_kwargs={"dashboard": show},
+                               silence_logs=logging.CRITICAL)
         client = Client(cluster)
     try:
         if show:

@@ -17,6 +17,8 @@ class Buffered:
 
     def __init__(self, fn: ca.Function):
         self.fn = fn
+        if not all(fn.sparsity_in(i).is_dense() for i in range(fn.n_in())):
+            raise ValueError(f"{fn.name()}: a buffered call needs dense inputs")
         self.sizes = [fn.numel_in(i) for i in range(fn.n_in())]
         self.layouts = []  # per output: (shape, None) for dense, (shape, (rows, cols)) for sparse
         for i in range(fn.n_out()):
@@ -44,6 +46,8 @@ class Buffered:
     def __call__(self, *values):
         _, trigger, args, res = self._buffer()
         for a, v in zip(args, values, strict=True):
+            if np.size(v) != a.size:
+                raise ValueError(f"{self.fn.name()}: an input of {a.size} values given {np.size(v)}")
             a[:] = np.ravel(v, order="F") if np.ndim(v) else v  # CasADi is column-major
         trigger()
         return tuple(self._dense(r, layout) for r, layout in zip(res, self.layouts))

@@ -22,7 +22,9 @@ from bounding.locate import bracketed_root
 from bounding.newton import solve
 
 SPECIAL_TOLERANCE = 1e-7  # in u = log k_t: 1e-7 relative in k_t
-TEST_ROUNDOFF = 1e-13  # |test function| below which it is zero (the tests are of order 1e-3 to 10 elsewhere)
+TEST_ROUNDOFF = 1e-13  # |test function| below which it is zero (the tests are of order 1e-3 to 10 elsewhere):
+# a sign change between two such values is round-off, not a special point
+SHARED_ZERO = 1e-3  # |test| at another test's located zero below which that zero is taken as this test's too
 
 
 @dataclass
@@ -56,7 +58,8 @@ class Test:
     fn: Callable
     reason: str
     terminal: bool = False
-    same_as: tuple = ()  # tests whose zero, where they change sign in the same step, is this test's too
+    same_as: tuple = ()  # tests whose located zero, where they change sign in the same step and this test
+    # nearly vanishes there (SHARED_ZERO), is taken as this test's: for a test with a kink there
 
 
 def tangent(J, prev=None):
@@ -148,10 +151,11 @@ def trace(system, X0, *, lo, hi, direction=+1, tests=(), tol=1e-10, ds=0.05, ds_
         vals = [f.fn(Y, level, t_new) for f in tests]
         found = []
         changed = [k for k, f in enumerate(tests) if math.isfinite(values[-1][k]) and math.isfinite(vals[k])
-                   and values[-1][k] * vals[k] < 0]
+                   and values[-1][k] * vals[k] < 0 and max(abs(values[-1][k]), abs(vals[k])) > TEST_ROUNDOFF]
         for k in sorted(changed, key=lambda k: bool(tests[k].same_as)):  # the tests others may share first
             f = tests[k]
-            shared = [sp for sp, _ in found if sp.test in f.same_as]
+            shared = [sp for sp, _ in found if sp.test in f.same_as
+                      and abs(f.fn(sp.X, sp.level, t_new)) <= SHARED_ZERO]  # f nearly vanishes there too
             sp = (SpecialPoint(f.kind, f.name, shared[0].X, shared[0].level, f.reason, shared[0].theta) if shared
                   else _locate(system, X, Y, t, scale, level, tol, f, values[-1][k], vals[k]))
             if sp is not None:
@@ -182,8 +186,9 @@ def trace(system, X0, *, lo, hi, direction=+1, tests=(), tol=1e-10, ds=0.05, ds_
 
 
 def _locate(system, Xa, Xb, t, scale, level, tol, test, fa, fb):
-    """The zero of a test function between two accepted points: Illinois on the chord fraction, each trial
-    corrected onto the curve in the hyperplane orthogonal to the chord."""
+    """The zero of a test function between two accepted points: bounding.locate on the chord fraction (to
+    |test| <= TEST_ROUNDOFF or the chord fraction's tolerance), each trial corrected onto the curve in the
+    hyperplane orthogonal to the chord."""
     chord = (Xb - Xa) / scale
     chord /= np.linalg.norm(chord)
     found = {}

@@ -47,18 +47,24 @@ def bracketed_root(f, a, b, fa, fb, xtol=1e-14, ftol=0.0, max_iter=200) -> float
 def _brent(f, a, b, fa, fb, xtol, ftol, max_iter):
     from scipy.optimize import brentq
 
+    evaluated = set()
+
     def g(x):
         if x == a or x == b:
             return fa if x == a else fb
         v = f(x)
+        evaluated.add(x)
         if abs(v) <= ftol or not math.isfinite(v):
             raise _Stop(x)
         return v
 
     try:
-        return float(brentq(g, a, b, xtol=xtol, maxiter=max(max_iter, 1), disp=False))
+        x = float(brentq(g, a, b, xtol=xtol, maxiter=max(max_iter, 1), disp=False))
     except _Stop as stop:
         return float(stop.x)
+    if x not in evaluated:  # brentq may answer with an end of its bracket: the caller sees f there too
+        f(x)
+    return x
 
 
 def stationary_point(derivative, a, b, xtol=1e-14):

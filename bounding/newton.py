@@ -2,8 +2,8 @@
 
 G(x) = 0 with G consistent and of full column rank on the unknowns solved for. Steps are Gauss-Newton
 (least squares) with backtracking on max |G|, or Levenberg-Marquardt (damped normal equations, for
-starts far from the root, down to max |G| = UNDAMPED_BELOW; below it Gauss-Newton); both keep the iterate inside a feasible set (positive durations, angles in
-range) and stop early where a small residual stalls (the discretized system is then inconsistent at
+starts far from the root, down to max |G| = UNDAMPED_BELOW; below it Gauss-Newton); both keep the
+iterate inside a feasible set (positive durations, angles in range) and stop early where a small residual stalls (the discretized system is then inconsistent at
 that resolution, and the caller refines it) or where a large one does not fall (a start off the
 branch).
 """
@@ -45,8 +45,9 @@ def solve(evaluate: Callable, x0, *, tol: float, max_iter: int = 40, free=None, 
     """Solve G(x) = 0 from x0.
 
     evaluate(x) -> (G, G_x, extra); residual(x) -> G, a cheaper evaluation for the line search (default:
-    evaluate) and for the start (one that meets tol returns at once, with jacobian and extra None); free: indices of the unknowns solved for (default all); feasible(x) -> bool keeps the
-    iterate in the model's domain; damped: Levenberg-Marquardt instead of Gauss-Newton steps;
+    evaluate) and for the start (one that meets tol returns at once, with jacobian and extra None);
+    free: indices of the unknowns solved for (default all); feasible(x) -> bool keeps the iterate in the
+    model's domain; damped: Levenberg-Marquardt steps while max |G| > UNDAMPED_BELOW;
     give_up = (k, level): stop when after k iterations max |G| is still above level; stall: stop when
     a residual below 1e-6 falls by less than half over three iterations; backtrack=False: full Newton
     steps (a corrector close to its curve), only kept finite and feasible.

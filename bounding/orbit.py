@@ -161,7 +161,7 @@ class Orbit(Verdict):
 
 def gauss_newton(newton, z, p, c, tol=TOLERANCE, max_iter=40):
     """Solve G(z) = 0 by bounding.newton (Gauss-Newton, the flight duration kept positive)."""
-    return solve(lambda v: tuple(np.array(x) for x in newton(v, p, c)), z, tol=tol, max_iter=max_iter,
+    return solve(lambda v: newton(v, p, c), z, tol=tol, max_iter=max_iter,
                  feasible=lambda v: v[4] > 0)
 
 
@@ -347,6 +347,7 @@ def sensitivities(orbit: Orbit) -> dict:
     sens = functions(orbit.impact, orbit.anchor, orbit.n, orbit.level).sens
     Gz, Gp, Gc, Y, Yz, Yp = (np.array(v) for v in sens(orbit.z, orbit.p, orbit.anchor_value))
     cols = [INDEX[name] for name in SENSITIVITY_PARAMETERS]
-    dY = implicit_derivatives(Gz, np.column_stack([Gp[:, cols], Gc]), Yz, np.hstack([Yp[:, cols], np.zeros((Y.size, 1))]))
+    dY = implicit_derivatives(Gz, np.column_stack([Gp[:, cols], Gc]), Yz,
+                              np.hstack([Yp[:, cols], np.zeros((Y.size, 1))]))
     names = list(SENSITIVITY_PARAMETERS) + [orbit.anchor]
     return {out: {name: float(dY[i, j]) for j, name in enumerate(names)} for i, out in enumerate(OUTPUT_NAMES)}

@@ -12,23 +12,25 @@ from concurrent.futures import ProcessPoolExecutor
 from bounding import compiled as CC
 
 CASES = ((0.0, 0.0), (0.5, -0.2), (1.0, -0.4))
-TASKS = [("flexible", steps) for steps in (16, 32, 64, 128)] + [
-    (model, case) for model in ("flexible", "rigid") for case in CASES]
+TASKS = [("flexible_shooting", steps) for steps in (16, 32, 64, 128)] + [
+    ("gait", (model, *case)) for model in ("flexible", "rigid") for case in CASES]
 
 
 def build(task) -> str:
-    """One task of TASKS: a flexible body shooting library, or a gait solved once (its libraries built)."""
-    what, arg = task
-    if isinstance(arg, int):
+    """One task of TASKS: a flexible body shooting library (and the event step), or a gait solved once
+    (its libraries built)."""
+    kind, arg = task
+    if kind == "flexible_shooting":
         from bounding import shooting
 
-        shooting._library(arg)
+        shooting.library(arg)
         shooting.event_functions()
         return f"flexible body shooting, {arg} steps"
     from bounding.gait import solve_gait
 
-    gait = solve_gait(250.0, 300.0, *arg, model=what, raise_on_failure=False)
-    return f"{what} gait ({arg[0]:g}, {arg[1]:g}): {gait.status.label}"
+    model, xdot, thetadot = arg
+    gait = solve_gait(250.0, 300.0, xdot, thetadot, model=model, raise_on_failure=False)
+    return f"{model} gait ({xdot:g}, {thetadot:g}): {gait.status.label}"
 
 
 def main():

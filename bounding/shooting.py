@@ -86,7 +86,7 @@ def functions(impact: str, kind: str, n: int, level: int = 0) -> Shooting:
     """The shooting functions of one impact map, anchor kind, n and step level (z = [q0, tau], p, c the
     anchor's value)."""
     sel, steps = selector(impact, kind), steps_for(n, level)
-    newton, continuation, check, record = _library(steps)
+    newton, continuation, check, record = library(steps)
     return Shooting(_with(newton, sel), _with(continuation, sel), _with(lambda *a: _sens(steps)(*a), sel),
                     check, record)
 
@@ -97,8 +97,11 @@ def _with(fn, sel):
 
 
 @functools.lru_cache(maxsize=None)
-def _library(steps: int) -> tuple:
-    """_build's functions but sens, compiled where that is possible, called through their buffers."""
+def library(steps: int) -> tuple:
+    """The (newton, continuation, check, record) functions of `steps` macro steps for every impact map and
+    anchor (the first two take the selector last), compiled where that is possible, called through their
+    buffers. The selector multiplies the maps and anchors it does not pick by 0: each stays finite
+    (every anchor's value is positive, bounding.anchors.validate_anchor), so G does too."""
     def build():
         newton, continuation, _, check, record = _build(steps, looped=True)
         return newton, continuation, check, record
@@ -147,10 +150,10 @@ def _build(steps: int, looped: bool) -> tuple:
 def event_functions() -> Buffered:
     """(x, s, p) -> (q(s), r, dr/dt there): a short flow from a grid point (the event-located simulation's
     step), compiled where that is possible."""
-    return Buffered(CC.cached("flexible_events", _local))
+    return Buffered(CC.cached("flexible_events", _event_step))
 
 
-def _local() -> ca.Function:
+def _event_step() -> ca.Function:
     x, s, p = ca.SX.sym("x", 4), ca.SX.sym("s"), ca.SX.sym("p", 7)
     rhs = lambda v: F.flight_rhs(v, p)  # noqa: E731
     xs = flow(rhs, x, s, 2)

@@ -3,6 +3,7 @@ schedulers, a worker killed mid-run, an interrupted run completed by the next, a
 share a store."""
 import json
 import os
+import select
 import signal
 import subprocess
 import sys
@@ -164,8 +165,12 @@ def test_on_a_terminal_the_atlas_names_its_scheduler_and_dashboard_once(tmp_path
     proc = subprocess.Popen([sys.executable, "-m", "bounding.cli", "atlas", *GRID, "--store", str(tmp_path / "t.zarr"),
                              "--workers", "1"], stdin=follower, stdout=follower, stderr=follower, close_fds=True)
     os.close(follower)
-    chunks = []
-    while True:
+    chunks, deadline = [], time.monotonic() + 120
+    while time.monotonic() < deadline:
+        if not select.select([leader], [], [], 1.0)[0]:
+            if proc.poll() is not None:
+                break
+            continue
         try:
             data = os.read(leader, 4096)
         except OSError:  # the terminal closed with the process
@@ -173,7 +178,9 @@ def test_on_a_terminal_the_atlas_names_its_scheduler_and_dashboard_once(tmp_path
         if not data:
             break
         chunks.append(data)
-    assert proc.wait(timeout=120) == 0
+    if proc.poll() is None:
+        proc.kill()
+    assert proc.wait(timeout=10) == 0
     os.close(leader)
     text = b"".join(chunks).decode(errors="replace")
     lines = [ln for ln in text.splitlines() if "dashboard:" in ln]

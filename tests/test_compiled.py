@@ -107,6 +107,8 @@ def test_without_a_compiler_the_flexible_body_shooting_gives_the_same_numbers(tm
     from bounding.orbit import solve_orbit
     from bounding.shooting import functions
 
+    if not CC.active():
+        pytest.skip("no C compiler here: both sides would be the virtual machine (the gait test covers the fallback)")
     orbit = solve_orbit(300.0, 1, energy=320.0, impact="lagrangian")
     points = [list(orbit.z), list(orbit.z + 1e-3)]
     args = dict(points=points, p=list(orbit.p), c=orbit.anchor_value, level=orbit.level)
@@ -125,8 +127,9 @@ def test_without_a_compiler_the_flexible_body_shooting_gives_the_same_numbers(tm
 
 
 def test_a_buffered_call_gives_the_plain_calls_numbers_in_every_shape_and_thread():
-    """bounding.buffered: dense and sparse matrices, vectors and 1 x 1 outputs as the plain CasADi call
-    gives them (column-major inputs read as such), from four threads at once."""
+    """bounding.buffered: dense and sparse matrices, a sparse vector, vectors and 1 x 1 outputs as the plain
+    CasADi call gives them (column-major inputs read as such), from four threads at once with the
+    interpreter switching threads every microsecond (one shared buffer would mix their arguments)."""
     import threading
 
     import casadi as ca
@@ -134,13 +137,15 @@ def test_a_buffered_call_gives_the_plain_calls_numbers_in_every_shape_and_thread
     from bounding.buffered import Buffered
 
     x, A = ca.SX.sym("x", 3), ca.SX.sym("A", 2, 3)
-    sparse = ca.SX(3, 3)
+    sparse, column = ca.SX(3, 3), ca.SX(4, 1)
     sparse[0, 2], sparse[2, 1] = x[0] * x[1], ca.sin(x[2])
+    column[1], column[3] = ca.cos(x[0]), x[1] * x[2]
     fn = ca.Function("probe", [x, A], [ca.mtimes(A, x), ca.jacobian(ca.sin(x) * x[0], x), sparse,
-                                       ca.sumsqr(x), A.T])
+                                       ca.sumsqr(x), A.T, column])
+    assert not fn.sparsity_out(2).is_dense() and not fn.sparsity_out(5).is_dense()
     fast = Buffered(fn)
     rng = np.random.default_rng(5)
-    cases = [(rng.normal(size=3), rng.normal(size=(2, 3))) for _ in range(40)]
+    cases = [(rng.normal(size=3), rng.normal(size=(2, 3))) for _ in range(2000)]
     want = [[np.array(v) for v in fn(xv, Av)] for xv, Av in cases]
     got = [None] * len(cases)
 
@@ -148,13 +153,19 @@ def test_a_buffered_call_gives_the_plain_calls_numbers_in_every_shape_and_thread
         for i in range(k, len(cases), 4):
             got[i] = fast(*cases[i])
 
-    threads = [threading.Thread(target=work, args=(k,)) for k in range(4)]
-    for t in threads:
-        t.start()
-    for t in threads:
-        t.join()
+    interval = sys.getswitchinterval()
+    sys.setswitchinterval(1e-6)
+    try:
+        threads = [threading.Thread(target=work, args=(k,)) for k in range(4)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+    finally:
+        sys.setswitchinterval(interval)
     for g, w in zip(got, want):
-        assert g[0].shape == (2,) and isinstance(g[3], float) and g[4].shape == (3, 2)
+        assert g[0].shape == (2,) and isinstance(g[3], float) and g[4].shape == (3, 2) and g[5].shape == (4,)
         for a, b in zip(g, w):
             assert np.array_equal(np.reshape(a, b.shape), b)
-    assert np.count_nonzero(want[0][2]) == 2  # the sparse output really is sparse
+    with pytest.raises(ValueError, match="probe"):
+        fast(np.zeros(2), np.zeros((2, 3)))  # a wrong size is refused, not spread

@@ -32,7 +32,7 @@ from bounding.gait.branch import as_guess, duration_tests, on_curve
 from bounding.gait.result import Gait
 from bounding.gait.segments import durations, full_shooting, shooting_once
 from bounding.hybrid import Segment
-from bounding.gait.shooting import TOLERANCE, extra_rows, shoot
+from bounding.gait.shooting import TOLERANCE, bordered, extra_rows, shoot
 from bounding.parameters import GAIT_INDEX, PAIRED, Parameters
 from bounding.results import Status
 
@@ -112,8 +112,7 @@ def _system(gait, line: Homotopy, once=False):
         newton = (shooting_once if once else lambda *a: full_shooting(*a)[0])(
             gait.model, tuple(gait.segments), gait.steps * 2**level, True)
         G, Gw, Gs, _ = (Buffered if once else buffered)(newton)(X[:-1], cond, line.at(X[-1]), d)  # once: not kept
-        J = np.vstack([np.column_stack([Gw, Gs]), np.hstack([rows, np.zeros((len(rows), 1))])])
-        return np.r_[G, rows @ X[:-1]], J
+        return bordered(G, Gw, Gs, rows, X[:-1])
     return system
 
 

@@ -13,7 +13,7 @@ from bounding.continuation import Test, point_at, trace
 from bounding.gait.model import EVENTS
 from bounding.gait.result import Gait
 from bounding.gait.segments import durations, full_shooting, kt_direction
-from bounding.gait.shooting import TOLERANCE, extra_rows, shoot
+from bounding.gait.shooting import TOLERANCE, bordered, extra_rows, shoot
 from bounding.results import Status
 
 MAX_LEVEL = 1  # steps per phase double at most once along a branch
@@ -28,9 +28,7 @@ def _system(gait):
         kt = math.exp(X[-1])
         newton = full_shooting(gait.model, tuple(gait.segments), gait.steps * 2**level, gait.asymmetric)[0]
         G, Gw, Gkt, _ = buffered(newton)(X[:-1], cond, gait.dynamics.vector(gait.params, kt), e_kt)
-        G = np.r_[G, rows @ X[:-1]]
-        J = np.vstack([np.column_stack([Gw, Gkt * kt]), np.hstack([rows, np.zeros((len(rows), 1))])])
-        return G, J
+        return bordered(G, Gw, Gkt * kt, rows, X[:-1])
     return system
 
 

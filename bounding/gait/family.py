@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from bounding.continuation import SPECIAL_TOLERANCE
+from bounding.continuation import SHARED_ZERO, SPECIAL_TOLERANCE
 from bounding.gait.branch import member_at, special_point, trace_branch
 from bounding.gait.measure import apex_floquet
 from bounding.gait.model import validate
@@ -62,8 +62,9 @@ def _floquet_crossings(fam):
             fa, fb = ta.get(key, math.nan), tb.get(key, math.nan)
             if not (math.isfinite(fa) and math.isfinite(fb) and fa * fb < 0):
                 continue
-            if key == "unit_circle" and here:  # it leaves the circle through +-1: that crossing (bounding.family)
-                out.append({**here[0], "test": "floquet_unit_circle",
+            shared = [d for d, g in here if abs(_floquet_tests(g).get(key, math.inf)) <= SHARED_ZERO]
+            if key == "unit_circle" and shared:  # it leaves the circle through +-1 (bounding.continuation.Test)
+                out.append({**shared[0], "test": "floquet_unit_circle",
                             "reason": f"a Floquet multiplier crosses {where}"})
                 continue
             trials = {}
@@ -83,9 +84,9 @@ def _floquet_crossings(fam):
                          steps=a.steps, asymmetric=a.asymmetric)
             g = shoot(math.exp(u), a.E0, a.xdot, a.thetadot, params=a.params, model=a.model, guess=guess)
             if g.found:
-                here.append({"kind": "floquet_crossing", "kt": g.kt, "reason": f"a Floquet multiplier crosses {where}",
-                             "test": f"floquet_{key}", "member": g.as_dict()})
-                out.append(here[-1])
+                here.append(({"kind": "floquet_crossing", "kt": g.kt, "reason": f"a Floquet multiplier crosses {where}",
+                              "test": f"floquet_{key}", "member": g.as_dict()}, g))
+                out.append(here[-1][0])
     return out
 
 

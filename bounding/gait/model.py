@@ -66,7 +66,7 @@ class GaitModel:
                                                          hip_vel, length_rates],
                                  ["X", "p", "gamma"], ["g", "feet", "hips", "hip_velocities", "length_rates"])
         # For the event-located simulation: the guards and the hip heights (its stop rule) after one step, in
-        # one call (each call from Python costs about 40 us, more than the arithmetic of a guard).
+        # one call (each call from Python costs a few us through its buffer, bounding.buffered).
         events = ca.vertcat(td, lengths - l, x[nq + 1], hips[1], hips[3])
         self.event_values = ca.Function("event_values", [X, p, gam], [events], ["X", "p", "gamma"], ["g"])
         Xn = gbs_step(lambda z: self.rhs(z, p, stance), X, h)

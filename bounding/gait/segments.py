@@ -108,8 +108,8 @@ def full_shooting(kind: str, segments: tuple, steps: int, asymmetric: bool = Fal
     """The hot functions of the full-cycle shooting G(w; cond = [E0, xdot_c, thetadot1], p): the residual,
     its Jacobian and its derivative along a direction d of p (G, G_w, G_d, X_end; d = e_kt for k_t, the
     homotopy's direction for asymmetry), the apex-to-apex map's Jacobian pieces at fixed angles
-    (S_s, S_t, C_s, C_t), and the residual G alone, compiled to C where that is possible (bounding.compiled), with the steps as
-    loops."""
+    (S_s, S_t, C_s, C_t), and the residual G alone, compiled to C where that is possible
+    (bounding.compiled), with the steps as loops."""
     looped = CC.active()
     tag = _tag(kind, segments, steps, asymmetric)
     return CC.cached_many(f"gait_{tag}", lambda: (

@@ -44,6 +44,12 @@ def well_posed(fn, rows: np.ndarray, d: np.ndarray):
     return evaluate
 
 
+def bordered(G, G_w, G_u, rows, w):
+    """A shooting system continued in one parameter u, with its well-posedness rows: ([G; rows w],
+    [[G_w, G_u]; [rows, 0]])."""
+    return np.r_[G, rows @ w], np.vstack([np.column_stack([G_w, G_u]), np.hstack([rows, np.zeros((len(rows), 1))])])
+
+
 def extra_rows(gait) -> np.ndarray:
     """The `posedness_rows` of a gait."""
     return posedness_rows(len(gait.w), gait.xdot == 0 and gait.thetadot == 0, gait.model == "rigid", gait.asymmetric)
