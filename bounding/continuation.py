@@ -23,7 +23,8 @@ from bounding.newton import solve
 
 SPECIAL_TOLERANCE = 1e-7  # in u = log k_t: 1e-7 relative in k_t
 TEST_ROUNDOFF = 1e-13  # |test function| below which it is zero (the tests are of order 1e-3 to 10 elsewhere):
-# a sign change between two such values is round-off, not a special point
+# where it changes sign between two such values, the curve sits on its zero (it creeps through a degenerate
+# point) and the nearer of the two is the special point
 SHARED_ZERO = 1e-3  # |test| at another test's located zero below which that zero is taken as this test's too
 
 
@@ -151,13 +152,18 @@ def trace(system, X0, *, lo, hi, direction=+1, tests=(), tol=1e-10, ds=0.05, ds_
         vals = [f.fn(Y, level, t_new) for f in tests]
         found = []
         changed = [k for k, f in enumerate(tests) if math.isfinite(values[-1][k]) and math.isfinite(vals[k])
-                   and values[-1][k] * vals[k] < 0 and max(abs(values[-1][k]), abs(vals[k])) > TEST_ROUNDOFF]
+                   and values[-1][k] * vals[k] < 0]
         for k in sorted(changed, key=lambda k: bool(tests[k].same_as)):  # the tests others may share first
-            f = tests[k]
+            f, fa, fb = tests[k], values[-1][k], vals[k]
             shared = [sp for sp, _ in found if sp.test in f.same_as
                       and abs(f.fn(sp.X, sp.level, t_new)) <= SHARED_ZERO]  # f nearly vanishes there too
-            sp = (SpecialPoint(f.kind, f.name, shared[0].X, shared[0].level, f.reason, shared[0].theta) if shared
-                  else _locate(system, X, Y, t, scale, level, tol, f, values[-1][k], vals[k]))
+            if shared:
+                sp = SpecialPoint(f.kind, f.name, shared[0].X, shared[0].level, f.reason, shared[0].theta)
+            elif max(abs(fa), abs(fb)) <= TEST_ROUNDOFF:  # both points are zeros to round-off: the nearer one
+                sp = SpecialPoint(f.kind, f.name, (X if abs(fa) < abs(fb) else Y).copy(), level, f.reason,
+                                  0.0 if abs(fa) < abs(fb) else 1.0)
+            else:
+                sp = _locate(system, X, Y, t, scale, level, tol, f, fa, fb)
             if sp is not None:
                 found.append((sp, f.terminal))
         terminal = [sp.theta for sp, term in found if term]
