@@ -189,7 +189,7 @@ def goals(got):
         ("first-use compilation, all models (make compile)", f"{got['compile']:.1f} s", "<= 30 s in all, then 0",
          got["compile"] <= 30, "13 libraries over the cores"),
         ("make paper", "not timed here", "<= 60 s", None,
-         "it prints its own total (52-56 s measured with its libraries compiled)"),
+         "it prints its own total (52-65 s measured with its libraries compiled)"),
     ]
     print("\nIssue 9's goals (this run):")
     for what, measured, goal, met, cause in rows:
