@@ -162,7 +162,8 @@ def test_on_a_terminal_the_atlas_names_its_scheduler_and_dashboard_once(tmp_path
     import pty
 
     leader, follower = pty.openpty()
-    proc = subprocess.Popen([sys.executable, "-m", "bounding.cli", "atlas", *GRID, "--store", str(tmp_path / "t.zarr"),
+    tiny = ["--model", "flexible", "--n", "1", "--energy", "300", "--kt", "100:200:2"]  # the line, not the work
+    proc = subprocess.Popen([sys.executable, "-m", "bounding.cli", "atlas", *tiny, "--store", str(tmp_path / "t.zarr"),
                              "--workers", "1"], stdin=follower, stdout=follower, stderr=follower, close_fds=True)
     os.close(follower)
     chunks, deadline = [], time.monotonic() + 120
