@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import math
 
-
 ILLINOIS_STEPS = 16
 
 
@@ -18,9 +17,8 @@ def bracketed_root(f, a, b, fa, fb, xtol=1e-14, ftol=0.0, max_iter=200) -> float
     (superlinear on smooth functions: 5-10 evaluations, no imports); where ILLINOIS_STEPS have not met
     the tolerance (a function with a kink, such as the unit-circle Floquet test at a collision of
     multipliers, where Illinois crawls) it hands its bracket to Brent's method (scipy.optimize.brentq,
-    imported only then: 0.3 s). Stops where the
-    bracket is shorter than xtol or |f| <= ftol, or at a non-finite value of f; returns the last point
-    evaluated."""
+    imported only then: 0.3 s). Stops where the bracket is shorter than xtol or |f| <= ftol, or at a
+    non-finite value of f; returns a point where f was evaluated."""
     if fa == 0 or fb == 0:
         return float(a if fa == 0 else b)
     x, wa, wb, kept = b, fa, fb, 0  # wa, wb: Illinois weights; kept: the end that stays put

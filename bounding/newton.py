@@ -3,9 +3,9 @@
 G(x) = 0 with G consistent and of full column rank on the unknowns solved for. Steps are Gauss-Newton
 (least squares) with backtracking on max |G|, or Levenberg-Marquardt (damped normal equations, for
 starts far from the root, down to max |G| = UNDAMPED_BELOW; below it Gauss-Newton); both keep the
-iterate inside a feasible set (positive durations, angles in range) and stop early where a small residual stalls (the discretized system is then inconsistent at
-that resolution, and the caller refines it) or where a large one does not fall (a start off the
-branch).
+iterate inside a feasible set (positive durations, angles in range) and stop early where a small
+residual stalls (the discretized system is then inconsistent at that resolution, and the caller
+refines it) or where a large one does not fall (a start off the branch).
 """
 from __future__ import annotations
 
@@ -58,10 +58,9 @@ def solve(evaluate: Callable, x0, *, tol: float, max_iter: int = 40, free=None, 
     feasible = feasible or (lambda v: True)
     line = residual  # None: the line search evaluates the full system once per trial
     if residual is not None:  # a start that already meets the tolerance costs one residual, no Jacobian
-        G = np.asarray(residual(x), float).ravel()
-        if _max_abs(G) <= tol:
-            return Solution(x, _max_abs(G), 0, True, None, None, f"converged: residual {_max_abs(G):.2e} <= {tol:g} "
-                            "at the start")
+        res = _max_abs(np.asarray(residual(x), float).ravel())
+        if res <= tol:
+            return Solution(x, res, 0, True, None, None, f"converged: residual {res:.2e} <= {tol:g} at the start")
     G, Gx, extra = evaluate(x)
     G, Gx = np.asarray(G, float).ravel(), np.asarray(Gx, float)
     res = _max_abs(G)

@@ -332,7 +332,7 @@ def classify_multipliers(orbit: Orbit, DP: np.ndarray):
 def return_map_jacobian(orbit: Orbit) -> np.ndarray:
     """Jacobian of the impact-to-impact map at the orbit's post-impact state (its Floquet matrix)."""
     fns = functions(orbit.impact, orbit.anchor, orbit.n, orbit.level)
-    return return_map_jacobian_from(np.array(fns.newton(orbit.z, orbit.p, orbit.anchor_value)[1]))
+    return return_map_jacobian_from(fns.newton(orbit.z, orbit.p, orbit.anchor_value)[1])
 
 
 def sensitivities(orbit: Orbit) -> dict:
@@ -345,7 +345,7 @@ def sensitivities(orbit: Orbit) -> dict:
     if not orbit.found:
         raise ValueError(f"no sensitivities of an orbit that was not found ({orbit.message})")
     sens = functions(orbit.impact, orbit.anchor, orbit.n, orbit.level).sens
-    Gz, Gp, Gc, Y, Yz, Yp = (np.array(v) for v in sens(orbit.z, orbit.p, orbit.anchor_value))
+    Gz, Gp, Gc, Y, Yz, Yp = sens(orbit.z, orbit.p, orbit.anchor_value)
     cols = [INDEX[name] for name in SENSITIVITY_PARAMETERS]
     dY = implicit_derivatives(Gz, np.column_stack([Gp[:, cols], Gc]), Yz,
                               np.hstack([Yp[:, cols], np.zeros((Y.size, 1))]))

@@ -102,26 +102,23 @@ def library(steps: int) -> tuple:
     anchor (the first two take the selector last), compiled where that is possible, called through their
     buffers. The selector multiplies the maps and anchors it does not pick by 0: each stays finite
     (every anchor's value is positive, bounding.anchors.validate_anchor), so G does too."""
-    def build():
-        newton, continuation, _, check, record = _build(steps, looped=True)
-        return newton, continuation, check, record
-
     if CC.active():
-        return tuple(Buffered(fn) for fn in CC.cached_many(f"flexible_shooting_{steps}", build))
-    newton, continuation, _, check, record = _build(steps, looped=False)
-    return tuple(Buffered(fn) for fn in (newton, continuation, check, record))
+        fns = CC.cached_many(f"flexible_shooting_{steps}", lambda: _build(steps, looped=True))
+    else:
+        fns = _build(steps, looped=False)
+    return tuple(Buffered(fn) for fn in fns)
 
 
 @functools.lru_cache(maxsize=None)
 def _sens(steps: int) -> Buffered:
     """sens on CasADi's virtual machine, built on first use: sensitivities are asked for rarely, and its
     Jacobian in p would double the compiled library's C (and its compile time, 1.6 -> 4.4 s)."""
-    return Buffered(_build(steps, looped=False)[2])
+    return Buffered(_build(steps, looped=False, sens=True))
 
 
-def _build(steps: int, looped: bool) -> tuple:
-    """(newton, continuation, sens, check, record) with `steps` macro steps, the first three with the
-    selector `sel` as their last input."""
+def _build(steps: int, looped: bool, sens: bool = False):
+    """(newton, continuation, check, record) with `steps` macro steps, the first two with the selector
+    `sel` as their last input; sens: the sensitivity function (z, p, c, sel) alone instead."""
     S = ca.MX if looped else ca.SX
     z, p, c, sel = S.sym("z", 5), S.sym("p", 7), S.sym("c"), S.sym("sel", len(IMPACTS) + len(ANCHORS))
     guards, ends = [], []
@@ -131,17 +128,18 @@ def _build(steps: int, looped: bool) -> tuple:
     G = ca.vertcat(qplus - z[:4], *guards, anchor)
     G_z = ca.jacobian(G, z)
     args, names = [z, p, c, sel], ["z", "p", "c", "sel"]
-    Y = outputs(z, p, qminus)
-    shooting = (
-        ca.Function(f"newton_{steps}", args, [G, G_z, qminus], names, ["G", "G_z", "q_minus"]),
-        ca.Function(f"continuation_{steps}", args, [G, G_z, ca.jtimes(G, p, ca.DM(np.eye(7)[:, 0]))], names,
-                    ["G", "G_z", "G_kt"]),
-        ca.Function(f"sens_{steps}", args, [G_z, ca.jacobian(G, p), ca.jacobian(G, c), Y, ca.jacobian(Y, z),
-                                            ca.jacobian(Y, p)], names, ["G_z", "G_p", "G_c", "Y", "Y_z", "Y_p"]))
+    if sens:
+        Y = outputs(z, p, qminus)
+        return ca.Function(f"sens_{steps}", args, [G_z, ca.jacobian(G, p), ca.jacobian(G, c), Y,
+                                                   ca.jacobian(Y, z), ca.jacobian(Y, p)],
+                           names, ["G_z", "G_p", "G_c", "Y", "Y_z", "Y_p"])
     zm, pm = ca.MX.sym("z", 5), ca.MX.sym("p", 7)
     path, r_path = recorded_flight(zm[:4], zm[4], pm, steps)
     finer = recorded_flight(zm[:4], zm[4], pm, 2 * steps)[0][:, -1]
-    return shooting + (
+    return (
+        ca.Function(f"newton_{steps}", args, [G, G_z, qminus], names, ["G", "G_z", "q_minus"]),
+        ca.Function(f"continuation_{steps}", args, [G, G_z, ca.jtimes(G, p, ca.DM(np.eye(7)[:, 0]))], names,
+                    ["G", "G_z", "G_kt"]),
         ca.Function(f"check_{steps}", [zm, pm], [finer, path, r_path], ["z", "p"], ["q_minus_fine", "q", "r"]),
         ca.Function(f"record_{steps}", [zm, pm], [path, r_path], ["z", "p"], ["q", "r"]))
 

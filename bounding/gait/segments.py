@@ -112,21 +112,26 @@ def full_shooting(kind: str, segments: tuple, steps: int, asymmetric: bool = Fal
     (bounding.compiled), with the steps as loops."""
     looped = CC.active()
     tag = _tag(kind, segments, steps, asymmetric)
-    return CC.cached_many(f"gait_{tag}", lambda: (
-        _newton(kind, segments, steps, looped, asymmetric, f"gait_shooting_{tag}"),
-        _poincare(kind, segments, steps, looped, f"gait_poincare_{tag}", asymmetric),
-        _residual(kind, segments, steps, looped, asymmetric, f"gait_residual_{tag}")))
+
+    def build():  # the newton and residual functions from one symbolic cycle
+        cycle = _cycle(kind, segments, steps, looped, asymmetric)
+        return (_newton(cycle, f"gait_shooting_{tag}"),
+                _poincare(kind, segments, steps, looped, f"gait_poincare_{tag}", asymmetric),
+                _residual(cycle, f"gait_residual_{tag}"))
+
+    return CC.cached_many(f"gait_{tag}", build)
 
 
-def _residual(kind, segments, steps, looped, asymmetric, name):
-    """(w, cond, p) -> G of the full-cycle shooting, without derivatives: a start checked at a ninth of the cost."""
-    w, cond, p, G, _ = _cycle(kind, segments, steps, looped, asymmetric)
+def _residual(cycle, name):
+    """(w, cond, p) -> G of the full-cycle shooting (a _cycle), without derivatives: a start checked at a
+    ninth of the cost."""
+    w, cond, p, G, _ = cycle
     return ca.Function(name, [w, cond, p], [G], ["w", "cond", "p"], ["G"])
 
 
-def _newton(kind, segments, steps, looped, asymmetric, name):
-    """(w, cond, p, d) -> (G, G_w, G_d, X_end) of the full-cycle shooting (see full_shooting)."""
-    w, cond, p, G, X = _cycle(kind, segments, steps, looped, asymmetric)
+def _newton(cycle, name):
+    """(w, cond, p, d) -> (G, G_w, G_d, X_end) of the full-cycle shooting (a _cycle; see full_shooting)."""
+    w, cond, p, G, X = cycle
     d = ca.MX.sym("d", p.shape[0])
     return ca.Function(name, [w, cond, p, d], [G, ca.jacobian(G, w), ca.jtimes(G, p, d), X],
                        ["w", "cond", "p", "d"], ["G", "G_w", "G_d", "X_end"])
@@ -135,7 +140,7 @@ def _newton(kind, segments, steps, looped, asymmetric, name):
 def shooting_once(kind: str, segments: tuple, steps: int, asymmetric: bool = False) -> ca.Function:
     """full_shooting's first function on CasADi's virtual machine, built but never compiled: for a
     segment list evaluated once (cheaper than compiling it)."""
-    return _newton(kind, segments, steps, False, asymmetric, "gait_shooting_once")
+    return _newton(_cycle(kind, segments, steps, False, asymmetric), "gait_shooting_once")
 
 
 def kt_direction(model) -> np.ndarray:

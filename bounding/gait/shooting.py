@@ -40,7 +40,7 @@ def well_posed(fn, rows: np.ndarray, d: np.ndarray):
 
     def evaluate(w, cond, p):
         G, Gw, _, X = call(w, cond, p, d)
-        return np.r_[np.array(G).ravel(), rows @ w], np.vstack([np.array(Gw), rows]), X
+        return np.r_[G, rows @ w], np.vstack([Gw, rows]), X
     return evaluate
 
 
