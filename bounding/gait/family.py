@@ -62,8 +62,9 @@ def _floquet_crossings(fam):
             fa, fb = ta.get(key, math.nan), tb.get(key, math.nan)
             if not (math.isfinite(fa) and math.isfinite(fb) and fa * fb < 0):
                 continue
-            shared = [d for d, g in here if abs(_floquet_tests(g).get(key, math.inf)) <= SHARED_ZERO]
-            if key == "unit_circle" and shared:  # it leaves the circle through +-1 (bounding.continuation.Test)
+            shared = [d for d, g in here if abs(_floquet_tests(g).get(key, math.inf)) <= SHARED_ZERO] \
+                if key == "unit_circle" else []
+            if shared:  # it leaves the circle through +-1 (bounding.continuation.Test.same_as)
                 out.append({**shared[0], "test": "floquet_unit_circle",
                             "reason": f"a Floquet multiplier crosses {where}"})
                 continue
