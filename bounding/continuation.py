@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Callable
+from typing import Callable, NamedTuple
 
 import numpy as np
 
@@ -26,6 +26,7 @@ TEST_ROUNDOFF = 1e-13  # |test function| below which it is zero (the tests are o
 # where it changes sign between two such values, the curve sits on its zero (it creeps through a degenerate
 # point) and the nearer of the two is the special point
 SHARED_ZERO = 1e-3  # |test| at another test's located zero below which that zero is taken as this test's too
+STALLED_BELOW = 1e-6  # a corrector that stops falling below this residual is at its discretization's floor
 
 
 @dataclass
@@ -93,16 +94,34 @@ def point_at(X: np.ndarray, i: int, u: float) -> np.ndarray:
 FOLD = Test("fold", "fold", lambda X, level, t: float(t[-1]), "k_t turns back: two members of the family meet")
 
 
-def _correct(system, Y, Xp, t, scale, level, tol, max_iter=12):
-    """The corrector: bounding.newton on [G(Y) = 0, t . (Y - Xp) / scale = 0]; returns (Y, J, iterations)
-    or None."""
+class Correction(NamedTuple):
+    """A corrector's answer: the point, J = [G_z, G_u] there and its iterations where it converged; its
+    last residual either way (`stalled`: it stopped falling below STALLED_BELOW, so the discretization,
+    not the step, is too coarse for the tolerance)."""
+
+    Y: np.ndarray | None
+    J: np.ndarray | None
+    iterations: int
+    residual: float
+
+    @property
+    def stalled(self) -> bool:
+        return self.Y is None and self.residual < STALLED_BELOW
+
+
+def _correct(system, Y, Xp, t, scale, level, tol, max_iter=12) -> Correction:
+    """The corrector: bounding.newton on [G(Y) = 0, t . (Y - Xp) / scale = 0], full Newton steps, given up
+    where one step does not halve a residual below STALLED_BELOW (a quadratic corrector that stops
+    falling there has met its discretization's floor: more iterations cannot help)."""
     def evaluate(Y):
         G, J = system(Y, level)
         return np.concatenate([G, [t @ ((Y - Xp) / scale)]]), np.vstack([J, t / scale]), J
 
     in_domain = lambda Y: bool(np.all(np.isfinite(Y)) and abs(Y[-1]) < 700)  # noqa: E731
-    sol = solve(evaluate, Y, tol=tol, max_iter=max_iter, feasible=in_domain, stall=False, backtrack=False)
-    return (sol.x, sol.extra, sol.iterations) if sol.converged else None
+    sol = solve(evaluate, Y, tol=tol, max_iter=max_iter, feasible=in_domain, stall=1, backtrack=False)
+    if sol.converged:
+        return Correction(sol.x, sol.extra, sol.iterations, sol.residual)
+    return Correction(None, None, sol.iterations, sol.residual)
 
 
 class _OffCurve(Exception):
@@ -113,8 +132,10 @@ def trace(system, X0, *, lo, hi, direction=+1, tests=(), tol=1e-10, ds=0.05, ds_
           max_steps=2000, level=0, max_level=0, feasible=None, max_folds=12, show=None) -> Curve:
     """Pseudo-arclength continuation from X0 until u = X[-1] leaves [lo, hi].
 
-    system(X, level) -> (G, J = [G_z, G_u]). Where the corrector fails even with small steps, the level
-    (the model's discretization) is raised up to max_level before the branch is declared ended.
+    system(X, level) -> (G, J = [G_z, G_u]). Where the corrector stalls close to the curve (its residual
+    stops falling below STALLED_BELOW), the level (the model's discretization) is raised at once, up to
+    max_level; where it fails otherwise, the step is halved, and the level raised once the step is below
+    1e-4, before the branch is declared ended.
     tests: Test functions evaluated at every accepted point; FOLD is always among them.
     max_folds: a curve that folds back more often than this inside the range (it zigzags, as the flexible
     body's families do near the energy floor) is traced no further: the branch ends there, with that reason.
@@ -138,7 +159,10 @@ def trace(system, X0, *, lo, hi, direction=+1, tests=(), tol=1e-10, ds=0.05, ds_
         steps += 1
         Xp = X + ds * t * scale
         out = _correct(system, Xp.copy(), Xp, t, scale, level, tol)
-        if out is None or not feasible(out[0]):
+        if out.stalled and level < max_level:  # the flow, not the step, is too coarse here
+            level += 1
+            continue
+        if out.Y is None or not feasible(out.Y):
             ds *= 0.5
             if ds < 1e-4 and level < max_level:
                 level, ds = level + 1, 0.05
@@ -147,7 +171,7 @@ def trace(system, X0, *, lo, hi, direction=+1, tests=(), tol=1e-10, ds=0.05, ds_
                 curve.specials.append(SpecialPoint("branch_end", "corrector", X.copy(), level, end))
                 break
             continue
-        Y, J, its = out
+        Y, J, its = out.Y, out.J, out.iterations
         t_new = tangent(J * scale, t)
         vals = [f.fn(Y, level, t_new) for f in tests]
         found = []
@@ -202,9 +226,9 @@ def _locate(system, Xa, Xb, t, scale, level, tol, test, fa, fb):
     def f(theta):
         Xp = Xa + theta * (Xb - Xa)
         out = _correct(system, Xp.copy(), Xp, chord, scale, level, tol)
-        if out is None:
+        if out.Y is None:
             raise _OffCurve
-        Y, J, _ = out
+        Y, J = out.Y, out.J
         value = test.fn(Y, level, tangent(J * scale, t))
         if not math.isfinite(value):
             raise _OffCurve

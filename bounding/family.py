@@ -45,18 +45,24 @@ class Family:
 
 
 def _system(impact, kind, n, params, value):
-    """(X, level) -> (G, [G_z, dG/dlog k_t]) at X = [z, log k_t]."""
+    """(X, level) -> (G, [G_z, dG/dlog k_t]) at X = [z, log k_t]. The last answer is kept: the test
+    functions read G_z at the point the corrector has just accepted."""
+    last = {}
+
     def system(X, level):
-        kt = math.exp(X[5])
-        G, Gz, Gkt = functions(impact, kind, n, level).continuation(X[:5], params.vector(kt), value)
-        return G, np.column_stack([Gz, Gkt * kt])
+        key = (X.tobytes(), level)
+        if key not in last:
+            kt = math.exp(X[5])
+            G, Gz, Gkt = functions(impact, kind, n, level).continuation(X[:5], params.vector(kt), value)
+            last.clear()
+            last[key] = G, np.column_stack([Gz, Gkt * kt])
+        return last[key]
     return system
 
 
-def _tests(impact, kind, n, params, value):
-    """Test functions along the curve: Floquet crossings (from the shooting Jacobian) and grazing (the
-    located highest mid-flight r; -1 where r has no interior maximum)."""
-    system = _system(impact, kind, n, params, value)
+def _tests(system, impact, kind, n, params):
+    """Test functions along the curve of `system` (a _system): Floquet crossings (from the shooting Jacobian)
+    and grazing (the located highest mid-flight r; -1 where r has no interior maximum)."""
     cache = {}
 
     def multipliers(X, level):
@@ -88,10 +94,10 @@ def _tests(impact, kind, n, params, value):
 def trace_family(n, anchor, value, start_z, kt_start, kt_lo, kt_hi, impact="paper", params=PAPER, direction=+1,
                  level=0):
     """The curve of the family through start_z at kt_start until log k_t leaves [kt_lo, kt_hi]."""
-    return trace(_system(impact, anchor, n, params, value), np.concatenate([start_z, [math.log(kt_start)]]),
-                 lo=math.log(kt_lo), hi=math.log(kt_hi), direction=direction,
-                 tests=_tests(impact, anchor, n, params, value), tol=TOLERANCE, level=level, max_level=MAX_LEVEL,
-                 feasible=lambda X: X[4] > 0)
+    system = _system(impact, anchor, n, params, value)
+    return trace(system, np.concatenate([start_z, [math.log(kt_start)]]), lo=math.log(kt_lo), hi=math.log(kt_hi),
+                 direction=direction, tests=_tests(system, impact, anchor, n, params), tol=TOLERANCE, level=level,
+                 max_level=MAX_LEVEL, feasible=lambda X: X[4] > 0)
 
 
 def _cut(c, kts, n, anchor, value, impact, params, bar=None):

@@ -40,7 +40,7 @@ def _max_abs(G) -> float:
 
 
 def solve(evaluate: Callable, x0, *, tol: float, max_iter: int = 40, free=None, feasible=None,
-          residual: Callable | None = None, damped: bool = False, give_up=None, stall: bool = True,
+          residual: Callable | None = None, damped: bool = False, give_up=None, stall: bool | int = True,
           backtrack: bool = True) -> Solution:
     """Solve G(x) = 0 from x0.
 
@@ -49,8 +49,9 @@ def solve(evaluate: Callable, x0, *, tol: float, max_iter: int = 40, free=None, 
     free: indices of the unknowns solved for (default all); feasible(x) -> bool keeps the iterate in the
     model's domain; damped: Levenberg-Marquardt steps while max |G| > UNDAMPED_BELOW;
     give_up = (k, level): stop when after k iterations max |G| is still above level; stall: stop when
-    a residual below 1e-6 falls by less than half over three iterations; backtrack=False: full Newton
-    steps (a corrector close to its curve), only kept finite and feasible.
+    a residual below 1e-6 falls by less than half over three iterations (an int k: over k iterations; 1
+    for a corrector, whose Newton steps close to its curve converge quadratically unless the
+    discretization's floor is reached); backtrack=False: full Newton steps, only kept finite and feasible.
     """
     max_iter = iterations(max_iter)
     x = np.array(x0, dtype=float)
@@ -65,12 +66,13 @@ def solve(evaluate: Callable, x0, *, tol: float, max_iter: int = 40, free=None, 
     G, Gx = np.asarray(G, float).ravel(), np.asarray(Gx, float)
     res = _max_abs(G)
     history, it, mu, why = [res], 0, 1e-6, ""
+    span = 0 if stall is False else 3 if stall is True else int(stall)
     while res > tol and it < max_iter:
         check()
         if give_up and it >= give_up[0] and res > give_up[1]:
             why = f"the residual stayed above {give_up[1]:g} after {it} iterations"
             break
-        if stall and res < 1e-6 and len(history) > 3 and history[-1] > 0.5 * history[-4]:
+        if span and res < 1e-6 and len(history) > span and history[-1] > 0.5 * history[-1 - span]:
             why = "the residual stalled (the discretization is too coarse for the tolerance)"
             break
         J = Gx[:, free]

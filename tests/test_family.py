@@ -80,3 +80,23 @@ def test_a_point_on_a_traced_curve_is_the_quadratic_through_three_points_and_the
         assert point_at(X, i, at)[0] == pytest.approx(2 * at ** 2 - at + 1, rel=1e-13)
     fold = np.array([[0.0, 0.0], [1.0, 1.0], [3.0, 0.5]])
     assert point_at(fold, 0, 0.5)[0] == pytest.approx(0.5, rel=1e-13)
+
+
+def test_a_corrector_that_stalls_at_its_discretization_floor_raises_the_level_at_once():
+    """continuation.trace: two rows that disagree by 5e-10 at level 0 (an inconsistent discretization, like
+    the shooting's coarse flow) and agree at level 1. The corrector gives up after one step that does not
+    halve the residual, and the trace moves to level 1 at once (formerly: 12 iterations a trial and the
+    step halved nine times first, about 120 evaluations)."""
+    from bounding.continuation import trace
+
+    calls = []
+
+    def system(X, level):
+        calls.append(level)
+        z, u = X
+        gap = 5e-10 if level == 0 else 0.0
+        return np.array([z - u, z - u + gap]), np.array([[1.0, -1.0], [1.0, -1.0]])
+
+    curve = trace(system, np.array([1.0, 1.0]), lo=0.9, hi=3.0, tol=1e-10, max_level=1)
+    assert curve.X[-1, 1] > 3.0 and curve.levels[-1] == 1 and curve.levels[1] == 1
+    assert calls.count(0) <= 4 and len(calls) < 60
