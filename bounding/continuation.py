@@ -39,6 +39,7 @@ class SpecialPoint:
     level: int
     reason: str
     theta: float = 0.0  # where on the chord of its step it was found (0: the earlier point)
+    after: int | None = None  # the index in Curve.X of the point before it (None: not between two points)
 
 
 @dataclass
@@ -190,6 +191,8 @@ def trace(system, X0, *, lo, hi, direction=+1, tests=(), tol=1e-10, ds=0.05, ds_
                 sp = _locate(system, X, Y, t, scale, level, tol, f, fa, fb)
             if sp is not None:
                 found.append((sp, f.terminal))
+        for sp, _ in found:
+            sp.after = len(points) - 1
         terminal = [sp.theta for sp, term in found if term]
         if terminal:  # the branch ends at its first terminal point: nothing beyond it belongs to it
             first = min(terminal)

@@ -100,9 +100,19 @@ def trace_family(n, anchor, value, start_z, kt_start, kt_lo, kt_hi, impact="pape
                  max_level=MAX_LEVEL, feasible=lambda X: X[4] > 0)
 
 
+def _with_folds(c) -> np.ndarray:
+    """Rows [X, level] of the traced points with the located folds inserted where they lie: a step across a
+    fold may have both ends on one side of a grid k_t that the curve crosses twice next to the fold."""
+    rows = [np.r_[x, level] for x, level in zip(c.X, c.levels)]
+    folds = [s for s in c.specials if s.kind == "fold" and s.after is not None]
+    for sp in sorted(folds, key=lambda s: (s.after, s.theta), reverse=True):
+        rows.insert(sp.after + 1, np.r_[sp.X, sp.level])
+    return np.array(rows)
+
+
 def _cut(c, kts, n, anchor, value, impact, params, bar=None):
-    """Orbits where the traced curve crosses each grid k_t, corrected at that k_t."""
-    curve = np.column_stack([c.X, c.levels])
+    """Orbits where the traced curve (its folds included) crosses each grid k_t, corrected at that k_t."""
+    curve = _with_folds(c)
     us = np.log(kts)
     out = []
     seg_dir = np.sign(np.diff(curve[:, 5]))
@@ -112,7 +122,7 @@ def _cut(c, kts, n, anchor, value, impact, params, bar=None):
         a, b = curve[i, 5], curve[i + 1, 5]
         for j, u in enumerate(us):
             if min(a, b) <= u <= max(a, b):
-                z0 = point_at(c.X, i, u)
+                z0 = point_at(curve[:, :6], i, u)
                 level = int(max(curve[i, 6], curve[i + 1, 6]))
                 orbit = refine(float(kts[j]), n, impact, anchor, value, params, z0, level=level)
                 if not orbit.found:  # includes orbits that left the family of n oscillations

@@ -100,3 +100,17 @@ def test_a_corrector_that_stalls_at_its_discretization_floor_raises_the_level_at
     curve = trace(system, np.array([1.0, 1.0]), lo=0.9, hi=3.0, tol=1e-10, max_level=1)
     assert curve.X[-1, 1] > 3.0 and curve.levels[-1] == 1 and curve.levels[1] == 1
     assert calls.count(0) <= 4 and len(calls) < 60
+
+
+def test_both_members_next_to_a_fold_are_cut_where_one_step_of_the_trace_straddles_it():
+    """The atlas line E = 323.23 J (100 k_t from 20 to 1000): k_t = 37.6367 lies just below the fold at
+    37.645, and one step of the trace runs across the fold with both ends on one side of it. The located
+    fold is a point of the curve for the cut, so both members there are found (one was missing before)."""
+    energy = 200 + 200 * 61 / 99  # the atlas energy axis 200:400:100, line 61
+    fam = family(1, energy=energy, kt_min=20.0, kt_max=1000.0, points=100)
+    kt = fam.kts[np.argmin(np.abs(fam.kts - 37.6367))]
+    fold = [s["kt"] for s in fam.special_points if s["kind"] == "fold" and abs(s["kt"] - kt) < 0.01 * kt]
+    assert fold and kt < fold[0]
+    here = sorted((o for o in fam.orbits if o.kt == kt), key=lambda o: o.phi)
+    assert len(here) == 3 and all(o.admissible for o in here)
+    assert here[1].phi == pytest.approx(2.0459, abs=1e-3) and here[2].phi == pytest.approx(2.0861, abs=1e-3)
