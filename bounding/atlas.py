@@ -10,7 +10,7 @@ lines are independent, so they run on any worker in any order and the atlas is t
 The store (`xarray.open_zarr(PATH)`) has one variable per number of the `orbit --json` / `gait --json`
 result, NaN where no orbit was found (booleans as 1/0/NaN, the status as a code); the special points of
 each line in `special_kt` / `special_kind`; `done` marks the lines written. Each line is written as it
-finishes (a region write by the one writer, the client), its data before its `done` flag, so an
+finishes (into its own chunks, by the one writer: the client), its data before its `done` flag, so an
 interrupted run leaves a valid store that the next run completes, computing only what is missing.
 """
 from __future__ import annotations
@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from bounding.atlas_store import KINDS, SPECIAL, StoreMismatch, open_or_create, write_line
+from bounding.atlas_store import KINDS, SPECIAL, LineWriter, StoreMismatch, open_or_create, write_line
 from bounding.parameters import SIDES, Parameters
 from bounding.results import Status
 
@@ -265,9 +265,10 @@ def build(spec: AtlasSpec, path: str, *, workers: int | None = None, scheduler: 
 
     bar = bar_of(len(todo), "atlas lines") if progress else None
     errors = []
+    writer = LineWriter(spec, path) if todo else None
 
     def finished(result):
-        write_line(spec, path, result)
+        writer.write(result)
         summary["computed"] += per_line
         if bar is not None:
             bar.update(1)

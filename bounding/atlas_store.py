@@ -1,6 +1,6 @@
 """The Zarr store of an atlas (bounding.atlas), through xarray: created whole (metadata and coordinates
-under a temporary name, then renamed), one chunk per line, each line written by a region write, its data
-before its done flag; a store of another grid is refused."""
+under a temporary name, then renamed), one chunk per line, each line written into its chunks as it
+finishes, its data before its done flag; a store of another grid is refused."""
 from __future__ import annotations
 
 import json
@@ -83,17 +83,27 @@ def open_or_create(spec: AtlasSpec, path: str, command: str):
     return np.zeros(spec.shape[:-1], dtype=bool)
 
 
-def write_line(spec: AtlasSpec, path: str, result: dict):
-    """Region write of one finished line: its values and special points, then its done flag."""
-    import xarray as xr
+class LineWriter:
+    """The one writer of a store: each finished line written into its own chunks, its values and special
+    points before its done flag. Zarr arrays opened once (a line costs 25-30 chunk writes of about 1 ms each;
+    through xarray's region writes, which reopen the store every time, 56 ms)."""
 
-    index = result["index"]
-    region = {a: slice(i, i + 1) for a, i in zip(spec.line_axes, index)}
-    line = (1,) * len(index)
-    dims = spec.line_axes + ["kt"]
-    vars_ = {k: (dims, v.reshape(line + (-1,))) for k, v in result["values"].items()}
-    vars_["special_kt"] = (spec.line_axes + ["special"], result["special_kt"].reshape(line + (-1,)))
-    vars_["special_kind"] = (spec.line_axes + ["special"], result["special_kind"].reshape(line + (-1,)))
-    xr.Dataset(vars_).to_zarr(path, region={**region, "kt": slice(None), "special": slice(None)}, mode="r+")
-    done = np.ones(line, dtype="int8")
-    xr.Dataset({"done": (spec.line_axes, done)}).to_zarr(path, region=region, mode="r+")
+    def __init__(self, spec: AtlasSpec, path: str):
+        import zarr
+
+        group = zarr.open_group(path, mode="r+")
+        self.names = list(spec.variables()) + ["special_kt", "special_kind"]
+        self.arrays = {name: group[name] for name in self.names}
+        self.done = group["done"]
+
+    def write(self, result: dict):
+        index = tuple(result["index"])
+        for name in self.names:
+            values = result[name] if name.startswith("special_") else result["values"][name]
+            self.arrays[name][index] = np.asarray(values, dtype=self.arrays[name].dtype)
+        self.done[index] = 1
+
+
+def write_line(spec: AtlasSpec, path: str, result: dict):
+    """Write one finished line (a LineWriter of its own)."""
+    LineWriter(spec, path).write(result)
