@@ -71,6 +71,8 @@ def simulate(model, x0, mode, *, t_max: float, h: float, min_time: float = 1e-6)
     mode. The model (numeric, not CasADi expressions) provides:
 
         advance(mode, X, h) -> (X after a step h, all guard values there)   (one call per step)
+        advance_many(mode, X, h) -> (rows X, rows guards) after each of several steps h (optional: the
+            steps in one call; a step's result is advance's)
         guards(X) -> all guard values
         crossed(mode, g_old, g_new, events) -> guard indices that crossed in their direction
         jump(mode, X, guards) -> (mode, X)     terminal(guards) -> bool     stop(mode, X, g) -> reason | None
@@ -78,9 +80,14 @@ def simulate(model, x0, mode, *, t_max: float, h: float, min_time: float = 1e-6)
     X, t, t_seg = np.array(x0, float), 0.0, 0.0
     g = np.asarray(model.guards(X), float)
     traj = Trajectory([0.0], [X.copy()], [mode], [], [], [], "t_max")
+    ahead = []  # steps computed ahead (advance_many) from the current state, in this mode
     while t < t_max:
         check()
-        Xn, gn = model.advance(mode, X, h)
+        if not ahead:
+            ahead = list(zip(*model.advance_many(mode, X, h))) if hasattr(model, "advance_many") else \
+                [model.advance(mode, X, h)]
+            ahead.reverse()
+        Xn, gn = ahead.pop()
         hits = model.crossed(mode, g, gn, traj.events) if t + h - t_seg > min_time else []
         if hits:
             located = sorted((_locate(model, mode, X, h, e, g[e], gn[e]), e) for e in hits)
@@ -96,7 +103,7 @@ def simulate(model, x0, mode, *, t_max: float, h: float, min_time: float = 1e-6)
                 traj.status = "terminal"
                 break
             mode, X = model.jump(mode, X, together)
-            g = np.asarray(model.guards(X), float)
+            g, ahead = np.asarray(model.guards(X), float), []
             traj.t.append(t), traj.X.append(X.copy()), traj.modes.append(mode)
             continue
         X, g, t = Xn, gn, t + h

@@ -34,7 +34,8 @@ from bounding.newton import solve
 from bounding.parameters import INDEX, PAPER, Parameters, require_n, require_parameter
 from bounding.results import Status, Verdict, discipline, status_of
 from bounding.sensitivity import floquet, implicit_derivatives, return_map_jacobian as _rmj
-from bounding.shooting import CONTACT, CYCLE, IMPACTS, MEASURES, OUTPUT_NAMES, event_functions, functions, steps_for
+from bounding.shooting import (CONTACT, CYCLE, IMPACTS, MEASURES, OUTPUT_NAMES, event_functions, event_steps, functions,
+                               steps_for)
 
 TOLERANCE = 1e-10
 SENSITIVITY_PARAMETERS = ("k_t", "m", "J", "L", "l", "g")
@@ -57,11 +58,15 @@ class FlightEvents:
     """The flight's events for bounding.hybrid.simulate: touchdown where r rises through 0 (terminal)."""
 
     def __init__(self, p):
-        self.p, self.local = p, event_functions()
+        self.p, self.local, self.steps = p, event_functions(), event_steps()
 
     def advance(self, mode, q, h):
         qn, r, _ = self.local(q, h, self.p)  # the guard at the new state comes with the step
         return qn, np.array([r])
+
+    def advance_many(self, mode, q, h):
+        Q, R = self.steps(q, h, self.p)
+        return Q.T, R.T
 
     def guards(self, q):
         return np.array([CONTACT(q, self.p)[0]])

@@ -144,16 +144,33 @@ def _build(steps: int, looped: bool, sens: bool = False):
         ca.Function(f"record_{steps}", [zm, pm], [path, r_path], ["z", "p"], ["q", "r"]))
 
 
-@functools.lru_cache(maxsize=None)
+EVENT_BATCH = 16  # event-located steps per call of event_steps
+
+
 def event_functions() -> Buffered:
     """(x, s, p) -> (q(s), r, dr/dt there): a short flow from a grid point (the event-located simulation's
     step), compiled where that is possible."""
-    return Buffered(CC.cached("flexible_events", _event_step))
+    return _events()[0]
 
 
-def _event_step() -> ca.Function:
+def event_steps() -> Buffered:
+    """(x, h, p) -> (q, r) after each of EVENT_BATCH steps h of event_functions from x (columns): the
+    simulation's steps in one call."""
+    return _events()[1]
+
+
+@functools.lru_cache(maxsize=None)
+def _events() -> tuple:
+    return tuple(Buffered(fn) for fn in CC.cached_many("flexible_events", _event_step))
+
+
+def _event_step() -> tuple:
     x, s, p = ca.SX.sym("x", 4), ca.SX.sym("s"), ca.SX.sym("p", 7)
     rhs = lambda v: F.flight_rhs(v, p)  # noqa: E731
     xs = flow(rhs, x, s, 2)
     rdot = ca.mtimes(F.contact_gradient(xs, p), rhs(xs))
-    return ca.Function("local", [x, s, p], [xs, F.contact(xs, p), rdot], ["x", "s", "p"], ["q", "r", "rdot"])
+    local = ca.Function("local", [x, s, p], [xs, F.contact(xs, p), rdot], ["x", "s", "p"], ["q", "r", "rdot"])
+    xm, hm, pm = ca.MX.sym("x", 4), ca.MX.sym("h"), ca.MX.sym("p", 7)
+    Q, R, _ = local.mapaccum("event_steps", EVENT_BATCH)(xm, ca.repmat(hm, 1, EVENT_BATCH),
+                                                        ca.repmat(pm, 1, EVENT_BATCH))
+    return local, ca.Function("steps", [xm, hm, pm], [Q, R], ["x", "h", "p"], ["q", "r"])
