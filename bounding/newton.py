@@ -29,7 +29,8 @@ class Solution:
     residual: float  # max |G(x)|
     iterations: int
     converged: bool  # residual <= tol
-    jacobian: np.ndarray | None  # G_x at x (all columns); None where the start met the tolerance by residual
+    jacobian: np.ndarray | None  # G_x at x (all columns); None where a residual alone met the tolerance (the start, or
+    # a line-search trial with jacobian_at_root=False)
     extra: Any  # whatever evaluate() returned third, at x (None there too)
     message: str
 
@@ -41,7 +42,7 @@ def _max_abs(G) -> float:
 
 def solve(evaluate: Callable, x0, *, tol: float, max_iter: int = 40, free=None, feasible=None,
           residual: Callable | None = None, damped: bool = False, give_up=None, stall: bool | int = True,
-          backtrack: bool = True) -> Solution:
+          backtrack: bool = True, jacobian_at_root: bool = True) -> Solution:
     """Solve G(x) = 0 from x0.
 
     evaluate(x) -> (G, G_x, extra); residual(x) -> G, a cheaper evaluation for the line search (default:
@@ -51,7 +52,9 @@ def solve(evaluate: Callable, x0, *, tol: float, max_iter: int = 40, free=None, 
     give_up = (k, level): stop when after k iterations max |G| is still above level; stall: stop when
     a residual below 1e-6 falls by less than half over three iterations (an int k: over k iterations; 1
     for a corrector, whose Newton steps close to its curve converge quadratically unless the
-    discretization's floor is reached); backtrack=False: full Newton steps, only kept finite and feasible.
+    discretization's floor is reached); backtrack=False: full Newton steps, only kept finite and feasible;
+    jacobian_at_root=False: a line-search trial whose residual meets tol is the answer, without evaluate
+    there (jacobian and extra None: for callers that want the root only).
     """
     max_iter = iterations(max_iter)
     x = np.array(x0, dtype=float)
@@ -84,7 +87,7 @@ def solve(evaluate: Callable, x0, *, tol: float, max_iter: int = 40, free=None, 
         # shorten along the Jacobian's small singular directions (a crawl at 1e-6 where G_w is ill-conditioned)
         trial = _damped_trial if damped and res > UNDAMPED_BELOW else _backtracking_trial if backtrack or damped \
             else _full_step
-        out = trial(evaluate, line, x, G, J, free, feasible, res, mu)
+        out = trial(evaluate, line, x, G, J, free, feasible, res, mu, None if jacobian_at_root else tol)
         if out is None:
             why = "no step reduces the residual"
             break
@@ -98,15 +101,19 @@ def solve(evaluate: Callable, x0, *, tol: float, max_iter: int = 40, free=None, 
     return Solution(x, res, it, converged, Gx, extra, message)
 
 
-def _backtracking_trial(evaluate, line, x, G, J, free, feasible, res, mu):
-    """A Gauss-Newton step, halved until max |G| falls (a step below 1e-3 is taken regardless)."""
+def _backtracking_trial(evaluate, line, x, G, J, free, feasible, res, mu, root_below=None):
+    """A Gauss-Newton step, halved until max |G| falls (a step below 1e-3 is taken regardless); a trial whose
+    line-search residual is at most root_below is returned as it is (no Jacobian)."""
     dx = np.linalg.lstsq(J, -G, rcond=None)[0]
     step = 1.0
     while step >= 1e-4:
         xn = x.copy()
         xn[free] += step * dx
         if feasible(xn):
-            rn = _max_abs(np.asarray(line(xn), float).ravel()) if line is not None else None
+            Gl = np.asarray(line(xn), float).ravel() if line is not None else None
+            rn = _max_abs(Gl) if line is not None else None
+            if root_below is not None and rn is not None and rn <= root_below:
+                return xn, Gl, None, None, rn, mu
             if rn is None or rn < res or step < 1e-3:
                 Gn, Gxn, extra = evaluate(xn)
                 Gn, Gxn = np.asarray(Gn, float).ravel(), np.asarray(Gxn, float)
@@ -117,7 +124,7 @@ def _backtracking_trial(evaluate, line, x, G, J, free, feasible, res, mu):
     return None
 
 
-def _full_step(evaluate, line, x, G, J, free, feasible, res, mu):
+def _full_step(evaluate, line, x, G, J, free, feasible, res, mu, root_below=None):
     """A full Gauss-Newton step, kept if it is feasible and finite."""
     xn = x.copy()
     xn[free] += np.linalg.lstsq(J, -G, rcond=None)[0]
@@ -129,7 +136,7 @@ def _full_step(evaluate, line, x, G, J, free, feasible, res, mu):
     return (xn, Gn, Gxn, extra, rn, mu) if math.isfinite(rn) and np.all(np.isfinite(Gxn)) else None
 
 
-def _damped_trial(evaluate, line, x, G, J, free, feasible, res, mu):
+def _damped_trial(evaluate, line, x, G, J, free, feasible, res, mu, root_below=None):
     """A Levenberg-Marquardt step on the sum of squares; mu grows until the step is accepted."""
     A, b, cost = J.T @ J, J.T @ G, float(G @ G)
     for _ in range(30):

@@ -44,7 +44,7 @@ def newton_half(fns, w, cond, p, free, tol=1e-11, max_iter=30):
     |G| > 1e-3 (a start off the branch). Returns (w, max |G|)."""
     G, G_w = buffered(fns[0]), buffered(fns[1])
     sol = solve(lambda v: (*G_w(v, cond, p), None), w, tol=tol, max_iter=max_iter, free=free, feasible=feasible,
-                residual=lambda v: G(v, cond, p)[0], give_up=(6, 1e-3), stall=False)
+                residual=lambda v: G(v, cond, p)[0], give_up=(6, 1e-3), stall=False, jacobian_at_root=False)
     return sol.x, sol.residual
 
 
