@@ -143,45 +143,68 @@ def _us(fn, *args, repeat=200) -> float:
     return median_time(lambda: fn(*args), repeat) * 1e6
 
 
+def where_time_goes(fn, repeat=1) -> str:
+    """`repeat` runs of fn with every compiled call (bounding.buffered) counted and timed: per run, the five
+    that take the most, as calls x mean time, and what it spends outside them (Python, NumPy)."""
+    from bounding import buffered as BF
+
+    calls, spent, plain = {}, {}, BF.Buffered.__call__
+
+    def timed(self, *args):
+        t = time.perf_counter()
+        try:
+            return plain(self, *args)
+        finally:
+            name = self.fn.name()
+            calls[name] = calls.get(name, 0) + 1
+            spent[name] = spent.get(name, 0.0) + time.perf_counter() - t
+
+    BF.Buffered.__call__ = timed
+    try:
+        t0 = time.perf_counter()
+        for _ in range(repeat):
+            fn()
+        total = (time.perf_counter() - t0) / repeat
+    finally:
+        BF.Buffered.__call__ = plain
+    calls = {name: c / repeat for name, c in calls.items()}
+    spent = {name: t / repeat for name, t in spent.items()}
+    top = sorted(spent, key=spent.get, reverse=True)
+    parts = [f"{name} {calls[name]:.3g} x {spent[name] / calls[name] * 1e6:.0f} us" for name in top[:5]]
+    rest = sum(spent[name] for name in top[5:])
+    return (f"in one run of {_ms(total)}: compiled calls {', '.join(parts)}" + (f", others {_ms(rest)}" if rest else "")
+            + f"; outside them (Python, NumPy) {_ms(total - sum(spent.values()))}")
+
+
+def _ms(seconds: float) -> str:
+    return f"{seconds * 1e3:.2f} ms" if seconds < 0.1 else f"{seconds:.2f} s"
+
+
 def goals(got):
     """Issue 9's goals: measured, met or not, and (where not) the hot functions that take the time."""
-    from bounding.buffered import buffered
-    from bounding.gait.segments import full_shooting, half_cycle, half_shooting, kt_direction
-    from bounding.shooting import event_functions, functions
+    from bounding.family import family
+    from bounding.gait import gait_family, solve_gait
+    from bounding.orbit import solve_orbit
 
     t_orbit, r_orbit, o = got["orbit"]
-    fns = functions(o.impact, o.anchor, o.n, o.level)
-    newton_us, check_us = _us(fns.newton, o.z, o.p, o.anchor_value), _us(fns.check, o.z, o.p)
-    step_us = _us(event_functions(), o.z[:4], o.period / 8, o.p)
     warm, r_bound, b = got["warm_bound"]
-    newton_b, poincare, residual_b = full_shooting(b.model, tuple(b.segments), b.steps)
-    cond = [b.E0, b.xdot, b.thetadot]
-    x0 = b.apex_state()
-    ns = len(b.segments)
-    full_ms = _us(buffered(newton_b), b.w, cond, b.p, kt_direction(b.dynamics), repeat=10) / 1e3
-    residual_ms = _us(buffered(residual_b), b.w, cond, b.p, repeat=10) / 1e3
-    poin_ms = _us(buffered(poincare), x0, b.w[1:3], b.w[3:3 + ns], b.p, repeat=10) / 1e3
-    key, wh = half_cycle(tuple(b.segments), b.w)
-    half_ms = _us(buffered(half_shooting(b.model, key, b.steps)[1]), wh, cond, b.p, repeat=10) / 1e3
     rows = [
         ("one orbit, Python API, warm process", f"{t_orbit * 1e3:.2f} ms, {r_orbit:.0f}x",
          "<= 0.3 ms, >= 200x", t_orbit <= 3e-4 and r_orbit >= 200,
-         f"per orbit ~4 compiled shooting evaluations of {newton_us:.0f} us (16 order-12 steps: 672 right-hand "
-         f"sides and 3 AD directions), the flow check at twice the steps {check_us:.0f} us, ~11 event-located "
-         f"steps of {step_us:.0f} us, Floquet eigenvalues and Python"),
+         where_time_goes(lambda: solve_orbit(o.kt, o.n, phi=o.anchor_value), repeat=50) + " (shooting: 16 order-12 steps, "
+         "672 right-hand sides with 3 AD directions an evaluation)"),
         ("Fig. 4 family, 200 orbits", f"{got['family']:.3f} s", "<= 0.08 s", got["family"] <= 0.08,
-         f"the continuation's correctors and its special points' location (Newton solves on evaluations of "
-         f"{newton_us:.0f} us each), then every member's confirmation by its own event-located simulation"),
+         where_time_goes(lambda: family(1, energy=300.0, kt_min=50.0, kt_max=1000.0, points=200))
+         + " (continuation_*: the correctors and special points; newton_*, check_*, steps and local: each "
+         "member's solve and confirmation)"),
         ("bounding gait, warm from a neighbour", f"{warm * 1e3:.1f} ms, {r_bound:.1f}x the half-cycle SciPy",
          "<= 20 ms, >= 8x", warm <= 0.02 and r_bound >= 8,
-         f"~4 half-cycle Newton iterations of {half_ms:.1f} ms, the full-cycle check by its residual "
-         f"{residual_ms:.1f} ms (with its Jacobian {full_ms:.1f} ms, where Newton must iterate), the apex "
-         f"Poincare map for the Floquet multipliers {poin_ms:.1f} ms, then the confirmation: compiled arithmetic "
-         "of 16 order-12 steps per phase over 8-13 AD directions"),
+         where_time_goes(lambda: solve_gait(255.0, 300.0, 0.5, -0.2, guess=b), repeat=3) + " (half_cycle_jacobian: "
+         "the half cycle's Newton; gait_poincare: the Floquet multipliers; advance and step: the confirmation)"),
         ("bounding gait-family, per point", f"{got['gait_family'] * 1e3:.0f} ms", "<= 20 ms",
          got["gait_family"] <= 0.02,
-         f"the branch traced by full-cycle shooting ({full_ms:.1f} ms an evaluation) and its Floquet crossings "
-         "located by warm solves with their Poincare maps, shared by the grid's points"),
+         where_time_goes(lambda: gait_family(300.0, 0.5, -0.2, kt_min=200.0, kt_max=300.0, points=11))
+         + " (gait_shooting: the branch's full-cycle shooting; gait_poincare: Floquet multipliers)"),
         ("cold gait (no guess): hop / bounding", f"{got['cold_hop']:.2f} / {got['cold_bound']:.2f} s", "<= 1 s",
          max(got["cold_hop"], got["cold_bound"]) <= 1.0,
          "bounding: the hop scan, the branch point on the hopping family and the continuation to the requested "
