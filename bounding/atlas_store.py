@@ -78,7 +78,10 @@ def open_or_create(spec: AtlasSpec, path: str, command: str):
     shutil.rmtree(tmp, ignore_errors=True)
     with warnings.catch_warnings():  # consolidated metadata is not in the Zarr 3 spec yet; xarray reads it
         warnings.simplefilter("ignore")
-        _template(spec, command).to_zarr(tmp, compute=False, mode="w-", consolidated=True)
+        template = _template(spec, command)
+        # uncompressed: a line's chunk is 8 values a k_t, and Zstandard costs a third of each chunk's write
+        template.to_zarr(tmp, compute=False, mode="w-", consolidated=True,
+                         encoding={name: {"compressors": None} for name in template.data_vars})
     os.replace(tmp, path)  # a store appears whole, with its metadata, or not at all
     return np.zeros(spec.shape[:-1], dtype=bool)
 
