@@ -52,8 +52,9 @@ def plot_store(path: str, out_dir: str, name: str | None = None, title: str | No
             rows, cols = np.nonzero(codes == k)
             if rows.size:
                 marker, color = MARKERS[kind]
-                ax.scatter(kts[rows, cols], y[rows], marker=marker, s=16, color=color, edgecolor="black",
-                           linewidth=0.4, label=kind.replace("_", " "), zorder=3)
+                edge = {} if marker in ("x", "+") else {"edgecolor": "black", "linewidth": 0.4}  # line markers: no edge
+                ax.scatter(kts[rows, cols], y[rows], marker=marker, s=16, color=color, label=kind.replace("_", " "),
+                           zorder=3, **edge)
         ax.set_xscale("log")
         ax.set_xlabel("k_t [N m/rad]")
         ax.set_ylabel(f"{y_axis} [{ds[y_axis].attrs.get('units', '')}]")
