@@ -191,8 +191,8 @@ def goals(got):
     rows = [
         ("one orbit, Python API, warm process", f"{t_orbit * 1e3:.2f} ms, {r_orbit:.0f}x",
          "<= 0.3 ms, >= 200x", t_orbit <= 3e-4 and r_orbit >= 200,
-         where_time_goes(lambda: solve_orbit(o.kt, o.n, phi=o.anchor_value), repeat=50) + " (shooting: 16 order-12 steps, "
-         "672 right-hand sides with 3 AD directions an evaluation)"),
+         where_time_goes(lambda: solve_orbit(o.kt, o.n, phi=o.anchor_value), repeat=50)
+         + " (shooting: 16 order-12 steps, 672 right-hand sides with 3 AD directions an evaluation)"),
         ("Fig. 4 family, 200 orbits", f"{got['family']:.3f} s", "<= 0.08 s", got["family"] <= 0.08,
          where_time_goes(lambda: family(1, energy=300.0, kt_min=50.0, kt_max=1000.0, points=200))
          + " (continuation_*: the correctors and special points; newton_*, check_*, steps and local: each "
