@@ -119,8 +119,8 @@ def main():
     row("import bounding.orbit (cumulative, -X importtime)", statistics.median(imp) / 1e6, "<= 500 ms")
     from bounding.gait import gait_family
 
-    gait_family(300.0, 0.5, -0.2, kt_min=200.0, kt_max=300.0, points=3)
-    t_gf = median_time(lambda: gait_family(300.0, 0.5, -0.2, kt_min=200.0, kt_max=300.0, points=11), 1) / 11
+    gait_family(300.0, 0.5, -0.2, kt_min=200.0, kt_max=300.0, points=11)  # its phase sequences' functions once
+    t_gf = median_time(lambda: gait_family(300.0, 0.5, -0.2, kt_min=200.0, kt_max=300.0, points=11), 3) / 11
     row("gait family (0.5 m/s, -0.2 rad/s), 11 k_t in [200, 300], per point", t_gf, "<= 20 ms")
     got["gait_family"] = t_gf
     got["compile"] = first_use_compilation()
@@ -212,7 +212,7 @@ def goals(got):
         ("first-use compilation, all models (make compile)", f"{got['compile']:.1f} s", "<= 30 s in all, then 0",
          got["compile"] <= 30, "13 libraries over the cores"),
         ("make paper", "not timed here", "<= 60 s", None,
-         "it prints its own total (52-65 s measured with its libraries compiled)"),
+         "not timed here: it prints its own total"),
     ]
     print("\nIssue 9's goals (this run):")
     for what, measured, goal, met, cause in rows:
