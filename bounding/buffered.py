@@ -25,6 +25,7 @@ class Buffered:
             sp = fn.sparsity_out(i)
             shape = (sp.size1(),) if sp.size2() == 1 else (sp.size1(), sp.size2())
             self.layouts.append((shape, None if sp.is_dense() else tuple(np.array(v) for v in sp.get_triplet())))
+        self._converters = [self._converter(layout) for layout in self.layouts]
         self._local = threading.local()
 
     def __repr__(self):
@@ -45,23 +46,34 @@ class Buffered:
 
     def __call__(self, *values):
         _, trigger, args, res = self._buffer()
-        for a, v in zip(args, values, strict=True):
-            if np.size(v) != a.size:
-                raise ValueError(f"{self.fn.name()}: an input of {a.size} values given {np.size(v)}")
-            a[:] = np.ravel(v, order="F") if np.ndim(v) else v  # CasADi is column-major
+        if len(values) != len(args):
+            raise TypeError(f"{self.fn.name()}: {len(args)} inputs, given {len(values)}")
+        for a, v in zip(args, values):
+            if type(v) is not np.ndarray:
+                if a.size == 1 and isinstance(v, (float, int, np.floating, np.integer)):
+                    a[0] = v
+                    continue
+                v = np.asarray(v, dtype=float)
+            if v.size != a.size:
+                raise ValueError(f"{self.fn.name()}: an input of {a.size} values given {v.size}")
+            a[:] = v.ravel(order="F") if v.ndim > 1 else v  # CasADi is column-major
         trigger()
-        return tuple(self._dense(r, layout) for r, layout in zip(res, self.layouts))
+        return tuple([convert(r) for convert, r in zip(self._converters, res)])
 
-    @staticmethod
-    def _dense(r, layout):
+    def _converter(self, layout):
+        """The function from an output's buffer to its dense numpy value (a copy; a 1 x 1 as a float)."""
         shape, triplet = layout
         if shape == (1,):
-            return float(r[0]) if triplet is None else (float(r[0]) if r.size else 0.0)
+            return (lambda r: float(r[0])) if triplet is None else (lambda r: float(r[0]) if r.size else 0.0)
         if triplet is None:
-            return r.copy() if len(shape) == 1 else r.reshape(shape, order="F").copy()
-        out = np.zeros(shape)
-        out[triplet if len(shape) == 2 else triplet[0]] = r
-        return out
+            return np.ndarray.copy if len(shape) == 1 else (lambda r: r.reshape(shape, order="F").copy())
+        where = triplet if len(shape) == 2 else triplet[0]
+
+        def scatter(r):
+            out = np.zeros(shape)
+            out[where] = r
+            return out
+        return scatter
 
 
 _BUFFERED: dict = {}
