@@ -8,6 +8,7 @@ integrated over s in [0, 1].
 """
 from __future__ import annotations
 
+from bounding.budget import check
 
 LEVELS = (2, 4, 6, 8, 10, 12)
 
@@ -28,10 +29,12 @@ def gbs_step(rhs, x, h, levels=LEVELS):
 
 
 def flow(rhs, x0, tau, steps):
-    """x(tau) from x(0) = x0 under x' = rhs(x), as an SX expression."""
+    """x(tau) from x(0) = x0 under x' = rhs(x), as an SX expression. Building it unrolled takes up to a
+    second: it keeps the time budget at every step (bounding.budget)."""
     h = 1.0 / steps
     scaled = lambda x: tau * rhs(x)  # noqa: E731
     x = x0
     for _ in range(steps):
+        check()
         x = gbs_step(scaled, x, h)
     return x

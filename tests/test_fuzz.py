@@ -100,3 +100,22 @@ def test_a_spent_budget_is_one_line_and_exit_3_within_a_second_of_it():
     code, out, err, seconds = _run(["--max-seconds", 1, "gait", "--kt", 1000, "--E0", 300, "--xdot", 1.0,
                                     "--thetadot", -0.4, "--json"])
     assert code == 3 and out == "" and len(err.strip().splitlines()) == 1 and seconds < 2.0
+
+
+def test_an_unrolled_flow_keeps_the_time_budget_while_it_is_built():
+    """The virtual machine's flows are unrolled SX graphs whose building takes up to a second (a gait's phase at
+    a raised step level): the build checks the budget at every step, so a command stops within its second."""
+    import casadi as ca
+
+    from bounding.budget import BudgetExceeded, time_limit
+    from bounding.integrate import flow
+
+    x = ca.SX.sym("x", 2)
+    t0 = time.perf_counter()
+    try:
+        with time_limit(0.05):
+            flow(lambda v: ca.vertcat(v[1], -ca.sin(v[0])), x, 1.0, 2000)  # about 10 s unchecked
+        raise AssertionError("the budget did not stop the build")
+    except BudgetExceeded:
+        pass
+    assert time.perf_counter() - t0 < 0.5

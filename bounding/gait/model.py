@@ -19,6 +19,7 @@ import generated.bounding_gait as GF
 import generated.bounding_gait_asymmetric as GFA
 import generated.bounding_gait_rigid as GR
 import generated.bounding_gait_rigid_asymmetric as GRA
+from bounding.budget import check
 from bounding.integrate import gbs_step
 from bounding.parameters import GAIT_INDEX, INDEX
 
@@ -105,6 +106,7 @@ class GaitModel:
     def flow(self, mode, X, tau, p, steps):
         st, h = ca.DM(mode), tau / steps
         for _ in range(steps):
+            check()  # an unrolled build takes up to a second: it keeps the time budget (bounding.budget)
             X = self.step(X, h, p, st)
         return X
 
