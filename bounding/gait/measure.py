@@ -8,7 +8,7 @@ import math
 import numpy as np
 
 from bounding.buffered import buffered
-from bounding.gait.model import APEX_KEYS, section_indices
+from bounding.gait.model import APEX_KEYS
 from bounding.gait.simulate import simulate
 from bounding.locate import stationary_point
 from bounding.results import status_of
@@ -90,8 +90,8 @@ def confirm_and_measure(gait, poincare):
 def apex_floquet(mdl, poincare, x0, w, p, n_segments):
     """Floquet multipliers of the apex-to-apex map at the apex state x0 (angles fixed, event times implicit);
     energy conservation gives the trivial 1."""
-    S_s, S_t, C_s, C_t = buffered(poincare)(x0, w[1:3], w[3:3 + n_segments], p)
-    DP = return_map_jacobian(S_s, S_t, C_s, C_t)[:, section_indices(mdl.nq)]
+    S_s, S_t, C_s, C_t = buffered(poincare)(x0, w[1:3], w[3:3 + n_segments], p)  # along the section only
+    DP = return_map_jacobian(S_s, S_t, C_s, C_t)
     return floquet(DP, section_zero=False, family_one=True)
 
 

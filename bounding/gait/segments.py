@@ -22,7 +22,7 @@ import numpy as np
 
 from bounding import compiled as CC
 
-from bounding.gait.model import NQUAD, Looped
+from bounding.gait.model import NQUAD, Looped, section_indices
 from bounding.gait.model import model as model_of
 from bounding.hybrid import Segment, compose
 
@@ -90,16 +90,25 @@ def _cycle(kind, segments, steps, looped, asymmetric=False):
 
 
 def _poincare(kind, segments, steps, looped, name, asymmetric=False):
+    """(s0, gamma, tau, p) -> (S_s, S_t, C_s, C_t): the apex-to-apex map's Jacobian blocks at the apex state
+    s0, differentiated along the apex section's coordinates only (section_indices: not x_c, to which nothing
+    is sensitive, nor ydot_c, zero on the section; 11 AD directions instead of 13, a fifth faster)."""
     mdl = model_of(kind, asymmetric)
-    s0, tau, gm, p = (ca.MX.sym("s0", mdl.nx), ca.MX.sym("tau", len(segments)), ca.MX.sym("gamma", 2),
-                      ca.MX.sym("p", mdl.np))
+    on = section_indices(mdl.nq)
+    off = [i for i in range(mdl.nx) if i not in on]
+    sec, rest = ca.MX.sym("section", len(on)), ca.MX.sym("rest", len(off))
+    parts = dict(zip(on, ca.vertsplit(sec))) | dict(zip(off, ca.vertsplit(rest)))
+    s0 = ca.vertcat(*(parts[i] for i in range(mdl.nx)))
+    tau, gm, p = ca.MX.sym("tau", len(segments)), ca.MX.sym("gamma", 2), ca.MX.sym("p", mdl.np)
     guards = []
     Xs = compose(Looped(mdl) if looped else mdl, segments, ca.vertcat(s0, ca.MX.zeros(2 + NQUAD)), tau, p, gm,
                  steps, guards)
     C, Sx = ca.vertcat(*guards), mdl.section(Xs[:mdl.nx])
-    J = ca.jacobian(ca.vertcat(Sx, C), ca.vertcat(s0, tau))  # one sweep of AD for the four blocks
-    ns, nx = Sx.shape[0], mdl.nx
-    return ca.Function(name, [s0, gm, tau, p], [J[:ns, :nx], J[:ns, nx:], J[ns:, :nx], J[ns:, nx:]],
+    J = ca.jacobian(ca.vertcat(Sx, C), ca.vertcat(sec, tau))  # one sweep of AD for the four blocks
+    ns, n = Sx.shape[0], len(on)
+    blocks = ca.Function("blocks", [sec, rest, gm, tau, p], [J[:ns, :n], J[:ns, n:], J[ns:, :n], J[ns:, n:]])
+    full = ca.MX.sym("s0", mdl.nx)
+    return ca.Function(name, [full, gm, tau, p], blocks(full[on], full[off], gm, tau, p),
                        ["s0", "gamma", "tau", "p"], ["S_s", "S_t", "C_s", "C_t"])
 
 
