@@ -148,16 +148,17 @@ def where_time_goes(fn, repeat=1) -> str:
     that take the most, as calls x mean time, and what it spends outside them (Python, NumPy)."""
     from bounding import buffered as BF
 
-    calls, spent, plain = {}, {}, BF.Buffered.__call__
+    calls, spent, names, plain = {}, {}, {}, BF.Buffered.__call__
 
     def timed(self, *args):
         t = time.perf_counter()
         try:
             return plain(self, *args)
         finally:
-            name = self.fn.name()
+            dt = time.perf_counter() - t
+            name = names.get(id(self)) or names.setdefault(id(self), self.fn.name())
             calls[name] = calls.get(name, 0) + 1
-            spent[name] = spent.get(name, 0.0) + time.perf_counter() - t
+            spent[name] = spent.get(name, 0.0) + dt
 
     BF.Buffered.__call__ = timed
     try:
@@ -212,7 +213,7 @@ def goals(got):
         ("first-use compilation, all models (make compile)", f"{got['compile']:.1f} s", "<= 30 s in all, then 0",
          got["compile"] <= 30, "13 libraries over the cores"),
         ("make paper", "not timed here", "<= 60 s", None,
-         "not timed here: it prints its own total"),
+         "it prints its own total"),
     ]
     print("\nIssue 9's goals (this run):")
     for what, measured, goal, met, cause in rows:

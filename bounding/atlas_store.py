@@ -1,6 +1,6 @@
-"""The Zarr store of an atlas (bounding.atlas), through xarray: created whole (metadata and coordinates
-under a temporary name, then renamed), one chunk per line, each line written into its chunks as it
-finishes, its data before its done flag; a store of another grid is refused."""
+"""The Zarr store of an atlas (bounding.atlas), made by xarray and written through Zarr: created whole
+(metadata and coordinates under a temporary name, then renamed), one chunk per line, each line written
+into its chunks as it finishes, its data before its done flag; a store of another grid is refused."""
 from __future__ import annotations
 
 import json
@@ -79,7 +79,7 @@ def open_or_create(spec: AtlasSpec, path: str, command: str):
     with warnings.catch_warnings():  # consolidated metadata is not in the Zarr 3 spec yet; xarray reads it
         warnings.simplefilter("ignore")
         template = _template(spec, command)
-        # uncompressed: a line's chunk is 8 values a k_t, and Zstandard costs a third of each chunk's write
+        # uncompressed: a line's chunk is 8 bytes a k_t, and Zstandard cost a fifth of each line's write
         template.to_zarr(tmp, compute=False, mode="w-", consolidated=True,
                          encoding={name: {"compressors": None} for name in template.data_vars})
     os.replace(tmp, path)  # a store appears whole, with its metadata, or not at all

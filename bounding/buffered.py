@@ -2,7 +2,7 @@
 
 A plain call converts every argument to a CasADi DM and every result back (10-20 us each, more than a
 compiled flight map takes to run); `Function.buffer()` binds numpy arrays to the function's inputs and
-outputs instead (about 1 us a call). One buffer per thread.
+outputs instead (1.5-2.5 us a call with the copies in and out). One buffer per thread.
 """
 from __future__ import annotations
 
@@ -47,7 +47,7 @@ class Buffered:
     def __call__(self, *values):
         _, trigger, args, res = self._buffer()
         if len(values) != len(args):
-            raise TypeError(f"{self.fn.name()}: {len(args)} inputs, given {len(values)}")
+            raise ValueError(f"{self.fn.name()}: {len(args)} inputs, given {len(values)}")
         for a, v in zip(args, values):
             if type(v) is not np.ndarray:
                 if a.size == 1 and isinstance(v, (float, int, np.floating, np.integer)):

@@ -26,7 +26,6 @@ TEST_ROUNDOFF = 1e-13  # |test function| below which it is zero (the tests are o
 # where it changes sign between two such values, the curve sits on its zero (it creeps through a degenerate
 # point) and the nearer of the two is the special point
 SHARED_ZERO = 1e-3  # |test| at another test's located zero below which that zero is taken as this test's too
-STALLED_BELOW = 1e-6  # a corrector that stops falling below this residual is at its discretization's floor
 
 
 @dataclass
@@ -39,7 +38,8 @@ class SpecialPoint:
     level: int
     reason: str
     theta: float = 0.0  # where on the chord of its step it was found (0: the earlier point)
-    after: int | None = None  # the index in Curve.X of the point before it (None: not between two points)
+    after: int | None = None  # the index in Curve.X of the point before it (the last point where its step ends
+    # the trace); None: found elsewhere
 
 
 @dataclass
@@ -97,22 +97,19 @@ FOLD = Test("fold", "fold", lambda X, level, t: float(t[-1]), "k_t turns back: t
 
 class Correction(NamedTuple):
     """A corrector's answer: the point, J = [G_z, G_u] there and its iterations where it converged; its
-    last residual either way (`stalled`: it stopped falling below STALLED_BELOW, so the discretization,
-    not the step, is too coarse for the tolerance)."""
+    last residual either way, and whether it stalled (its residual stopped falling below
+    newton.STALL_BELOW: the discretization, not the step, is too coarse for the tolerance)."""
 
     Y: np.ndarray | None
     J: np.ndarray | None
     iterations: int
     residual: float
-
-    @property
-    def stalled(self) -> bool:
-        return self.Y is None and self.residual < STALLED_BELOW
+    stalled: bool = False
 
 
 def _correct(system, Y, Xp, t, scale, level, tol, max_iter=12) -> Correction:
     """The corrector: bounding.newton on [G(Y) = 0, t . (Y - Xp) / scale = 0], full Newton steps, given up
-    where one step does not halve a residual below STALLED_BELOW (a quadratic corrector that stops
+    where one step does not halve a residual below newton.STALL_BELOW (a quadratic corrector that stops
     falling there has met its discretization's floor: more iterations cannot help)."""
     def evaluate(Y):
         G, J = system(Y, level)
@@ -122,7 +119,7 @@ def _correct(system, Y, Xp, t, scale, level, tol, max_iter=12) -> Correction:
     sol = solve(evaluate, Y, tol=tol, max_iter=max_iter, feasible=in_domain, stall=1, backtrack=False)
     if sol.converged:
         return Correction(sol.x, sol.extra, sol.iterations, sol.residual)
-    return Correction(None, None, sol.iterations, sol.residual)
+    return Correction(None, None, sol.iterations, sol.residual, sol.stalled)
 
 
 class _OffCurve(Exception):
@@ -134,7 +131,7 @@ def trace(system, X0, *, lo, hi, direction=+1, tests=(), tol=1e-10, ds=0.05, ds_
     """Pseudo-arclength continuation from X0 until u = X[-1] leaves [lo, hi].
 
     system(X, level) -> (G, J = [G_z, G_u]). Where the corrector stalls close to the curve (its residual
-    stops falling below STALLED_BELOW), the level (the model's discretization) is raised at once, up to
+    stops falling below newton.STALL_BELOW), the level (the model's discretization) is raised at once, up to
     max_level; where it fails otherwise, the step is halved, and the level raised once the step is below
     1e-4, before the branch is declared ended.
     tests: Test functions evaluated at every accepted point; FOLD is always among them.

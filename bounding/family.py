@@ -54,8 +54,10 @@ def _system(impact, kind, n, params, value):
         if key not in last:
             kt = math.exp(X[5])
             G, Gz, Gkt = functions(impact, kind, n, level).continuation(X[:5], params.vector(kt), value)
+            J = np.column_stack([Gz, Gkt * kt])
+            G.setflags(write=False), J.setflags(write=False)  # shared by the corrector and the tests
             last.clear()
-            last[key] = G, np.column_stack([Gz, Gkt * kt])
+            last[key] = G, J
         return last[key]
     return system
 
@@ -104,7 +106,8 @@ def _with_folds(c) -> np.ndarray:
     """Rows [X, level] of the traced points with the located folds inserted where they lie: a step across a
     fold may have both ends on one side of a grid k_t that the curve crosses twice next to the fold."""
     rows = [np.r_[x, level] for x, level in zip(c.X, c.levels)]
-    folds = [s for s in c.specials if s.kind == "fold" and s.after is not None]
+    ends = {x.tobytes() for x in c.X}  # a fold taken at a traced point (round-off there) adds no point
+    folds = [s for s in c.specials if s.kind == "fold" and s.after is not None and s.X.tobytes() not in ends]
     for sp in sorted(folds, key=lambda s: (s.after, s.theta), reverse=True):
         rows.insert(sp.after + 1, np.r_[sp.X, sp.level])
     return np.array(rows)

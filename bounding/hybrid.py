@@ -65,12 +65,12 @@ class Trajectory:
 
 def simulate(model, x0, mode, *, t_max: float, h: float, min_time: float = 1e-6) -> Trajectory:
     """The one event-located simulation of a hybrid model, from x0 in `mode` until a terminal event,
-    t_max or the model's stop rule. Each step is model.advance(mode, X, h); where a guard crosses in its
-    direction the event time is located by Illinois (bounding.locate) on the step length (to 1e-14 s),
-    events within 1e-9 s of the first go with it, and model.jump applies the reset and picks the next
-    mode. The model (numeric, not CasADi expressions) provides:
+    t_max or the model's stop rule. Each step is model.advance(mode, X, h) (or comes from advance_many,
+    several in one call); where a guard crosses in its direction the event time is located by Illinois
+    (bounding.locate) on the step length (to 1e-14 s), events within 1e-9 s of the first go with it, and
+    model.jump applies the reset and picks the next mode. The model (numeric, not CasADi expressions) provides:
 
-        advance(mode, X, h) -> (X after a step h, all guard values there)   (one call per step)
+        advance(mode, X, h) -> (X after a step h, all guard values there)
         advance_many(mode, X, h) -> (rows X, rows guards) after each of several steps h (optional: the
             steps in one call; a step's result is advance's)
         guards(X) -> all guard values

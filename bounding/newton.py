@@ -19,6 +19,7 @@ from bounding.budget import check, iterations
 
 
 UNDAMPED_BELOW = 1e-5  # max |G| below which a damped solve takes Gauss-Newton steps
+STALL_BELOW = 1e-6  # max |G| below which a residual that stops falling is a stall (the discretization's floor)
 
 
 @dataclass
@@ -33,6 +34,7 @@ class Solution:
     # a line-search trial with jacobian_at_root=False)
     extra: Any  # whatever evaluate() returned third, at x (None there too)
     message: str
+    stalled: bool = False  # stopped by the stall rule: close to a root that this discretization cannot meet
 
 
 def _max_abs(G) -> float:
@@ -50,7 +52,7 @@ def solve(evaluate: Callable, x0, *, tol: float, max_iter: int = 40, free=None, 
     free: indices of the unknowns solved for (default all); feasible(x) -> bool keeps the iterate in the
     model's domain; damped: Levenberg-Marquardt steps while max |G| > UNDAMPED_BELOW;
     give_up = (k, level): stop when after k iterations max |G| is still above level; stall: stop when
-    a residual below 1e-6 falls by less than half over three iterations (an int k: over k iterations; 1
+    a residual below STALL_BELOW falls by less than half over three iterations (an int k: over k iterations; 1
     for a corrector, whose Newton steps close to its curve converge quadratically unless the
     discretization's floor is reached); backtrack=False: full Newton steps, only kept finite and feasible;
     jacobian_at_root=False: a line-search trial whose residual meets tol is the answer, without evaluate
@@ -68,15 +70,15 @@ def solve(evaluate: Callable, x0, *, tol: float, max_iter: int = 40, free=None, 
     G, Gx, extra = evaluate(x)
     G, Gx = np.asarray(G, float).ravel(), np.asarray(Gx, float)
     res = _max_abs(G)
-    history, it, mu, why = [res], 0, 1e-6, ""
+    history, it, mu, why, stalled = [res], 0, 1e-6, "", False
     span = 0 if stall is False else 3 if stall is True else int(stall)
     while res > tol and it < max_iter:
         check()
         if give_up and it >= give_up[0] and res > give_up[1]:
             why = f"the residual stayed above {give_up[1]:g} after {it} iterations"
             break
-        if span and res < 1e-6 and len(history) > span and history[-1] > 0.5 * history[-1 - span]:
-            why = "the residual stalled (the discretization is too coarse for the tolerance)"
+        if span and res < STALL_BELOW and len(history) > span and history[-1] > 0.5 * history[-1 - span]:
+            why, stalled = "the residual stalled (the discretization is too coarse for the tolerance)", True
             break
         J = Gx[:, free]
         if not np.all(np.isfinite(J)):
@@ -98,7 +100,7 @@ def solve(evaluate: Callable, x0, *, tol: float, max_iter: int = 40, free=None, 
         message = f"converged: residual {res:.2e} <= {tol:g} after {it} iterations"
     else:
         message = f"not converged: residual {res:.3e} > {tol:g} after {it} iterations" + (f" ({why})" if why else "")
-    return Solution(x, res, it, converged, Gx, extra, message)
+    return Solution(x, res, it, converged, Gx, extra, message, stalled)
 
 
 def _backtracking_trial(evaluate, line, x, G, J, free, feasible, res, mu, root_below=None):

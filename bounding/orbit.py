@@ -66,7 +66,7 @@ class FlightEvents:
 
     def advance_many(self, mode, q, h):
         Q, R = self.steps(q, h, self.p)
-        return Q.T, R.T
+        return Q.reshape(4, -1).T, R.reshape(1, -1).T
 
     def guards(self, q):
         return np.array([CONTACT(q, self.p)[0]])

@@ -187,3 +187,14 @@ def test_on_a_terminal_the_atlas_names_its_scheduler_and_dashboard_once(tmp_path
     lines = [ln for ln in text.splitlines() if "dashboard:" in ln]
     assert len(lines) == 1 and "http://127.0.0.1:" in lines[0] and "tcp://" in lines[0], text
     assert "computed" in text
+
+
+def test_each_line_is_stored_as_its_task_computed_it(reference):
+    """The writer (atlas_store.LineWriter) puts every variable of a line where the axes say, in its dtype."""
+    ds = xr.open_zarr(reference).load()
+    spec = AT.spec_from_args(parser().parse_args(["atlas", *GRID, "--store", reference]))
+    line = AT.run_line(spec, (2,))
+    for name, values in line["values"].items():
+        assert np.array_equal(ds[name].values[2], values, equal_nan=True), name
+    assert np.array_equal(ds["special_kt"].values[2], line["special_kt"], equal_nan=True)
+    assert ds["done"].dtype == np.int8 and ds["period"].dtype == np.float64

@@ -204,3 +204,27 @@ def test_every_anchor_shares_one_energy_domain_the_model_at_rest_on_its_feet(kt)
     assert same.success and same.period == pytest.approx(short.period, rel=1e-8)
     with pytest.raises(ValueError, match=r"energy must be in \(E_floor"):
         solve_orbit(kt, energy=AP.energy_floor(kt) * (1 - 1e-9))
+
+
+def test_the_flight_simulation_gives_the_same_steps_one_at_a_time_and_sixteen_a_call():
+    """hybrid.simulate takes the flexible body's steps from advance_many (one compiled call for 16): each is
+    the step advance gives, bit for bit, and the simulated touchdown is the same."""
+    from bounding.hybrid import simulate
+    from bounding.orbit import FlightEvents
+
+    o = solve_orbit(300.0, 1, energy=300.0)
+    events = FlightEvents(o.p)
+    h = o.period / 8.5
+    Q, R = events.advance_many("flight", o.q0, h)
+    x = o.q0
+    for k in range(len(Q)):
+        x, r = events.advance("flight", x, h)
+        assert np.array_equal(Q[k], x) and np.array_equal(R[k], r)
+
+    class OneAtATime(FlightEvents):
+        advance_many = property(lambda self: (_ for _ in ()).throw(AttributeError))
+
+    a = simulate(events, o.q0, "flight", t_max=1.5 * o.period, h=h)
+    b = simulate(OneAtATime(o.p), o.q0, "flight", t_max=1.5 * o.period, h=h)
+    assert a.t == b.t and np.array_equal(np.array(a.X), np.array(b.X)) and a.status == b.status == "terminal"
+    assert a.t[-1] == pytest.approx(o.period, abs=1e-10)

@@ -1,0 +1,42 @@
+"""The one Newton solver (bounding.newton): its early answers and its stall rule."""
+import numpy as np
+
+from bounding.newton import solve
+
+
+def _system(gap=0.0):
+    """x^2 = 2 (and, with a gap, x^2 = 2 + gap too: an inconsistent pair whose residual floors at gap / 2)."""
+    calls = {"evaluate": 0, "residual": 0}
+
+    def G(x):
+        return np.array([x[0] ** 2 - 2, x[0] ** 2 - 2 - gap])
+
+    def evaluate(x):
+        calls["evaluate"] += 1
+        return G(x), np.array([[2 * x[0]], [2 * x[0]]]), "extra"
+
+    def residual(x):
+        calls["residual"] += 1
+        return G(x)
+    return evaluate, residual, calls
+
+
+def test_a_root_met_by_the_line_search_residual_comes_without_its_jacobian_when_asked():
+    evaluate, residual, calls = _system()
+    with_j = solve(evaluate, [1.0], tol=1e-12, residual=residual)
+    n_with = calls["evaluate"]
+    evaluate, residual, calls = _system()
+    root = solve(evaluate, [1.0], tol=1e-12, residual=residual, jacobian_at_root=False)
+    assert root.converged and abs(root.x[0] - np.sqrt(2)) < 1e-12 and root.x[0] == with_j.x[0]
+    assert root.jacobian is None and root.extra is None and with_j.jacobian is not None
+    assert calls["evaluate"] == n_with - 1
+
+
+def test_a_residual_that_stops_halving_below_the_stall_level_is_a_stall():
+    evaluate, _, calls = _system(gap=4e-10)
+    sol = solve(evaluate, [1.0], tol=1e-10, stall=1)
+    assert not sol.converged and sol.stalled and 1e-10 < sol.residual < 1e-6
+    assert calls["evaluate"] <= 8
+    evaluate, _, calls = _system(gap=4e-10)
+    slow = solve(evaluate, [1.0], tol=1e-10, stall=False, max_iter=20)
+    assert not slow.stalled and slow.iterations == 20 and calls["evaluate"] > 20
