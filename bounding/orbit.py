@@ -10,7 +10,8 @@ q0 = [y, theta, ydot, thetadot] and the flight duration. Residuals G(z) (6 of th
 
 The family is one-dimensional (reversibility; with the Lagrangian impact also energy), so the
 periodicity rows are rank-deficient by one and the anchor restores full column rank; Gauss-Newton
-on the consistent 6 x 5 system converges quadratically (bounding.newton). Residuals and Jacobians come
+on the consistent 6 x 5 system converges quadratically (compiled whole, shooting.newton_solve, with
+bounding.newton's line search where that does not meet the tolerance). Residuals and Jacobians come
 from bounding.shooting (CasADi AD through the fixed-step flow of bounding.integrate, compiled); Floquet
 multipliers and sensitivities from bounding.sensitivity. Results follow bounding.results: each orbit is run
 through the event-located simulation of bounding.hybrid with its own guard; an orbit with the feet below
@@ -27,15 +28,16 @@ import casadi as ca
 import numpy as np
 
 from bounding.anchors import ANCHORS, initial_guess, phase_of, validate_anchor
+from bounding.budget import iterations
 from bounding.flight import recorded_flight
 from bounding.hybrid import reproduces, simulate
 from bounding.locate import bracketed_root, stationary_point
-from bounding.newton import solve
+from bounding.newton import STALL_BELOW, Solution, solve
 from bounding.parameters import INDEX, PAPER, Parameters, require_n, require_parameter
 from bounding.results import Status, Verdict, discipline, status_of
 from bounding.sensitivity import floquet, implicit_derivatives, return_map_jacobian as _rmj
-from bounding.shooting import (CONTACT, CYCLE, IMPACTS, MEASURES, OUTPUT_NAMES, event_functions, event_steps, functions,
-                               steps_for)
+from bounding.shooting import (CONTACT, CYCLE, IMPACTS, MEASURES, NEWTON_STEPS, OUTPUT_NAMES, event_functions,
+                               event_steps, functions, steps_for)
 
 TOLERANCE = 1e-10
 SENSITIVITY_PARAMETERS = ("k_t", "m", "J", "L", "l", "g")
@@ -170,6 +172,25 @@ def gauss_newton(newton, z, p, c, tol=TOLERANCE, max_iter=40):
                  feasible=lambda v: v[4] > 0)
 
 
+def solve_shooting(fns, z, p, c) -> Solution:
+    """G(z) = 0 from z: the compiled Gauss-Newton iteration (shooting.newton_solve, one call) where it meets
+    TOLERANCE with a flight of positive duration; where it stalls just above it (the flow too coarse at this
+    level), that answer, not converged, for the caller to refine; otherwise bounding.newton with its line
+    search, from the better of z and its last iterate (and alone under an iteration cap, budget)."""
+    if fns.solve is None or iterations(NEWTON_STEPS) < NEWTON_STEPS:
+        return gauss_newton(fns.newton, z, p, c)
+    zk, G, G_z, qminus, res, k = fns.solve(z, p, c, TOLERANCE)
+    k = int(k)
+    ok = bool(np.all(np.isfinite(res)) and np.all(np.isfinite(G_z)) and zk[4] > 0)
+    if ok and res[-1] <= TOLERANCE:
+        return Solution(zk, float(res[-1]), k, True, G_z, qminus,
+                        f"converged: residual {res[-1]:.2e} <= {TOLERANCE:g} after {k} iterations (compiled)")
+    if ok and res[-1] < STALL_BELOW and res[-1] > 0.5 * res[-2]:
+        return Solution(zk, float(res[-1]), k, False, G_z, qminus,
+                        f"not converged: residual {res[-1]:.3e} stalled (compiled)", stalled=True)
+    return gauss_newton(fns.newton, zk if ok and res[-1] < res[0] else z, p, c)
+
+
 def refine(kt, n, impact, anchor, value, params, z0, level=0) -> Orbit:
     """Gauss-Newton from z0, doubling the flow's steps until doubling them changes q(tau-) by at most
     INTEGRATION_TOLERANCE (relative to max(1, |q|)); then the checks of _complete. Never raises."""
@@ -177,7 +198,7 @@ def refine(kt, n, impact, anchor, value, params, z0, level=0) -> Orbit:
     z, its = np.asarray(z0, dtype=float), 0
     while True:
         fns = functions(impact, anchor, n, level)
-        sol = gauss_newton(fns.newton, z, p, value)
+        sol = solve_shooting(fns, z, p, value)
         its += sol.iterations
         z, res, Gz, qm = sol.x, sol.residual, sol.jacobian, np.asarray(sol.extra).ravel()
         if not sol.converged:

@@ -74,6 +74,8 @@ class Shooting(NamedTuple):
     sens: object  # (z, p, c) -> G_z, G_p, G_c, Y, Y_z, Y_p
     check: object  # (z, p) -> q(tau-) with twice the steps; states and r at every macro step
     record: object  # (z, p) -> states and r at every macro step
+    solve: object = None  # (z, p, c, tol) -> z_k, G, G_z, q(tau-) there, max |G| at each stage, k steps
+    # (compiled only: the whole Gauss-Newton iteration in C, newton_solve)
 
 
 def selector(impact: str, kind: str) -> np.ndarray:
@@ -86,9 +88,9 @@ def functions(impact: str, kind: str, n: int, level: int = 0) -> Shooting:
     """The shooting functions of one impact map, anchor kind, n and step level (z = [q0, tau], p, c the
     anchor's value)."""
     sel, steps = selector(impact, kind), steps_for(n, level)
-    newton, continuation, check, record = library(steps)
+    newton, continuation, check, record, *solve = library(steps)
     return Shooting(_with(newton, sel), _with(continuation, sel), _with(lambda *a: _sens(steps)(*a), sel),
-                    check, record)
+                    check, record, (lambda z, p, c, tol: solve[0](z, p, c, sel, tol)) if solve else None)
 
 
 def _with(fn, sel):
@@ -99,9 +101,10 @@ def _with(fn, sel):
 @functools.lru_cache(maxsize=None)
 def library(steps: int) -> tuple:
     """The (newton, continuation, check, record) functions of `steps` macro steps for every impact map and
-    anchor (the first two take the selector last), compiled where that is possible, called through their
-    buffers. The selector multiplies the maps and anchors it does not pick by 0: each stays finite
-    (every anchor's value is positive, bounding.anchors.validate_anchor), so G does too."""
+    anchor (the first two take the selector last), compiled where that is possible (then with the whole
+    Newton iteration, newton_solve, fifth), called through their buffers. The selector multiplies the maps
+    and anchors it does not pick by 0: each stays finite (every anchor's value is positive,
+    bounding.anchors.validate_anchor), so G does too."""
     if CC.active():
         fns = CC.cached_many(f"flexible_shooting_{steps}", lambda: _build(steps, looped=True))
     else:
@@ -136,12 +139,50 @@ def _build(steps: int, looped: bool, sens: bool = False):
     zm, pm = ca.MX.sym("z", 5), ca.MX.sym("p", 7)
     path, r_path = recorded_flight(zm[:4], zm[4], pm, steps)
     finer = recorded_flight(zm[:4], zm[4], pm, 2 * steps)[0][:, -1]
+    newton = ca.Function(f"newton_{steps}", args, [G, G_z, qminus], names, ["G", "G_z", "q_minus"])
     return (
-        ca.Function(f"newton_{steps}", args, [G, G_z, qminus], names, ["G", "G_z", "q_minus"]),
+        newton,
         ca.Function(f"continuation_{steps}", args, [G, G_z, ca.jtimes(G, p, ca.DM(np.eye(7)[:, 0]))], names,
                     ["G", "G_z", "G_kt"]),
         ca.Function(f"check_{steps}", [zm, pm], [finer, path, r_path], ["z", "p"], ["q_minus_fine", "q", "r"]),
-        ca.Function(f"record_{steps}", [zm, pm], [path, r_path], ["z", "p"], ["q", "r"]))
+        ca.Function(f"record_{steps}", [zm, pm], [path, r_path], ["z", "p"], ["q", "r"]),
+        *([_newton_solve(newton, steps)] if looped else []))
+
+
+NEWTON_STEPS = 4  # at most, in newton_solve: from (17) or a neighbour 1-3 meet the tolerance
+
+
+def _newton_solve(newton: ca.Function, steps: int) -> ca.Function:
+    """(z, p, c, sel, tol) -> (z_k, G, G_z, q(tau-) at z_k, max |G| at z_0..z_K, k): at most NEWTON_STEPS full
+    Gauss-Newton steps z <- z - (G_z^T G_z)^-1 G_z^T G in one compiled call, stopping (each later stage
+    skipped by a conditional) at the first iterate z_k with max |G| <= tol. The system is consistent with
+    full column rank, cond(G_z) about 1e3-1e4: the normal equations keep a step to 1e-9 relative. The
+    caller checks the answer and falls back to bounding.newton where it does not meet its tolerance."""
+    n_sel = len(IMPACTS) + len(ANCHORS)
+    z, z_at, G0, G_z0, q0 = ca.MX.sym("z", 5), ca.MX.sym("z_at", 5), ca.MX.sym("G", 6), ca.MX.sym("G_z", 6, 5), \
+        ca.MX.sym("q", 4)
+    res0, p, c, sel, tol = (ca.MX.sym("res"), ca.MX.sym("p", 7), ca.MX.sym("c"), ca.MX.sym("sel", n_sel),
+                            ca.MX.sym("tol"))
+    state = [z, z_at, G0, G_z0, q0, res0]
+    G, G_z, qminus = newton(z, p, c, sel)
+    G_z = ca.densify(G_z)
+    res = ca.mmax(ca.fabs(G))
+    step = ca.solve(ca.mtimes(G_z.T, G_z), ca.mtimes(G_z.T, G))
+    inputs = state + [p, c, sel, tol]
+    stage = ca.Function("newton_stage", inputs, [z - step, z, G, G_z, qminus, res, res <= tol])
+    keep = ca.Function("newton_done", inputs, state + [1])
+    maybe = ca.Function.conditional("newton_maybe", [stage], keep)  # index 0: a stage; 1 (done): keep
+    z0, p, c, sel, tol = ca.MX.sym("z0", 5), ca.MX.sym("p", 7), ca.MX.sym("c"), ca.MX.sym("sel", n_sel), \
+        ca.MX.sym("tol")
+    out = [z0, z0, ca.MX.zeros(6), ca.MX.zeros(6, 5), ca.MX.zeros(4), ca.MX(ca.inf)]
+    done, residuals, evaluated = ca.MX(0), [], ca.MX(0)
+    for _ in range(NEWTON_STEPS + 1):
+        evaluated += 1 - done
+        *out, done = maybe(done, *out, p, c, sel, tol)
+        residuals.append(out[5])
+    return ca.Function(f"newton_solve_{steps}", [z0, p, c, sel, tol],
+                       [out[1], out[2], out[3], out[4], ca.vertcat(*residuals), evaluated - 1],
+                       ["z0", "p", "c", "sel", "tol"], ["z", "G", "G_z", "q_minus", "residuals", "steps"])
 
 
 EVENT_BATCH = 16  # event-located steps per call of event_steps

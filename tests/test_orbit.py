@@ -228,3 +228,26 @@ def test_the_flight_simulation_gives_the_same_steps_one_at_a_time_and_sixteen_a_
     b = simulate(OneAtATime(o.p), o.q0, "flight", t_max=1.5 * o.period, h=h)
     assert a.t == b.t and np.array_equal(np.array(a.X), np.array(b.X)) and a.status == b.status == "terminal"
     assert a.t[-1] == pytest.approx(o.period, abs=1e-10)
+
+
+def test_the_compiled_newton_iteration_finds_the_orbit_bounding_newton_finds_and_stops_when_it_meets_the_tolerance():
+    """shooting.newton_solve: the Gauss-Newton iteration in one compiled call (normal equations, each stage
+    after the first iterate within the tolerance skipped) against bounding.newton's from the same start."""
+    from bounding import compiled as CC
+    from bounding.anchors import initial_guess
+    from bounding.orbit import TOLERANCE, gauss_newton
+    from bounding.shooting import functions
+
+    fns = functions("paper", "phi", 1, 0)
+    assert (fns.solve is not None) == CC.active()  # the virtual machine keeps bounding.newton alone
+    if fns.solve is None:
+        return
+    for kt, phi in ((500.0, math.pi / 2), (200.0, 2.0), (1000.0, 1.0)):
+        p = PAPER.vector(kt)
+        z0 = initial_guess(kt, 1, "phi", phi, PAPER, None)
+        z, G, G_z, q_minus, res, k = fns.solve(z0, p, phi, TOLERANCE)
+        ref = gauss_newton(fns.newton, z0, p, phi)
+        assert ref.converged and res[int(k)] <= TOLERANCE and np.all(res[:int(k)] > TOLERANCE)
+        assert int(k) == ref.iterations and np.max(np.abs(z - ref.x)) < 1e-12
+        assert np.array_equal(res[int(k):], np.full(len(res) - int(k), res[int(k)]))  # later stages skipped
+        assert np.allclose(G_z, ref.jacobian, rtol=1e-9, atol=1e-12)
