@@ -103,7 +103,8 @@ def test_a_cached_recipe_loads_its_library_without_building_the_function_again(t
 def test_without_a_compiler_the_flexible_body_shooting_gives_the_same_numbers(tmp_path):
     """The flexible body's shooting residual and Jacobian (one library for every impact and anchor, the
     selector picking them) on CasADi's virtual machine, in a process without a compiler, at an orbit and
-    1e-3 off it: the numbers of this process (compiled where a compiler exists)."""
+    1e-3 off it: the numbers of this process (compiled where a compiler exists); and the orbit solved there
+    by bounding.newton is this process's (found by the compiled Newton iteration)."""
     from bounding.orbit import solve_orbit
     from bounding.shooting import functions
 
@@ -116,13 +117,19 @@ def test_without_a_compiler_the_flexible_body_shooting_gives_the_same_numbers(tm
             "from bounding.shooting import functions\n"
             f"a = json.loads({json.dumps(json.dumps(args))})\n"
             "f = functions('lagrangian', 'energy', 1, a['level']).newton\n"
-            "print(json.dumps([[v.ravel().tolist() for v in f(z, a['p'], a['c'])] for z in a['points']]))\n")
+            "print(json.dumps([[v.ravel().tolist() for v in f(z, a['p'], a['c'])] for z in a['points']]))\n"
+            "from bounding.orbit import solve_orbit\n"  # the whole solve: bounding.newton, not newton_solve
+            "o = solve_orbit(300.0, 1, energy=320.0, impact='lagrangian')\n"
+            "print(json.dumps([list(o.z), o.period, o.admissible]))\n")
     out = _without_a_compiler(tmp_path, code)
+    shooting, solved = out.stdout.strip().splitlines()
     newton = functions("lagrangian", "energy", 1, orbit.level).newton
-    for got, z in zip(json.loads(out.stdout), points):
+    for got, z in zip(json.loads(shooting), points):
         for g, want in zip(got, newton(z, orbit.p, orbit.anchor_value)):
             assert np.allclose(g, want.ravel(), rtol=1e-10, atol=1e-12)
-    assert np.max(np.abs(json.loads(out.stdout)[1][0])) > 1e-4  # off the orbit: real numbers compared
+    assert np.max(np.abs(json.loads(shooting)[1][0])) > 1e-4  # off the orbit: real numbers compared
+    z, period, admissible = json.loads(solved)
+    assert np.allclose(z, orbit.z, rtol=1e-10, atol=1e-12) and admissible == orbit.admissible
     assert not list(tmp_path.glob("*.so"))
 
 
