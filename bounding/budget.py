@@ -31,6 +31,11 @@ def iteration_limit(iterations: int | None):
         _iterations = saved
 
 
+def capped() -> bool:
+    """Whether an iteration cap holds (iteration_limit)."""
+    return _iterations is not None
+
+
 def iterations(own: int) -> int:
     """A solver's iteration limit under the current cap."""
     return own if _iterations is None else min(own, _iterations)

@@ -28,7 +28,7 @@ import casadi as ca
 import numpy as np
 
 from bounding.anchors import ANCHORS, initial_guess, phase_of, validate_anchor
-from bounding.budget import iterations
+from bounding.budget import capped
 from bounding.flight import recorded_flight
 from bounding.hybrid import reproduces, simulate
 from bounding.locate import bracketed_root, stationary_point
@@ -36,8 +36,8 @@ from bounding.newton import STALL_BELOW, Solution, solve
 from bounding.parameters import INDEX, PAPER, Parameters, require_n, require_parameter
 from bounding.results import Status, Verdict, discipline, status_of
 from bounding.sensitivity import floquet, implicit_derivatives, return_map_jacobian as _rmj
-from bounding.shooting import (CONTACT, CYCLE, IMPACTS, MEASURES, NEWTON_STEPS, OUTPUT_NAMES, event_functions,
-                               event_steps, functions, steps_for)
+from bounding.shooting import (CONTACT, CYCLE, IMPACTS, MEASURES, OUTPUT_NAMES, event_functions, event_steps, functions,
+                               steps_for)
 
 TOLERANCE = 1e-10
 SENSITIVITY_PARAMETERS = ("k_t", "m", "J", "L", "l", "g")
@@ -173,22 +173,29 @@ def gauss_newton(newton, z, p, c, tol=TOLERANCE, max_iter=40):
 
 
 def solve_shooting(fns, z, p, c) -> Solution:
-    """G(z) = 0 from z: the compiled Gauss-Newton iteration (shooting.newton_solve, one call) where it meets
-    TOLERANCE with a flight of positive duration; where it stalls just above it (the flow too coarse at this
-    level), that answer, not converged, for the caller to refine; otherwise bounding.newton with its line
-    search, from the better of z and its last iterate (and alone under an iteration cap, budget)."""
-    if fns.solve is None or iterations(NEWTON_STEPS) < NEWTON_STEPS:
+    """G(z) = 0 from z: the compiled Gauss-Newton iteration (shooting.newton_solve, one call) where it took
+    the path bounding.newton would have (every full step feasible and lowering max |G|, the step its line
+    search takes first); from there: converged, stalled just above TOLERANCE (bounding.newton's rule: less
+    than a halving over three steps below STALL_BELOW; the flow too coarse at this level, for the caller to
+    refine), or bounding.newton on from its last iterate. Where the full steps left that path, and under an
+    iteration cap (bounding.budget), bounding.newton from z alone."""
+    if fns.solve is None or capped():
         return gauss_newton(fns.newton, z, p, c)
-    zk, G, G_z, qminus, res, k = fns.solve(z, p, c, TOLERANCE)
+    zk, G, G_z, qminus, res, taus, k = fns.solve(z, p, c, TOLERANCE)
     k = int(k)
-    ok = bool(np.all(np.isfinite(res)) and np.all(np.isfinite(G_z)) and zk[4] > 0)
-    if ok and res[-1] <= TOLERANCE:
-        return Solution(zk, float(res[-1]), k, True, G_z, qminus,
-                        f"converged: residual {res[-1]:.2e} <= {TOLERANCE:g} after {k} iterations (compiled)")
-    if ok and res[-1] < STALL_BELOW and res[-1] > 0.5 * res[-2]:
-        return Solution(zk, float(res[-1]), k, False, G_z, qminus,
-                        f"not converged: residual {res[-1]:.3e} stalled (compiled)", stalled=True)
-    return gauss_newton(fns.newton, zk if ok and res[-1] < res[0] else z, p, c)
+    if not (np.all(np.isfinite(res)) and np.all(np.isfinite(G_z)) and np.all(taus[:k + 1] > 0)
+            and np.all(np.diff(res[:k + 1]) < 0)):
+        return gauss_newton(fns.newton, z, p, c)
+    if res[k] <= TOLERANCE:
+        return Solution(zk, float(res[k]), k, True, G_z, qminus,
+                        f"converged: residual {res[k]:.2e} <= {TOLERANCE:g} after {k} iterations (compiled)")
+    if res[k] < STALL_BELOW and res[k] > 0.5 * res[max(k - 3, 0)]:
+        return Solution(zk, float(res[k]), k, False, G_z, qminus,
+                        f"not converged: residual {res[k]:.3e} after {k} iterations (the residual stalled)",
+                        stalled=True)
+    sol = gauss_newton(fns.newton, zk, p, c, max_iter=40 - k)
+    sol.iterations += k
+    return sol
 
 
 def refine(kt, n, impact, anchor, value, params, z0, level=0) -> Orbit:

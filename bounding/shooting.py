@@ -74,7 +74,7 @@ class Shooting(NamedTuple):
     sens: object  # (z, p, c) -> G_z, G_p, G_c, Y, Y_z, Y_p
     check: object  # (z, p) -> q(tau-) with twice the steps; states and r at every macro step
     record: object  # (z, p) -> states and r at every macro step
-    solve: object = None  # (z, p, c, tol) -> z_k, G, G_z, q(tau-) there, max |G| at each stage, k steps
+    solve: object = None  # (z, p, c, tol) -> z_k, G, G_z, q(tau-) there, max |G| and tau at each stage, k steps
     # (compiled only: the whole Gauss-Newton iteration in C, newton_solve)
 
 
@@ -153,7 +153,7 @@ NEWTON_STEPS = 4  # at most, in newton_solve: from (17) or a neighbour 1-3 meet 
 
 
 def _newton_solve(newton: ca.Function, steps: int) -> ca.Function:
-    """(z, p, c, sel, tol) -> (z_k, G, G_z, q(tau-) at z_k, max |G| at z_0..z_K, k): at most NEWTON_STEPS full
+    """(z, p, c, sel, tol) -> (z_k, G, G_z, q(tau-) at z_k, max |G| and tau at z_0..z_K, k): at most NEWTON_STEPS full
     Gauss-Newton steps z <- z - (G_z^T G_z)^-1 G_z^T G in one compiled call, stopping (each later stage
     skipped by a conditional) at the first iterate z_k with max |G| <= tol. The system is consistent with
     full column rank, cond(G_z) about 1e3-1e4: the normal equations keep a step to 1e-9 relative. The
@@ -175,14 +175,15 @@ def _newton_solve(newton: ca.Function, steps: int) -> ca.Function:
     z0, p, c, sel, tol = ca.MX.sym("z0", 5), ca.MX.sym("p", 7), ca.MX.sym("c"), ca.MX.sym("sel", n_sel), \
         ca.MX.sym("tol")
     out = [z0, z0, ca.MX.zeros(6), ca.MX.zeros(6, 5), ca.MX.zeros(4), ca.MX(ca.inf)]
-    done, residuals, evaluated = ca.MX(0), [], ca.MX(0)
+    done, residuals, taus, evaluated = ca.MX(0), [], [], ca.MX(0)
     for _ in range(NEWTON_STEPS + 1):
         evaluated += 1 - done
         *out, done = maybe(done, *out, p, c, sel, tol)
         residuals.append(out[5])
+        taus.append(out[1][4])
     return ca.Function(f"newton_solve_{steps}", [z0, p, c, sel, tol],
-                       [out[1], out[2], out[3], out[4], ca.vertcat(*residuals), evaluated - 1],
-                       ["z0", "p", "c", "sel", "tol"], ["z", "G", "G_z", "q_minus", "residuals", "steps"])
+                       [out[1], out[2], out[3], out[4], ca.vertcat(*residuals), ca.vertcat(*taus), evaluated - 1],
+                       ["z0", "p", "c", "sel", "tol"], ["z", "G", "G_z", "q_minus", "residuals", "taus", "steps"])
 
 
 EVENT_BATCH = 16  # event-located steps per call of event_steps

@@ -245,9 +245,39 @@ def test_the_compiled_newton_iteration_finds_the_orbit_bounding_newton_finds_and
     for kt, phi in ((500.0, math.pi / 2), (200.0, 2.0), (1000.0, 1.0)):
         p = PAPER.vector(kt)
         z0 = initial_guess(kt, 1, "phi", phi, PAPER, None)
-        z, G, G_z, q_minus, res, k = fns.solve(z0, p, phi, TOLERANCE)
+        z, G, G_z, q_minus, res, taus, k = fns.solve(z0, p, phi, TOLERANCE)
         ref = gauss_newton(fns.newton, z0, p, phi)
         assert ref.converged and res[int(k)] <= TOLERANCE and np.all(res[:int(k)] > TOLERANCE)
         assert int(k) == ref.iterations and np.max(np.abs(z - ref.x)) < 1e-12
         assert np.array_equal(res[int(k):], np.full(len(res) - int(k), res[int(k)]))  # later stages skipped
         assert np.allclose(G_z, ref.jacobian, rtol=1e-9, atol=1e-12)
+
+
+def test_the_compiled_newton_iteration_is_used_only_on_the_path_bounding_newton_would_take():
+    """orbit.solve_shooting from 300 random starts about (17): wherever the compiled iteration's full steps
+    would leave bounding.newton's path (a step that raises the residual or the flight's duration through 0),
+    bounding.newton answers; so both give the same orbit, or both fail (two starts fall onto the degenerate
+    zero-duration flights, which refine rejects)."""
+    from bounding.anchors import initial_guess
+    from bounding.orbit import gauss_newton, solve_shooting
+    from bounding.shooting import functions
+
+    fns = functions("paper", "phi", 1, 0)
+    # a start whose full steps raise the residual (found by a search): the iteration's last iterate leads
+    # bounding.newton to another orbit than its own from the start
+    kt, phi = 939.2453466323642, 1.1872493564064002
+    z0 = np.array([0.5333436069581214, -0.039235685911940765, 0.17983045157752975, 2.6980560316262396,
+                   0.022350539134781747])
+    a, b = solve_shooting(fns, z0, PAPER.vector(kt), phi), gauss_newton(fns.newton, z0, PAPER.vector(kt), phi)
+    assert b.converged and a.converged and np.max(np.abs(a.x - b.x)) < 1e-9
+    rng = np.random.default_rng(0)
+    same = 0
+    for _ in range(300):
+        kt, phi, scale = float(rng.uniform(30, 1000)), float(rng.uniform(0.3, 2.8)), 10 ** rng.uniform(-4, -0.5)
+        z0 = initial_guess(kt, 1, "phi", phi, PAPER, None) * (1 + scale * rng.standard_normal(5))
+        a, b = solve_shooting(fns, z0, PAPER.vector(kt), phi), gauss_newton(fns.newton, z0, PAPER.vector(kt), phi)
+        assert a.converged == b.converged and a.stalled == b.stalled
+        if a.converged and min(a.x[4], b.x[4]) > 1e-6:
+            assert np.max(np.abs(a.x - b.x)) < 1e-9
+            same += 1
+    assert same > 250
