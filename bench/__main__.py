@@ -138,11 +138,6 @@ def first_use_compilation() -> float:
         return time.perf_counter() - t0
 
 
-def _us(fn, *args, repeat=200) -> float:
-    """Microseconds of one call of fn(*args), the median of `repeat`."""
-    return median_time(lambda: fn(*args), repeat) * 1e6
-
-
 def where_time_goes(fn, repeat=1) -> str:
     """`repeat` runs of fn with every compiled call (bounding.buffered) counted and timed: per run, the five
     that take the most, as calls x mean time, and what it spends outside them (Python, NumPy)."""

@@ -37,6 +37,12 @@ class Solution:
     stalled: bool = False  # stopped by the stall rule: close to a root that this discretization cannot meet
 
 
+def stalled(history, span: int = 3) -> bool:
+    """The stall rule: max |G| (history: at each iterate, the current last) below STALL_BELOW and fallen by
+    less than half over the last `span` steps."""
+    return len(history) > span and STALL_BELOW > history[-1] > 0.5 * history[-1 - span]
+
+
 def _max_abs(G) -> float:
     r = float(np.max(np.abs(G))) if np.size(G) else 0.0
     return r if math.isfinite(r) else math.inf
@@ -70,15 +76,15 @@ def solve(evaluate: Callable, x0, *, tol: float, max_iter: int = 40, free=None, 
     G, Gx, extra = evaluate(x)
     G, Gx = np.asarray(G, float).ravel(), np.asarray(Gx, float)
     res = _max_abs(G)
-    history, it, mu, why, stalled = [res], 0, 1e-6, "", False
+    history, it, mu, why, did_stall = [res], 0, 1e-6, "", False
     span = 0 if stall is False else 3 if stall is True else int(stall)
     while res > tol and it < max_iter:
         check()
         if give_up and it >= give_up[0] and res > give_up[1]:
             why = f"the residual stayed above {give_up[1]:g} after {it} iterations"
             break
-        if span and res < STALL_BELOW and len(history) > span and history[-1] > 0.5 * history[-1 - span]:
-            why, stalled = "the residual stalled (the discretization is too coarse for the tolerance)", True
+        if span and stalled(history, span):
+            why, did_stall = "the residual stalled (the discretization is too coarse for the tolerance)", True
             break
         J = Gx[:, free]
         if not np.all(np.isfinite(J)):
@@ -100,7 +106,7 @@ def solve(evaluate: Callable, x0, *, tol: float, max_iter: int = 40, free=None, 
         message = f"converged: residual {res:.2e} <= {tol:g} after {it} iterations"
     else:
         message = f"not converged: residual {res:.3e} > {tol:g} after {it} iterations" + (f" ({why})" if why else "")
-    return Solution(x, res, it, converged, Gx, extra, message, stalled)
+    return Solution(x, res, it, converged, Gx, extra, message, did_stall)
 
 
 def _backtracking_trial(evaluate, line, x, G, J, free, feasible, res, mu, root_below=None):

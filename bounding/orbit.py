@@ -32,7 +32,7 @@ from bounding.budget import capped
 from bounding.flight import recorded_flight
 from bounding.hybrid import reproduces, simulate
 from bounding.locate import bracketed_root, stationary_point
-from bounding.newton import STALL_BELOW, Solution, solve
+from bounding.newton import STALL_BELOW, Solution, solve, stalled
 from bounding.parameters import INDEX, PAPER, Parameters, require_n, require_parameter
 from bounding.results import Status, Verdict, discipline, status_of
 from bounding.sensitivity import floquet, implicit_derivatives, return_map_jacobian as _rmj
@@ -189,7 +189,7 @@ def solve_shooting(fns, z, p, c) -> Solution:
     if res[k] <= TOLERANCE:
         return Solution(zk, float(res[k]), k, True, G_z, qminus,
                         f"converged: residual {res[k]:.2e} <= {TOLERANCE:g} after {k} iterations (compiled)")
-    if res[k] < STALL_BELOW and res[k] > 0.5 * res[max(k - 3, 0)]:
+    if stalled(res[:k + 1]):
         return Solution(zk, float(res[k]), k, False, G_z, qminus,
                         f"not converged: residual {res[k]:.3e} after {k} iterations (the residual stalled)",
                         stalled=True)
@@ -209,7 +209,7 @@ def refine(kt, n, impact, anchor, value, params, z0, level=0) -> Orbit:
         its += sol.iterations
         z, res, Gz, qm = sol.x, sol.residual, sol.jacobian, np.asarray(sol.extra).ravel()
         if not sol.converged:
-            if res < 1e-6 and level < MAX_LEVEL:  # stalled close to a solution: refine the flow
+            if res < STALL_BELOW and level < MAX_LEVEL:  # stalled close to a solution: refine the flow
                 level += 1
                 continue
             break
