@@ -153,11 +153,12 @@ NEWTON_STEPS = 4  # at most, in newton_solve: from (17) or a neighbour 1-3 meet 
 
 
 def _newton_solve(newton: ca.Function, steps: int) -> ca.Function:
-    """(z, p, c, sel, tol) -> (z_k, G, G_z, q(tau-) at z_k, max |G| and tau at z_0..z_K, k): at most NEWTON_STEPS full
-    Gauss-Newton steps z <- z - (G_z^T G_z)^-1 G_z^T G in one compiled call, stopping (each later stage
-    skipped by a conditional) at the first iterate z_k with max |G| <= tol. The system is consistent with
-    full column rank, cond(G_z) about 1e3-1e4: the normal equations keep a step to 1e-9 relative. The
-    caller checks the answer and falls back to bounding.newton where it does not meet its tolerance."""
+    """(z, p, c, sel, tol) -> (z_k, G, G_z, q(tau-) at z_k, max |G| and tau at z_0..z_K, k): at most
+    NEWTON_STEPS full Gauss-Newton steps z <- z - (G_z^T G_z)^-1 G_z^T G in one compiled call, stopping
+    (each later stage skipped by a conditional) at the first iterate z_k with max |G| <= tol. The system is
+    consistent with full column rank, cond(G_z) about 1e3-1e4: the normal equations keep a step to 1e-9
+    relative. The caller (orbit.solve_shooting) takes the answer only where it followed bounding.newton's
+    path."""
     n_sel = len(IMPACTS) + len(ANCHORS)
     z, z_at, G0, G_z0, q0 = ca.MX.sym("z", 5), ca.MX.sym("z_at", 5), ca.MX.sym("G", 6), ca.MX.sym("G_z", 6, 5), \
         ca.MX.sym("q", 4)
@@ -172,8 +173,7 @@ def _newton_solve(newton: ca.Function, steps: int) -> ca.Function:
     stage = ca.Function("newton_stage", inputs, [z - step, z, G, G_z, qminus, res, res <= tol])
     keep = ca.Function("newton_done", inputs, state + [1])
     maybe = ca.Function.conditional("newton_maybe", [stage], keep)  # index 0: a stage; 1 (done): keep
-    z0, p, c, sel, tol = ca.MX.sym("z0", 5), ca.MX.sym("p", 7), ca.MX.sym("c"), ca.MX.sym("sel", n_sel), \
-        ca.MX.sym("tol")
+    z0 = ca.MX.sym("z0", 5)  # the chain of stages below takes the same p, c, sel, tol
     out = [z0, z0, ca.MX.zeros(6), ca.MX.zeros(6, 5), ca.MX.zeros(4), ca.MX(ca.inf)]
     done, residuals, taus, evaluated = ca.MX(0), [], [], ca.MX(0)
     for _ in range(NEWTON_STEPS + 1):
