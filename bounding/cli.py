@@ -243,5 +243,18 @@ def main(argv=None) -> int:
         return 3
 
 
+def entry() -> int:
+    """The `bounding` command: main, then Ctrl-C ignored while the interpreter shuts down. The answer is
+    out by then; Python restores the default action of SIGINT late in its shutdown, where an interrupt
+    killed the process with no message and exit status -2 (seen when Ctrl-C came just as an atlas ended)."""
+    import signal
+    import threading
+
+    code = main()
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    return code
+
+
 if __name__ == "__main__":
-    raise SystemExit(main())
+    raise SystemExit(entry())

@@ -45,3 +45,17 @@ def test_a_signal_stops_the_figures_sweep_and_leaves_no_worker(tmp_path, sig, co
     time.sleep(0.5)
     assert not [w for w in workers if _alive(w)]
     assert not (tmp_path / "figs").exists() or not list((tmp_path / "figs").glob(".*.part"))
+
+
+def test_a_ctrl_c_after_the_answer_is_out_neither_kills_the_command_nor_changes_its_exit_status():
+    """Python restores SIGINT's default action late in its shutdown: a Ctrl-C then killed the process with no
+    message and exit status -2 (seen as an atlas ended). The command ignores it once its answer is out."""
+    script = ("import os, signal, sys, time\n"
+              "sys.argv = ['bounding', 'thresholds', '--json']\n"
+              "from bounding.cli import entry\n"
+              "code = entry()\n"
+              "os.kill(os.getpid(), signal.SIGINT)\n"
+              "time.sleep(0.2)\n"
+              "sys.exit(code)\n")
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0 and done.stdout.strip().startswith("{") and done.stderr == ""
