@@ -124,11 +124,7 @@ def _build(steps: int, looped: bool, sens: bool = False):
     `sel` as their last input; sens: the sensitivity function (z, p, c, sel) alone instead."""
     S = ca.MX if looped else ca.SX
     z, p, c, sel = S.sym("z", 5), S.sym("p", 7), S.sym("c"), S.sym("sel", len(IMPACTS) + len(ANCHORS))
-    guards, ends = [], []
-    qplus = compose(FlightModel(sel, looped), CYCLE, z[:4], [z[4]], p, None, steps, guards, ends)
-    qminus = ends[0]
-    anchor = sum(sel[len(IMPACTS) + k] * anchor_expr(kind, z, p, c) for k, kind in enumerate(ANCHORS))
-    G = ca.vertcat(qplus - z[:4], *guards, anchor)
+    G, qminus = _residual(z, p, c, sel, steps, looped)
     G_z = ca.jacobian(G, z)
     args, names = [z, p, c, sel], ["z", "p", "c", "sel"]
     if sens:
@@ -142,11 +138,32 @@ def _build(steps: int, looped: bool, sens: bool = False):
     newton = ca.Function(f"newton_{steps}", args, [G, G_z, qminus], names, ["G", "G_z", "q_minus"])
     return (
         newton,
-        ca.Function(f"continuation_{steps}", args, [G, G_z, ca.jtimes(G, p, ca.DM(np.eye(7)[:, 0]))], names,
+        ca.Function(f"continuation_{steps}", args, _with_kt_column(steps, looped)(z, p, c, sel), names,
                     ["G", "G_z", "G_kt"]),
         ca.Function(f"check_{steps}", [zm, pm], [finer, path, r_path], ["z", "p"], ["q_minus_fine", "q", "r"]),
         ca.Function(f"record_{steps}", [zm, pm], [path, r_path], ["z", "p"], ["q", "r"]),
         *([_newton_solve(newton, steps)] if looped else []))
+
+
+def _residual(z, p, c, sel, steps, looped):
+    """G(z) of the one segment (flight, touchdown guard, impact) with the anchor row, and q(tau-)."""
+    guards, ends = [], []
+    qplus = compose(FlightModel(sel, looped), CYCLE, z[:4], [z[4]], p, None, steps, guards, ends)
+    anchor = sum(sel[len(IMPACTS) + k] * anchor_expr(kind, z, p, c) for k, kind in enumerate(ANCHORS))
+    return ca.vertcat(qplus - z[:4], *guards, anchor), ends[0]
+
+
+def _with_kt_column(steps, looped) -> ca.Function:
+    """(z, p, c, sel) -> (G, G_z, dG/dk_t) from one forward sweep through the flow for [z, k_t] together (k_t
+    a symbol of its own, bound to p[k_t] when called): 22 % less than G_z with a separate directional
+    derivative in k_t, which ran the flow again (66 against 85 us at 16 steps, the same numbers)."""
+    S = ca.MX if looped else ca.SX
+    z, p, c, sel, kt = S.sym("z", 5), S.sym("p", 7), S.sym("c"), S.sym("sel", len(IMPACTS) + len(ANCHORS)), S.sym("kt")
+    i = INDEX["k_t"]
+    G, _ = _residual(z, ca.vertcat(p[:i], kt, p[i + 1:]), c, sel, steps, looped)
+    J = ca.jacobian(G, ca.vertcat(z, kt))
+    inner = ca.Function("shooting_with_kt", [z, kt, p, c, sel], [G, J[:, :5], J[:, 5]])
+    return ca.Function("continuation", [z, p, c, sel], inner(z, p[i], p, c, sel))
 
 
 NEWTON_STEPS = 4  # at most, in newton_solve: from (17) or a neighbour 1-3 meet the tolerance
