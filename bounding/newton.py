@@ -50,7 +50,7 @@ def _max_abs(G) -> float:
 
 def solve(evaluate: Callable, x0, *, tol: float, max_iter: int = 40, free=None, feasible=None,
           residual: Callable | None = None, damped: bool = False, give_up=None, stall: bool | int = True,
-          backtrack: bool = True, jacobian_at_root: bool = True) -> Solution:
+          backtrack: bool = True, jacobian_at_root: bool = True, chord_below: float | None = None) -> Solution:
     """Solve G(x) = 0 from x0.
 
     evaluate(x) -> (G, G_x, extra); residual(x) -> G, a cheaper evaluation for the line search (default:
@@ -62,7 +62,10 @@ def solve(evaluate: Callable, x0, *, tol: float, max_iter: int = 40, free=None, 
     for a corrector, whose Newton steps close to its curve converge quadratically unless the
     discretization's floor is reached); backtrack=False: full Newton steps, only kept finite and feasible;
     jacobian_at_root=False: a line-search trial whose residual meets tol is the answer, without evaluate
-    there (jacobian and extra None: for callers that want the root only).
+    there (jacobian and extra None: for callers that want the root only); chord_below (with residual): a full
+    step whose residual falls below chord_below times the last one is taken without a new Jacobian, the last
+    one kept for the next step (the chord, or simplified Newton, method: it converges linearly, each step one
+    residual instead of a Jacobian); a step that falls less evaluates the Jacobian there.
     """
     max_iter = iterations(max_iter)
     x = np.array(x0, dtype=float)
@@ -76,7 +79,7 @@ def solve(evaluate: Callable, x0, *, tol: float, max_iter: int = 40, free=None, 
     G, Gx, extra = evaluate(x)
     G, Gx = np.asarray(G, float).ravel(), np.asarray(Gx, float)
     res = _max_abs(G)
-    history, it, mu, why, did_stall = [res], 0, 1e-6, "", False
+    history, it, mu, why, did_stall, stale = [res], 0, 1e-6, "", False, False
     span = 0 if stall is False else 3 if stall is True else int(stall)
     while res > tol and it < max_iter:
         check()
@@ -95,10 +98,17 @@ def solve(evaluate: Callable, x0, *, tol: float, max_iter: int = 40, free=None, 
         # shorten along the Jacobian's small singular directions (a crawl at 1e-6 where G_w is ill-conditioned)
         trial = _damped_trial if damped and res > UNDAMPED_BELOW else _backtracking_trial if backtrack or damped \
             else _full_step
-        out = trial(evaluate, line, x, G, J, free, feasible, res, mu, None if jacobian_at_root else tol)
+        chord = chord_below * res if chord_below is not None and line is not None else None
+        out = trial(evaluate, line, x, G, J, free, feasible, res, mu, None if jacobian_at_root else tol, chord)
         if out is None:
             why = "no step reduces the residual"
             break
+        stale = out[2] is None and out[4] > tol  # a chord step: the last Jacobian goes on
+        if stale:
+            out = (*out[:2], Gx, extra, *out[4:])
+        elif out[2] is None and jacobian_at_root:  # a chord step met the tolerance: the root's Jacobian
+            Gn, Gxn, extra_n = evaluate(out[0])
+            out = (out[0], np.asarray(Gn, float).ravel(), np.asarray(Gxn, float), extra_n, *out[4:])
         x, G, Gx, extra, res, mu = out
         history.append(res)
     converged = res <= tol
@@ -106,12 +116,13 @@ def solve(evaluate: Callable, x0, *, tol: float, max_iter: int = 40, free=None, 
         message = f"converged: residual {res:.2e} <= {tol:g} after {it} iterations"
     else:
         message = f"not converged: residual {res:.3e} > {tol:g} after {it} iterations" + (f" ({why})" if why else "")
-    return Solution(x, res, it, converged, Gx, extra, message, did_stall)
+    return Solution(x, res, it, converged, None if stale else Gx, None if stale else extra, message, did_stall)
 
 
-def _backtracking_trial(evaluate, line, x, G, J, free, feasible, res, mu, root_below=None):
+def _backtracking_trial(evaluate, line, x, G, J, free, feasible, res, mu, root_below=None, chord_below=None):
     """A Gauss-Newton step, halved until max |G| falls (a step below 1e-3 is taken regardless); a trial whose
-    line-search residual is at most root_below is returned as it is (no Jacobian)."""
+    line-search residual is at most root_below, or a full step's at most chord_below, is returned as it is (no
+    Jacobian)."""
     dx = np.linalg.lstsq(J, -G, rcond=None)[0]
     step = 1.0
     while step >= 1e-4:
@@ -120,7 +131,8 @@ def _backtracking_trial(evaluate, line, x, G, J, free, feasible, res, mu, root_b
         if feasible(xn):
             Gl = np.asarray(line(xn), float).ravel() if line is not None else None
             rn = _max_abs(Gl) if line is not None else None
-            if root_below is not None and rn is not None and rn <= root_below:
+            if rn is not None and ((root_below is not None and rn <= root_below)
+                                   or (chord_below is not None and step == 1.0 and rn <= chord_below)):
                 return xn, Gl, None, None, rn, mu
             if rn is None or rn < res or step < 1e-3:
                 Gn, Gxn, extra = evaluate(xn)
@@ -132,7 +144,7 @@ def _backtracking_trial(evaluate, line, x, G, J, free, feasible, res, mu, root_b
     return None
 
 
-def _full_step(evaluate, line, x, G, J, free, feasible, res, mu, root_below=None):
+def _full_step(evaluate, line, x, G, J, free, feasible, res, mu, root_below=None, chord_below=None):
     """A full Gauss-Newton step, kept if it is feasible and finite."""
     xn = x.copy()
     xn[free] += np.linalg.lstsq(J, -G, rcond=None)[0]
@@ -144,7 +156,7 @@ def _full_step(evaluate, line, x, G, J, free, feasible, res, mu, root_below=None
     return (xn, Gn, Gxn, extra, rn, mu) if math.isfinite(rn) and np.all(np.isfinite(Gxn)) else None
 
 
-def _damped_trial(evaluate, line, x, G, J, free, feasible, res, mu, root_below=None):
+def _damped_trial(evaluate, line, x, G, J, free, feasible, res, mu, root_below=None, chord_below=None):
     """A Levenberg-Marquardt step on the sum of squares; mu grows until the step is accepted."""
     A, b, cost = J.T @ J, J.T @ G, float(G @ G)
     for _ in range(30):

@@ -40,3 +40,20 @@ def test_a_residual_that_stops_halving_below_the_stall_level_is_a_stall():
     evaluate, _, calls = _system(gap=4e-10)
     slow = solve(evaluate, [1.0], tol=1e-10, stall=False, max_iter=20)
     assert not slow.stalled and slow.iterations == 20 and calls["evaluate"] > 20
+
+
+def test_chord_steps_keep_the_jacobian_while_the_residual_falls_tenfold_and_meet_the_same_root():
+    evaluate, residual, calls = _system()
+    newton = solve(evaluate, [1.3], tol=1e-13, residual=residual)
+    n_newton = calls["evaluate"]
+    evaluate, residual, calls = _system()
+    chord = solve(evaluate, [1.3], tol=1e-13, residual=residual, chord_below=0.1)
+    assert chord.converged and abs(chord.x[0] - np.sqrt(2)) < 1e-13
+    assert calls["evaluate"] < n_newton and chord.iterations > newton.iterations  # linear, but cheap steps
+    assert chord.jacobian is not None and chord.jacobian[0, 0] == 2 * chord.x[0]  # the root's, not the one kept
+    evaluate, residual, calls = _system()
+    root_only = solve(evaluate, [1.3], tol=1e-13, residual=residual, chord_below=0.1, jacobian_at_root=False)
+    assert root_only.x[0] == chord.x[0] and root_only.jacobian is None and calls["evaluate"] == 1
+    evaluate, residual, calls = _system()
+    far = solve(evaluate, [40.0], tol=1e-13, residual=residual, chord_below=0.1)  # slow contraction: Newton
+    assert far.converged and calls["evaluate"] >= 5

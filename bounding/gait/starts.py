@@ -39,12 +39,16 @@ def feasible(w, n_segments=None) -> bool:
     return bool(np.all(tau > 0) and np.all(np.abs(w[1:3]) < math.pi / 2))
 
 
+CHORD_BELOW = 0.1  # a half-cycle step that cuts |G| tenfold keeps its Jacobian (bounding.newton's chord steps)
+
+
 def newton_half(fns, w, cond, p, free, tol=1e-11, max_iter=30):
     """The half cycle's Newton solve on the unknowns `free`; gives up early when six steps leave
     |G| > 1e-3 (a start off the branch). Returns (w, max |G|)."""
     G, G_w = buffered(fns[0]), buffered(fns[1])
     sol = solve(lambda v: (*G_w(v, cond, p), None), w, tol=tol, max_iter=max_iter, free=free, feasible=feasible,
-                residual=lambda v: G(v, cond, p)[0], give_up=(6, 1e-3), stall=False, jacobian_at_root=False)
+                residual=lambda v: G(v, cond, p)[0], give_up=(6, 1e-3), stall=False, jacobian_at_root=False,
+                chord_below=CHORD_BELOW)
     return sol.x, sol.residual
 
 
