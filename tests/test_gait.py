@@ -226,6 +226,27 @@ def test_bounding_gait_matches_an_independent_scipy_simulation(bounds):
     assert np.max(np.abs(mdl.section(x1) - mdl.section(x0))) < 1e-7
 
 
+def test_bounding_floquet_multipliers_match_the_scipy_apex_map_by_central_differences(bounds):
+    """The multipliers of the apex-to-apex map (touchdown angles fixed) against the eigenvalues of its
+    Jacobian by central differences of the SciPy model's map (DOP853 with events, rtol 1e-12), along the
+    section's coordinates: an independent check of the compiled Poincare map and its step count."""
+    from bench import gait_baseline as GB
+    from bounding.gait.model import section_indices
+
+    g = bounds[(0.5, -0.2)]
+    mdl, p = GT.model("flexible"), PAPER.vector(250.0)
+    x0 = np.array(mdl.apex(g.w[0], 300.0, 0.5, -0.2, p)).ravel()
+    on, h = section_indices(4), 1e-5
+    columns = []
+    for i in on:
+        ends = [mdl.section(GB.next_apex(x0 + s * h * np.eye(x0.size)[i], p, g.touchdown_angles)[0]) for s in (1, -1)]
+        columns.append((ends[0] - ends[1]) / (2 * h))
+    fd = np.sort_complex(np.linalg.eigvals(np.column_stack(columns)))
+    ours = np.sort_complex(np.asarray(g.floquet))
+    assert ours.size == fd.size == len(on) and np.max(np.abs(ours - fd)) < 1e-6  # 3e-8 measured
+    assert np.min(np.abs(fd - 1)) < 1e-5  # energy's trivial 1 among them
+
+
 def test_bounding_sensitivities_match_central_finite_differences(bounds):
     g = bounds[(0.5, -0.2)]
     S = GT.gait_sensitivities(g)

@@ -117,18 +117,27 @@ def full_shooting(kind: str, segments: tuple, steps: int, asymmetric: bool = Fal
     """The hot functions of the full-cycle shooting G(w; cond = [E0, xdot_c, thetadot1], p): the residual,
     its Jacobian and its derivative along a direction d of p (G, G_w, G_d, X_end; d = e_kt for k_t, the
     homotopy's direction for asymmetry), the apex-to-apex map's Jacobian pieces at fixed angles
-    (S_s, S_t, C_s, C_t), and the residual G alone, compiled to C where that is possible
-    (bounding.compiled), with the steps as loops."""
+    (S_s, S_t, C_s, C_t, at poincare_steps), and the residual G alone, compiled to C where
+    that is possible (bounding.compiled), with the steps as loops."""
     looped = CC.active()
     tag = _tag(kind, segments, steps, asymmetric)
 
-    def build():  # the newton and residual functions from one symbolic cycle
-        cycle = _cycle(kind, segments, steps, looped, asymmetric)
+    def build():  # the newton and residual functions from one symbolic cycle; the Poincare map at its own steps
+        cycle, at = _cycle(kind, segments, steps, looped, asymmetric), poincare_steps(steps)
         return (_newton(cycle, f"gait_shooting_{tag}"),
-                _poincare(kind, segments, steps, looped, f"gait_poincare_{tag}", asymmetric),
+                _poincare(kind, segments, at, looped, f"gait_poincare_{_tag(kind, segments, at, asymmetric)}",
+                          asymmetric),
                 _residual(cycle, f"gait_residual_{tag}"))
 
     return CC.cached_many(f"gait_{tag}", build)
+
+
+def poincare_steps(steps: int) -> int:
+    """Steps per phase of the Poincare map's Jacobian for a gait shot with `steps`: half of them. Its
+    multipliers then differ from those at four times the steps by 2.5e-11 to 2.6e-8 (measured on eleven
+    gaits, flexible and rigid: hops and bounding at 0.3-1.0 m/s, k_t 50-1000; with the shooting's own 16
+    steps, 1e-13 to 1.5e-12 against 32), for half the time (5-6 against 10-11 ms a bounding gait)."""
+    return max(4, steps // 2)
 
 
 def _residual(cycle, name):
