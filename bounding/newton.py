@@ -63,9 +63,9 @@ def solve(evaluate: Callable, x0, *, tol: float, max_iter: int = 40, free=None, 
     discretization's floor is reached); backtrack=False: full Newton steps, only kept finite and feasible;
     jacobian_at_root=False: a line-search trial whose residual meets tol is the answer, without evaluate
     there (jacobian and extra None: for callers that want the root only); chord_below (with residual): a full
-    step whose residual falls below chord_below times the last one is taken without a new Jacobian, the last
-    one kept for the next step (the chord, or simplified Newton, method: it converges linearly, each step one
-    residual instead of a Jacobian); a step that falls less evaluates the Jacobian there.
+    step whose residual falls below chord_below times the last one is taken without a new Jacobian: the last
+    one is kept, with Broyden's rank-one secant update along the step (superlinear, each step one residual
+    instead of a Jacobian); a step that falls less evaluates the Jacobian there.
     """
     max_iter = iterations(max_iter)
     x = np.array(x0, dtype=float)
@@ -103,8 +103,10 @@ def solve(evaluate: Callable, x0, *, tol: float, max_iter: int = 40, free=None, 
         if out is None:
             why = "no step reduces the residual"
             break
-        stale = out[2] is None and out[4] > tol  # a chord step: the last Jacobian goes on
-        if stale:
+        stale = out[2] is None and out[4] > tol  # a chord step: the last Jacobian goes on, updated
+        if stale:  # Broyden's rank-one secant update of the kept Jacobian along the step
+            dx, Gx = out[0][free] - x[free], Gx.copy()
+            Gx[:, free] += np.outer(out[1] - G - J @ dx, dx) / (dx @ dx)
             out = (*out[:2], Gx, extra, *out[4:])
         elif out[2] is None and jacobian_at_root:  # a chord step met the tolerance: the root's Jacobian
             Gn, Gxn, extra_n = evaluate(out[0])

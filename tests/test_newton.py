@@ -42,14 +42,15 @@ def test_a_residual_that_stops_halving_below_the_stall_level_is_a_stall():
     assert not slow.stalled and slow.iterations == 20 and calls["evaluate"] > 20
 
 
-def test_chord_steps_keep_the_jacobian_while_the_residual_falls_tenfold_and_meet_the_same_root():
+def test_chord_steps_keep_a_broyden_updated_jacobian_while_the_residual_falls_tenfold_and_meet_the_same_root():
     evaluate, residual, calls = _system()
     newton = solve(evaluate, [1.3], tol=1e-13, residual=residual)
     n_newton = calls["evaluate"]
     evaluate, residual, calls = _system()
     chord = solve(evaluate, [1.3], tol=1e-13, residual=residual, chord_below=0.1)
     assert chord.converged and abs(chord.x[0] - np.sqrt(2)) < 1e-13
-    assert calls["evaluate"] < n_newton and chord.iterations > newton.iterations  # linear, but cheap steps
+    assert calls["evaluate"] == 2 < n_newton  # the start's Jacobian and the root's
+    assert chord.iterations <= newton.iterations + 1  # superlinear: the plain chord method takes 12 here
     assert chord.jacobian is not None and chord.jacobian[0, 0] == 2 * chord.x[0]  # the root's, not the one kept
     evaluate, residual, calls = _system()
     root_only = solve(evaluate, [1.3], tol=1e-13, residual=residual, chord_below=0.1, jacobian_at_root=False)

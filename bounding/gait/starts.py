@@ -39,7 +39,7 @@ def feasible(w, n_segments=None) -> bool:
     return bool(np.all(tau > 0) and np.all(np.abs(w[1:3]) < math.pi / 2))
 
 
-CHORD_BELOW = 0.1  # a half-cycle step that cuts |G| tenfold keeps its Jacobian (bounding.newton's chord steps)
+CHORD_BELOW = 0.25  # a half-cycle step that cuts |G| fourfold keeps its Jacobian, Broyden-updated (bounding.newton)
 
 
 def newton_half(fns, w, cond, p, free, tol=1e-11, max_iter=30):
