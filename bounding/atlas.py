@@ -292,23 +292,33 @@ def build(spec: AtlasSpec, path: str, *, workers: int | None = None, scheduler: 
     return summary
 
 
+# The embedded cluster's housekeeping, which shares the cores with the lines: the workers' statistical profiler
+# (it samples the running task's stack every 10 ms), the event loops' 20 ms tick monitor, the 0.5 s system
+# monitor. With the defaults, two idle workers and the scheduler took 0.25-0.3 s of CPU a second; with these,
+# 0.15 s (measured over 100 sleeping tasks).
+QUIET_CLUSTER = {"distributed.worker.profile.enabled": False, "distributed.admin.tick.interval": "1s",
+                 "distributed.admin.system-monitor.interval": "2s"}
+
+
 def _distributed(spec, todo, workers, scheduler, finished, errors, progress):
+    import contextlib
     import logging
 
+    import dask
     from dask.distributed import Client, LocalCluster, as_completed
 
-    cluster = None
     show = progress and sys.stderr.isatty()  # the scheduler and its dashboard, once, on a terminal only
-    if scheduler:
-        client = Client(scheduler, timeout=30)
-    else:
-        # ":0": the scheduler's HTTP server on a free port (the default 8787 would warn on stderr whenever
-        # another cluster holds it); the dashboard (bokeh) on it only where someone can look at it
-        cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                               dashboard_address=":0", scheduler_kwargs={"dashboard": show},
-                               silence_logs=logging.CRITICAL)
-        client = Client(cluster)
-    try:
+    with contextlib.ExitStack() as stack:  # closed in reverse: the client, then the embedded cluster
+        if scheduler:
+            client = stack.enter_context(Client(scheduler, timeout=30))
+        else:
+            stack.enter_context(dask.config.set(QUIET_CLUSTER))
+            # ":0": the scheduler's HTTP server on a free port (the default 8787 would warn on stderr whenever
+            # another cluster holds it); the dashboard (bokeh) on it only where someone can look at it
+            cluster = stack.enter_context(LocalCluster(
+                n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True, dashboard_address=":0",
+                scheduler_kwargs={"dashboard": show}, silence_logs=logging.CRITICAL))
+            client = stack.enter_context(Client(cluster))
         if show:
             import importlib.util
 
@@ -321,10 +331,6 @@ def _distributed(spec, todo, workers, scheduler, finished, errors, progress):
                 errors.append(f"{futures[fut]}: {fut.exception()!r}")
                 continue
             finished(fut.result())
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
 
 
 MAX_ATLAS_POINTS = 1_000_000
