@@ -1,8 +1,9 @@
-"""The Zarr store of an atlas (bounding.atlas), made by xarray and written through Zarr: created whole
-(metadata and coordinates under a temporary name, then renamed), one chunk per line, each line written
-into its chunks as it finishes, its data before its done flag; a store of another grid is refused."""
+"""The Zarr store of an atlas (bounding.atlas), made by xarray: created whole (metadata and coordinates under
+a temporary name, then renamed), uncompressed, one chunk per line, each line written into its chunks as it
+finishes (LineWriter), its data before its done flag; a store of another grid is refused."""
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import shutil
@@ -88,23 +89,55 @@ def open_or_create(spec: AtlasSpec, path: str, command: str):
 
 class LineWriter:
     """The one writer of a store: each finished line written into its own chunks, its values and special
-    points before its done flag. Zarr arrays opened once (a line costs 25-30 chunk writes of about 1 ms each;
-    through xarray's region writes, which reopen the store every time, 56 ms)."""
+    points before its done flag. A line fills whole chunks, and the store keeps them uncompressed, so each
+    is its values' little-endian bytes (the Zarr v3 `bytes` codec alone): written as one file under the
+    chunk's key (the array's own encode_chunk_key), by a temporary file renamed into place, 0.1-0.2 ms a
+    chunk against about 1 ms through Zarr's setitem (its async store layer alone 0.55 ms). An array with
+    any other layout is written by Zarr."""
 
     def __init__(self, spec: AtlasSpec, path: str):
         import zarr
 
         group = zarr.open_group(path, mode="r+")
+        self.root = os.path.abspath(path)
         self.names = list(spec.variables()) + ["special_kt", "special_kind"]
-        self.arrays = {name: group[name] for name in self.names}
-        self.done = group["done"]
+        self.arrays = {name: group[name] for name in self.names + ["done"]}
+        self.raw = {name: _raw_chunks(a) for name, a in self.arrays.items()}
+        for name in self.arrays:  # a chunk file an interrupted write left unrenamed (its line is not done)
+            with contextlib.suppress(FileNotFoundError):
+                os.remove(os.path.join(self.root, f".{name}.writing"))
 
     def write(self, result: dict):
         index = tuple(result["index"])
         for name in self.names:
             values = result[name] if name.startswith("special_") else result["values"][name]
-            self.arrays[name][index] = np.asarray(values, dtype=self.arrays[name].dtype)
-        self.done[index] = 1
+            self._put(name, index, np.asarray(values))
+        self._put("done", index, np.asarray(1))
+
+    def _put(self, name: str, index: tuple, values: np.ndarray):
+        array = self.arrays[name]
+        if not self.raw[name]:
+            array[index] = values.astype(array.dtype)
+            return
+        coords = index + (0,) * (array.ndim - len(index))  # the line's chunk: whole along the other axes
+        target = os.path.join(self.root, name, *array.metadata.encode_chunk_key(coords).split("/"))
+        os.makedirs(os.path.dirname(target), exist_ok=True)
+        data = np.ascontiguousarray(values, dtype=array.dtype.newbyteorder("<")).reshape(array.chunks)
+        tmp = os.path.join(self.root, f".{name}.writing")
+        with open(tmp, "wb") as fh:
+            fh.write(data.tobytes())
+        os.replace(tmp, target)  # a chunk appears whole or not at all, like Zarr's own writes
+
+
+def _raw_chunks(array) -> bool:
+    """Is every chunk of this Zarr array its values' little-endian bytes (v3, the bytes codec alone)?"""
+    from zarr.codecs import BytesCodec
+    from zarr.core.metadata import ArrayV3Metadata
+
+    meta = array.metadata
+    return (isinstance(meta, ArrayV3Metadata) and len(meta.codecs) == 1 and isinstance(meta.codecs[0], BytesCodec)
+            and str(getattr(meta.codecs[0].endian, "value", "little")) == "little"
+            and array.dtype.kind in "fiub" and array.dtype.itemsize in (1, 2, 4, 8))
 
 
 def write_line(spec: AtlasSpec, path: str, result: dict):

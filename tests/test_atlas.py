@@ -198,3 +198,29 @@ def test_each_line_is_stored_as_its_task_computed_it(reference):
         assert np.array_equal(ds[name].values[2], values, equal_nan=True), name
     assert np.array_equal(ds["special_kt"].values[2], line["special_kt"], equal_nan=True)
     assert ds["done"].dtype == np.int8 and ds["period"].dtype == np.float64
+
+
+def test_the_writers_chunk_files_are_what_zarr_itself_writes(reference, tmp_path):
+    """The writer's own chunk files (the store's uncompressed layout) and Zarr's setitem, the writer's path
+    for any other layout, give the same store, value for value."""
+    import shutil
+
+    from bounding.atlas_store import LineWriter
+
+    spec = AT.spec_from_args(parser().parse_args(["atlas", *GRID, "--store", reference]))
+    line = AT.run_line(spec, (1,))
+    stores = {}
+    for raw in (True, False):
+        path = str(tmp_path / f"raw_{raw}")
+        shutil.copytree(reference, path)
+        writer = LineWriter(spec, path)
+        assert all(writer.raw.values())  # every array of the store has the layout the writer's files need
+        writer.raw = dict.fromkeys(writer.raw, raw)
+        line["values"] = {k: v + 1.0 for k, v in line["values"].items()}  # different from what is there
+        writer.write(line)
+        line["values"] = {k: v - 1.0 for k, v in line["values"].items()}
+        stores[raw] = xr.open_zarr(path).load()
+        assert not [f for f in os.listdir(path) if f.endswith(".writing")]
+    for name in stores[True].data_vars:
+        assert np.array_equal(stores[True][name].values, stores[False][name].values, equal_nan=True), name
+    assert np.array_equal(stores[True]["period"].values[1], line["values"]["period"] + 1.0, equal_nan=True)
