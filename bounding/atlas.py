@@ -24,12 +24,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from bounding.atlas_store import KINDS, SPECIAL, LineWriter, StoreMismatch, open_or_create, write_line
+from bounding.atlas_store import KINDS, SPECIAL, LineWriter, StoreBusy, StoreMismatch, open_or_create, write_line
 from bounding.parameters import SIDES, Parameters
 from bounding.results import Status
 
-__all__ = ["AtlasSpec", "parse_axis", "spec_from_args", "run_line", "build", "StoreMismatch", "open_or_create",
-           "write_line", "SPECIAL", "KINDS"]
+__all__ = ["AtlasSpec", "parse_axis", "spec_from_args", "run_line", "build", "StoreMismatch", "StoreBusy",
+           "open_or_create", "write_line", "SPECIAL", "KINDS"]
 
 STATUS = tuple(s.label for s in Status)
 
@@ -273,16 +273,20 @@ def build(spec: AtlasSpec, path: str, *, workers: int | None = None, scheduler: 
         if bar is not None:
             bar.update(1)
 
-    if todo and scheduler == "synchronous":
-        import dask
+    try:
+        if todo and scheduler == "synchronous":
+            import dask
 
-        for ix in todo:
-            try:
-                finished(dask.delayed(run_line)(spec, ix).compute(scheduler="synchronous"))
-            except Exception as exc:  # noqa: BLE001 - a line that raised is counted, the others go on
-                errors.append(f"{ix}: {type(exc).__name__}: {exc}")
-    elif todo:
-        _distributed(spec, todo, workers, scheduler, finished, errors, progress)
+            for ix in todo:
+                try:
+                    finished(dask.delayed(run_line)(spec, ix).compute(scheduler="synchronous"))
+                except Exception as exc:  # noqa: BLE001 - a line that raised is counted, the others go on
+                    errors.append(f"{ix}: {type(exc).__name__}: {exc}")
+        elif todo:
+            _distributed(spec, todo, workers, scheduler, finished, errors, progress)
+    finally:
+        if writer is not None:
+            writer.close()  # the store's lock, for the next writer
     if bar is not None:
         bar.close()
     summary["failed"] = len(errors)

@@ -4,6 +4,8 @@ finishes (LineWriter), its data before its done flag; a store of another grid is
 from __future__ import annotations
 
 import contextlib
+import fcntl
+import glob
 import json
 import os
 import shutil
@@ -87,25 +89,40 @@ def open_or_create(spec: AtlasSpec, path: str, command: str):
     return np.zeros(spec.shape[:-1], dtype=bool)
 
 
+class StoreBusy(ValueError):
+    """Another process is writing into the store at PATH."""
+
+
 class LineWriter:
-    """The one writer of a store: each finished line written into its own chunks, its values and special
-    points before its done flag. A line fills whole chunks, and the store keeps them uncompressed, so each
-    is its values' little-endian bytes (the Zarr v3 `bytes` codec alone): written as one file under the
-    chunk's key (the array's own encode_chunk_key), by a temporary file renamed into place, 0.1-0.2 ms a
-    chunk against about 1 ms through Zarr's setitem (its async store layer alone 0.55 ms). An array with
-    any other layout is written by Zarr."""
+    """The one writer of a store (an exclusive lock on its `.writer.lock` while it is open): each finished line
+    written into its own chunks, its values and special points before its done flag. A line fills whole
+    chunks, and the store keeps them uncompressed, so each is its values' little-endian bytes (the Zarr v3
+    `bytes` codec alone): written as one file under the chunk's key (the array's own encode_chunk_key), by a
+    temporary file renamed into place, 0.1-0.2 ms a chunk against about 1 ms through Zarr's setitem (its
+    async store layer alone 0.55 ms). An array with any other layout is written by Zarr."""
 
     def __init__(self, spec: AtlasSpec, path: str):
         import zarr
 
-        group = zarr.open_group(path, mode="r+")
         self.root = os.path.abspath(path)
+        self.lock = open(os.path.join(self.root, ".writer.lock"), "w")
+        try:
+            fcntl.flock(self.lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            self.lock.close()
+            raise StoreBusy(f"--store {path!r} is being written by another bounding atlas: wait for it, or give "
+                            "a new path") from None
+        group = zarr.open_group(path, mode="r+")
         self.names = list(spec.variables()) + ["special_kt", "special_kind"]
         self.arrays = {name: group[name] for name in self.names + ["done"]}
-        self.raw = {name: _raw_chunks(a) for name, a in self.arrays.items()}
-        for name in self.arrays:  # a chunk file an interrupted write left unrenamed (its line is not done)
-            with contextlib.suppress(FileNotFoundError):
-                os.remove(os.path.join(self.root, f".{name}.writing"))
+        lines = len(spec.line_axes)
+        self.raw = {name: _raw_chunks(a, lines) for name, a in self.arrays.items()}
+        for left in glob.glob(os.path.join(glob.escape(self.root), ".*.writing")):  # an interrupted write's file
+            with contextlib.suppress(FileNotFoundError):  # (its line is not done)
+                os.remove(left)
+
+    def close(self):
+        self.lock.close()
 
     def write(self, result: dict):
         index = tuple(result["index"])
@@ -123,23 +140,29 @@ class LineWriter:
         target = os.path.join(self.root, name, *array.metadata.encode_chunk_key(coords).split("/"))
         os.makedirs(os.path.dirname(target), exist_ok=True)
         data = np.ascontiguousarray(values, dtype=array.dtype.newbyteorder("<")).reshape(array.chunks)
-        tmp = os.path.join(self.root, f".{name}.writing")
+        tmp = os.path.join(self.root, f".{name}.writing")  # this writer's alone: it holds the store's lock
         with open(tmp, "wb") as fh:
             fh.write(data.tobytes())
         os.replace(tmp, target)  # a chunk appears whole or not at all, like Zarr's own writes
 
 
-def _raw_chunks(array) -> bool:
-    """Is every chunk of this Zarr array its values' little-endian bytes (v3, the bytes codec alone)?"""
+def _raw_chunks(array, lines: int) -> bool:
+    """Is each chunk of this Zarr array one line (1 along the `lines` line axes, whole along the others) of
+    its values' little-endian bytes (v3, the bytes codec alone)?"""
     from zarr.codecs import BytesCodec
     from zarr.core.metadata import ArrayV3Metadata
 
     meta = array.metadata
     return (isinstance(meta, ArrayV3Metadata) and len(meta.codecs) == 1 and isinstance(meta.codecs[0], BytesCodec)
             and str(getattr(meta.codecs[0].endian, "value", "little")) == "little"
-            and array.dtype.kind in "fiub" and array.dtype.itemsize in (1, 2, 4, 8))
+            and array.dtype.kind in "fiub" and array.dtype.itemsize in (1, 2, 4, 8)
+            and tuple(array.chunks) == (1,) * lines + tuple(array.shape[lines:]))
 
 
 def write_line(spec: AtlasSpec, path: str, result: dict):
     """Write one finished line (a LineWriter of its own)."""
-    LineWriter(spec, path).write(result)
+    writer = LineWriter(spec, path)
+    try:
+        writer.write(result)
+    finally:
+        writer.close()

@@ -200,27 +200,39 @@ def test_each_line_is_stored_as_its_task_computed_it(reference):
     assert ds["done"].dtype == np.int8 and ds["period"].dtype == np.float64
 
 
-def test_the_writers_chunk_files_are_what_zarr_itself_writes(reference, tmp_path):
-    """The writer's own chunk files (the store's uncompressed layout) and Zarr's setitem, the writer's path
-    for any other layout, give the same store, value for value."""
-    import shutil
+def test_the_writers_chunk_files_give_the_values_zarrs_setitem_gives_and_it_is_the_one_writer(tmp_path):
+    """The writer's own chunk files (the store's uncompressed layout, one line a chunk) and Zarr's setitem (the
+    writer's path for any other layout) store every line of a two-line-axis grid where the axes say, value
+    for value (an all-NaN line too); a second writer of the same store is refused while the first is open."""
+    from bounding.atlas_store import SPECIAL, LineWriter, StoreBusy, open_or_create
 
-    from bounding.atlas_store import LineWriter
-
-    spec = AT.spec_from_args(parser().parse_args(["atlas", *GRID, "--store", reference]))
-    line = AT.run_line(spec, (1,))
+    grid = ["--model", "flexible", "--n", "1", "--energy", "260:340:3", "--m", "9:10:2", "--kt", "60:900:5"]
+    spec = AT.spec_from_args(parser().parse_args(["atlas", *grid, "--store", "x"]))
+    rng = np.random.default_rng(0)
+    results = [{"index": ix, "values": {k: rng.random(5) if ix != (1, 1) else np.full(5, np.nan)  # no orbit
+                                        for k in spec.variables()},
+                "special_kt": rng.random(SPECIAL), "special_kind": rng.integers(0, 4, SPECIAL).astype(float)}
+               for ix in spec.lines]
     stores = {}
     for raw in (True, False):
         path = str(tmp_path / f"raw_{raw}")
-        shutil.copytree(reference, path)
+        open_or_create(spec, path, "test")
         writer = LineWriter(spec, path)
-        assert all(writer.raw.values())  # every array of the store has the layout the writer's files need
+        assert all(writer.raw.values())  # every array of a new store has the layout the writer's files need
+        with pytest.raises(StoreBusy, match="being written by another"):
+            LineWriter(spec, path)
         writer.raw = dict.fromkeys(writer.raw, raw)
-        line["values"] = {k: v + 1.0 for k, v in line["values"].items()}  # different from what is there
-        writer.write(line)
-        line["values"] = {k: v - 1.0 for k, v in line["values"].items()}
+        for r in results:
+            writer.write(r)
+        writer.close()
+        LineWriter(spec, path).close()  # free again
         stores[raw] = xr.open_zarr(path).load()
         assert not [f for f in os.listdir(path) if f.endswith(".writing")]
-    for name in stores[True].data_vars:
-        assert np.array_equal(stores[True][name].values, stores[False][name].values, equal_nan=True), name
-    assert np.array_equal(stores[True]["period"].values[1], line["values"]["period"] + 1.0, equal_nan=True)
+    ours, zarrs = stores[True], stores[False]
+    for name in ours.data_vars:
+        assert np.array_equal(ours[name].values, zarrs[name].values, equal_nan=True), name
+    for r in results:
+        for name, values in r["values"].items():
+            assert np.array_equal(ours[name].values[r["index"]], values, equal_nan=True), (name, r["index"])
+        assert np.array_equal(ours["special_kind"].values[r["index"]], r["special_kind"])
+    assert ours["done"].values.all() and np.isnan(ours["impulse"].values[1, 1]).all()
