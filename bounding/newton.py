@@ -31,7 +31,7 @@ class Solution:
     iterations: int
     converged: bool  # residual <= tol
     jacobian: np.ndarray | None  # G_x at x (all columns); None where a residual alone met the tolerance (the start, or
-    # a line-search trial with jacobian_at_root=False)
+    # a line-search trial with jacobian_at_root=False), or where the solve ended on a chord step (chord_below)
     extra: Any  # whatever evaluate() returned third, at x (None there too)
     message: str
     stalled: bool = False  # stopped by the stall rule: close to a root that this discretization cannot meet
@@ -65,8 +65,12 @@ def solve(evaluate: Callable, x0, *, tol: float, max_iter: int = 40, free=None, 
     there (jacobian and extra None: for callers that want the root only); chord_below (with residual): a full
     step whose residual falls below chord_below times the last one is taken without a new Jacobian: the last
     one is kept, with Broyden's rank-one secant update along the step (superlinear, each step one residual
-    instead of a Jacobian); a step that falls less evaluates the Jacobian there.
+    instead of a Jacobian); a step that falls less evaluates the Jacobian there, and where the kept one's step
+    does not lower the residual it is evaluated afresh and the step retried. In (0, 1); for the line search's
+    steps only (not backtrack=False's full steps, nor Levenberg-Marquardt's).
     """
+    if chord_below is not None and not 0 < chord_below < 1:
+        raise ValueError(f"chord_below must be in (0, 1), got {chord_below!r}")
     max_iter = iterations(max_iter)
     x = np.array(x0, dtype=float)
     free = np.arange(x.size) if free is None else np.asarray(list(free), int)
@@ -100,6 +104,14 @@ def solve(evaluate: Callable, x0, *, tol: float, max_iter: int = 40, free=None, 
             else _full_step
         chord = chord_below * res if chord_below is not None and line is not None else None
         out = trial(evaluate, line, x, G, J, free, feasible, res, mu, None if jacobian_at_root else tol, chord)
+        if stale and (out is None or out[4] >= res):  # the kept Jacobian's step did not descend: a fresh one
+            G, Gx, extra = evaluate(x)
+            G, Gx, stale = np.asarray(G, float).ravel(), np.asarray(Gx, float), False
+            if not np.all(np.isfinite(Gx)):
+                why = "the Jacobian is not finite"
+                break
+            out = trial(evaluate, line, x, G, Gx[:, free], free, feasible, res, mu, None if jacobian_at_root else tol,
+                        chord)
         if out is None:
             why = "no step reduces the residual"
             break

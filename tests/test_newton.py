@@ -1,5 +1,6 @@
 """The one Newton solver (bounding.newton): its early answers and its stall rule."""
 import numpy as np
+import pytest
 
 from bounding.newton import solve
 
@@ -58,3 +59,17 @@ def test_chord_steps_keep_a_broyden_updated_jacobian_while_the_residual_falls_te
     evaluate, residual, calls = _system()
     far = solve(evaluate, [40.0], tol=1e-13, residual=residual, chord_below=0.1)  # slow contraction: Newton
     assert far.converged and calls["evaluate"] >= 5
+
+
+def test_chord_steps_solve_for_the_free_unknowns_only_and_say_when_the_kept_jacobian_is_not_the_last_iterates():
+    def evaluate(x):  # x[1] enters G, but it is held fixed
+        G = np.array([x[0] ** 2 - 2 * x[1], x[0] ** 2 - 2 * x[1]])
+        return G, np.array([[2 * x[0], -2.0], [2 * x[0], -2.0]]), None
+
+    sol = solve(evaluate, [1.3, 1.0], tol=1e-13, free=[0], residual=lambda x: evaluate(x)[0], chord_below=0.25)
+    assert sol.converged and sol.x[1] == 1.0 and abs(sol.x[0] - np.sqrt(2)) < 1e-13
+    short = solve(evaluate, [1.3, 1.0], tol=1e-13, free=[0], residual=lambda x: evaluate(x)[0], chord_below=0.25,
+                  max_iter=2)
+    assert not short.converged and short.jacobian is None and short.extra is None  # ended on a chord step
+    with pytest.raises(ValueError, match="chord_below must be in"):
+        solve(evaluate, [1.3, 1.0], tol=1e-13, residual=lambda x: evaluate(x)[0], chord_below=1.0)

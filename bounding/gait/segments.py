@@ -133,9 +133,10 @@ def full_shooting(kind: str, segments: tuple, steps: int, asymmetric: bool = Fal
 
 
 def poincare_steps(steps: int) -> int:
-    """Steps per phase of the Poincare map's Jacobian for a gait shot with `steps`: half of them. Its
+    """Steps per phase of the Poincare map's Jacobian for a gait shot with `steps`: half of them (at least 4). Its
     multipliers then differ from those at four times the steps by 2.5e-11 to 2.6e-8 (measured on eleven
-    gaits, flexible and rigid: hops and bounding at 0.3-1.0 m/s, k_t 50-1000; with the shooting's own 16
+    gaits, flexible and rigid: hops and bounding at 0.3-1.0 m/s, k_t 50-1000; 5.7e-9 for a fore/hind
+    asymmetric one, m1 : m2 = 1.05 : 0.95; 4.6e-13 for one shot at 32 steps; with the shooting's own 16
     steps, 1e-13 to 1.5e-12 against 32), for half the time (5-6 against 10-11 ms a bounding gait)."""
     return max(4, steps // 2)
 
