@@ -14,6 +14,7 @@ from bounding.gait.branch import member_at, special_point, trace_branch
 from bounding.gait.measure import apex_floquet
 from bounding.gait.model import validate
 from bounding.gait.result import Gait
+from bounding.gait.segments import located_poincare
 from bounding.gait.shooting import shoot, solve_cycle
 from bounding.gait.solve import REFERENCE_KT, solve_gait
 from bounding.locate import bracketed_root
@@ -38,13 +39,15 @@ def _floquet_tests(gait) -> dict:
 
 def _multipliers_at(kt, near: Gait):
     """(w, Floquet test functions) of the shooting solution at kt from the neighbour `near`, without the
-    confirmation (the located point is solved and confirmed afterwards)."""
+    confirmation (the located point is solved and confirmed afterwards); the multipliers from the Poincare
+    map at the shooting's own steps (segments.located_poincare)."""
     mdl = near.dynamics
     cond, p = np.array([near.E0, near.xdot, near.thetadot]), mdl.vector(near.params, kt)
-    sol, poincare = solve_cycle(near.model, near.segments, near.steps, near.w, cond, p, max_iter=30,
-                                asymmetric=near.asymmetric)
+    sol, _ = solve_cycle(near.model, near.segments, near.steps, near.w, cond, p, max_iter=30,
+                         asymmetric=near.asymmetric)
     if not sol.converged:
         return None, {}
+    poincare = located_poincare(near.model, tuple(near.segments), near.steps, near.asymmetric)
     x0 = np.array(mdl.apex_of(sol.x, len(near.segments), cond, p)).ravel()
     return sol.x, crossing_tests(apex_floquet(mdl, poincare, x0, sol.x, p, len(near.segments)).nontrivial)
 

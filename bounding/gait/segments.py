@@ -141,6 +141,17 @@ def poincare_steps(steps: int) -> int:
     return max(4, steps // 2)
 
 
+@functools.lru_cache(maxsize=None)
+def located_poincare(kind: str, segments: tuple, steps: int, asymmetric: bool = False) -> ca.Function:
+    """The Poincare map (_poincare) at the shooting's own steps, its multipliers to about 1e-12: for locating
+    Floquet crossings along a family, whose k_t is wanted to continuation.SPECIAL_TOLERANCE (poincare_steps'
+    multipliers, 1e-8 off, moved a slow crossing of +1 on Fig. 7 by 1.7e-6 in k_t). Its own library, built
+    on first use."""
+    tag = _tag(kind, segments, steps, asymmetric)
+    return CC.cached(f"gait_poincare_located_{tag}",
+                     lambda: _poincare(kind, segments, steps, CC.active(), f"gait_poincare_{tag}", asymmetric))
+
+
 def _residual(cycle, name):
     """(w, cond, p) -> G of the full-cycle shooting (a _cycle), without derivatives: a start checked at a
     ninth of the cost."""
