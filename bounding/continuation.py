@@ -95,6 +95,20 @@ def point_at(X: np.ndarray, i: int, u: float) -> np.ndarray:
 FOLD = Test("fold", "fold", lambda X, level, t: float(t[-1]), "k_t turns back: two members of the family meet")
 
 
+def merged_into(found: list, sp: SpecialPoint, kt: float) -> bool:
+    """Is sp (at k_t = kt) a special point already in `found` (dicts with kind, kt, test, reason): the same
+    kind within 1e-6 in k_t, reached by two traces or where two tests vanish together (R-symmetry ends two
+    phases at once)? If so its test and reason join that point's, in sorted order (which test's zero a
+    trace meets first is round-off)."""
+    same = [s for s in found if s["kind"] == sp.kind and abs(s["kt"] - kt) <= 1e-6 * kt]
+    if not same:
+        return False
+    point = same[0]
+    point["test"] = ", ".join(sorted(set(point["test"].split(", ")) | {sp.test}))
+    point["reason"] = "; ".join(sorted(set(point["reason"].split("; ")) | {sp.reason}))
+    return True
+
+
 class Correction(NamedTuple):
     """A corrector's answer: the point, J = [G_z, G_u] there and its iterations where it converged; its
     last residual either way, and whether it stalled (its residual stopped falling below

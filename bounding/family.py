@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from bounding import approx as AP
-from bounding.continuation import Test, point_at, trace
+from bounding.continuation import Test, merged_into, point_at, trace
 from bounding.anchors import initial_guess, validate_anchor
 from bounding.orbit import MAX_LEVEL, TOLERANCE, flight_margin, refine, return_map_jacobian_from
 from bounding.shooting import IMPACTS, functions
@@ -181,10 +181,7 @@ def family(n: int, *, energy=None, phi=None, kt_min: float, kt_max: float, point
     for c in curves:
         for sp in c.specials:
             kt = math.exp(sp.X[5])
-            same = [s for s in fam.special_points if s["kind"] == sp.kind and abs(s["kt"] - kt) <= 1e-6 * kt]
-            if same:  # the same point reached by two traces (a fold joins them), or two tests vanishing there
-                if sp.test not in same[0]["test"].split(", "):
-                    same[0]["test"] += f", {sp.test}"
+            if merged_into(fam.special_points, sp, kt):  # reached by two traces (a fold joins them), or two tests
                 continue
             member = refine(kt, n, impact, anchor, value, params, sp.X[:5], level=sp.level)
             fam.special_points.append({"kind": sp.kind, "kt": kt, "reason": sp.reason, "test": sp.test,

@@ -114,3 +114,22 @@ def test_both_members_next_to_a_fold_are_cut_where_one_step_of_the_trace_straddl
     here = sorted((o for o in fam.orbits if o.kt == kt), key=lambda o: o.phi)
     assert len(here) == 3 and all(o.admissible for o in here)
     assert here[1].phi == pytest.approx(2.0459, abs=1e-3) and here[2].phi == pytest.approx(2.0861, abs=1e-3)
+
+
+def test_a_special_point_where_two_tests_vanish_names_both_whichever_a_trace_met_first():
+    """R-symmetry ends two phases of a gait at one k_t; which duration's zero the trace locates first is
+    round-off. The point keeps both tests and both reasons, sorted, so the answer does not depend on it."""
+    from bounding.continuation import SpecialPoint, merged_into
+
+    reasons = {"duration_2": "the phase before apex shrinks to nothing",
+               "duration_5": "the phase before fore_touchdown shrinks to nothing"}
+    outcomes = []
+    for first, second in (("duration_2", "duration_5"), ("duration_5", "duration_2")):
+        found = [{"kind": "branch_end", "kt": 410.0, "test": first, "reason": reasons[first]}]
+        sp = SpecialPoint("branch_end", second, np.zeros(3), 0, reasons[second])
+        assert merged_into(found, sp, 410.0 * (1 + 1e-7)) and merged_into(found, sp, 410.0)
+        assert not merged_into(found, sp, 411.0)  # elsewhere: a point of its own
+        assert not merged_into(found, SpecialPoint("fold", second, np.zeros(3), 0, "k_t turns back"), 410.0)
+        outcomes.append(found)
+    assert outcomes[0] == outcomes[1] and outcomes[0][0]["test"] == "duration_2, duration_5"
+    assert outcomes[0][0]["reason"] == "; ".join(reasons.values())

@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from bounding.continuation import SHARED_ZERO, SPECIAL_TOLERANCE
+from bounding.continuation import SHARED_ZERO, SPECIAL_TOLERANCE, merged_into
 from bounding.gait.branch import member_at, special_point, trace_branch
 from bounding.gait.measure import apex_floquet
 from bounding.gait.model import validate
@@ -126,10 +126,7 @@ def gait_family(E0, xdot, thetadot, *, kt_min, kt_max, points, params: Parameter
     for c in curves:
         for sp in c.specials:
             kt = math.exp(sp.X[-1])
-            same = [s for s in fam.special_points if s["kind"] == sp.kind and abs(s["kt"] - kt) <= 1e-6 * kt]
-            if same:  # two test functions vanishing at one point (R: the first and last flights end together)
-                if sp.test not in same[0]["test"].split(", "):
-                    same[0]["test"] += f", {sp.test}"
+            if merged_into(fam.special_points, sp, kt):  # two tests vanishing at one point (R-symmetry)
                 continue
             fam.special_points.append(special_point(sp, centre))
     if floquet_crossings:
