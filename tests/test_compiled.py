@@ -101,10 +101,11 @@ def test_a_cached_recipe_loads_its_library_without_building_the_function_again(t
 
 
 def test_without_a_compiler_the_flexible_body_shooting_gives_the_same_numbers(tmp_path):
-    """The flexible body's shooting residual and Jacobian (one library for every impact and anchor, the
-    selector picking them) on CasADi's virtual machine, in a process without a compiler, at an orbit and
-    1e-3 off it: the numbers of this process (compiled where a compiler exists); and the orbit solved there
-    by bounding.newton is this process's (found by the compiled Newton iteration)."""
+    """The flexible body's shooting residual and Jacobians (one library for every impact and anchor, the
+    selector picking them; the continuation's dG/dk_t too) on CasADi's virtual machine, in a process
+    without a compiler, at an orbit and 1e-3 off it: the numbers of this process (compiled where a compiler
+    exists); and the orbit solved there by bounding.newton is this process's (found by the compiled Newton
+    iteration)."""
     from bounding.orbit import solve_orbit
     from bounding.shooting import functions
 
@@ -116,16 +117,17 @@ def test_without_a_compiler_the_flexible_body_shooting_gives_the_same_numbers(tm
     code = ("import json\n"
             "from bounding.shooting import functions\n"
             f"a = json.loads({json.dumps(json.dumps(args))})\n"
-            "f = functions('lagrangian', 'energy', 1, a['level']).newton\n"
-            "print(json.dumps([[v.ravel().tolist() for v in f(z, a['p'], a['c'])] for z in a['points']]))\n"
+            "fs = functions('lagrangian', 'energy', 1, a['level'])\n"
+            "print(json.dumps([[v.ravel().tolist() for v in f(z, a['p'], a['c'])]\n"
+            "                  for f in (fs.newton, fs.continuation) for z in a['points']]))\n"
             "from bounding.orbit import solve_orbit\n"  # the whole solve: bounding.newton, not newton_solve
             "o = solve_orbit(300.0, 1, energy=320.0, impact='lagrangian')\n"
             "print(json.dumps([list(o.z), o.period, o.admissible]))\n")
     out = _without_a_compiler(tmp_path, code)
     shooting, solved = out.stdout.strip().splitlines()
-    newton = functions("lagrangian", "energy", 1, orbit.level).newton
-    for got, z in zip(json.loads(shooting), points):
-        for g, want in zip(got, newton(z, orbit.p, orbit.anchor_value)):
+    fs = functions("lagrangian", "energy", 1, orbit.level)
+    for got, (f, z) in zip(json.loads(shooting), [(f, z) for f in (fs.newton, fs.continuation) for z in points]):
+        for g, want in zip(got, f(z, orbit.p, orbit.anchor_value)):  # G, G_z and q(tau-), or dG/dk_t
             assert np.allclose(g, want.ravel(), rtol=1e-10, atol=1e-12)
     assert np.max(np.abs(json.loads(shooting)[1][0])) > 1e-4  # off the orbit: real numbers compared
     z, period, admissible = json.loads(solved)

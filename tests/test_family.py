@@ -133,3 +133,22 @@ def test_a_special_point_where_two_tests_vanish_names_both_whichever_a_trace_met
         outcomes.append(found)
     assert outcomes[0] == outcomes[1] and outcomes[0][0]["test"] == "duration_2, duration_5"
     assert outcomes[0][0]["reason"] == "; ".join(reasons.values())
+
+
+def test_the_continuations_dg_dkt_is_the_central_difference_of_g_in_kt():
+    """shooting's continuation function takes G_z and dG/dk_t from one sweep (k_t a symbol of its own bound to
+    p[k_t]): dG/dk_t against central differences of G, and G_z against the Newton function's."""
+    from bounding.orbit import solve_orbit
+    from bounding.shooting import functions
+
+    o = solve_orbit(300.0, 1, energy=320.0)
+    fs = functions(o.impact, o.anchor, o.n, o.level)
+    z = o.z + 1e-3  # off the orbit
+    G, G_z, G_kt = fs.continuation(z, o.p, o.anchor_value)
+    h = 1e-4 * o.kt
+    fd = (fs.newton(z, o.params.vector(o.kt + h), o.anchor_value)[0]
+          - fs.newton(z, o.params.vector(o.kt - h), o.anchor_value)[0]) / (2 * h)
+    assert np.max(np.abs(G_kt.ravel() - fd.ravel())) < 1e-7 * max(1.0, np.max(np.abs(fd)))
+    assert np.max(np.abs(fd)) > 1e-6  # k_t does move G
+    G_n, G_zn, _ = fs.newton(z, o.p, o.anchor_value)
+    assert np.array_equal(G, G_n) and np.allclose(G_z, G_zn, rtol=1e-12, atol=1e-14)  # other C: round-off
