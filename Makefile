@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: all test derive paper bench compile docs clean
+.PHONY: all test test-vm derive paper bench compile docs clean
 
 all: test
 
@@ -14,6 +14,10 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install --quiet --upgrade pip==25.3
 	$(BIN)/python -m pip install --quiet --no-compile -e '.[dev]'  # .pyc on first import, not for every file
 	touch $@
+
+## test-vm: the suite once more on CasADi's virtual machine (BOUNDING_COMPILE=0: the fallback without a compiler)
+test-vm: $(STAMP)
+	BOUNDING_COMPILE=0 $(BIN)/python -m pytest
 
 ## derive: re-derive every model (SymPy) and rewrite generated/
 derive: $(STAMP)

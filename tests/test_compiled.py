@@ -20,7 +20,8 @@ BIN = pathlib.Path(sys.executable).parent
 def _without_a_compiler(cache, code: str) -> subprocess.CompletedProcess:
     """Python code run in a process with no C compiler on its PATH and an empty cache; it succeeded and said
     once that it runs the virtual machine."""
-    env = {k: v for k, v in os.environ.items() if k != "CC"} | {"PATH": str(BIN), "BOUNDING_CACHE": str(cache)}
+    env = {k: v for k, v in os.environ.items() if k not in ("CC", "BOUNDING_COMPILE")} | {  # compiling wanted
+        "PATH": str(BIN), "BOUNDING_CACHE": str(cache)}
     out = subprocess.run([str(BIN / "python"), "-c", code], capture_output=True, text=True, env=env, timeout=300)
     assert out.returncode == 0, out.stderr
     assert len([ln for ln in out.stderr.strip().splitlines() if "no C compiler found" in ln]) == 1
@@ -53,8 +54,8 @@ def test_without_a_compiler_the_virtual_machine_gives_the_same_gait_and_says_so_
 
 
 def test_a_second_process_reuses_the_cache_without_calling_the_compiler(tmp_path):
-    if CC.compiler() is None:
-        pytest.skip("no C compiler on this machine: the test above covers the fallback")
+    if not CC.active():
+        pytest.skip("no C compiler on this machine, or BOUNDING_COMPILE=0: the test above covers the fallback")
     log = tmp_path / "cc.log"
     wrapper = tmp_path / "cc"
     wrapper.write_text(f'#!/bin/sh\necho "$@" >> {log}\nexec {CC.compiler()} "$@"\n')
@@ -77,8 +78,8 @@ def test_a_second_process_reuses_the_cache_without_calling_the_compiler(tmp_path
 
 
 def test_a_cached_recipe_loads_its_library_without_building_the_function_again(tmp_path, monkeypatch):
-    if CC.compiler() is None:
-        pytest.skip("no C compiler on this machine")
+    if not CC.active():
+        pytest.skip("no C compiler on this machine, or BOUNDING_COMPILE=0")
     import casadi as ca
 
     monkeypatch.setenv("BOUNDING_CACHE", str(tmp_path))

@@ -78,11 +78,15 @@ def _mostly(plausible):
 def test_gait_commands_never_break_and_keep_their_time_budget(kt, E0, xdot, thetadot, k_leg, family, m2):
     # hostile input, not speed: CasADi's virtual machine (random speeds reach phase sequences whose
     # libraries would be compiled only to be cut short by the budget)
+    before = os.environ.get("BOUNDING_COMPILE")
     os.environ["BOUNDING_COMPILE"] = "0"
     try:
         _gait_commands(kt, E0, xdot, thetadot, k_leg, family, m2)
-    finally:
-        del os.environ["BOUNDING_COMPILE"]
+    finally:  # as it was (a suite run with BOUNDING_COMPILE=0 keeps it)
+        if before is None:
+            del os.environ["BOUNDING_COMPILE"]
+        else:
+            os.environ["BOUNDING_COMPILE"] = before
 
 
 def _gait_commands(kt, E0, xdot, thetadot, k_leg, family, m2=None):
