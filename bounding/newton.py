@@ -80,8 +80,7 @@ def solve(evaluate: Callable, x0, *, tol: float, max_iter: int = 40, free=None, 
         res = _max_abs(np.asarray(residual(x), float).ravel())
         if res <= tol:
             return Solution(x, res, 0, True, None, None, f"converged: residual {res:.2e} <= {tol:g} at the start")
-    G, Gx, extra = evaluate(x)
-    G, Gx = np.asarray(G, float).ravel(), np.asarray(Gx, float)
+    G, Gx, extra = _evaluated(evaluate, x)
     res = _max_abs(G)
     history, it, mu, why, did_stall, stale = [res], 0, 1e-6, "", False, False
     span = 0 if stall is False else 3 if stall is True else int(stall)
@@ -105,13 +104,12 @@ def solve(evaluate: Callable, x0, *, tol: float, max_iter: int = 40, free=None, 
         chord = chord_below * res if chord_below is not None and line is not None else None
         out = trial(evaluate, line, x, G, J, free, feasible, res, mu, None if jacobian_at_root else tol, chord)
         if stale and (out is None or out[4] >= res):  # the kept Jacobian's step did not descend: a fresh one
-            G, Gx, extra = evaluate(x)
-            G, Gx, stale = np.asarray(G, float).ravel(), np.asarray(Gx, float), False
-            if not np.all(np.isfinite(Gx)):
+            (G, Gx, extra), stale = _evaluated(evaluate, x), False
+            J = Gx[:, free]  # the step, and a Broyden update after it, from the fresh one
+            if not np.all(np.isfinite(J)):
                 why = "the Jacobian is not finite"
                 break
-            out = trial(evaluate, line, x, G, Gx[:, free], free, feasible, res, mu, None if jacobian_at_root else tol,
-                        chord)
+            out = trial(evaluate, line, x, G, J, free, feasible, res, mu, None if jacobian_at_root else tol, chord)
         if out is None:
             why = "no step reduces the residual"
             break
@@ -121,8 +119,7 @@ def solve(evaluate: Callable, x0, *, tol: float, max_iter: int = 40, free=None, 
             Gx[:, free] += np.outer(out[1] - G - J @ dx, dx) / (dx @ dx)
             out = (*out[:2], Gx, extra, *out[4:])
         elif out[2] is None and jacobian_at_root:  # a chord step met the tolerance: the root's Jacobian
-            Gn, Gxn, extra_n = evaluate(out[0])
-            out = (out[0], np.asarray(Gn, float).ravel(), np.asarray(Gxn, float), extra_n, *out[4:])
+            out = (out[0], *_evaluated(evaluate, out[0]), *out[4:])
         x, G, Gx, extra, res, mu = out
         history.append(res)
     converged = res <= tol
@@ -131,6 +128,12 @@ def solve(evaluate: Callable, x0, *, tol: float, max_iter: int = 40, free=None, 
     else:
         message = f"not converged: residual {res:.3e} > {tol:g} after {it} iterations" + (f" ({why})" if why else "")
     return Solution(x, res, it, converged, None if stale else Gx, None if stale else extra, message, did_stall)
+
+
+def _evaluated(evaluate, x):
+    """evaluate(x) as (G flat, G_x, extra), floats."""
+    G, Gx, extra = evaluate(x)
+    return np.asarray(G, float).ravel(), np.asarray(Gx, float), extra
 
 
 def _backtracking_trial(evaluate, line, x, G, J, free, feasible, res, mu, root_below=None, chord_below=None):
@@ -149,8 +152,7 @@ def _backtracking_trial(evaluate, line, x, G, J, free, feasible, res, mu, root_b
                                    or (chord_below is not None and step == 1.0 and rn <= chord_below)):
                 return xn, Gl, None, None, rn, mu
             if rn is None or rn < res or step < 1e-3:
-                Gn, Gxn, extra = evaluate(xn)
-                Gn, Gxn = np.asarray(Gn, float).ravel(), np.asarray(Gxn, float)
+                Gn, Gxn, extra = _evaluated(evaluate, xn)
                 rn = _max_abs(Gn)
                 if math.isfinite(rn) and (rn < res or step < 1e-3) and np.all(np.isfinite(Gxn)):
                     return xn, Gn, Gxn, extra, rn, mu
@@ -164,8 +166,7 @@ def _full_step(evaluate, line, x, G, J, free, feasible, res, mu, root_below=None
     xn[free] += np.linalg.lstsq(J, -G, rcond=None)[0]
     if not feasible(xn):
         return None
-    Gn, Gxn, extra = evaluate(xn)
-    Gn, Gxn = np.asarray(Gn, float).ravel(), np.asarray(Gxn, float)
+    Gn, Gxn, extra = _evaluated(evaluate, xn)
     rn = _max_abs(Gn)
     return (xn, Gn, Gxn, extra, rn, mu) if math.isfinite(rn) and np.all(np.isfinite(Gxn)) else None
 
