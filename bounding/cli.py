@@ -104,12 +104,7 @@ def run(args) -> int:
                args.json, table.ORBIT_COLUMNS)
         code = _family_code(len(rows), len(fam.missing), args.partial)
     elif args.command == "gait":
-        from bounding.gait import solve_gait
-
-        gait = solve_gait(args.kt, args.E0, args.xdot, args.thetadot, params=params, model=args.model, progress=True,
-                          raise_on_failure=False)
-        _print(gait.as_dict(), args.json)
-        code = 0 if gait.success else _fail(gait)
+        code = _gait(args, params)
     elif args.command == "gait-family":
         from bounding.gait import gait_family
 
@@ -154,6 +149,60 @@ def run(args) -> int:
         for path in make_all(args.out, params, quick=args.quick, which=which):
             print(path)
     return code
+
+
+def _gait_request(args, params):
+    """(k_t, E0, xdot, thetadot, guess) of `bounding gait`: --kt optional where the model has no spine spring;
+    --apex-state (with --touchdown-angles) gives E0, xdot, thetadot and the guess; --guess the guess."""
+    from bounding.gait.multistart import apex_condition
+    from bounding.gait.solve import REFERENCE_KT
+
+    kt = args.kt
+    if kt is None and args.model != "rigid":
+        raise ValueError("--kt is required for --model flexible (the rigid body has no spine spring)")
+    if kt is None:
+        kt = REFERENCE_KT  # enters no equation of the rigid body
+    elif args.model == "rigid":
+        print("bounding: --kt has no effect on --model rigid (no spine spring): ignored", file=sys.stderr)
+    given = [f for f, v in (("--E0", args.E0), ("--xdot", args.xdot), ("--thetadot", args.thetadot)) if v is not None]
+    if (args.touchdown_angles is None) != (args.apex_state is None):
+        raise ValueError("--apex-state and --touchdown-angles go together")
+    if args.apex_state is not None:
+        if given or args.guess is not None or args.all:
+            raise ValueError("--apex-state gives E0, xdot, thetadot and the start: leave out "
+                             + ", ".join(given + (["--guess"] if args.guess is not None else [])
+                                         + (["--all"] if args.all else [])))
+        E0, xdot, thetadot, theta1 = apex_condition(args.apex_state, params, args.model, kt)
+        return kt, E0, xdot, thetadot, (theta1, *args.touchdown_angles)
+    missing = [f for f in ("--E0", "--xdot", "--thetadot") if f not in given]
+    if missing:
+        raise ValueError(f"{', '.join(missing)} required (or --apex-state with --touchdown-angles)")
+    if args.guess is not None and args.all:
+        raise ValueError("--guess refines one gait; --all searches for every one: give one of them")
+    return kt, args.E0, args.xdot, args.thetadot, args.guess
+
+
+def _gait(args, params) -> int:
+    """`bounding gait`: the paper's branch member, a user's own start refined, or (--all) every gait found."""
+    from bounding import table
+    from bounding.gait import solve_gait
+    from bounding.gait.multistart import refine_guess, solve_gaits
+
+    kt, E0, xdot, thetadot, guess = _gait_request(args, params)
+    if args.all:
+        gaits = solve_gaits(kt, E0, xdot, thetadot, params=params, model=args.model, max_gaits=args.max_gaits,
+                            progress=True)
+        print(f"bounding: {len(gaits)} gaits found ({gaits.search['starts']} starts, "
+              f"{gaits.search['returned_to_apex']} returned to an apex, {gaits.search['shot']} shot)", file=sys.stderr)
+        _print([g.as_dict() for g in gaits], args.json, table.GAIT_COLUMNS)
+        return 0 if gaits else 3
+    if guess is not None:
+        gait = refine_guess(kt, E0, xdot, thetadot, guess, params=params, model=args.model)
+    else:
+        gait = solve_gait(kt, E0, xdot, thetadot, params=params, model=args.model, progress=True,
+                          raise_on_failure=False)
+    _print(gait.as_dict(), args.json)
+    return 0 if gait.success else _fail(gait)
 
 
 FLAGS = {"k_t": "--kt", "kt_min": "--kt-min", "kt_max": "--kt-max", "points": "--points", "n": "--n", "phi": "--phi",

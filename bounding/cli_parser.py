@@ -109,11 +109,33 @@ def _kt_grid(p, points):
                    help="exit 0 when some members were found (default: exit 3 unless every grid point has one)")
 
 
-def _gait_args(p):
+def _numbers(flag: str, names: str, count: int | None):
+    """argparse type: comma-separated finite numbers (count of them, if given), or a refusal naming the flag."""
+    VALID[flag] = f"{count or 'several'} comma-separated numbers {names}"
+
+    def parse(text):
+        try:
+            values = [float(v) for v in text.split(",")]
+        except ValueError:
+            values = None
+        if values is None or (count is not None and len(values) != count) or not all(
+                v == v and abs(v) != float("inf") for v in values):
+            raise argparse.ArgumentTypeError(f"{flag} must be {VALID[flag]} (finite), got {_shown(text)}")
+        return values
+    return parse
+
+
+def _shown(text: str) -> str:
+    """A value as typed, shortened where it is long."""
+    return repr(text) if len(text) <= 60 else f"{text[:40]!r}... ({len(text)} characters)"
+
+
+def _gait_args(p, required=True):
     _num(p, "--E0", "(E0_floor(k_t), inf) J, E0_floor = min over theta1 of 2 m g (l + L sin theta1) + 2 k_t theta1^2 "
-         "(2 m g l for --model rigid)", "E_0 = 2 m g y_c(0) + 2 k_t theta1(0)^2 at the apex [J]", required=True)
-    _num(p, "--xdot", "(-inf, inf) m/s, finite", "forward speed xdot_c(0) at the apex [m/s]", required=True)
-    _num(p, "--thetadot", "(-inf, inf) rad/s, finite", "pitch rate thetadot1(0) at the apex [rad/s]", required=True)
+         "(2 m g l for --model rigid)", "E_0 = 2 m g y_c(0) + 2 k_t theta1(0)^2 at the apex [J]", required=required)
+    _num(p, "--xdot", "(-inf, inf) m/s, finite", "forward speed xdot_c(0) at the apex [m/s]", required=required)
+    _num(p, "--thetadot", "(-inf, inf) rad/s, finite", "pitch rate thetadot1(0) at the apex [rad/s]",
+         required=required)
     p.add_argument("--model", choices=("flexible", "rigid"), default="flexible",
                    help="flexible: the spine joint with k_t; rigid: the joint locked (Sec. IV-C); default flexible")
 
@@ -223,15 +245,30 @@ def build(description: str) -> argparse.ArgumentParser:
     _add_params(p)
 
     p = _sub(sub, "gait", "a periodic gait of the bounding gait model (Sec. IV-C)")
-    _num(p, "--kt", _range("k_t"), KT, required=True)
-    _gait_args(p)
+    _num(p, "--kt", _range("k_t"), KT + " (required for --model flexible; the rigid body has no spine spring)")
+    _gait_args(p, required=False)
+    s = p.add_argument_group("which gait (default: the paper's branch, Sec. IV-C)")
+    s.add_argument("--all", action="store_true",
+                   help="every periodic gait the multi-start search finds at this point, as a JSON list sorted by "
+                        "period (bounding.gait.multistart)")
+    s.add_argument("--max-gaits", type=_integer("--max-gaits", 1, 100), default=10, dest="max_gaits",
+                   metavar="N", help="with --all: at most N gaits; in [1, 100]; default 10")
+    s.add_argument("--guess", type=_numbers("--guess", "THETA1,GAMMA1,GAMMA2", 3), metavar="THETA1,GAMMA1,GAMMA2",
+                   help="refine your own fixed point from its apex pitch theta1(0) and touchdown angles [rad], as "
+                        "the JSON reports them, at the given --E0, --xdot, --thetadot")
+    s.add_argument("--apex-state", type=_numbers("--apex-state", "X,Y,TH1,TH2,XD,YD,TH1D,TH2D", None),
+                   dest="apex_state", metavar="X,Y,TH1,TH2,XD,YD,TH1D,TH2D",
+                   help="refine a full apex state from your own code, in the order of apex_state_keys (6 numbers "
+                        "for --model rigid), with --touchdown-angles; E0, xdot and thetadot are taken from it")
+    s.add_argument("--touchdown-angles", type=_numbers("--touchdown-angles", "G1,G2", 2), dest="touchdown_angles",
+                   metavar="G1,G2", help="with --apex-state: the touchdown angles gamma1, gamma2 [rad]")
     _add_params(p, leg=True)
 
     p = _sub(sub, "gait-family", "periodic gaits along a k_t grid (Fig. 7)")
     _kt_grid(p, 10)
     p.add_argument("--special-points", action="store_true", dest="special_points",
-                   help='print {"members": [...], "special_points": [...]}: folds and branch ends located on the '
-                        "traced curve, Floquet crossings between members")
+                   help='print {"members": [...], "special_points": [...]}: folds, grazing touchdowns or '
+                        "liftoffs and branch ends located on the traced curve, Floquet crossings between members")
     _gait_args(p)
     _add_params(p, leg=True)
 

@@ -25,6 +25,8 @@ SPECIAL_TOLERANCE = 1e-7  # in u = log k_t: 1e-7 relative in k_t
 TEST_ROUNDOFF = 1e-13  # |test function| below which it is zero (the tests are of order 1e-3 to 10 elsewhere):
 # where it changes sign between two such values, the curve sits on its zero (it creeps through a degenerate
 # point) and the nearer of the two is the special point
+LOCATE_DS_MIN = 1e-4  # a step whose sign change could not be located is halved down to this, then the
+# nearer of its two points is taken
 SHARED_ZERO = 1e-3  # |test| at another test's located zero below which that zero is taken as this test's too
 
 
@@ -186,7 +188,7 @@ def trace(system, X0, *, lo, hi, direction=+1, tests=(), tol=1e-10, ds=0.05, ds_
         Y, J, its = out.Y, out.J, out.iterations
         t_new = tangent(J * scale, t)
         vals = [f.fn(Y, level, t_new) for f in tests]
-        found = []
+        found, unlocated = [], False
         changed = [k for k, f in enumerate(tests) if math.isfinite(values[-1][k]) and math.isfinite(vals[k])
                    and values[-1][k] * vals[k] < 0]
         for k in sorted(changed, key=lambda k: bool(tests[k].same_as)):  # the tests others may share first
@@ -199,9 +201,18 @@ def trace(system, X0, *, lo, hi, direction=+1, tests=(), tol=1e-10, ds=0.05, ds_
                 sp = SpecialPoint(f.kind, f.name, (X if abs(fa) < abs(fb) else Y).copy(), level, f.reason,
                                   0.0 if abs(fa) < abs(fb) else 1.0)
             else:
-                sp = _locate(system, X, Y, t, scale, level, tol, f, fa, fb)
-            if sp is not None:
-                found.append((sp, f.terminal))
+                sp = _locate(system, X, Y, t, scale, level, tol, f, fa, fb) or \
+                    _locate_on_step(system, X, Y, ds, t, scale, level, tol, f, fa, fb)
+            if sp is None and ds > LOCATE_DS_MIN:  # not located in this step: a shorter step, rather than a
+                unlocated = True  # sign change passed over unreported
+                break
+            if sp is None:  # the step is as short as it gets: the nearer point, to the step's length
+                sp = SpecialPoint(f.kind, f.name, (X if abs(fa) < abs(fb) else Y).copy(), level,
+                                  f.reason + " (located to the step's length only)", 0.0 if abs(fa) < abs(fb) else 1.0)
+            found.append((sp, f.terminal))
+        if unlocated:
+            ds *= 0.5
+            continue
         for sp, _ in found:
             sp.after = len(points) - 1
         terminal = [sp.theta for sp, term in found if term]
@@ -229,24 +240,40 @@ def trace(system, X0, *, lo, hi, direction=+1, tests=(), tol=1e-10, ds=0.05, ds_
     return curve
 
 
+def _locate_on_step(system, Xa, Xb, ds, t, scale, level, tol, test, fa, fb):
+    """The zero of a test function between two accepted points, bracketed on the predictor's arclength: the
+    trial at fraction theta of the step is corrected in the hyperplane orthogonal to the tangent t at Xa, as
+    the step itself was (theta = 1 gives Xb). Where the chord's hyperplanes fail: a test that vanishes at a
+    fold's tip, where the chord's hyperplane touches the curve (a grazing event folds the branch there)."""
+    return _located(system, Xa, Xb, t, scale, level, tol, test, fa, fb,
+                    lambda theta: (Xa + theta * ds * t * scale, t))
+
+
 def _locate(system, Xa, Xb, t, scale, level, tol, test, fa, fb):
     """The zero of a test function between two accepted points: bounding.locate on the chord fraction (to
     |test| <= TEST_ROUNDOFF or the chord fraction's tolerance), each trial corrected onto the curve in the
     hyperplane orthogonal to the chord."""
     chord = (Xb - Xa) / scale
     chord /= np.linalg.norm(chord)
+    return _located(system, Xa, Xb, t, scale, level, tol, test, fa, fb,
+                    lambda theta: (Xa + theta * (Xb - Xa), chord))
+
+
+def _located(system, Xa, Xb, t, scale, level, tol, test, fa, fb, trial):
+    """The special point where test changes sign between Xa and Xb, bracketed on theta in [0, 1]: trial(theta)
+    -> (predicted point, normal of the hyperplane its correction stays in); None where a trial leaves the
+    curve."""
     found = {}
 
     def f(theta):
-        Xp = Xa + theta * (Xb - Xa)
-        out = _correct(system, Xp.copy(), Xp, chord, scale, level, tol)
+        Xp, normal = trial(theta)
+        out = _correct(system, Xp.copy(), Xp, normal, scale, level, tol)
         if out.Y is None:
             raise _OffCurve
-        Y, J = out.Y, out.J
-        value = test.fn(Y, level, tangent(J * scale, t))
+        value = test.fn(out.Y, level, tangent(out.J * scale, t))
         if not math.isfinite(value):
             raise _OffCurve
-        found[theta] = Y
+        found[theta] = out.Y
         return value
 
     du = abs(Xb[-1] - Xa[-1])

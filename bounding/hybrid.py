@@ -76,6 +76,9 @@ def simulate(model, x0, mode, *, t_max: float, h: float, min_time: float = 1e-6)
         guards(X) -> all guard values
         crossed(mode, g_old, g_new, events) -> guard indices that crossed in their direction
         jump(mode, X, guards) -> (mode, X)     terminal(guards) -> bool     stop(mode, X, g) -> reason | None
+        turned(mode, g_old, g_new, events) -> [(guard, index of its rate)] (optional): guards on their side at
+            both ends of a step whose rate turned inside it; each is checked at that turning point, so that a
+            guard that crossed and crossed back within the step is not missed
     """
     X, t, t_seg = np.array(x0, float), 0.0, 0.0
     g = np.asarray(model.guards(X), float)
@@ -88,9 +91,15 @@ def simulate(model, x0, mode, *, t_max: float, h: float, min_time: float = 1e-6)
                 [model.advance(mode, X, h)]
             ahead.reverse()
         Xn, gn = ahead.pop()
+        dt = h
         hits = model.crossed(mode, g, gn, traj.events) if t + h - t_seg > min_time else []
+        if not hits and hasattr(model, "turned") and t + h - t_seg > min_time:
+            hidden = _hidden(model, mode, X, h, g, gn, traj.events)  # crossed and crossed back inside the step
+            if hidden is not None:
+                dt, (Xn, gn), ahead = hidden[0], hidden[1], []
+                hits = model.crossed(mode, g, gn, traj.events)
         if hits:
-            located = sorted((_locate(model, mode, X, h, e, g[e], gn[e]), e) for e in hits)
+            located = sorted((_locate(model, mode, X, dt, e, g[e], gn[e]), e) for e in hits)
             s = located[0][0]
             together = tuple(sorted(e for se, e in located if se - s <= 1e-9))
             X, t = model.advance(mode, X, s)[0], t + s
@@ -106,7 +115,7 @@ def simulate(model, x0, mode, *, t_max: float, h: float, min_time: float = 1e-6)
             g, ahead = np.asarray(model.guards(X), float), []
             traj.t.append(t), traj.X.append(X.copy()), traj.modes.append(mode)
             continue
-        X, g, t = Xn, gn, t + h
+        X, g, t = Xn, gn, t + dt
         traj.t.append(t), traj.X.append(X.copy()), traj.modes.append(mode)
         reason = model.stop(mode, X, g)
         if reason:
@@ -117,16 +126,59 @@ def simulate(model, x0, mode, *, t_max: float, h: float, min_time: float = 1e-6)
     return traj
 
 
+def _hidden(model, mode, X, h, g0, g1, events):
+    """(s, advance(mode, X, s)) at the earliest turning point s in (0, h) of a guard's rate (model.turned) where
+    that guard has crossed; None where none has. A guard that crosses and crosses back within one step shows
+    the same sign at both ends of it (a liftoff with the leg's length rate near zero)."""
+    best = None
+    for e, r in model.turned(mode, g0, g1, events):
+        s = bracketed_root(lambda s: float(model.advance(mode, X, s)[1][r]), 0.0, h, g0[r], g1[r], xtol=1e-14,
+                           ftol=0.0, max_iter=100)
+        out = model.advance(mode, X, s)
+        if e in model.crossed(mode, g0, out[1], events) and (best is None or s < best[0]):
+            best = (s, out)
+    return best
+
+
 def _locate(model, mode, X, h, e, g0, g1):
     """The step length s in (0, h] at which guard e vanishes (bounding.locate)."""
     return bracketed_root(lambda s: float(model.advance(mode, X, s)[1][e]), 0.0, h, g0, g1,
                     xtol=1e-14, ftol=1e-15, max_iter=100)
 
 
-def reproduces(traj: Trajectory, segments, period: float, tol: float = 1e-8) -> list:
-    """Violations of a shooting solution that the simulation from its start does not reproduce."""
+SIMULTANEOUS = 1e-9  # s: events this close in time are one event, in whichever order they are met
+
+
+def event_groups(segments, durations, tol: float = SIMULTANEOUS) -> list:
+    """The events that end a segment list, in time order, as sets: the guards of consecutive segment ends
+    whose times lie within tol of the group's first are one set (two touchdowns tol apart are one event,
+    in either order; a segment shorter than tol is no phase)."""
+    groups, t, first = [], 0.0, None
+    for seg, tau in zip(segments, durations):
+        t += float(tau)
+        if groups and t - first <= tol:
+            groups[-1] |= set(seg.guards)
+        else:
+            groups.append(set(seg.guards))
+            first = t
+    return groups
+
+
+def same_events(segments_a, durations_a, segments_b, durations_b, tol: float = SIMULTANEOUS) -> bool:
+    """Do two segment lists pass the same events in the same order, events within tol of each other counted
+    as one (event_groups), from the same first mode?"""
+    if not segments_a or not segments_b or segments_a[0].mode != segments_b[0].mode:
+        return not segments_a and not segments_b
+    return event_groups(segments_a, durations_a, tol) == event_groups(segments_b, durations_b, tol)
+
+
+def reproduces(traj: Trajectory, segments, period: float, tol: float = 1e-8, durations=None) -> list:
+    """Violations of a shooting solution that the simulation from its start does not reproduce (with the
+    solution's durations, events within SIMULTANEOUS of each other are one: same_events)."""
     out = []
-    if [(s.mode, s.guards) for s in traj.segments] != [(s.mode, s.guards) for s in segments]:
+    same = [(s.mode, s.guards) for s in traj.segments] == [(s.mode, s.guards) for s in segments] \
+        if durations is None else same_events(traj.segments, traj.durations, segments, durations)
+    if not same:
         out.append("event_sequence_not_reproduced")
     if traj.status != "terminal" or not abs(traj.t[-1] - period) <= tol:
         out.append("period_not_reproduced")

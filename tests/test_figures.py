@@ -79,8 +79,9 @@ def test_fig7_stiffer_body_has_a_smaller_maximum_grf_than_a_highly_flexible_one(
 
 
 def test_fig7_special_points_are_listed_and_the_bounding_branches_end(figures):
+    """Each bounding branch ends where its hind leg's liftoff grazes l (the shooting's curve folds there too)."""
     rows = [r for r in csv.DictReader(open(figures / "fig7.csv")) if r["model"] == "special"]
-    ends = {(r["E0"], r["xdot"]) for r in rows if r["special_point"] == "branch_end"}
+    ends = {(r["E0"], r["xdot"]) for r in rows if r["special_point"] in ("branch_end", "grazing")}
     assert ends == {(E0, xd) for E0 in ("300.0", "400.0") for xd in ("0.5", "1.0")}
     assert all(r["special_point"] and r["note"] for r in rows)
 

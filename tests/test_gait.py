@@ -287,13 +287,15 @@ def test_gait_not_found_carries_no_numbers():
 
 
 def test_gait_family_locates_where_the_bounding_branch_ends(bounds):
-    """Case 2 at E0 = 300 J: the branch ends where the flight from the apex to the fore touchdown (and, by R,
-    the last flight) shrinks to nothing; located on the curve (the duration there is zero to 1e-9 s), the
-    grid point beyond it is reported not found, with the reason."""
+    """Case 2 at E0 = 300 J: the branch ends where the hind leg's liftoff grazes its natural length (its length
+    rate there falls to zero), at 598.84 with every phase still of
+    positive duration; the grid point beyond it is reported not found, with the reason. (It had been reported
+    to end at 588.37 with a first flight of zero, on the other sheet past the unlocated grazing.)"""
     fam = GT.gait_family(300.0, 0.5, -0.2, kt_min=250.0, kt_max=700.0, points=2)
-    ends = [s for s in fam.special_points if s["kind"] == "branch_end"]
-    assert len(ends) == 1 and 500 < ends[0]["kt"] < 700 and "shrinks to nothing" in ends[0]["reason"]
-    assert abs(ends[0]["member"]["durations"][0]) < 1e-9 and abs(ends[0]["member"]["durations"][-1]) < 1e-9
+    ends = [s for s in fam.special_points if s["kind"] in ("branch_end", "grazing")]
+    assert len(ends) == 1 and ends[0]["kind"] == "grazing" and "hind_liftoff" in ends[0]["test"]
+    assert 598.8 < ends[0]["kt"] < 598.9 and "grazes" in ends[0]["reason"]
+    assert min(ends[0]["member"]["durations"]) > 1e-3
     first, last = fam.members
     assert first.success and first.period == pytest.approx(bounds[(0.5, -0.2)].period, rel=1e-9)
     assert not last.found and "ends at k_t" in last.message and last.as_dict()["period"] is None

@@ -1,7 +1,7 @@
 """One branch of gaits continued in k_t (bounding.continuation): pseudo-arclength in X = [w, log k_t]
 from a found gait, members solved at given k_t from the traced curve, and the special points located
-on it: folds, and the branch's ends (a segment's duration through zero: beyond it the phase sequence no
-longer exists)."""
+on it: folds, and the branch's ends (a segment's duration through zero, or a touchdown or liftoff that
+only grazes its guard: beyond either the phase sequence is no gait). A located end closes the curve."""
 from __future__ import annotations
 
 import math
@@ -12,7 +12,7 @@ from bounding.buffered import buffered
 from bounding.continuation import Test, point_at, trace
 from bounding.gait.model import EVENTS
 from bounding.gait.result import Gait
-from bounding.gait.segments import durations, full_shooting, kt_direction
+from bounding.gait.segments import durations, full_shooting, kt_direction, transversal_events
 from bounding.gait.shooting import TOLERANCE, bordered, extra_rows, shoot
 from bounding.results import Status
 
@@ -40,13 +40,42 @@ def duration_tests(gait):
                  terminal=True) for k in range(len(gait.segments))]
 
 
+GRAZES = {0: "the hind hip's descent at its touchdown stops: the hind foot only grazes the ground",
+          1: "the fore hip's descent at its touchdown stops: the fore foot only grazes the ground",
+          2: "the hind leg's length rate at its liftoff falls to zero: the leg only grazes its natural length",
+          3: "the fore leg's length rate at its liftoff falls to zero: the leg only grazes its natural length"}
+
+
+def grazing_tests(gait):
+    """The crossing rate of every touchdown and liftoff (segments.transversality: positive where the event
+    crosses its guard as it must), as terminal test functions on the curve: where one falls to zero the
+    event only grazes its guard, and beyond it the shooting's unknowns are no gait of this sequence (the
+    leg would have lifted off, or the foot touched down, earlier than the sequence says)."""
+    cond = np.array([gait.E0, gait.xdot, gait.thetadot])
+
+    def rate(X, level, t, j):
+        residual = full_shooting(gait.model, tuple(gait.segments), gait.steps * 2**level, gait.asymmetric)[2]
+        kt = math.exp(X[-1])
+        return float(buffered(residual)(X[:-1], cond, gait.dynamics.vector(gait.params, kt))[1][j])
+
+    return [Test(f"transversality_{k + 1}_{EVENTS[e]}", "grazing", (lambda X, level, t, j=j: rate(X, level, t, j)),
+                 GRAZES[e] + ": the phase sequence is no gait beyond", terminal=True)
+            for j, (k, e) in enumerate(transversal_events(gait.segments))]
+
+
 def trace_branch(centre: Gait, kt_lo: float, kt_hi: float) -> list:
     """The branch through a found gait, traced down to kt_lo and up to kt_hi: [curve down, curve up]."""
     X0 = np.r_[centre.w, math.log(centre.kt)]
     angles_in_range = lambda X: bool(np.all(np.abs(X[1:3]) < math.pi / 2))  # noqa: E731
     lo, hi = math.log(min(kt_lo, centre.kt)), math.log(max(kt_hi, centre.kt))
-    return [trace(_system(centre), X0, lo=lo - 1e-9, hi=hi + 1e-9, direction=d, tests=duration_tests(centre), tol=TOLERANCE,
-                  ds_max=0.3, feasible=angles_in_range, max_level=MAX_LEVEL) for d in (-1, +1)]
+    curves = [trace(_system(centre), X0, lo=lo - 1e-9, hi=hi + 1e-9, direction=d, tol=TOLERANCE, ds_max=0.3,
+                    tests=duration_tests(centre) + grazing_tests(centre), feasible=angles_in_range,
+                    max_level=MAX_LEVEL) for d in (-1, +1)]
+    for c in curves:  # a located end closes the curve: the grid points before it are answered from the curve
+        ends = [sp for sp in c.specials if sp.kind in ("branch_end", "grazing") and sp.after == len(c.X) - 1]
+        if ends:
+            c.X, c.levels = np.vstack([c.X, ends[-1].X]), c.levels + [ends[-1].level]
+    return curves
 
 
 def as_guess(centre, w, level, params=None):
@@ -78,7 +107,7 @@ def member_at(kt, curves, centre):
             return shoot(kt, centre.E0, centre.xdot, centre.thetadot, params=centre.params, model=centre.model,
                          guess=as_guess(centre, *found))
     c = curves[0] if u < math.log(centre.kt) else curves[1]
-    ends = [sp for sp in c.specials if sp.kind == "branch_end"]
+    ends = [sp for sp in c.specials if sp.kind in ("branch_end", "grazing")]
     where = ends[-1].X[-1] if ends else c.X[-1, -1]  # the located end, else the last point traced
     return Gait.not_found(kt, centre.E0, centre.xdot, centre.thetadot, centre.model, centre.params,
                           f"not on the branch continued from k_t = {centre.kt:g}: it ends at k_t = "

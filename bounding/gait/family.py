@@ -1,5 +1,5 @@
 """Gaits along k_t (Fig. 7): one branch of the paper's gaits (bounding.gait.branch), members at the grid's
-k_t, its special points: folds and branch ends located on the traced curve, Floquet multipliers through
+k_t, its special points: folds, grazing touchdowns and liftoffs, and branch ends located on the traced curve, Floquet multipliers through
 +1, -1 or the unit circle located between confirmed members (the Floquet matrix costs a full-cycle
 Jacobian, too dear for every curve point)."""
 from __future__ import annotations

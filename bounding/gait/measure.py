@@ -10,6 +10,7 @@ import numpy as np
 from bounding.buffered import buffered
 from bounding.gait.model import APEX_KEYS
 from bounding.gait.simulate import simulate
+from bounding.hybrid import same_events
 from bounding.locate import stationary_point
 from bounding.results import status_of
 from bounding.sensitivity import floquet, return_map_jacobian
@@ -35,7 +36,8 @@ def confirm_and_measure(gait, poincare):
         _set_status(gait, f"converged, but not physical: {exc}")
         return
     gait.simulation = sim
-    checks = {"same_phase_sequence": sim.segments == tuple(gait.segments),
+    checks = {"same_phase_sequence": sim.status == "apex" and same_events(sim.segments, sim.durations,
+                                                                         gait.segments, gait.durations),
               "period_match": abs(sim.t[-1] - T) if sim.status == "apex" else math.inf,
               "apex_return": float(np.max(np.abs(mdl.section(sim.X[-1][:nx]) - mdl.section(x0))))}
     clearance = []
@@ -76,6 +78,7 @@ def confirm_and_measure(gait, poincare):
     gait.duty_factors = [float(s / T) for s in stance_time]
     gait.peaks = peaks(gait)
     gait.peak_grf = [peak for peak, _, _ in gait.peaks]
+    gait.peak_grf_vertical = vertical_peaks(gait)
     I = sim.X[-1, nx + 2:]
     gait.impulse = {"hind_vertical": float(I[1]), "fore_vertical": float(I[3]), "hind_horizontal": float(I[0]),
                     "fore_horizontal": float(I[2]), "total_vertical": float(I[1] + I[3]),
@@ -166,4 +169,25 @@ def peaks(gait):
         while gait.segments[k].mode[leg] != 1 and k + 1 < len(gait.segments):  # a peak at a phase's end
             k += 1
         out.append((peak, k, float(np.clip((t - starts[k]) / gait.w[3 + k], 0, 1))))
+    return out
+
+
+def vertical_peaks(gait) -> list:
+    """Peak vertical GRF F_iy of each leg (hind, fore), as the root of dF_iy/dt next to the simulation's largest
+    sample (same phase): the located maximum that much of the literature reports beside the magnitude's."""
+    mdl = gait.dynamics
+    sim, p = gait.simulation, gait.p
+    out = []
+    for leg in range(2):
+        i = int(np.argmax(sim.grf[:, 2 * leg + 1]))
+        lo, hi = _bracket(sim, i)
+
+        def rate(s, leg=leg, i=i):
+            return float(buffered(mdl.grf_rate)(_from_sample(mdl, sim, i, p, s), p, sim.stance[i])[1][2 * leg + 1])
+
+        s = stationary_point(rate, lo, hi)
+        peak = float(sim.grf[i, 2 * leg + 1])
+        if s is not None:
+            peak = max(peak, float(buffered(mdl.grf)(_from_sample(mdl, sim, i, p, s), p, sim.stance[i])[0][2 * leg + 1]))
+        out.append(peak)
     return out

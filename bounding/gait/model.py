@@ -26,6 +26,7 @@ from bounding.parameters import GAIT_INDEX, INDEX
 MODELS = {"flexible": GF, "rigid": GR}
 ASYMMETRIC = {"flexible": GFA, "rigid": GRA}  # fore/hind asymmetric: p over generated.parameters.GAIT_NAMES
 EVENTS = ("hind_touchdown", "fore_touchdown", "hind_liftoff", "fore_liftoff", "apex")
+RATES = (7, 8, 9, 10)  # in event_values: d/dt of the guards 0-3 (the hips' vertical velocities, the legs' length rates)
 NQUAD = 6
 APEX_KEYS = {"flexible": ("y_c", "theta1", "theta2", "xdot_c", "thetadot1", "thetadot2"),
              "rigid": ("y_c", "theta", "xdot_c", "thetadot")}
@@ -66,9 +67,10 @@ class GaitModel:
         self.guard = ca.Function("guards", [X, p, gam], [ca.vertcat(td, lengths - l, x[nq + 1]), td_feet, hips,
                                                          hip_vel, length_rates],
                                  ["X", "p", "gamma"], ["g", "feet", "hips", "hip_velocities", "length_rates"])
-        # For the event-located simulation: the guards and the hip heights (its stop rule) after one step, in
+        # For the event-located simulation: the guards, the hip heights (its stop rule) and the guards' rates
+        # (RATES: a guard whose rate turns inside a step may cross and cross back within it) after one step, in
         # one call (each call from Python costs a few us through its buffer, bounding.buffered).
-        events = ca.vertcat(td, lengths - l, x[nq + 1], hips[1], hips[3])
+        events = ca.vertcat(td, lengths - l, x[nq + 1], hips[1], hips[3], hip_vel[1], hip_vel[3], length_rates)
         self.event_values = ca.Function("event_values", [X, p, gam], [events], ["X", "p", "gamma"], ["g"])
         Xn = gbs_step(lambda z: self.rhs(z, p, stance), X, h)
         self.advance = ca.Function("advance", [X, h, p, stance, gam], [Xn, self.event_values(Xn, p, gam)],

@@ -36,7 +36,8 @@ class Gait(Verdict):
     jump_height: float | None = None
     apex: dict | None = None
     duty_factors: list | None = None
-    peak_grf: list | None = None
+    peak_grf: list | None = None  # per leg (hind, fore): the located maximum of |F_i|
+    peak_grf_vertical: list | None = None  # per leg: the located maximum of the vertical component F_iy
     impulse: dict = field(default_factory=dict)
     energy_b: float | None = None
     admissible: bool = False  # the event-located simulation reproduces it and no violation is listed
@@ -111,6 +112,7 @@ class Gait(Verdict):
             "period": m(self.period), "jump_height": m(self.jump_height), "touchdown_angles": m(self.touchdown_angles),
             "apex": m(self.apex), "phase_sequence": m([EVENTS[e] for g in self.ends for e in g]),
             "duty_factors": m(self.duty_factors), "peak_grf": m(self.peak_grf),
+            "peak_grf_vertical": m(self.peak_grf_vertical),
             "impulse": m(self.impulse), "energy_b": m(self.energy_b),
             "converged": self.converged, "admissible": self.admissible,
             "swing_foot_below_ground": m(self.swing_foot_below_ground),

@@ -64,11 +64,28 @@ def durations(w, segments) -> np.ndarray:
     return w[3:3 + len(segments)]
 
 
-def _apex_and_cycle(mdl, segments, steps, w, cond, p, residuals, looped=False):
+def _apex_and_cycle(mdl, segments, steps, w, cond, p, residuals, looped=False, before_reset=None):
     x0 = mdl.apex_of(w, len(segments), cond, p)
     X0 = ca.vertcat(x0, ca.MX.zeros(2 + NQUAD))
     return x0, compose(Looped(mdl) if looped else mdl, segments, X0, durations(w, segments), p, w[1:3], steps,
-                       residuals)
+                       residuals, before_reset)
+
+
+def transversal_events(segments) -> list:
+    """(segment k, guard e) of every touchdown and liftoff that ends a segment, in order: the events whose
+    crossing `transversality` measures (the apex's guard ydot_c always falls at -g)."""
+    return [(k, e) for k, seg in enumerate(segments) for e in seg.guards if e < 4]
+
+
+def _transversality(mdl, segments, states, w, p):
+    """The rate at which each transversal_events guard crosses zero, signed positive where it crosses the way
+    its event needs: -d(hip height)/dt at a touchdown (the hip falls to l cos gamma), d(length)/dt at a
+    liftoff (the leg grows through l). Zero: the guard grazes its event (the sequence's edge)."""
+    out = []
+    for k, e in transversal_events(segments):
+        _, _, _, hip_vel, length_rates = mdl.guard(states[k], p, w[1:3])
+        out.append(-hip_vel[2 * e + 1] if e < 2 else length_rates[e - 2])
+    return ca.vertcat(*out) if out else ca.MX.zeros(0, 1)
 
 
 def _tag(kind, segments, steps, asymmetric=False) -> str:
@@ -83,10 +100,10 @@ def _unknowns(mdl, segments):
 def _cycle(kind, segments, steps, looped, asymmetric=False):
     mdl = model_of(kind, asymmetric)
     w, cond, p = _unknowns(mdl, segments)
-    res = []
-    x0, X = _apex_and_cycle(mdl, segments, steps, w, cond, p, res, looped)
+    res, before = [], []
+    x0, X = _apex_and_cycle(mdl, segments, steps, w, cond, p, res, looped, before)
     res.append(mdl.section(X[:mdl.nx]) - mdl.section(x0))
-    return w, cond, p, ca.vertcat(*res), X
+    return w, cond, p, ca.vertcat(*res), X, _transversality(mdl, segments, before, w, p)
 
 
 def _poincare(kind, segments, steps, looped, name, asymmetric=False):
@@ -117,7 +134,8 @@ def full_shooting(kind: str, segments: tuple, steps: int, asymmetric: bool = Fal
     """The hot functions of the full-cycle shooting G(w; cond = [E0, xdot_c, thetadot1], p): the residual,
     its Jacobian and its derivative along a direction d of p (G, G_w, G_d, X_end; d = e_kt for k_t, the
     homotopy's direction for asymmetry), the apex-to-apex map's Jacobian pieces at fixed angles
-    (S_s, S_t, C_s, C_t, at poincare_steps), and the residual G alone, compiled to C where
+    (S_s, S_t, C_s, C_t, at poincare_steps), and the residual G with the events' crossing rates T
+    (_transversality) without derivatives, compiled to C where
     that is possible (bounding.compiled), with the steps as loops."""
     looped = CC.active()
     tag = _tag(kind, segments, steps, asymmetric)
@@ -153,15 +171,15 @@ def located_poincare(kind: str, segments: tuple, steps: int, asymmetric: bool = 
 
 
 def _residual(cycle, name):
-    """(w, cond, p) -> G of the full-cycle shooting (a _cycle), without derivatives: a start checked at a
-    ninth of the cost."""
-    w, cond, p, G, _ = cycle
-    return ca.Function(name, [w, cond, p], [G], ["w", "cond", "p"], ["G"])
+    """(w, cond, p) -> (G, T) of the full-cycle shooting (a _cycle), without derivatives: a start checked at a
+    ninth of the cost; T the events' crossing rates (_transversality), for the branch's grazing tests."""
+    w, cond, p, G, _, T = cycle
+    return ca.Function(name, [w, cond, p], [G, T], ["w", "cond", "p"], ["G", "T"])
 
 
 def _newton(cycle, name):
     """(w, cond, p, d) -> (G, G_w, G_d, X_end) of the full-cycle shooting (a _cycle; see full_shooting)."""
-    w, cond, p, G, X = cycle
+    w, cond, p, G, X, _ = cycle
     d = ca.MX.sym("d", p.shape[0])
     return ca.Function(name, [w, cond, p, d], [G, ca.jacobian(G, w), ca.jtimes(G, p, d), X],
                        ["w", "cond", "p", "d"], ["G", "G_w", "G_d", "X_end"])
@@ -182,7 +200,7 @@ def kt_direction(model) -> np.ndarray:
 def shooting_sensitivity(kind: str, segments: tuple, steps: int, asymmetric: bool = False) -> ca.Function:
     """(G_w, G_p, I, I_w, I_p) of the full-cycle shooting, I the GRF quadratures: for
     `gait_sensitivities` only, so built on first use (virtual machine)."""
-    w, cond, p, G, X = _cycle(kind, segments, steps, False, asymmetric)
+    w, cond, p, G, X, _ = _cycle(kind, segments, steps, False, asymmetric)
     quad = X[model_of(kind, asymmetric).nx + 2:]
     return ca.Function("gait_sensitivity", [w, cond, p], [ca.jacobian(G, w), ca.jacobian(G, p), quad,
                                                           ca.jacobian(quad, w), ca.jacobian(quad, p)],

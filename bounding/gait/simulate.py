@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from bounding.buffered import buffered
-from bounding.gait.model import EVENTS, NQUAD
+from bounding.gait.model import EVENTS, NQUAD, RATES
 from bounding.gait.model import model as model_of
 from bounding.hybrid import simulate as run
 from bounding.parameters import PAPER, Parameters
@@ -65,6 +65,19 @@ class _Events:
     def crossed(self, mode, g_old, g_new, events):
         touched = self.start | {e for _, e in events if e < 2}  # the section counts after both stances (IV-C)
         return _crossings(g_old, g_new, mode, self.stop_at_apex and touched == {0, 1})
+
+    def turned(self, mode, g_old, g_new, events):
+        """(guard, its rate's index) of the touchdown and liftoff guards that stayed on their side over a step while
+        their rate turned inside it: a swing hip at its lowest, a stance leg at its longest, where the guard may
+        have crossed and crossed back (a near-grazing liftoff) unseen at the step's ends."""
+        out = []
+        for i in range(2):
+            td, lo = RATES[i], RATES[2 + i]
+            if mode[i] == 0 and g_old[i] > 0 and g_new[i] > 0 and g_old[td] < 0 < g_new[td]:
+                out.append((i, td))
+            if mode[i] == 1 and g_old[2 + i] < 0 and g_new[2 + i] < 0 and g_old[lo] > 0 > g_new[lo]:
+                out.append((2 + i, lo))
+        return out
 
     def jump(self, mode, X, together):
         st, X = list(mode), X.copy()
