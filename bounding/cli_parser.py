@@ -18,6 +18,8 @@ class _Parser(argparse.ArgumentParser):
             message = rest  # our own type check already names the flag
         elif name in VALID:
             message += f" ({name} takes {VALID[name]})"  # e.g. "expected one argument": say what it takes
+        elif message == "the following arguments are required: command":
+            message = f"a command is required, one of: {', '.join(EXAMPLES)} (bounding COMMAND --help for each)"
         print(f"bounding: error: {message}", file=sys.stderr)
         raise SystemExit(2)
 
@@ -176,8 +178,8 @@ DESCRIPTIONS = {
             "energy E0, forward speed and pitch rate: period, touchdown angles, duty factors, per-leg impulses "
             "and peak ground reaction forces, Floquet multipliers.",
     "gait-family": "Periodic gaits along a k_t grid (Fig. 7), traced by continuation from one gait.",
-    "figures": "Figs. 2-7 of the paper and the atlas Fig. A1 as PNG, each with the CSV of its numbers, written "
-               "atomically into --out.",
+    "figures": "Figs. 2-7 of the paper, Fig. 8 (fore/hind asymmetry) and the atlas Fig. A1 as PNG, each with "
+               "the CSV of its numbers, written atomically into --out.",
     "atlas": "A design atlas: periodic orbits (flexible) or gaits (gait) over a grid of axes, one continuation "
              "line along k_t per task, computed on Dask (an embedded LocalCluster, or --scheduler) and written "
              "line by line into a Zarr store that xarray.open_zarr reads. Rerun the same command to complete an "
@@ -319,7 +321,7 @@ def build(description: str) -> argparse.ArgumentParser:
                         "free / locked")
     p.add_argument("--out", required=True, help="folder for bounding_<model>.c, .h and README.md (made if missing)")
 
-    p = _sub(sub, "figures", "Figs. 2-7 and A1 as PNG with the CSV behind each")
+    p = _sub(sub, "figures", "Figs. 2-8 and A1 as PNG with the CSV behind each")
     p.add_argument("--out", default="figures", help="folder for the PNG and CSV files (made if missing); "
                                                     "default figures")
     p.add_argument("--quick", action="store_true", help="coarse grids, Floquet crossings of the gait families not "

@@ -203,3 +203,9 @@ def test_flags_are_never_abbreviations_of_the_global_ones(capsys):
     assert code == 0 and json.loads(out)["parameters"]["m"] == 20.0
     code, _, err = run(capsys, "--max-s", "5", "thresholds")
     assert code == 2 and ("unrecognized" in err or "invalid choice" in err)  # not read as --max-seconds
+
+
+def test_bounding_alone_lists_its_commands(capsys):
+    code, _, err = run(capsys)
+    assert code == 2 and len(err.strip().splitlines()) == 1
+    assert all(name in err for name in ("approx", "orbit", "gait", "gait-family", "figures", "atlas", "export-c"))
