@@ -23,7 +23,7 @@ def _params(args) -> Parameters:
     if args.command in ("atlas", "atlas-plot", "export-c"):
         return Parameters()  # the atlas reads its parameter axes itself; the C export takes p as an argument
     return Parameters().replace(m=args.m, J=args.J, L=args.L, l=args.l, g=args.g, k_leg=getattr(args, "k_leg", None),
-                                **{side: getattr(args, side, None) for side in SIDES})
+                                **{side: getattr(args, side, None) for side in SIDES + ("D", "D1", "D2")})
 
 
 def _clean(obj):
@@ -208,7 +208,7 @@ def _gait(args, params) -> int:
 FLAGS = {"k_t": "--kt", "kt_min": "--kt-min", "kt_max": "--kt-max", "points": "--points", "n": "--n", "phi": "--phi",
          "energy": "--energy", "apex_height": "--apex-height", "period": "--period", "E0": "--E0", "xdot": "--xdot",
          "thetadot": "--thetadot", "k_leg": "--k-leg", "m": "--m", "J": "--J", "L": "--L", "l": "--l", "g": "--g",
-         **{side: "--" + side.replace("_", "-") for side in SIDES}}
+         **{side: "--" + side.replace("_", "-") for side in SIDES + ("D", "D1", "D2")}}
 
 
 def _as_typed(message: str) -> str:

@@ -88,9 +88,13 @@ def _add_params(p, leg=False):
     if leg:
         g.add_argument("--k-leg", type=_number("--k-leg", _range("k_leg")), default=None, dest="k_leg",
                        metavar="K_LEG", help=f"leg spring stiffness; in {_range('k_leg')}; default {DEFAULTS['k_leg']:g}")
+        g.add_argument("--D", type=_number("--D", _range("D")), default=None, dest="D", metavar="D",
+                       help=f"hip offset: distance from each body's COM to its hip along the body, the joint staying "
+                            f"at L (a common robot layout has D < L); in {_range('D')}; default L (the paper's "
+                            "layout, today's answers)")
         a = p.add_argument_group("fore/hind asymmetry (1 hind, 2 fore; default: the symmetric value above)")
         for name, what in (("m", "mass of the {} body"), ("J", "inertia of the {} body about its COM"),
-                           ("L", "distance from the {} body's COM to the joint and to its hip"),
+                           ("L", "distance from the {} body's COM to the joint (and to its hip, unless --D)"),
                            ("l", "{} leg length"), ("k_leg", "{} leg spring stiffness")):
             for side, which in (("1", "hind"), ("2", "fore")):
                 flag = f"--{name.replace('_', '-')}{side}"
@@ -98,6 +102,10 @@ def _add_params(p, leg=False):
                 a.add_argument(flag, type=_number(flag, valid), default=None, dest=name + side,
                                metavar=(name.upper() if name != "l" else "LEG") + side,
                                help=f"{what.format(which)}; in {valid}; default --{name.replace('_', '-')}")
+        for side, which in (("1", "hind"), ("2", "fore")):
+            a.add_argument(f"--D{side}", type=_number(f"--D{side}", _range("D")), default=None, dest=f"D{side}",
+                           metavar=f"D{side}", help=f"distance from the {which} body's COM to its hip; in "
+                                                    f"{_range('D')}; default --D")
     p.add_argument("--json", action="store_true", help="print JSON (the public contract) instead of a table")
 
 

@@ -17,8 +17,9 @@ WHAT = {
     "rigid": "the rigid body model of Sec. IV-B: state q = [y, ydot]",
     "gait": "the bounding gait model of Fig. 1(a), flexible body: x = [x_c, y_c, theta1, theta2, and their rates]",
     "gait-rigid": "the bounding gait model of Fig. 1(a), joint locked: x = [x_c, y_c, theta, and their rates]",
-    "gait-asymmetric": "the bounding gait model with fore/hind asymmetry: x as for gait, p over the hind (1) and "
-                       "fore (2) values (generated.parameters.GAIT_NAMES)",
+    "gait-asymmetric": "the bounding gait model with fore/hind asymmetry and hip offsets: x as for gait, p over the "
+                       "hind (1) and fore (2) values and each hip's distance D1, D2 from its body's COM "
+                       "(generated.parameters.GAIT_NAMES)",
     "gait-rigid-asymmetric": "the bounding gait model with fore/hind asymmetry, joint locked: x as for gait-rigid, p "
                              "as for gait-asymmetric",
 }

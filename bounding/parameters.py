@@ -23,7 +23,7 @@ SIDES = tuple(f"{n}{i}" for n in PAIRED for i in (1, 2))
 
 DOMAIN = {  # name: (lower bound, upper bound, unit); k_t only > 0; and L < l
     "k_t": (0.0, 1e5, "N m/rad"), "m": (1e-3, 1e4, "kg"), "J": (1e-6, 1e3, "kg m^2"), "L": (1e-3, 10.0, "m"),
-    "l": (1e-3, 10.0, "m"), "k_leg": (1.0, 1e7, "N/m"), "g": (1e-2, 100.0, "m/s^2"),
+    "l": (1e-3, 10.0, "m"), "k_leg": (1.0, 1e7, "N/m"), "g": (1e-2, 100.0, "m/s^2"), "D": (0.0, 10.0, "m"),
 }
 """The input domain of every model parameter: wide around the paper's values (lengths from 1 mm, masses
 from 1 g), and narrow enough that the closed forms and the solvers stay well conditioned (outside it they
@@ -132,12 +132,17 @@ class Parameters:
     l2: float | None = None
     k_leg1: float | None = None
     k_leg2: float | None = None
+    # Hip offset (the gait model only): each hip D_i from its body's COM along the body; None: the paper's
+    # layout, the hip at the body's far end (D_i = L_i; D, when given, for both sides).
+    D: float | None = None
+    D1: float | None = None
+    D2: float | None = None
 
     def __post_init__(self):
         for name, value in asdict(self).items():
             if value is not None:
                 object.__setattr__(self, name, require_parameter(name.rstrip("12"), value, name))
-            elif name != "k_t":
+            elif name != "k_t" and not name.startswith("D"):
                 object.__setattr__(self, name, getattr(self, name.rstrip("12")))
         for L, l, which in (("L", "l", "hips above the feet"), ("L1", "l1", "hind hip above its foot"),
                             ("L2", "l2", "fore hip above its foot")):
@@ -149,8 +154,10 @@ class Parameters:
         """The parameter vector p in the order of generated.parameters.NAMES (k_t: the argument, else the field).
         Only for equal fore and hind values: the symmetric models have one of each."""
         if not self.symmetric:
-            raise ValueError(f"the fore and hind values of {', '.join(self._unequal())} differ: only the bounding "
-                             "gait model has fore/hind asymmetry (Parameters.gait_vector, bounding.gait.solve_gait)")
+            what = (f"the fore and hind values of {', '.join(self._unequal())} differ" if self._unequal() else
+                    f"the hips sit at D = ({self.hip_offset(1):g}, {self.hip_offset(2):g}) m, not at L")
+            raise ValueError(f"{what}: only the bounding gait model has fore/hind asymmetry and hip offsets "
+                             "(Parameters.gait_vector, bounding.gait.solve_gait)")
         return self._vector(NAMES, kt)
 
     def gait_vector(self, kt: float | None = None) -> np.ndarray:
@@ -159,7 +166,18 @@ class Parameters:
 
     def _vector(self, names, kt) -> np.ndarray:
         kt = require_parameter("k_t", self.k_t if kt is None else kt)
-        return np.array([kt if name == "k_t" else getattr(self, name) for name in names], dtype=float)
+        return np.array([kt if name == "k_t" else self.hip_offset(int(name[1])) if name in ("D1", "D2")
+                         else getattr(self, name) for name in names], dtype=float)
+
+    def hip_offset(self, side: int) -> float:
+        """D_side: the distance from body side's COM to its hip (1 hind, 2 fore): D1 / D2, else D, else L1 / L2."""
+        own = getattr(self, f"D{side}")
+        return own if own is not None else self.D if self.D is not None else getattr(self, f"L{side}")
+
+    @property
+    def papers_layout(self) -> bool:
+        """Each hip at its body's far end, L_i from its COM (D_i = L_i), as in the paper's Fig. 1(a)."""
+        return all(self.hip_offset(i) == getattr(self, f"L{i}") for i in (1, 2))
 
     def _unequal(self) -> list[str]:
         """The paired parameters whose hind, symmetric and fore values are not all equal."""
@@ -171,7 +189,10 @@ class Parameters:
             sym = dict(zip(NAMES, self._vector(NAMES, kt).tolist()))
         else:
             sym = {k: v for k, v in asdict(self).items() if not k.endswith(("1", "2"))}
-        return sym if self.symmetric else sym | {n: getattr(self, n) for n in GAIT_NAMES if n not in sym}
+        if self.symmetric:
+            return sym
+        return sym | {n: (self.hip_offset(int(n[1])) if n in ("D1", "D2") else getattr(self, n))
+                      for n in GAIT_NAMES if n not in sym}
 
     def gait_dict(self, kt: float | None = None) -> dict:
         """Every value the gait models use, by name: k_t, the hind and fore values, g (and m, J, ... when
@@ -192,8 +213,10 @@ class Parameters:
 
     @property
     def symmetric(self) -> bool:
-        """Fore and hind equal in every paired value (the paper's assumption)."""
-        return not self._unequal()
+        """Fore and hind equal in every paired value, each hip at L from its COM (the paper's model, which the
+        symmetric generated models are): otherwise the gait is solved in the asymmetric model, whose p has
+        each side's values and the hip offsets D1, D2."""
+        return not self._unequal() and self.papers_layout
 
     def mean(self) -> "Parameters":
         """The symmetric model with each pair replaced by its mean: the start of the homotopy to asymmetry."""
@@ -203,8 +226,8 @@ class Parameters:
     @property
     def ground_energy(self) -> float:
         """2 m g l (g (m1 l1 + m2 l2) with asymmetry): the energy of the model standing level on straight
-        legs, the floor of every hop."""
-        return self.g * (self.m1 * self.l1 + self.m2 * self.l2) if not self.symmetric else 2 * self.m * self.g * self.l
+        legs, the floor of every hop (the hips then stand at l, the COMs with them, wherever the hips sit)."""
+        return self.g * (self.m1 * self.l1 + self.m2 * self.l2) if self._unequal() else 2 * self.m * self.g * self.l
 
 
 PAPER = Parameters()

@@ -17,7 +17,10 @@ The rigid body counterpart (Fig. 7's dotted lines) locks the joint straight (the
 theta): one body of mass 2m and inertia 2J + 2mL^2 about its COM, the same legs; q = [x_c, y_c, theta].
 
 Fore/hind asymmetry (the paper's future work, Sec. VI): the same derivation with the hind (1) and fore (2)
-bodies and legs each given their own m_i, J_i, L_i, l_i, k_leg_i (generated.parameters.GAIT_NAMES). q is
+bodies and legs each given their own m_i, J_i, L_i, l_i, k_leg_i (generated.parameters.GAIT_NAMES), and each
+hip at its own distance D_i from its body's COM along the body, the joint at L_i (hip offset: a common robot
+layout has D_i < L_i; D_i = L_i is the paper's model). Nothing else moves: E_0 and the apex section keep
+their meaning (the COM's height and the spring at the apex; the hips enter only the legs). q is
 still the whole-body COM and the pitch angles; the joint sits at
 (x_c, y_c) + (m1 L1 e1 - m2 L2 e2) / (m1 + m2), e_i = (cos theta_i, sin theta_i).
 """
@@ -31,7 +34,7 @@ from derive.common import GAIT_PARAMETER_SYMBOLS, PARAMETER_SYMBOLS, Fn, J, L, g
 t = dynamicsymbols._t
 P = list(PARAMETER_SYMBOLS)
 P_ASYM = list(GAIT_PARAMETER_SYMBOLS)
-_, m1, m2, J1, J2, L1, L2, l1, l2, k_leg1, k_leg2, _g = P_ASYM
+_, m1, m2, J1, J2, L1, L2, l1, l2, k_leg1, k_leg2, _g, D1, D2 = P_ASYM
 s1, s2 = sp.symbols("s1 s2", nonnegative=True)  # stance flags
 f1, f2 = sp.symbols("foot1 foot2", real=True)  # foot x positions in stance
 gam1, gam2 = sp.symbols("gamma1 gamma2", real=True)  # touchdown angles
@@ -41,8 +44,10 @@ def model(rigid: bool, asymmetric: bool = False):
     """Everything the runtime needs for one model, as SymPy expressions in plain state symbols."""
     if asymmetric:
         ms, Js, Ls, ls, ks, grav, kt = (m1, m2), (J1, J2), (L1, L2), (l1, l2), (k_leg1, k_leg2), _g, P_ASYM[0]
+        Ds = (D1, D2)
     else:
         ms, Js, Ls, ls, ks, grav, kt = (m, m), (J, J), (L, L), (l, l), (k_leg, k_leg), g, k_t
+        Ds = Ls  # the paper's layout: each hip at the body's far end, L from its COM
     if rigid:
         xc_, yc_, th_ = dynamicsymbols("x_c y_c theta")
         th1_, th2_ = th_, th_
@@ -66,7 +71,7 @@ def model(rigid: bool, asymmetric: bool = False):
     joint = sp.Matrix([xc_, yc_]) + (ms[0] * Ls[0] * e1 - ms[1] * Ls[1] * e2) / total
     com1, com2 = joint - Ls[0] * e1, joint + Ls[1] * e2
     assert (ms[0] * com1 + ms[1] * com2 - total * sp.Matrix([xc_, yc_])).applyfunc(sp.cancel) == sp.zeros(2, 1)
-    hip1, hip2 = com1 - Ls[0] * e1, com2 + Ls[1] * e2
+    hip1, hip2 = com1 - Ds[0] * e1, com2 + Ds[1] * e2
     kin = sum((mi / 2 * c.diff(t).dot(c.diff(t)) for mi, c in zip(ms, (com1, com2))), sp.S.Zero)
     kin += Js[0] / 2 * th1_.diff(t) ** 2 + Js[1] / 2 * th2_.diff(t) ** 2
     legs = []

@@ -11,7 +11,7 @@ def _dynamics():
     x_cdot = x[3]
     y_cdot = x[4]
     thetadot = x[5]
-    p = SX.sym('p', 12)
+    p = SX.sym('p', 14)
     k_t = p[0]
     m1 = p[1]
     m2 = p[2]
@@ -24,6 +24,8 @@ def _dynamics():
     k_leg1 = p[9]
     k_leg2 = p[10]
     g = p[11]
+    D1 = p[12]
+    D2 = p[13]
     feet = SX.sym('feet', 2)
     foot1 = feet[0]
     foot2 = feet[1]
@@ -60,48 +62,56 @@ def _dynamics():
     t_27 = t_8*m2
     t_28 = t_21*t_24
     t_29 = thetadot**2
-    t_30 = 2*t_15
+    t_30 = t_15*t_29
     t_31 = -t_16*t_29 + t_12*t_29*L2*m2
     t_32 = t_31*t_6
     t_33 = m1/2
-    t_34 = 2*t_13
+    t_34 = t_13*t_29
     t_35 = m2/2
-    t_36 = t_16 - t_14
-    t_37 = -t_36*t_6
-    t_38 = x_c - t_30 - t_37 - foot1
-    t_39 = 2*t_4
-    t_40 = t_5 - t_3
-    t_41 = y_c + t_40*t_6
-    t_42 = t_41 - t_39
-    t_43 = sqrt(t_38**2 + t_42**2)
-    t_44 = 1/(t_43)
-    t_45 = l1 - t_43
-    t_46 = t_44*t_45*s1*k_leg1
-    t_47 = t_36*t_6
-    t_48 = t_34 + t_47 + x_c - foot2
-    t_49 = 2*t_2
-    t_50 = t_41 + t_49
-    t_51 = sqrt(t_48**2 + t_50**2)
-    t_52 = 1/(t_51)
-    t_53 = l2 - t_51
-    t_54 = t_52*t_53*s2*k_leg2
-    t_55 = -t_29*t_5 + t_1*t_29*L2*m2
-    t_56 = t_55*t_6
-    t_57 = -t_5*thetadot + t_1*thetadot*L2*m2
-    t_58 = t_57*t_6
-    t_59 = t_58 + x_cdot
-    t_60 = t_16*thetadot - t_12*thetadot*L2*m2
-    t_61 = -t_60
-    t_62 = y_cdot + t_6*t_60
-    t_63 = (t_59 + t_4*thetadot)*(t_22*t_61 + t_30*thetadot) + (t_62 - t_15*thetadot)*(2*t_58 + t_39*thetadot)
-    t_64 = (t_59 - t_2*thetadot)*(-t_34*thetadot + 2*t_6*t_61) + (t_62 + t_13*thetadot)*(-t_49*thetadot + 2*t_57*t_6)
-    t_65 = -t_40
-    t_66 = t_22*t_65
-    t_67 = -2*t_36*t_6
-    t_68 = -2*t_6*t_65
-    t_69 = 2*t_47
+    t_36 = t_12*D2
+    t_37 = t_16 - t_14
+    t_38 = t_37*t_6
+    t_39 = t_13 + t_38
+    t_40 = t_36 + t_39 + x_c - foot2
+    t_41 = t_1*D2
+    t_42 = t_5 - t_3
+    t_43 = t_2 + t_41 + y_c + t_42*t_6
+    t_44 = sqrt(t_40**2 + t_43**2)
+    t_45 = 1/(t_44)
+    t_46 = l2 - t_44
+    t_47 = t_45*t_46*s2*k_leg2
+    t_48 = t_12*D1
+    t_49 = t_15 - t_37*t_6
+    t_50 = x_c - t_48 - t_49 - foot1
+    t_51 = t_1*D1
+    t_52 = y_c - t_4 - t_51 + t_42*t_6
+    t_53 = sqrt(t_50**2 + t_52**2)
+    t_54 = 1/(t_53)
+    t_55 = l1 - t_53
+    t_56 = t_54*t_55*s1*k_leg1
+    t_57 = 2*t_4
+    t_58 = -t_29*t_5 + t_1*t_29*L2*m2
+    t_59 = t_58*t_6
+    t_60 = 2*t_2
+    t_61 = t_4*thetadot
+    t_62 = -t_5*thetadot + t_1*thetadot*L2*m2
+    t_63 = t_6*t_62
+    t_64 = t_63 + x_cdot
+    t_65 = t_15*thetadot
+    t_66 = t_16*thetadot - t_12*thetadot*L2*m2
+    t_67 = -t_66
+    t_68 = y_cdot + t_6*t_66
+    t_69 = (t_61 + t_64)*(2*t_65 + t_22*t_67) + (t_68 - t_65)*(2*t_61 + 2*t_63)
+    t_70 = t_13*thetadot
+    t_71 = t_2*thetadot
+    t_72 = (t_64 - t_71)*(-2*t_70 + 2*t_6*t_67) + (t_68 + t_70)*(-2*t_71 + 2*t_6*t_62)
+    t_73 = -t_42
+    t_74 = t_57 + t_22*t_73
+    t_75 = 2*t_15 - 2*t_37*t_6
+    t_76 = t_60 - 2*t_6*t_73
+    t_77 = 2*t_13 + 2*t_38
     M = SX(vertcat(horzcat(t_0, 0, t_11), horzcat(0, t_0, t_18), horzcat(t_11, t_18, J1 + J2 + t_19*m1 + t_20*m2 + t_25*t_27 + t_25*m1**3 + t_26*m2**3 - 2*t_27*t_28 + t_10*t_26*m1 - t_10*t_20*t_22 - t_10*t_23*t_28 - t_19*t_22*t_8 + 4*t_17*t_21*m2)))
-    f = SX(vertcat(t_38*t_46 + t_48*t_54 - t_33*(2*t_32 + t_29*t_30) - t_35*(-t_29*t_34 + 2*t_31*t_6), -t_0*g - t_33*(2*t_56 + t_29*t_39) - t_35*(-t_29*t_49 + 2*t_55*t_6) + t_42*t_44*t_45*s1*k_leg1 + t_50*t_52*t_53*s2*k_leg2, t_33*t_63 + t_35*t_64 + t_46*(t_38*(t_66 + 4*t_4)/2 + t_42*(-t_67 - 4*t_15)/2) + t_54*(t_48*(-t_68 - 4*t_2)/2 + t_50*(t_69 + 4*t_13)/2) - t_33*(t_63 + (t_32 + t_15*t_29)*(t_39 + t_66) + (t_56 + t_29*t_4)*(-t_30 - t_67)) - t_35*(t_64 + (t_34 + t_69)*(t_55*t_6 - t_2*t_29) + (-t_49 - t_68)*(t_31*t_6 - t_13*t_29)) - g*(m1*(-t_15 - t_37) + m2*(t_13 + t_47))))
+    f = SX(vertcat(t_40*t_47 + t_50*t_56 - t_33*(2*t_30 + 2*t_32) - t_35*(-2*t_34 + 2*t_31*t_6), -t_0*g - t_33*(2*t_59 + t_29*t_57) - t_35*(-t_29*t_60 + 2*t_58*t_6) + t_43*t_45*t_46*s2*k_leg2 + t_52*t_54*t_55*s1*k_leg1, t_33*t_69 + t_35*t_72 + t_47*(t_40*(-t_76 - 2*t_41)/2 + t_43*(t_77 + 2*t_36)/2) + t_56*(t_50*(t_74 + 2*t_51)/2 + t_52*(-t_75 - 2*t_48)/2) - t_33*(t_69 + t_74*(t_30 + t_32) - t_75*(t_59 + t_29*t_4)) - t_35*(t_72 + t_77*(t_58*t_6 - t_2*t_29) - t_76*(-t_34 + t_31*t_6)) - g*(t_39*m2 - t_49*m1)))
     return Function('gait_rigid_asymmetric_dynamics', [x, p, feet, stance], [M, f], ['x', 'p', 'feet', 'stance'], ['M', 'f'])
 
 
@@ -116,7 +126,7 @@ def _legs():
     x_cdot = x[3]
     y_cdot = x[4]
     thetadot = x[5]
-    p = SX.sym('p', 12)
+    p = SX.sym('p', 14)
     k_t = p[0]
     m1 = p[1]
     m2 = p[2]
@@ -129,45 +139,51 @@ def _legs():
     k_leg1 = p[9]
     k_leg2 = p[10]
     g = p[11]
+    D1 = p[12]
+    D2 = p[13]
     feet = SX.sym('feet', 2)
     foot1 = feet[0]
     foot2 = feet[1]
     t_0 = cos(theta)
-    t_1 = t_0*L1
-    t_2 = 2*t_1
+    t_1 = t_0*D1
+    t_2 = t_0*L1
     t_3 = 1/(m1 + m2)
-    t_4 = t_1*m1
-    t_5 = L2*m2
-    t_6 = t_0*t_5
+    t_4 = t_2*m1
+    t_5 = t_0*L2
+    t_6 = t_5*m2
     t_7 = t_4 - t_6
-    t_8 = x_c + t_3*t_7
+    t_8 = t_1 + t_2 - x_c - t_3*t_7
     t_9 = sin(theta)
-    t_10 = t_9*L1
-    t_11 = 2*t_10
-    t_12 = t_10*m1
-    t_13 = y_c + t_3*(t_12 - t_5*t_9)
-    t_14 = t_13 - t_11
-    t_15 = 2*L2
-    t_16 = t_0*t_15
-    t_17 = t_16 + t_8
-    t_18 = t_15*t_9
-    t_19 = t_13 + t_18
-    t_20 = t_3*(-t_12*thetadot + t_9*thetadot*L2*m2)
-    t_21 = t_20 + x_cdot
-    t_22 = t_3*(t_4*thetadot - t_6*thetadot)
-    t_23 = t_22 + y_cdot
-    t_24 = x_c - t_2 - foot1 + t_3*t_7
-    t_25 = sqrt(t_14**2 + t_24**2)
-    t_26 = t_17 - foot2
-    t_27 = sqrt(t_19**2 + t_26**2)
-    t_28 = 4*thetadot
-    t_29 = 2*t_22 + 2*y_cdot
-    t_30 = 2*t_20 + 2*x_cdot
-    t_31 = t_28*L2
-    hips = SX(vertcat(t_8 - t_2, t_14, t_17, t_19))
-    hip_velocities = SX(vertcat(t_21 + t_11*thetadot, t_23 - t_2*thetadot, t_21 - t_18*thetadot, t_23 + t_16*thetadot))
-    lengths = SX(vertcat(t_25, t_27))
-    length_rates = SX(vertcat((t_14*(t_29 - t_1*t_28)/2 + t_24*(t_30 + t_10*t_28)/2)/t_25, (t_19*(t_29 + t_0*t_31)/2 + t_26*(t_30 - t_31*t_9)/2)/t_27))
+    t_10 = t_9*D1
+    t_11 = t_9*L1
+    t_12 = t_11*m1
+    t_13 = t_9*L2
+    t_14 = t_12 - t_13*m2
+    t_15 = y_c - t_10 - t_11 + t_14*t_3
+    t_16 = t_0*D2
+    t_17 = t_16 + t_5 + x_c + t_3*t_7
+    t_18 = t_9*D2
+    t_19 = t_13 + t_18 + y_c + t_14*t_3
+    t_20 = t_10*thetadot
+    t_21 = t_11*thetadot
+    t_22 = -t_12*thetadot + t_9*thetadot*L2*m2
+    t_23 = t_22*t_3
+    t_24 = t_1*thetadot
+    t_25 = t_2*thetadot
+    t_26 = t_4*thetadot - t_6*thetadot
+    t_27 = t_18*thetadot
+    t_28 = t_13*thetadot
+    t_29 = t_16*thetadot
+    t_30 = t_5*thetadot
+    t_31 = t_26*t_3
+    t_32 = -t_8 - foot1
+    t_33 = sqrt(t_15**2 + t_32**2)
+    t_34 = t_17 - foot2
+    t_35 = sqrt(t_19**2 + t_34**2)
+    hips = SX(vertcat(-t_8, t_15, t_17, t_19))
+    hip_velocities = SX(vertcat(t_20 + t_21 + t_23 + x_cdot, y_cdot - t_24 - t_25 + t_26*t_3, x_cdot - t_27 - t_28 + t_22*t_3, t_29 + t_30 + t_31 + y_cdot))
+    lengths = SX(vertcat(t_33, t_35))
+    length_rates = SX(vertcat((t_15*(-2*t_24 - 2*t_25 + 2*y_cdot + 2*t_26*t_3)/2 + t_32*(2*t_20 + 2*t_21 + 2*t_23 + 2*x_cdot)/2)/t_33, (t_19*(2*t_29 + 2*t_30 + 2*t_31 + 2*y_cdot)/2 + t_34*(-2*t_27 - 2*t_28 + 2*x_cdot + 2*t_22*t_3)/2)/t_35))
     return Function('gait_rigid_asymmetric_legs', [x, p, feet], [hips, hip_velocities, lengths, length_rates], ['x', 'p', 'feet'], ['hips', 'hip_velocities', 'lengths', 'length_rates'])
 
 
@@ -182,7 +198,7 @@ def _touchdown():
     x_cdot = x[3]
     y_cdot = x[4]
     thetadot = x[5]
-    p = SX.sym('p', 12)
+    p = SX.sym('p', 14)
     k_t = p[0]
     m1 = p[1]
     m2 = p[2]
@@ -195,6 +211,8 @@ def _touchdown():
     k_leg1 = p[9]
     k_leg2 = p[10]
     g = p[11]
+    D1 = p[12]
+    D2 = p[13]
     gamma = SX.sym('gamma', 2)
     gamma1 = gamma[0]
     gamma2 = gamma[1]
@@ -207,8 +225,8 @@ def _touchdown():
     t_6 = t_5*L1
     t_7 = t_5*L2
     t_8 = x_c + t_2*(t_6*m1 - t_7*m2)
-    guards = SX(vertcat(y_c - 2*t_1 + t_2*t_4 - l1*cos(gamma1), y_c + 2*t_3 + t_2*t_4 - l2*cos(gamma2)))
-    feet = SX(vertcat(t_8 - 2*t_6 + l1*sin(gamma1), t_8 + 2*t_7 + l2*sin(gamma2)))
+    guards = SX(vertcat(y_c - t_1 + t_2*t_4 - t_0*D1 - l1*cos(gamma1), t_3 + y_c + t_0*D2 + t_2*t_4 - l2*cos(gamma2)))
+    feet = SX(vertcat(t_8 - t_6 + l1*sin(gamma1) - t_5*D1, t_7 + t_8 + t_5*D2 + l2*sin(gamma2)))
     return Function('gait_rigid_asymmetric_touchdown', [x, p, gamma], [guards, feet], ['x', 'p', 'gamma'], ['guards', 'feet'])
 
 
@@ -223,7 +241,7 @@ def _grf():
     x_cdot = x[3]
     y_cdot = x[4]
     thetadot = x[5]
-    p = SX.sym('p', 12)
+    p = SX.sym('p', 14)
     k_t = p[0]
     m1 = p[1]
     m2 = p[2]
@@ -236,6 +254,8 @@ def _grf():
     k_leg1 = p[9]
     k_leg2 = p[10]
     g = p[11]
+    D1 = p[12]
+    D2 = p[13]
     feet = SX.sym('feet', 2)
     foot1 = feet[0]
     foot2 = feet[1]
@@ -245,21 +265,21 @@ def _grf():
     t_0 = cos(theta)
     t_1 = t_0*L1
     t_2 = 1/(m1 + m2)
-    t_3 = L2*m2
-    t_4 = t_1*m1 - t_0*t_3
-    t_5 = x_c - foot1 - 2*t_1 + t_2*t_4
+    t_3 = t_0*L2
+    t_4 = t_1*m1 - t_3*m2
+    t_5 = x_c - t_1 - foot1 + t_2*t_4 - t_0*D1
     t_6 = sin(theta)
     t_7 = t_6*L1
-    t_8 = y_c + t_2*(t_7*m1 - t_3*t_6)
-    t_9 = t_8 - 2*t_7
-    t_10 = sqrt(t_5**2 + t_9**2)
-    t_11 = s1*k_leg1*(l1 - t_10)/t_10
-    t_12 = 2*L2
-    t_13 = x_c - foot2 + t_0*t_12 + t_2*t_4
-    t_14 = t_8 + t_12*t_6
+    t_8 = t_6*L2
+    t_9 = t_7*m1 - t_8*m2
+    t_10 = y_c - t_7 + t_2*t_9 - t_6*D1
+    t_11 = sqrt(t_10**2 + t_5**2)
+    t_12 = s1*k_leg1*(l1 - t_11)/t_11
+    t_13 = t_3 + x_c - foot2 + t_0*D2 + t_2*t_4
+    t_14 = t_8 + y_c + t_2*t_9 + t_6*D2
     t_15 = sqrt(t_13**2 + t_14**2)
     t_16 = s2*k_leg2*(l2 - t_15)/t_15
-    F = SX(vertcat(t_11*t_5, t_11*t_9, t_13*t_16, t_14*t_16))
+    F = SX(vertcat(t_12*t_5, t_10*t_12, t_13*t_16, t_14*t_16))
     return Function('gait_rigid_asymmetric_grf', [x, p, feet, stance], [F], ['x', 'p', 'feet', 'stance'], ['F'])
 
 
@@ -274,7 +294,7 @@ def _energy():
     x_cdot = x[3]
     y_cdot = x[4]
     thetadot = x[5]
-    p = SX.sym('p', 12)
+    p = SX.sym('p', 14)
     k_t = p[0]
     m1 = p[1]
     m2 = p[2]
@@ -287,6 +307,8 @@ def _energy():
     k_leg1 = p[9]
     k_leg2 = p[10]
     g = p[11]
+    D1 = p[12]
+    D2 = p[13]
     feet = SX.sym('feet', 2)
     foot1 = feet[0]
     foot2 = feet[1]
@@ -333,9 +355,11 @@ def _energy():
     t_37 = t_22*t_36
     t_38 = t_23*t_36
     t_39 = t_29*t_36
-    t_40 = y_c + t_24*(t_8 - t_20)
-    t_41 = t_17 - t_13
-    E = SX(vertcat(t_10 + t_15 - t_18 - t_21 + t_1*J1 + t_1*J2 + t_18*t_25 + t_2*t_3 + t_2*t_5 + t_21*t_26 + t_3*t_4 + t_37*m1**3 + t_38*m2**3 + t_4*t_5 + g*(m1*(t_40 - t_7) + m2*(t_19 + t_40)) - t_10*t_25 - t_15*t_26 + t_1*t_22*m1 + t_1*t_23*m2 + t_16*t_30*t_31 + t_19*t_32*t_33 + t_30*t_37*m2 + t_32*t_38*m1 + s1*k_leg1*(l1 - sqrt((t_40 - 2*t_7)**2 + (x_c - foot1 - 2*t_16 + t_24*t_41)**2))**2/2 + s2*k_leg2*(l2 - sqrt((t_40 + 2*t_19)**2 + (x_c - foot2 + 2*t_12 + t_24*t_41)**2))**2/2 - t_12*t_31*t_32 - t_22*t_28*t_30 - t_23*t_28*t_32 - t_30*t_33*t_7 - t_34*t_39*m2 - t_35*t_39*m1 + 2*t_27*t_28*t_29))
+    t_40 = t_8 - t_20
+    t_41 = y_c + t_24*t_40
+    t_42 = t_19 + t_41
+    t_43 = t_17 - t_13
+    E = SX(vertcat(t_10 + t_15 - t_18 - t_21 + t_1*J1 + t_1*J2 + t_18*t_25 + t_2*t_3 + t_2*t_5 + t_21*t_26 + t_3*t_4 + t_37*m1**3 + t_38*m2**3 + t_4*t_5 + g*(t_42*m2 + m1*(t_41 - t_7)) - t_10*t_25 - t_15*t_26 + t_1*t_22*m1 + t_1*t_23*m2 + t_16*t_30*t_31 + t_19*t_32*t_33 + t_30*t_37*m2 + t_32*t_38*m1 + s1*k_leg1*(l1 - sqrt((y_c - t_7 + t_24*t_40 - t_6*D1)**2 + (x_c - t_16 - foot1 + t_24*t_43 - t_11*D1)**2))**2/2 + s2*k_leg2*(l2 - sqrt((t_42 + t_6*D2)**2 + (t_12 + x_c - foot2 + t_11*D2 + t_24*t_43)**2))**2/2 - t_12*t_31*t_32 - t_22*t_28*t_30 - t_23*t_28*t_32 - t_30*t_33*t_7 - t_34*t_39*m2 - t_35*t_39*m1 + 2*t_27*t_28*t_29))
     return Function('gait_rigid_asymmetric_energy', [x, p, feet, stance], [E], ['x', 'p', 'feet', 'stance'], ['E'])
 
 
@@ -350,7 +374,7 @@ def _coms():
     x_cdot = x[3]
     y_cdot = x[4]
     thetadot = x[5]
-    p = SX.sym('p', 12)
+    p = SX.sym('p', 14)
     k_t = p[0]
     m1 = p[1]
     m2 = p[2]
@@ -363,6 +387,8 @@ def _coms():
     k_leg1 = p[9]
     k_leg2 = p[10]
     g = p[11]
+    D1 = p[12]
+    D2 = p[13]
     t_0 = cos(theta)
     t_1 = t_0*L1
     t_2 = 1/(m1 + m2)
@@ -387,7 +413,7 @@ def _apex_state():
     xdot = SX.sym('xdot', 1)
     xdot_c = xdot[0]
     thetadot1 = SX.sym('thetadot1')
-    p = SX.sym('p', 12)
+    p = SX.sym('p', 14)
     k_t = p[0]
     m1 = p[1]
     m2 = p[2]
@@ -400,6 +426,8 @@ def _apex_state():
     k_leg1 = p[9]
     k_leg2 = p[10]
     g = p[11]
+    D1 = p[12]
+    D2 = p[13]
     x = SX(vertcat(0, E_0/(g*(m1 + m2)), theta1_apex, xdot_c, 0, thetadot1))
     return Function('gait_rigid_asymmetric_apex_state', [theta1, E0, xdot, thetadot1, p], [x], ['theta1', 'E0', 'xdot', 'thetadot1', 'p'], ['x'])
 

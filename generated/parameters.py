@@ -21,12 +21,14 @@ GAIT_PARAMETERS = (
     ('m2', 'mass of the fore body', 'kg', 18.4),
     ('J1', 'moment of inertia of the hind body about its COM', 'kg m^2', 0.18),
     ('J2', 'moment of inertia of the fore body about its COM', 'kg m^2', 0.18),
-    ('L1', "distance from the hind body's COM to the joint and to the hind hip", 'm', 0.19),
-    ('L2', "distance from the fore body's COM to the joint and to the fore hip", 'm', 0.19),
+    ('L1', "distance from the hind body's COM to the joint", 'm', 0.19),
+    ('L2', "distance from the fore body's COM to the joint", 'm', 0.19),
     ('l1', 'natural length of the hind leg spring', 'm', 0.57),
     ('l2', 'natural length of the fore leg spring', 'm', 0.57),
     ('k_leg1', 'hind leg spring constant', 'N/m', 8000.0),
     ('k_leg2', 'fore leg spring constant', 'N/m', 8000.0),
     ('g', 'gravitational acceleration', 'm/s^2', 9.81),
+    ('D1', "distance from the hind body's COM to the hind hip (the paper's layout: D1 = L1)", 'm', 0.19),
+    ('D2', "distance from the fore body's COM to the fore hip (the paper's layout: D2 = L2)", 'm', 0.19),
 )
 GAIT_NAMES = tuple(row[0] for row in GAIT_PARAMETERS)

@@ -24,7 +24,7 @@ RNG = np.random.default_rng(11)
 def _equal(p_sym):
     """The asymmetric model's p with both sides at the symmetric p's values."""
     names = {"m1": "m", "m2": "m", "J1": "J", "J2": "J", "L1": "L", "L2": "L", "l1": "l", "l2": "l",
-             "k_leg1": "k_leg", "k_leg2": "k_leg", "k_t": "k_t", "g": "g"}
+             "k_leg1": "k_leg", "k_leg2": "k_leg", "k_t": "k_t", "g": "g", "D1": "L", "D2": "L"}  # D = L: the paper's hips
     return np.array([p_sym[INDEX[names[n]]] for n in GAIT_INDEX])
 
 
@@ -65,7 +65,8 @@ def test_the_asymmetric_apex_under_31_is_the_papers():
 @pytest.mark.parametrize("mod", [GA, GRA], ids=["flexible", "rigid"])
 def test_every_phase_conserves_E_b_with_asymmetry(mod):
     nx = mod.dynamics.size1_in(0)
-    x, p, feet, st = ca.SX.sym("x", nx), ca.SX.sym("p", 12), ca.SX.sym("feet", 2), ca.SX.sym("s", 2)
+    x, p, feet, st = ca.SX.sym("x", nx), ca.SX.sym("p", mod.dynamics.size1_in(1)), ca.SX.sym("feet", 2), \
+        ca.SX.sym("s", 2)
     M, f = mod.dynamics(x, p, feet, st)
     xdot = ca.vertcat(x[nx // 2:], ca.solve(M, f))
     E = mod.energy(x, p, feet, st)
@@ -73,7 +74,8 @@ def test_every_phase_conserves_E_b_with_asymmetry(mod):
                                                   ca.norm_2(xdot)])
     for mode in ((0, 0), (1, 0), (0, 1), (1, 1)):
         for _ in range(10):
-            pv = PAPER.gait_vector(RNG.uniform(50, 1000)) * np.r_[1, RNG.uniform(0.7, 1.3, 10), 1]
+            pv = PAPER.gait_vector(RNG.uniform(50, 1000)) * np.r_[1, RNG.uniform(0.7, 1.3, 10), 1,
+                                                                  RNG.uniform(0.2, 1.0, 2)]  # hips inside: D < L
             xv = np.r_[RNG.uniform(-0.1, 0.1), RNG.uniform(0.45, 0.6), RNG.uniform(-0.4, 0.4, nx // 2 - 2),
                        RNG.uniform(-1, 1, nx // 2)]
             dE, scale = (float(v) for v in rate(xv, pv, RNG.uniform(-0.3, 0.3, 2), mode))
@@ -214,3 +216,21 @@ def test_models_without_asymmetry_refuse_unequal_fore_and_hind_values():
     with pytest.raises(ValueError, match="fore and hind values of m differ"):
         solve_orbit(500.0, 1, phi=1.5, params=PAPER.replace(m1=16.4, m2=20.4))
     assert PAPER.replace(m=20.0).symmetric and PAPER.replace(m=20.0).m2 == 20.0  # the sides follow m
+
+
+def test_hip_offset_moves_the_legs_only_and_equals_the_paper_at_D_equal_L():
+    from bounding.gait.model import model
+
+    at_L = PAPER.replace(D=PAPER.L)
+    assert at_L.symmetric and at_L.gait_vector(250.0)[-2:].tolist() == [PAPER.L, PAPER.L]
+    inside = PAPER.replace(D=0.06)
+    assert not inside.symmetric and not inside.papers_layout
+    mdl = model("flexible", asymmetric=True)
+    x = np.r_[0.0, 0.5, -0.3, 0.3, 1.0, 0.0, -0.4, -0.4]
+    hips_L = np.array(mdl.guard(np.r_[x, 0, 0, np.zeros(6)], mdl.vector(PAPER, 250.0), [0.2, -0.2])[2]).ravel()
+    hips_D = np.array(mdl.guard(np.r_[x, 0, 0, np.zeros(6)], mdl.vector(inside, 250.0), [0.2, -0.2])[2]).ravel()
+    # each hip moves (L - D) along its body toward its COM: the hind hip forward, the fore hip back
+    step = PAPER.L - 0.06
+    assert np.allclose(hips_D[:2] - hips_L[:2], step * np.r_[np.cos(-0.3), np.sin(-0.3)], atol=1e-14)
+    assert np.allclose(hips_D[2:] - hips_L[2:], -step * np.r_[np.cos(0.3), np.sin(0.3)], atol=1e-14)
+    assert np.allclose(mdl.coms(x, mdl.vector(inside, 250.0)), mdl.coms(x, mdl.vector(PAPER, 250.0)), atol=1e-15)

@@ -52,7 +52,8 @@ def _inputs(fn, rng):
     for i in range(fn.n_in()):
         name, size = fn.name_in(i), fn.nnz_in(i)
         if name == "p":
-            v = (PAPER.gait_vector(250.0) if size == 12 else PAPER.vector(250.0)) * rng.uniform(0.9, 1.1, size)
+            v = (PAPER.gait_vector(250.0) if size == len(PAPER.gait_vector(250.0)) else PAPER.vector(250.0)) \
+                * rng.uniform(0.9, 1.1, size)
         elif name == "n":
             v = np.array([float(rng.integers(1, 3))])
         elif name in ("E0", "E"):

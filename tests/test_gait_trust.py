@@ -68,6 +68,8 @@ def test_case3_branch_ends_where_its_hind_liftoff_grazes(case3_end):
     assert first and first[0]["kind"] == "grazing" and "hind_liftoff" in first[0]["test"]
     kt_end = first[0]["kt"]
     assert 426.3 < kt_end < 426.45
+    inside = first[0]["inside"]  # the simulation from the last traced point before the end reproduces it
+    assert inside["kt"] < kt_end and inside["same_events"] and inside["period_match"] < 1e-9
     assert all(g.success for g in case3_end.members if g.kt < kt_end)
     assert not case3_end.members[-1].found  # 430, beyond the end
 
@@ -148,3 +150,19 @@ def test_peak_vertical_grf_is_the_located_maximum_of_the_vertical_component():
         assert g.peak_grf_vertical[leg] - sampled < 1e-6 * sampled
         assert g.peak_grf_vertical[leg] <= g.peak_grf[leg] * (1 + 1e-12)
     assert g.as_dict()["peak_grf_vertical"] == g.peak_grf_vertical
+
+
+def test_hip_offset_flags_and_D_equal_to_L_gives_todays_answer():
+    from bounding.cli import _params, parser
+
+    args = parser().parse_args(["gait", "--kt", "98", "--E0", "300", "--xdot", "1", "--thetadot", "0", "--D", "0.06"])
+    inside = _params(args)
+    assert inside.hip_offset(1) == inside.hip_offset(2) == 0.06 and not inside.symmetric
+    assert inside.gait_dict(98.0)["D1"] == 0.06 and inside.gait_dict(98.0)["L1"] == PAPER.L
+    sides = _params(parser().parse_args(["gait", "--kt", "98", "--E0", "300", "--xdot", "1", "--thetadot", "0",
+                                         "--D1", "0.05", "--D2", "0.07"]))
+    assert (sides.hip_offset(1), sides.hip_offset(2)) == (0.05, 0.07)
+    at_L = _params(parser().parse_args(["gait", "--kt", "250", "--E0", "300", "--xdot", "1", "--thetadot", "-0.4",
+                                        "--D", str(PAPER.L)]))
+    assert at_L.symmetric
+    assert solve_gait(250.0, 300.0, 1.0, -0.4, params=at_L).w.tolist() == solve_gait(250.0, 300.0, 1.0, -0.4).w.tolist()

@@ -255,5 +255,5 @@ def solve_asymmetric(kt, E0, xdot, thetadot, *, params: Parameters, model="flexi
                               f"continue from: {sym.message}", residual=sym.residual, status=sym.status)
     gait = trace_homotopy(sym, line, [1.0]).members[0]
     if gait.found:
-        gait.message += " (continued from the symmetric gait at the mean fore/hind parameters)"
+        gait.message += " (continued from the symmetric gait at the mean fore/hind parameters, hips at L)"
     return gait

@@ -52,15 +52,19 @@ def grazing_tests(gait):
     event only grazes its guard, and beyond it the shooting's unknowns are no gait of this sequence (the
     leg would have lifted off, or the foot touched down, earlier than the sequence says)."""
     cond = np.array([gait.E0, gait.xdot, gait.thetadot])
+    last = {}  # the rates at the last point asked: every test of a point from one evaluation
 
     def rate(X, level, t, j):
-        residual = full_shooting(gait.model, tuple(gait.segments), gait.steps * 2**level, gait.asymmetric)[2]
-        kt = math.exp(X[-1])
-        return float(buffered(residual)(X[:-1], cond, gait.dynamics.vector(gait.params, kt))[1][j])
+        key = (X.tobytes(), level)
+        if key not in last:
+            residual = full_shooting(gait.model, tuple(gait.segments), gait.steps * 2**level, gait.asymmetric)[2]
+            last.clear()
+            last[key] = buffered(residual)(X[:-1], cond, gait.dynamics.vector(gait.params, math.exp(X[-1])))[1]
+        return float(last[key][j])
 
     return [Test(f"transversality_{k + 1}_{EVENTS[e]}", "grazing", (lambda X, level, t, j=j: rate(X, level, t, j)),
-                 GRAZES[e] + ": the phase sequence is no gait beyond", terminal=True)
-            for j, (k, e) in enumerate(transversal_events(gait.segments))]
+                 GRAZES[e] + ": the phase sequence is no gait beyond", terminal=True, same_as=("fold",))
+            for j, (k, e) in enumerate(transversal_events(gait.segments))]  # a grazing folds the curve: one point
 
 
 def trace_branch(centre: Gait, kt_lo: float, kt_hi: float) -> list:
@@ -114,12 +118,40 @@ def member_at(kt, curves, centre):
                           f"{math.exp(where):.6g} ({c.end})", status=Status.NO_START)
 
 
-def special_point(sp, centre) -> dict:
+def special_point(sp, centre, curve=None) -> dict:
     """A special point as a dict: kind, kt, reason, test and the family member there (the point on the
-    curve: theta1(0), touchdown angles, durations, period)."""
+    curve: theta1(0), touchdown angles, durations, period); for an end (grazing, branch_end) on a traced
+    curve, the event-located simulation from the last traced point before it (`simulated`: at the end itself
+    the simulation cannot tell a grazing from a miss)."""
     w = sp.X[:-1]
     member = {"kt": math.exp(sp.X[-1]), "theta1_0": float(w[0]), "touchdown_angles": [float(w[1]), float(w[2])],
               "durations": [float(v) for v in durations(w, centre.segments)],
               "period": float(np.sum(durations(w, centre.segments))),
               "phase_sequence": [EVENTS[e] for g in centre.ends for e in g]}
-    return {"kind": sp.kind, "kt": math.exp(sp.X[-1]), "reason": sp.reason, "test": sp.test, "member": member}
+    out = {"kind": sp.kind, "kt": math.exp(sp.X[-1]), "reason": sp.reason, "test": sp.test, "member": member}
+    if sp.kind in ("grazing", "branch_end") and curve is not None and sp.after is not None:
+        out["inside"] = simulated(curve.X[sp.after], centre)
+    return out
+
+
+def simulated(X, centre) -> dict:
+    """The event-located simulation (1 ms steps) from the shooting's unknowns at the curve point X = [w, log k_t]:
+    does it pass the shooting's events (those within SIMULTANEOUS of each other as one) and return to the apex
+    after the shooting's period?"""
+    from bounding.gait.simulate import simulate
+    from bounding.hybrid import event_groups
+
+    w, kt = X[:-1], math.exp(X[-1])
+    cond = [centre.E0, centre.xdot, centre.thetadot]
+    mdl = centre.dynamics
+    p = mdl.vector(centre.params, kt)
+    x0 = np.array(mdl.apex_of(w, len(centre.segments), cond, p)).ravel()
+    tau = durations(w, centre.segments)
+    try:
+        sim = simulate(x0, w[1:3], kt, centre.params, centre.model, t_max=3 * float(np.sum(tau)) + 0.1, h=1e-3,
+                       asymmetric=centre.asymmetric)
+    except ValueError as exc:
+        return {"kt": kt, "same_events": False, "period_match": None, "status": str(exc)}
+    same = sim.status == "apex" and event_groups(sim.segments, sim.durations) == event_groups(centre.segments, tau)
+    return {"kt": kt, "same_events": bool(same), "status": sim.status,
+            "period_match": float(abs(sim.t[-1] - np.sum(tau))) if sim.status == "apex" else None}
