@@ -123,10 +123,43 @@ def main():
     t_gf = median_time(lambda: gait_family(300.0, 0.5, -0.2, kt_min=200.0, kt_max=300.0, points=11), 3) / 11
     row("gait family (0.5 m/s, -0.2 rad/s), 11 k_t in [200, 300], per point", t_gf, "<= 20 ms")
     got["gait_family"] = t_gf
+    got["all"] = every_gait_at_a_point()
     got["compile"] = first_use_compilation()
     goals(got)
     print(f"(whole benchmark: {time.perf_counter() - t0:.1f} s; first solve of each kind builds its CasADi "
           "functions, excluded above)")
+
+
+def every_gait_at_a_point() -> float:
+    """`bounding gait --all` (solve_gaits) at the paper's three cases at k_t = 250, E0 = 300 J, each timed once
+    after a first call (which builds the functions of the phase sequences it meets), against the same search
+    with SciPy's fsolve on [theta1, gamma1, gamma2] (solve_ivp, DOP853) refining the same starts the
+    toolkit shoots. Returns the slowest case's time."""
+    from bench import gait_baseline as GB
+    from bounding.gait.multistart import MAX_SHOTS, PER_SEQUENCE, _candidates, solve_gaits
+    from bounding.parameters import PAPER
+
+    worst = 0.0
+    for xdot, thetadot, name in ((0.0, 0.0, "hop"), (0.5, -0.2, "case 2"), (1.0, -0.4, "case 3")):
+        solve_gaits(250.0, 300.0, xdot, thetadot)
+        t = median_time(lambda: solve_gaits(250.0, 300.0, xdot, thetadot), 1)
+        gaits = solve_gaits(250.0, 300.0, xdot, thetadot)
+        cands, per, starts = _candidates(250.0, 300.0, xdot, thetadot, PAPER, "flexible", 7, None), {}, []
+        for _, guess, events in cands:  # the toolkit's own choice of starts, refined by SciPy instead
+            if per.get(events, 0) < PER_SEQUENCE and len(starts) < MAX_SHOTS:
+                per[events] = per.get(events, 0) + 1
+                starts.append(guess)
+
+        def scipy_search():
+            for guess in starts:
+                try:
+                    GB.bound(250.0, 300.0, xdot, thetadot, np.array(guess), PAPER)
+                except Exception:  # noqa: BLE001 - a start SciPy cannot follow is a start it lost
+                    pass
+        base = median_time(scipy_search, 1) if xdot or thetadot else None
+        row(f"--all, {name} (k_t 250, E0 300): {len(gaits)} gaits, {len(starts)} starts shot", t, "<= 2 s", base)
+        worst = max(worst, t)
+    return worst
 
 
 def first_use_compilation() -> float:
@@ -205,6 +238,9 @@ def goals(got):
          max(got["cold_hop"], got["cold_bound"]) <= 1.0,
          "bounding: the hop scan, the branch point on the hopping family and the continuation to the requested "
          "speed, each a sequence of warm solves"),
+        ("bounding gait --all, the paper's three cases (slowest)", f"{got['all']:.2f} s", "<= 2 s",
+         got["all"] <= 2.0, "the grid's 147 event-located simulations (about 12 ms each) and the shots from the "
+         "closest returns (warm full-cycle shooting, 0.1-0.9 s where a start converges slowly or not at all)"),
         ("first-use compilation, all models (make compile)", f"{got['compile']:.1f} s", "<= 30 s in all, then 0",
          got["compile"] <= 30, "13 libraries over the cores"),
         ("make paper", "not timed here", "<= 60 s", None,

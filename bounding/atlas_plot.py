@@ -19,7 +19,7 @@ PANELS = {
              ("largest_floquet_modulus", "largest Floquet modulus", "magma")),
 }
 MARKERS = {"fold": ("o", "white"), "branch_end": ("x", "red"), "grazing": ("^", "orange"),
-           "floquet_crossing": ("s", "cyan")}
+           "floquet_crossing": ("s", "cyan"), "sequence_change": ("D", "magenta")}
 
 
 def plot_store(path: str, out_dir: str, name: str | None = None, title: str | None = None) -> list:

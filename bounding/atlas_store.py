@@ -19,7 +19,7 @@ if TYPE_CHECKING:
     from bounding.atlas import AtlasSpec
 
 SPECIAL = 8  # special points kept per line
-KINDS = ("fold", "branch_end", "grazing", "floquet_crossing")
+KINDS = ("fold", "branch_end", "grazing", "floquet_crossing", "sequence_change")
 
 
 class StoreMismatch(ValueError):

@@ -159,7 +159,7 @@ def fig4(out: pathlib.Path, params: Parameters, families):
                  rows)
 
 
-SPECIAL_MARKERS = {"fold": "D", "floquet_crossing": "x", "grazing": "v", "branch_end": "*"}
+SPECIAL_MARKERS = {"fold": "D", "floquet_crossing": "x", "grazing": "v", "branch_end": "*", "sequence_change": "s"}
 
 
 def _once(ax, label):

@@ -166,3 +166,21 @@ def test_hip_offset_flags_and_D_equal_to_L_gives_todays_answer():
                                         "--D", str(PAPER.L)]))
     assert at_L.symmetric
     assert solve_gait(250.0, 300.0, 1.0, -0.4, params=at_L).w.tolist() == solve_gait(250.0, 300.0, 1.0, -0.4).w.tolist()
+
+
+def test_a_branch_goes_through_a_sequence_change():
+    """A published robot's values: at k_t = 97.8258 the hind-first bound's double-stance-free phases vanish
+    (its touchdowns and its liftoffs come together), and the branch goes on as the fore-first bound, its
+    events swapped; the simulation from that point passes the touchdowns and the liftoffs each as one event."""
+    robot = Parameters().replace(m=18.8, J=0.53, L=0.29, l=0.67, k_leg=8000, g=9.8)
+    fam = gait_family(362.4476645585411, 1.0, 0.0, kt_min=80.0, kt_max=110.0, points=3, params=robot,
+                      floquet_crossings=False)
+    assert all(g.success for g in fam.members), [g.message for g in fam.members]
+    first, last = fam.members[0].as_dict()["phase_sequence"], fam.members[-1].as_dict()["phase_sequence"]
+    assert first[:2] == ["hind_touchdown", "fore_touchdown"] and last[:2] == ["fore_touchdown", "hind_touchdown"]
+    change = [sp for sp in fam.special_points if sp["kind"] == "sequence_change"]
+    assert len(change) == 1 and abs(change[0]["kt"] - 97.8258) < 1e-3
+    assert change[0]["sequences"] == [first, last]
+    assert change[0]["at"]["same_events"] and change[0]["at"]["period_match"] < 1e-9
+    assert change[0]["inside"]["same_events"]
+    assert not [sp for sp in fam.special_points if sp["kind"] == "branch_end"]

@@ -30,7 +30,7 @@ from bounding.buffered import Buffered, buffered
 from bounding.continuation import tangent, trace
 from bounding.gait.branch import as_guess, duration_tests, on_curve
 from bounding.gait.result import Gait
-from bounding.gait.segments import durations, full_shooting, shooting_once
+from bounding.gait.segments import after_event, durations, full_shooting, shooting_once, swap
 from bounding.hybrid import Segment
 from bounding.gait.shooting import TOLERANCE, bordered, extra_rows, shoot
 from bounding.parameters import GAIT_INDEX, PAIRED, Parameters
@@ -45,13 +45,6 @@ def parameters_of(vector) -> Parameters:
     return Parameters(**means, g=v["g"], **{k: x for k, x in v.items() if k[-1] in "12"})
 
 
-def _after(mode, event):
-    """The stance flags after one event: a touchdown (0, 1) loads its leg, a liftoff (2, 3) unloads it."""
-    st = list(mode)
-    st[event % 2] = 1 if event < 2 else 0
-    return tuple(st)
-
-
 def split(segments, w, flips=(), keep=()):
     """(segments, w) with every segment that ends on two events at once split in two (the second of
     duration 0); flips: the indices of those segments whose second event goes first; keep: those left
@@ -61,7 +54,7 @@ def split(segments, w, flips=(), keep=()):
     for k, seg in enumerate(segments):
         if len(seg.guards) == 2 and k not in keep:
             a, b = seg.guards[::-1] if k in flips else seg.guards
-            new += [Segment(seg.mode, (a,)), Segment(_after(seg.mode, a), (b,))]
+            new += [Segment(seg.mode, (a,)), Segment(after_event(seg.mode, a), (b,))]
             taus += [tau[k], 0.0]
             zero.append((k, len(new) - 1))
         else:
@@ -172,23 +165,6 @@ def trace_homotopy(start: Gait, line: Homotopy, s_values) -> AsymmetryBranch:
 
 def _angles_in_range(X) -> bool:
     return bool(np.all(np.abs(X[1:3]) < math.pi / 2))
-
-
-def swap(segments, w, k):
-    """(segments, w) with the events ending segments k - 1 and k (of different legs) in the other order,
-    segment k's duration set to 0: the phase sequence beyond a point where segment k shrinks to nothing;
-    None where that is no such pair (a flight at either end of the cycle)."""
-    if not 0 < k < len(segments) - 1 or len(segments[k].guards) != 1 or len(segments[k - 1].guards) != 1:
-        return None
-    a, b = segments[k - 1].guards[0], segments[k].guards[0]
-    if a % 2 == b % 2:
-        return None
-    new = list(segments)
-    new[k - 1] = Segment(segments[k - 1].mode, (b,))
-    new[k] = Segment(_after(segments[k - 1].mode, b), (a,))
-    w = np.array(w, float)
-    w[3 + k] = 0.0
-    return tuple(new), w
 
 
 def _with(gait, segments, w) -> Gait:

@@ -12,7 +12,7 @@ from bounding.buffered import buffered
 from bounding.continuation import Test, point_at, trace
 from bounding.gait.model import EVENTS
 from bounding.gait.result import Gait
-from bounding.gait.segments import durations, full_shooting, kt_direction, transversal_events
+from bounding.gait.segments import durations, full_shooting, kt_direction, swap, transversal_events
 from bounding.gait.shooting import TOLERANCE, bordered, extra_rows, shoot
 from bounding.results import Status
 
@@ -67,18 +67,71 @@ def grazing_tests(gait):
             for j, (k, e) in enumerate(transversal_events(gait.segments))]  # a grazing folds the curve: one point
 
 
-def trace_branch(centre: Gait, kt_lo: float, kt_hi: float) -> list:
-    """The branch through a found gait, traced down to kt_lo and up to kt_hi: [curve down, curve up]."""
-    X0 = np.r_[centre.w, math.log(centre.kt)]
+MAX_SEQUENCE_CHANGES = 4  # phase-sequence changes followed along one direction of a branch
+
+
+def _traced(gait: Gait, X0, lo, hi, direction):
+    """One direction of the branch of gait's phase sequence from X0 = [w, log k_t]; a located end closes the
+    curve (the grid points before it are answered from the curve). The curve knows its gait (`gait`)."""
     angles_in_range = lambda X: bool(np.all(np.abs(X[1:3]) < math.pi / 2))  # noqa: E731
+    c = trace(_system(gait), X0, lo=lo - 1e-9, hi=hi + 1e-9, direction=direction, tol=TOLERANCE, ds_max=0.3,
+              tests=duration_tests(gait) + grazing_tests(gait), feasible=angles_in_range, max_level=MAX_LEVEL)
+    ends = [sp for sp in c.specials if sp.kind in ("branch_end", "grazing") and sp.after == len(c.X) - 1]
+    if ends:
+        c.X, c.levels = np.vstack([c.X, ends[-1].X]), c.levels + [ends[-1].level]
+    c.gait, c.direction = gait, direction
+    return c
+
+
+def _next_sequence(c):
+    """(gait, X0) of the neighbouring phase sequence where curve c ended with phases of zero duration between
+    events of different legs (two touchdowns or two liftoffs that swap order: segments.swap); None elsewhere."""
+    ends = [sp for sp in c.specials if sp.kind == "branch_end" and sp.test.startswith("duration_")
+            and sp.after == len(c.X) - 2]  # the step that ended the trace: R-symmetry ends two phases at once
+    if not ends:
+        return None
+    end = ends[0]
+    if any(np.max(np.abs(sp.X - end.X)) > 1e-6 for sp in ends):
+        return None  # phases ending at different points of the step: no one neighbouring sequence
+    segments, w = tuple(c.gait.segments), end.X[:-1]
+    for k in sorted({int(t.split("_")[1]) - 1 for sp in ends for t in sp.test.split(", ")}):
+        swapped = swap(segments, w, k)
+        if swapped is None:
+            return None
+        segments, w = swapped
+    g = c.gait
+    gait = Gait(math.exp(end.X[-1]), g.E0, g.xdot, g.thetadot, g.model, g.params, w, segments, 0.0, 0, True,
+                steps=g.steps * 2**end.level, asymmetric=g.asymmetric)
+    return gait, np.r_[w, end.X[-1]], end
+
+
+def trace_branch(centre: Gait, kt_lo: float, kt_hi: float) -> list:
+    """The branch through a found gait, traced down to kt_lo and up to kt_hi: [curve down, curve up], then
+    the curves of each neighbouring phase sequence where one ended in a sequence change: where phases
+    between events of different legs shrink to nothing and the branch goes on with those events swapped
+    (a sequence_change, with both sequences); its end is kept a branch_end where the swapped sequence does
+    not go on (its first traced point has a negative duration, or it does not leave the end)."""
+    X0 = np.r_[centre.w, math.log(centre.kt)]
     lo, hi = math.log(min(kt_lo, centre.kt)), math.log(max(kt_hi, centre.kt))
-    curves = [trace(_system(centre), X0, lo=lo - 1e-9, hi=hi + 1e-9, direction=d, tol=TOLERANCE, ds_max=0.3,
-                    tests=duration_tests(centre) + grazing_tests(centre), feasible=angles_in_range,
-                    max_level=MAX_LEVEL) for d in (-1, +1)]
-    for c in curves:  # a located end closes the curve: the grid points before it are answered from the curve
-        ends = [sp for sp in c.specials if sp.kind in ("branch_end", "grazing") and sp.after == len(c.X) - 1]
-        if ends:
-            c.X, c.levels = np.vstack([c.X, ends[-1].X]), c.levels + [ends[-1].level]
+    curves = [_traced(centre, X0, lo, hi, d) for d in (-1, +1)]
+    for d, c in zip((-1, +1), list(curves)):
+        for _ in range(MAX_SEQUENCE_CHANGES):
+            nxt = _next_sequence(c)
+            if nxt is None:
+                break
+            gait, X1, end = nxt
+            new = _traced(gait, X1, lo, hi, d)
+            if len(new.X) < 2 or np.any(durations(new.X[1, :-1], gait.segments) < 0) or \
+                    abs(new.X[-1, -1] - X1[-1]) < 1e-9:
+                break  # the neighbouring sequence does not go on: the end stays an end
+            for sp in (sp for sp in c.specials if sp.kind == "branch_end" and sp.after == end.after):
+                sp.kind = "sequence_change"
+                sp.reason = (sp.reason.split(":")[0] + ": the events on either side swap order and the branch goes "
+                             "on with the phase sequence " + " -> ".join(EVENTS[e] for s in gait.segments
+                                                                          for e in s.guards))
+                sp.after_sequence = [EVENTS[e] for s in gait.segments for e in s.guards]
+            curves.append(new)
+            c = new
     return curves
 
 
@@ -103,14 +156,16 @@ def on_curve(curve, u):
 
 
 def member_at(kt, curves, centre):
-    """The gait at kt from the traced curves (interpolated, then solved and confirmed); not found beyond them."""
+    """The gait at kt from the traced curves (interpolated, then solved and confirmed, in the phase sequence of
+    the curve that holds kt); not found beyond them."""
     u = math.log(kt)
     for c in curves:
         found = on_curve(c, u)
         if found is not None:
-            return shoot(kt, centre.E0, centre.xdot, centre.thetadot, params=centre.params, model=centre.model,
-                         guess=as_guess(centre, *found))
-    c = curves[0] if u < math.log(centre.kt) else curves[1]
+            g = getattr(c, "gait", centre)
+            return shoot(kt, g.E0, g.xdot, g.thetadot, params=g.params, model=g.model, guess=as_guess(g, *found))
+    way = -1 if u < math.log(centre.kt) else +1
+    c = [c for c in curves if getattr(c, "direction", way) == way][-1]  # the last piece traced that way
     ends = [sp for sp in c.specials if sp.kind in ("branch_end", "grazing")]
     where = ends[-1].X[-1] if ends else c.X[-1, -1]  # the located end, else the last point traced
     return Gait.not_found(kt, centre.E0, centre.xdot, centre.thetadot, centre.model, centre.params,
@@ -120,17 +175,23 @@ def member_at(kt, curves, centre):
 
 def special_point(sp, centre, curve=None) -> dict:
     """A special point as a dict: kind, kt, reason, test and the family member there (the point on the
-    curve: theta1(0), touchdown angles, durations, period); for an end (grazing, branch_end) on a traced
-    curve, the event-located simulation from the last traced point before it (`simulated`: at the end itself
-    the simulation cannot tell a grazing from a miss)."""
+    curve: theta1(0), touchdown angles, durations, period); for an end (grazing, branch_end, sequence_change)
+    on a traced curve, the event-located simulation from the last traced point before it (`inside`: at a
+    grazing itself the simulation cannot tell a graze from a miss) and, where phases vanish, from the point
+    itself (`at`: their events come within SIMULTANEOUS of each other); a sequence_change has both
+    `sequences`."""
     w = sp.X[:-1]
     member = {"kt": math.exp(sp.X[-1]), "theta1_0": float(w[0]), "touchdown_angles": [float(w[1]), float(w[2])],
               "durations": [float(v) for v in durations(w, centre.segments)],
               "period": float(np.sum(durations(w, centre.segments))),
               "phase_sequence": [EVENTS[e] for g in centre.ends for e in g]}
     out = {"kind": sp.kind, "kt": math.exp(sp.X[-1]), "reason": sp.reason, "test": sp.test, "member": member}
-    if sp.kind in ("grazing", "branch_end") and curve is not None and sp.after is not None:
+    if sp.kind == "sequence_change":
+        out["sequences"] = [member["phase_sequence"], sp.after_sequence]
+    if sp.kind in ("grazing", "branch_end", "sequence_change") and curve is not None and sp.after is not None:
         out["inside"] = simulated(curve.X[sp.after], centre)
+    if sp.kind in ("branch_end", "sequence_change") and sp.test.startswith("duration_"):
+        out["at"] = simulated(sp.X, centre)  # the vanished phases: events within SIMULTANEOUS of each other
     return out
 
 

@@ -234,3 +234,27 @@ def half_shooting(kind: str, key: str, steps: int):
             (f"half_cycle_directions_{tag}", [ca.jacobian(G, w), ca.jacobian(G, cond)], ["G_w", "G_cond"])))
 
     return CC.cached_many(f"half_cycle_{tag}", build)
+
+
+def after_event(mode, event):
+    """The stance flags after one event: a touchdown (0, 1) loads its leg, a liftoff (2, 3) unloads it."""
+    st = list(mode)
+    st[event % 2] = 1 if event < 2 else 0
+    return tuple(st)
+
+
+def swap(segments, w, k):
+    """(segments, w) with the events ending segments k - 1 and k (of different legs) in the other order,
+    segment k's duration set to 0: the phase sequence beyond a point where segment k shrinks to nothing;
+    None where that is no such pair (a flight at either end of the cycle)."""
+    if not 0 < k < len(segments) - 1 or len(segments[k].guards) != 1 or len(segments[k - 1].guards) != 1:
+        return None
+    a, b = segments[k - 1].guards[0], segments[k].guards[0]
+    if a % 2 == b % 2:
+        return None
+    new = list(segments)
+    new[k - 1] = Segment(segments[k - 1].mode, (b,))
+    new[k] = Segment(after_event(segments[k - 1].mode, b), (a,))
+    w = np.array(w, float)
+    w[3 + k] = 0.0
+    return tuple(new), w
