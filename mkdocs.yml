@@ -7,10 +7,17 @@ site_dir: build/site
 nav:
   - Getting started: index.md
   - Tutorial: tutorial.md
+  - Using it: usage.md
+  - The models and what they say: models.md
+  - Design atlases: atlas.md
+  - Validation: validation.md
+  - Reliability: reliability.md
+  - Performance: performance.md
+  - How it computes: engine.md
   - CLI reference: cli.md
   - API reference: api.md
   - The equations as derived: equations.md
-  - Errata: errata.md
+  - Errata in the paper: errata.md
 markdown_extensions:
   - pymdownx.arithmatex:
       generic: true

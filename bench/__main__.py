@@ -1,6 +1,6 @@
 """`make bench`: times, in one process and on the same orbits, the toolkit and the SciPy baseline.
 
-Not a test: it prints a table of medians and ratios, then issue 9's goals with what was measured, met or
+Not a test: it prints a table of medians and ratios, then the speed goals with what was measured, met or
 not, and where the time of each goal not met goes (its hot functions timed alone). The first solve of
 each kind builds or loads its compiled functions and is excluded; first-use compilation is measured in a
 separate process with an empty cache.
@@ -32,7 +32,54 @@ def row(name, t, goal="", base=None):
     print(f"{name:<52} {t * 1e3:10.3f} ms {ratio}  {goal}")
 
 
+class _Tee:
+    """stdout, kept as well: the run's own output becomes docs/performance.md."""
+
+    def __init__(self, out):
+        self.out, self.lines = out, []
+
+    def write(self, text):
+        self.lines.append(text)
+        return self.out.write(text)
+
+    def flush(self):
+        self.out.flush()
+
+
+def write_page(text: str, seconds: float):
+    """docs/performance.md from this run: the machine, the table, the goals and where the time goes."""
+    import pathlib
+    import platform
+
+    import casadi
+    import scipy
+
+    cpu = next((line.split(":", 1)[1].strip() for line in open("/proc/cpuinfo") if line.startswith("model name")),
+               platform.processor()) if os.path.exists("/proc/cpuinfo") else platform.processor()
+    page = (f"# Performance\n\nWritten by `make bench` from its own run ({time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, "
+            f"{seconds:.0f} s): the toolkit against the strongest plain SciPy formulation of the same problem, in one "
+            "process; medians; ratios are SciPy's time over the toolkit's. Each goal not met says where its time "
+            "goes (its compiled calls counted and timed).\n\n"
+            f"Machine: {os.cpu_count()} cores, {cpu}; Python {platform.python_version()}, CasADi {casadi.__version__}, "
+            f"NumPy {np.__version__}, SciPy {scipy.__version__}.\n\n```text\n{text.rstrip()}\n```\n")
+    path = pathlib.Path(__file__).resolve().parent.parent / "docs" / "performance.md"
+    tmp = path.with_suffix(".md.tmp")
+    tmp.write_text(page)
+    os.replace(tmp, path)  # atomic: an interrupted bench leaves the previous page
+    print(f"wrote {path}")
+
+
 def main():
+    tee = _Tee(sys.stdout)
+    sys.stdout = tee
+    try:
+        seconds = _run()
+    finally:
+        sys.stdout = tee.out
+    write_page("".join(tee.lines), seconds)
+
+
+def _run() -> float:
     t0 = time.perf_counter()
     from bounding import approx as AP
     from bounding.family import family
@@ -128,37 +175,50 @@ def main():
     goals(got)
     print(f"(whole benchmark: {time.perf_counter() - t0:.1f} s; first solve of each kind builds its CasADi "
           "functions, excluded above)")
+    return time.perf_counter() - t0
 
 
 def every_gait_at_a_point() -> float:
     """`bounding gait --all` (solve_gaits) at the paper's three cases at k_t = 250, E0 = 300 J, each timed once
-    after a first call (which builds the functions of the phase sequences it meets), against the same search
-    with SciPy's fsolve on [theta1, gamma1, gamma2] (solve_ivp, DOP853) refining the same starts the
-    toolkit shoots. Returns the slowest case's time."""
+    after a first call (which builds the functions of the phase sequences it meets); then its shots alone on
+    the first three starts it shoots, against the strongest plain SciPy formulation refining the same starts:
+    fsolve on the R-symmetric half cycle (solve_ivp, DOP853), at most 60 evaluations a start (the toolkit's
+    shots stop at 12 Levenberg-Marquardt iterations). Returns the slowest case's --all time."""
     from bench import gait_baseline as GB
-    from bounding.gait.multistart import MAX_SHOTS, PER_SEQUENCE, _candidates, solve_gaits
+    from bounding.gait.multistart import PER_SEQUENCE, SHOT_ITERATIONS, _candidates, solve_gaits
+    from bounding.gait.shooting import shoot
     from bounding.parameters import PAPER
 
     worst = 0.0
     for xdot, thetadot, name in ((0.0, 0.0, "hop"), (0.5, -0.2, "case 2"), (1.0, -0.4, "case 3")):
-        solve_gaits(250.0, 300.0, xdot, thetadot)
-        t = median_time(lambda: solve_gaits(250.0, 300.0, xdot, thetadot), 1)
         gaits = solve_gaits(250.0, 300.0, xdot, thetadot)
-        cands, per, starts = _candidates(250.0, 300.0, xdot, thetadot, PAPER, "flexible", 7, None), {}, []
-        for _, guess, events in cands:  # the toolkit's own choice of starts, refined by SciPy instead
-            if per.get(events, 0) < PER_SEQUENCE and len(starts) < MAX_SHOTS:
+        t = median_time(lambda: solve_gaits(250.0, 300.0, xdot, thetadot), 1)
+        row(f"gait --all, {name} (k_t 250, E0 300): {len(gaits)} found, {gaits.search['shot']} shot", t, "<= 2 s")
+        worst = max(worst, t)
+        if not (xdot or thetadot):
+            continue  # the half-cycle SciPy baseline is for bounding (the hop's has one unknown)
+        per, starts = {}, []
+        for _, guess, events in _candidates(250.0, 300.0, xdot, thetadot, PAPER, "flexible", 5, None):
+            if per.get(events, 0) < PER_SEQUENCE and len(starts) < 3:  # the toolkit's own first shots
                 per[events] = per.get(events, 0) + 1
                 starts.append(guess)
 
-        def scipy_search():
+        def ours():
+            for guess in starts:
+                shoot(250.0, 300.0, xdot, thetadot, params=PAPER, model="flexible", guess=guess,
+                      max_iter=SHOT_ITERATIONS)
+
+        def scipy_shots():
+            import warnings
+
             for guess in starts:
                 try:
-                    GB.bound(250.0, 300.0, xdot, thetadot, np.array(guess), PAPER)
+                    with warnings.catch_warnings():  # fsolve's word for a start it cannot follow
+                        warnings.simplefilter("ignore", RuntimeWarning)
+                        GB.bound_half(250.0, 300.0, xdot, thetadot, np.array(guess), PAPER, maxfev=60)
                 except Exception:  # noqa: BLE001 - a start SciPy cannot follow is a start it lost
                     pass
-        base = median_time(scipy_search, 1) if xdot or thetadot else None
-        row(f"--all, {name} (k_t 250, E0 300): {len(gaits)} gaits, {len(starts)} starts shot", t, "<= 2 s", base)
-        worst = max(worst, t)
+        row(f"  its first {len(starts)} shots, toolkit", median_time(ours, 1), "", median_time(scipy_shots, 1))
     return worst
 
 
@@ -210,7 +270,7 @@ def _ms(seconds: float) -> str:
 
 
 def goals(got):
-    """Issue 9's goals: measured, met or not, and (where not) the hot functions that take the time."""
+    """The speed goals: measured, met or not, and (where not) the hot functions that take the time."""
     from bounding.family import family
     from bounding.gait import gait_family, solve_gait
     from bounding.orbit import solve_orbit
@@ -239,14 +299,14 @@ def goals(got):
          "bounding: the hop scan, the branch point on the hopping family and the continuation to the requested "
          "speed, each a sequence of warm solves"),
         ("bounding gait --all, the paper's three cases (slowest)", f"{got['all']:.2f} s", "<= 2 s",
-         got["all"] <= 2.0, "the grid's 147 event-located simulations (about 12 ms each) and the shots from the "
+         got["all"] <= 2.0, "the grid's 75 event-located simulations (about 12 ms each) and the shots from the "
          "closest returns (warm full-cycle shooting, 0.1-0.9 s where a start converges slowly or not at all)"),
         ("first-use compilation, all models (make compile)", f"{got['compile']:.1f} s", "<= 30 s in all, then 0",
          got["compile"] <= 30, "13 libraries over the cores"),
         ("make paper", "not timed here", "<= 60 s", None,
          "it prints its own total"),
     ]
-    print("\nIssue 9's goals (this run):")
+    print("\nThe speed goals (this run):")
     for what, measured, goal, met, cause in rows:
         verdict = "met" if met else ("see make paper" if met is None else "NOT MET")
         print(f"  {what:<50} {measured:<38} goal {goal:<22} {verdict}")

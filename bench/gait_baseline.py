@@ -132,10 +132,10 @@ def hop_half(kt, E0, theta1_guess, params):
     return th1, 2 * end(th1)[2]
 
 
-def bound_half(kt, E0, xdot, thetadot, guess, params):
+def bound_half(kt, E0, xdot, thetadot, guess, params, maxfev=0):
     """Bounding by the R-symmetric half cycle: fsolve on u = [theta1(0), gamma1, gamma2] with the end of
     the half cycle in Fix(R): theta1 + theta2 = 0, thetadot1 = thetadot2, the feet mirror images about
-    x_c. Returns (u, T = 2 t_half)."""
+    x_c (at most maxfev evaluations; 0: fsolve's default). Returns (u, T = 2 t_half)."""
     p = params.vector(kt)
 
     def end(u):
@@ -145,5 +145,5 @@ def bound_half(kt, E0, xdot, thetadot, guess, params):
         x, feet, _ = end(u)
         return [x[2] + x[3], x[6] - x[7], feet[0] + feet[1] - 2 * x[0]]
 
-    u = fsolve(residual, guess, xtol=1e-12)
+    u = fsolve(residual, guess, xtol=1e-12, maxfev=maxfev)
     return u, 2 * end(u)[2]

@@ -1,5 +1,11 @@
 """bounding: periodic gaits of a quadruped with a flexible spine (Kamimura et al. 2018).
 
+`import bounding as bd` gives the keyword API (bounding.api: names as the CLI's commands and flags) and the
+result types, each imported on first use (`import bounding` alone loads neither CasADi nor NumPy):
+
+    bd.solve_orbit, bd.orbit_family, bd.solve_gait, bd.solve_gaits, bd.gait_family, bd.atlas, bd.Parameters,
+    bd.PAPER, bd.Orbit, bd.Family, bd.Gait, bd.GaitFamily, bd.GaitList
+
 The runtime uses only the CasADi functions in generated/ (emitted by derive/), never SymPy.
 """
 
@@ -9,3 +15,24 @@ try:
     __version__ = _metadata.version("bounding")  # single source: pyproject.toml
 except _metadata.PackageNotFoundError:  # a source tree that was never installed
     __version__ = "0+unknown"
+
+_LAZY = {name: "bounding.api" for name in ("solve_orbit", "orbit_family", "solve_gait", "solve_gaits", "gait_family",
+                                          "atlas")} | {
+    "Parameters": "bounding.parameters", "PAPER": "bounding.parameters", "Orbit": "bounding.orbit",
+    "Family": "bounding.family", "Gait": "bounding.gait.result", "GaitFamily": "bounding.gait.family",
+    "GaitList": "bounding.gait.multistart"}
+__all__ = ["__version__", *_LAZY]
+
+
+def __getattr__(name):  # PEP 562: the API's modules on first use
+    if name in _LAZY:
+        import importlib
+
+        value = getattr(importlib.import_module(_LAZY[name]), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'bounding' has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_LAZY))

@@ -1,5 +1,5 @@
-"""`make docs`: stage the pages (docs/*.md, the CLI reference from the parsers, the errata from the
-README) in build/docs, then mkdocs builds build/site."""
+"""`make docs`: stage the pages (docs/*.md and their pictures, the CLI reference from the parsers, the errata
+from docs/validation.md) in build/docs, then mkdocs builds build/site."""
 import pathlib
 import shutil
 import subprocess
@@ -21,7 +21,8 @@ def cli_page() -> str:
 
 
 def errata_page() -> str:
-    text = (ROOT / "README.md").read_text()
+    """The paper's errata, as docs/validation.md states them (one source)."""
+    text = (ROOT / "docs" / "validation.md").read_text()
     start = text.index("## Errata in the paper")
     end = text.find("\n## ", start + 3)
     return "# Errata in the paper\n" + text[start + len("## Errata in the paper"):end if end > 0 else None]
@@ -31,7 +32,7 @@ def main() -> int:
     stage = ROOT / "build" / "docs"
     shutil.rmtree(stage, ignore_errors=True)
     stage.mkdir(parents=True)
-    for page in (ROOT / "docs").glob("*.md"):
+    for page in [*(ROOT / "docs").glob("*.md"), *(ROOT / "docs").glob("*.png")]:
         shutil.copy(page, stage / page.name)
     (stage / "cli.md").write_text(cli_page())
     (stage / "errata.md").write_text(errata_page())

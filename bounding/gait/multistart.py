@@ -28,6 +28,8 @@ ANGLES = 1.0  # rad: the touchdown angles' box of the multi-start grid, [-ANGLES
 PITCHES = 0.5  # rad: the apex pitch theta1(0)'s range of the grid (flexible body; the rigid body's is 0)
 PER_SEQUENCE = 3  # starts shot per phase sequence, those returning closest to themselves first
 MAX_SHOTS = 24  # starts shot at the most
+SHOT_ITERATIONS = 12  # Levenberg-Marquardt iterations of a shot: a start that needs more is left (a converging
+# one takes 4-8; a start far from any gait took 60 at 22 ms a Jacobian)
 
 
 class GaitList(list):
@@ -76,7 +78,7 @@ def solve_gaits(kt, E0, xdot, thetadot, *, params: Parameters = PAPER, model="fl
     kt, E0, xdot, thetadot = validate(kt, E0, xdot, thetadot, params, model)
     if not params.symmetric:
         raise ValueError("the multi-start search (--all) takes the symmetric model's parameters")
-    grid = grid or (11 if model == "rigid" else 7)
+    grid = grid or (11 if model == "rigid" else 5)
     found = []
 
     def keep(g):
@@ -95,7 +97,7 @@ def solve_gaits(kt, E0, xdot, thetadot, *, params: Parameters = PAPER, model="fl
             continue
         per[events] = per.get(events, 0) + 1
         shots += 1
-        keep(shoot(kt, E0, xdot, thetadot, params=params, model=model, guess=guess))
+        keep(shoot(kt, E0, xdot, thetadot, params=params, model=model, guess=guess, max_iter=SHOT_ITERATIONS))
     out = GaitList(sorted(found, key=lambda g: g.period)[:max_gaits])
     out.search = {"starts": n_starts, "returned_to_apex": len(candidates), "shot": shots, "found": len(found),
                   "grid": {"theta1_0": [-PITCHES, PITCHES, 3] if model != "rigid" else [0.0, 0.0, 1],

@@ -98,9 +98,10 @@ def _start(kt, E0, xdot, thetadot, params, model, guess, steps, cond, p, progres
     return segments, np.array(w, float)
 
 
-def shoot(kt, E0, xdot, thetadot, *, params, model, guess=None, steps=STEPS, progress=False) -> Gait:
+def shoot(kt, E0, xdot, thetadot, *, params, model, guess=None, steps=STEPS, progress=False, max_iter=60) -> Gait:
     """The gait from a start: a neighbouring Gait (its segment list; its half cycle first), a guess
-    (theta1(0), gamma1, gamma2) whose simulation gives the segment list, or None (`symmetric_start`).
+    (theta1(0), gamma1, gamma2) whose simulation gives the segment list, or None (`symmetric_start`);
+    max_iter: the shooting's Levenberg-Marquardt iterations at each step level.
     A neighbour in the fore/hind asymmetric model (Gait.asymmetric) is solved in that model, by the full
     cycle only. Never raises on a failed solve: the Gait says what happened."""
     kt, E0, xdot, thetadot = validate(kt, E0, xdot, thetadot, params, model)
@@ -116,7 +117,7 @@ def shoot(kt, E0, xdot, thetadot, *, params, model, guess=None, steps=STEPS, pro
         return start
     segments, w = start
     for level in range(MAX_REFINEMENTS + 1):  # the steps per phase double while the flow's error stalls Newton
-        sol, poincare = solve_cycle(model, segments, steps, w, cond, p, asymmetric=asymmetric)
+        sol, poincare = solve_cycle(model, segments, steps, w, cond, p, max_iter=max_iter, asymmetric=asymmetric)
         if sol.converged or sol.residual > 1e-5 or level == MAX_REFINEMENTS:
             break
         w, steps = sol.x, steps * 2  # nearly converged: go on from there with a finer flow

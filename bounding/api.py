@@ -1,0 +1,129 @@
+"""The keyword API at the top (`import bounding as bd`): each function named as its CLI command, its keyword
+arguments as the CLI's flags (`--kt` -> kt, `--E0` -> E0, `--k-leg` -> k_leg, `--D1` -> D1), the model's
+parameters among them; the arguments after the first few are keyword-only. Every answer carries its
+evidence (`success`, `status`, `message`, residual) and is returned, not raised, as SciPy's are.
+
+    bd.solve_orbit(kt=500, energy=250)                       # Fig. 1(b), (1)-(3)
+    bd.orbit_family(n=1, energy=300, kt_min=20, kt_max=1000, points=50)
+    bd.solve_gait(kt=250, E0=300, xdot=1.0, thetadot=-0.4)   # Fig. 1(a), Sec. IV-C
+    bd.solve_gait(kt=98, E0=362.45, xdot=1.0, thetadot=0, m=18.8, J=0.53, L=0.29, l=0.67, g=9.8, D=0.06)
+    bd.gait_family(E0=300, xdot=1.0, thetadot=-0.4, kt_min=50, kt_max=1000, points=11)
+    bd.solve_gaits(kt=250, E0=300, xdot=1.0, thetadot=-0.4)  # every gait the multi-start search finds
+    bd.atlas(model="flexible", n=1, energy="200:400:21", kt="20:1000:41", store="atlas.zarr")
+"""
+from __future__ import annotations
+
+from bounding.parameters import PAPER, SIDES, Parameters
+
+PARAMETER_KEYWORDS = ("m", "J", "L", "l", "k_leg", "g", *SIDES, "D", "D1", "D2")
+"""The model parameters every function takes as keywords (the CLI's --m ... --D2)."""
+
+
+def parameters(params: Parameters | None = None, **values) -> Parameters:
+    """params (default the paper's, Sec. II-A) with the given model parameters replaced; a TypeError names a
+    keyword that is none."""
+    unknown = sorted(set(values) - set(PARAMETER_KEYWORDS))
+    if unknown:
+        raise TypeError(f"unexpected keyword arguments {unknown}; the model parameters are {list(PARAMETER_KEYWORDS)}")
+    return (params or PAPER).replace(**values)
+
+
+def solve_orbit(kt, n=1, *, phi=None, energy=None, apex_height=None, period=None, impact="paper", guess=None,
+                params=None, **values):
+    """The flexible body's periodic orbit at (k_t, n) picked by exactly one of phi, energy, apex_height, period
+    (`bounding orbit`; bounding.orbit.solve_orbit)."""
+    from bounding.orbit import solve_orbit as solve
+
+    return solve(kt, n, phi=phi, energy=energy, apex_height=apex_height, period=period, impact=impact,
+                 params=parameters(params, **values), guess=guess, raise_on_failure=False)
+
+
+def orbit_family(n=1, *, energy=None, phi=None, kt_min, kt_max, points=50, impact="paper", params=None,
+                 progress=False, **values):
+    """The flexible body's orbits along a geometric k_t grid at fixed energy (Fig. 4) or phi (Fig. 3), with
+    their special points (`bounding family`; bounding.family.family)."""
+    from bounding.family import family
+
+    return family(n, energy=energy, phi=phi, kt_min=kt_min, kt_max=kt_max, points=points, impact=impact,
+                  params=parameters(params, **values), progress=progress)
+
+
+def solve_gait(kt=None, E0=None, xdot=None, thetadot=None, *, model="flexible", guess=None, params=None,
+               **values):
+    """The bounding gait at (k_t, E0, xdot_c(0), thetadot1(0)) (`bounding gait`): the paper's branch member,
+    or, with guess = (theta1(0), gamma1, gamma2), the user's own fixed point refined. kt may be left out for
+    model="rigid" (no spine spring)."""
+    from bounding.gait.multistart import refine_guess
+    from bounding.gait.solve import REFERENCE_KT
+    from bounding.gait.solve import solve_gait as solve
+
+    if kt is None and model != "rigid":
+        raise TypeError("solve_gait needs kt for model='flexible' (the rigid body has no spine spring)")
+    kt = REFERENCE_KT if kt is None else kt
+    p = parameters(params, **values)
+    if guess is not None and not hasattr(guess, "segments"):
+        return refine_guess(kt, E0, xdot, thetadot, guess, params=p, model=model)
+    return solve(kt, E0, xdot, thetadot, params=p, model=model, guess=guess, raise_on_failure=False)
+
+
+def solve_gaits(kt=None, E0=None, xdot=None, thetadot=None, *, model="flexible", max_gaits=10, params=None,
+                progress=False, **values):
+    """Every periodic gait the multi-start search finds at one point, sorted by period (`bounding gait
+    --all`; bounding.gait.multistart)."""
+    from bounding.gait.multistart import solve_gaits as solve
+    from bounding.gait.solve import REFERENCE_KT
+
+    if kt is None and model != "rigid":
+        raise TypeError("solve_gaits needs kt for model='flexible' (the rigid body has no spine spring)")
+    return solve(REFERENCE_KT if kt is None else kt, E0, xdot, thetadot, params=parameters(params, **values),
+                 model=model, max_gaits=max_gaits, progress=progress)
+
+
+def gait_family(E0, xdot, thetadot, *, kt_min, kt_max, points=10, model="flexible", params=None, progress=False,
+                floquet_crossings=True, **values):
+    """Gaits along a geometric k_t grid on one branch, with its special points (`bounding gait-family`, Fig. 7;
+    bounding.gait.family)."""
+    from bounding.gait.family import gait_family as family
+
+    return family(E0, xdot, thetadot, kt_min=kt_min, kt_max=kt_max, points=points, params=parameters(params, **values),
+                  model=model, progress=progress, floquet_crossings=floquet_crossings)
+
+
+def _axis(value) -> str:
+    """An atlas axis as the CLI takes it: 'A:B:K', or one value."""
+    if isinstance(value, str):
+        return value
+    if isinstance(value, (tuple, list)):
+        return ":".join(f"{float(v):.17g}" if i < 2 else str(int(v)) for i, v in enumerate(value))
+    return f"{float(value):.17g}"
+
+
+def atlas(*, model, store, kt, n=1, energy=None, phi=None, E0=None, xdot=None, thetadot=None, thetadot_ratio=None,
+          impact="paper", workers=None, scheduler=None, progress=False, **values):
+    """A design atlas over a grid of axes, on Dask, stored as Zarr, resumable (`bounding atlas`;
+    bounding.atlas.build). Axes as the CLI takes them: 'A:B:K' (K points from A to B), (A, B, K), or one value;
+    kt is always an axis (log-spaced), and any model parameter keyword may be an axis too. Returns the
+    summary {store, points, computed, skipped, failed, seconds, ...}."""
+    from bounding.atlas import build, spec_from_args
+    from bounding.cli import parser
+    from bounding.cli_parser import join_negative_values
+
+    argv = ["atlas", "--model", model, "--store", str(store), "--kt", _axis(kt)]
+    given = {"energy": energy, "phi": phi, "E0": E0, "xdot": xdot, "thetadot": thetadot,
+             "thetadot-ratio": thetadot_ratio}
+    for flag, value in given.items():
+        if value is not None:
+            argv += [f"--{flag}", _axis(value)]
+    if model == "flexible":
+        argv += ["--n", str(n), "--impact", impact]
+    unknown = sorted(set(values) - set(PARAMETER_KEYWORDS))
+    if unknown:
+        raise TypeError(f"unexpected keyword arguments {unknown}; the model parameters are {list(PARAMETER_KEYWORDS)}")
+    for name, value in values.items():
+        argv += [f"--{name.replace('_', '-')}", _axis(value)]
+    try:
+        args = parser().parse_args(join_negative_values(argv))
+    except SystemExit:  # the parser has said why on stderr, in the CLI's words
+        raise ValueError(f"invalid atlas arguments: {' '.join(argv[1:])}") from None
+    return build(spec_from_args(args), str(store), workers=workers, scheduler=scheduler, progress=progress,
+                 command="bounding.atlas(" + ", ".join(argv[1:]) + ")")
