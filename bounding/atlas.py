@@ -392,3 +392,16 @@ def spec_from_args(args) -> AtlasSpec:
         raise ValueError(f"the atlas must have at most {MAX_ATLAS_POINTS} points, got {points}")
     Parameters().replace(**fixed_params)  # L < l and the rest, checked now
     return spec
+
+
+class _CallableModule(type(sys)):
+    """This module, callable as the keyword API's atlas (`bd.atlas(model=..., store=...)`: bounding.api.atlas),
+    so that `bounding.atlas` names both the module and the function."""
+
+    def __call__(self, **kwargs):
+        from bounding.api import atlas
+
+        return atlas(**kwargs)
+
+
+sys.modules[__name__].__class__ = _CallableModule

@@ -42,6 +42,7 @@ class SpecialPoint:
     theta: float = 0.0  # where on the chord of its step it was found (0: the earlier point)
     after: int | None = None  # the index in Curve.X of the point before it (the last point where its step ends
     # the trace); None: found elsewhere
+    beyond: object = None  # what the branch goes on as past this point, in the model's words (a sequence change)
 
 
 @dataclass

@@ -350,7 +350,8 @@ def fig7(out: pathlib.Path, params: Parameters, found):
                 rows.append([E0, xd, thd, model, g.kt if model == "flexible" else "any",
                              imp.get("total_vertical", math.nan), imp.get("total_magnitude", math.nan),
                              figure_io.nan_if_none(g.jump_height), figure_io.nan_if_none(g.period), peaks[0], peaks[1],
-                             g.converged, g.admissible, g.swing_foot_below_ground, g.status.label, "", "" if g.success else g.message])
+                             g.converged, g.admissible, g.swing_foot_below_ground, g.status.label, "",
+                             "" if g.success else g.message, ""])
             ok = [g for g in fam.members if g.success]
             kt = [g.kt for g in ok]
             imp = [g.impulse["total_vertical"] for g in ok]
@@ -364,8 +365,10 @@ def fig7(out: pathlib.Path, params: Parameters, found):
                 Ip = 2 * params.m * params.g * T  # momentum balance: the vertical impulse at that point
                 axes[r, 0].plot(sp["kt"], Ip, SPECIAL_MARKERS[sp["kind"]], color="k", ms=7, mfc="none",
                                 label=_once(axes[r, 0], sp["kind"].replace("_", " ")))
+                inside = sp.get("inside")  # an end's evidence: the simulation from the last traced point before it
                 rows.append([E0, xd, thd, "special", sp["kt"], Ip, math.nan, math.nan, T, math.nan, math.nan,
-                             True, "", "", "", sp["kind"], sp["reason"]])
+                             True, "", "", "", sp["kind"], sp["reason"],
+                             "" if inside is None else bool(inside["same_events"] and inside["period_match"] < 1e-8)])
             if rigid.success:
                 for k, value in ((0, rigid.impulse["total_vertical"]), (1, rigid.impulse["total_vertical"]),
                                  (2, max(rigid.peak_grf))):
@@ -387,7 +390,7 @@ def fig7(out: pathlib.Path, params: Parameters, found):
     return _save(plt, fig, out, "fig7", ["E0", "xdot", "thetadot", "model", "kt", "impulse_total_vertical",
                                   "impulse_total_magnitude", "jump_height", "period", "peak_grf_hind", "peak_grf_fore",
                                   "converged", "admissible", "swing_foot_below_ground", "status", "special_point",
-                                  "note"], rows)
+                                  "note", "reproduced_before_it"], rows)
 
 
 def _fig8(out, params, found, quick):

@@ -52,3 +52,9 @@ def test_the_keyword_atlas_is_the_commands(tmp_path):
     ds = xr.open_zarr(tmp_path / "a.zarr")
     one = solve_orbit(float(ds.kt[0]), 1, energy=250.0)
     assert np.isclose(float(ds["period"].isel(energy=0, kt=0)), one.period, rtol=1e-9)
+
+
+def test_bounding_atlas_is_both_the_module_and_the_keyword_function():
+    import bounding.atlas as module
+
+    assert bd.atlas is module and callable(bd.atlas) and hasattr(bd.atlas, "spec_from_args")

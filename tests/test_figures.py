@@ -83,6 +83,9 @@ def test_fig7_special_points_are_listed_and_the_bounding_branches_end(figures):
     rows = [r for r in csv.DictReader(open(figures / "fig7.csv")) if r["model"] == "special"]
     ends = {(r["E0"], r["xdot"]) for r in rows if r["special_point"] in ("branch_end", "grazing")}
     assert ends == {(E0, xd) for E0 in ("300.0", "400.0") for xd in ("0.5", "1.0")}
+    # each end checked by the event-located simulation from the last traced point before it
+    assert all(r["reproduced_before_it"] == "True" for r in rows
+               if r["special_point"] in ("branch_end", "grazing", "sequence_change"))
     assert all(r["special_point"] and r["note"] for r in rows)
 
 

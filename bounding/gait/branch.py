@@ -129,7 +129,7 @@ def trace_branch(centre: Gait, kt_lo: float, kt_hi: float) -> list:
                 sp.reason = (sp.reason.split(":")[0] + ": the events on either side swap order and the branch goes "
                              "on with the phase sequence " + " -> ".join(EVENTS[e] for s in gait.segments
                                                                           for e in s.guards))
-                sp.after_sequence = [EVENTS[e] for s in gait.segments for e in s.guards]
+                sp.beyond = [EVENTS[e] for s in gait.segments for e in s.guards]
             curves.append(new)
             c = new
     return curves
@@ -162,10 +162,10 @@ def member_at(kt, curves, centre):
     for c in curves:
         found = on_curve(c, u)
         if found is not None:
-            g = getattr(c, "gait", centre)
+            g = c.gait  # the curve's own phase sequence (trace_branch)
             return shoot(kt, g.E0, g.xdot, g.thetadot, params=g.params, model=g.model, guess=as_guess(g, *found))
     way = -1 if u < math.log(centre.kt) else +1
-    c = [c for c in curves if getattr(c, "direction", way) == way][-1]  # the last piece traced that way
+    c = [c for c in curves if c.direction == way][-1]  # the last piece traced that way
     ends = [sp for sp in c.specials if sp.kind in ("branch_end", "grazing")]
     where = ends[-1].X[-1] if ends else c.X[-1, -1]  # the located end, else the last point traced
     return Gait.not_found(kt, centre.E0, centre.xdot, centre.thetadot, centre.model, centre.params,
@@ -187,7 +187,7 @@ def special_point(sp, centre, curve=None) -> dict:
               "phase_sequence": [EVENTS[e] for g in centre.ends for e in g]}
     out = {"kind": sp.kind, "kt": math.exp(sp.X[-1]), "reason": sp.reason, "test": sp.test, "member": member}
     if sp.kind == "sequence_change":
-        out["sequences"] = [member["phase_sequence"], sp.after_sequence]
+        out["sequences"] = [member["phase_sequence"], sp.beyond]
     if sp.kind in ("grazing", "branch_end", "sequence_change") and curve is not None and sp.after is not None:
         out["inside"] = simulated(curve.X[sp.after], centre)
     if sp.kind in ("branch_end", "sequence_change") and sp.test.startswith("duration_"):

@@ -128,7 +128,7 @@ def gait_family(E0, xdot, thetadot, *, kt_min, kt_max, points, params: Parameter
             kt = math.exp(sp.X[-1])
             if merged_into(fam.special_points, sp, kt):  # two tests vanishing at one point (R-symmetry)
                 continue
-            fam.special_points.append(special_point(sp, getattr(c, "gait", centre), c))
+            fam.special_points.append(special_point(sp, c.gait, c))
     if floquet_crossings:
         fam.special_points += _floquet_crossings(fam)
     fam.special_points.sort(key=lambda s: s["kt"])
