@@ -5,6 +5,7 @@ spent). A family exits 0 when every grid point has a member, or some have and --
 the others on stderr."""
 from __future__ import annotations
 
+import errno
 import json
 import math
 import sys
@@ -37,20 +38,33 @@ def _clean(obj):
     return obj
 
 
+class OutputFailed(Exception):
+    """Writing the answer to standard output failed for want of room (WRITE_FAILURES)."""
+
+
 def _print(obj, as_json, columns=None):
     """JSON (the contract), or a readable table: one result as name / value / unit, a family one row per member."""
+    try:
+        print(_text(obj, as_json, columns))
+        sys.stdout.flush()  # a full disk is met here, not in the interpreter's shutdown
+    except OSError as exc:
+        if exc.errno in WRITE_FAILURES:
+            raise OutputFailed(exc.strerror) from exc
+        raise
+
+
+def _text(obj, as_json, columns=None) -> str:
     if as_json:
-        print(json.dumps(_clean(obj), indent=2))
-        return
+        return json.dumps(_clean(obj), indent=2)
     from bounding import table
 
     if columns is None:
-        print(table.result_table(_clean(obj)))
-        return
+        return table.result_table(_clean(obj))
     members = obj if isinstance(obj, list) else obj["members"]
-    print(table.family_table(_clean(members), columns))
+    text = table.family_table(_clean(members), columns)
     if isinstance(obj, dict):
-        print("\nspecial points:\n" + table.special_table(_clean(obj["special_points"])))
+        text += "\nspecial points:\n" + table.special_table(_clean(obj["special_points"]))
+    return text
 
 
 def _fail(result) -> int:
@@ -121,6 +135,7 @@ def run(args) -> int:
         from bounding.atlas import build, spec_from_args
 
         spec = spec_from_args(args)
+        probe_folder("--store", args.store)
         summary = build(spec, args.store, workers=args.workers, scheduler=args.scheduler,
                         command="bounding " + " ".join(sys.argv[1:]), progress=True)
         _print(summary, args.json)
@@ -219,15 +234,33 @@ def _as_typed(message: str) -> str:
 
 def _check_out(args):
     """--out must be a folder that exists or can be made (refused before any work)."""
-    import os
-    import pathlib
+    probe_folder("--out", args.out)
 
-    out = pathlib.Path(args.out)
+
+def probe_folder(flag: str, target: str):
+    """Refuse, before any work, a target folder (an --out, a Zarr --store) that cannot be written: the nearest
+    existing folder on its path must take a probe file (created and removed; os.access says yes to root even
+    where nothing can be written, as in /proc)."""
+    import pathlib
+    import tempfile
+
+    out = pathlib.Path(target)
     if out.exists() and not out.is_dir():
-        raise ValueError(f"--out must be a folder, got the file {args.out!r}")
-    parent = next((q for q in [out, *out.parents] if q.exists()), pathlib.Path("."))
-    if not parent.is_dir() or not os.access(parent, os.W_OK):
-        raise ValueError(f"--out must be a writable folder, got {args.out!r}")
+        raise ValueError(f"{flag} must be a folder, got the file {target!r}")
+    existing = next((q for q in [out, *out.parents] if q.exists()), pathlib.Path("."))
+    if not existing.is_dir():
+        raise ValueError(f"{flag} must be a writable folder: {str(existing)!r} on its path is not a folder, got "
+                         f"{target!r}")
+    try:
+        with tempfile.NamedTemporaryFile(dir=existing, prefix=".bounding-probe-"):
+            pass
+    except OSError as exc:
+        raise ValueError(f"{flag} must be a writable folder: nothing can be written in {str(existing)!r} "
+                         f"({exc.strerror or exc}), got {target!r}") from None
+
+
+WRITE_FAILURES = (errno.ENOSPC, errno.EIO, errno.EDQUOT, errno.EFBIG)
+"""Errors of a write that failed for want of room or a device (a full disk, a size limit): one line, exit 3."""
 
 
 class Terminated(BaseException):
@@ -263,6 +296,12 @@ def main(argv=None) -> int:
             _check_out(args)
         with time_limit(args.max_seconds), iteration_limit(args.max_iterations):
             return run(args)
+    except OutputFailed as exc:
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # the unwritten rest is dropped
+        print(f"bounding: {exc} writing standard output", file=sys.stderr)
+        return 3
     except ValueError as exc:
         print(f"bounding: invalid input: {_as_typed(str(exc))}", file=sys.stderr)
         return 2
@@ -285,6 +324,9 @@ def main(argv=None) -> int:
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
     except Exception as exc:  # noqa: BLE001 - one line, never a traceback, unless asked for
+        if isinstance(exc, OSError) and exc.errno in WRITE_FAILURES and exc.filename:
+            print(f"bounding: {exc.strerror} writing {exc.filename}", file=sys.stderr)  # a file it names
+            return 3
         if getattr(args, "debug", False):
             raise
         print(f"bounding: unexpected error: {type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''} "

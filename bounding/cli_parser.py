@@ -35,14 +35,24 @@ VALID = {}
 """The valid range of every numeric flag, as its help states it (for argparse's own refusals)."""
 
 
+INFINITIES = {"inf", "+inf", "-inf", "infinity", "+infinity", "-infinity"}
+
+
 def _number(flag: str, valid: str):
-    """argparse type: a float, or a refusal naming the flag as typed and its valid range."""
+    """argparse type: a float, or a refusal naming the flag as typed and its valid range. A number too large
+    for a float is refused as what it is (not as inf); a long value is echoed shortened."""
     VALID[flag] = f"a number in {valid}"
+
     def parse(text):
         try:
-            return float(text)
+            value = float(text)
         except ValueError:
-            raise argparse.ArgumentTypeError(f"{flag} must be a number in {valid}, got {text!r}") from None
+            raise argparse.ArgumentTypeError(f"{flag} must be a number in {valid}, got {_shown(text)}") from None
+        if value in (float("inf"), float("-inf")) and text.strip().lower() not in INFINITIES:
+            digits = sum(c.isdigit() for c in text)
+            raise argparse.ArgumentTypeError(f"{flag} must be a number in {valid}, got a {digits}-digit number "
+                                             "beyond the floating-point range")
+        return value
     return parse
 
 
@@ -55,7 +65,7 @@ def _integer(flag: str, lo: int, hi: int):
         except ValueError:
             v = None
         if v is None or not lo <= v <= hi:
-            raise argparse.ArgumentTypeError(f"{flag} must be an integer in [{lo}, {hi}], got {text!r}")
+            raise argparse.ArgumentTypeError(f"{flag} must be an integer in [{lo}, {hi}], got {_shown(text)}")
         return v
     return parse
 
@@ -112,9 +122,9 @@ def _add_params(p, leg=False):
 def _kt_grid(p, points):
     _num(p, "--kt-min", _range("k_t"), "least k_t of the grid [N m/rad]", required=True)
     _num(p, "--kt-max", _range("k_t") + " and > --kt-min", "largest k_t of the grid [N m/rad]", required=True)
-    p.add_argument("--points", type=_integer("--points", 1, MAX_POINTS[p.prog.split()[-1]]), default=points,
+    p.add_argument("--points", type=_integer("--points", 2, MAX_POINTS[p.prog.split()[-1]]), default=points,
                    metavar="POINTS", help=f"k_t grid points, log-spaced (geometric) from --kt-min to --kt-max; "
-                                          f"in [1, {MAX_POINTS[p.prog.split()[-1]]}]; default {points}")
+                                          f"in [2, {MAX_POINTS[p.prog.split()[-1]]}]; default {points}")
     p.add_argument("--partial", action="store_true",
                    help="exit 0 when some members were found (default: exit 3 unless every grid point has one)")
 

@@ -76,7 +76,7 @@ def test_invalid_input_exits_2_with_one_line(capsys, argv, name):
     (["orbit", "--kt", "100"], "one of the arguments"), (["orbit", "--n", "2.5", "--kt", "5", "--phi", "1"], "[1, 20]"),
     (["orbit", "--kt", "-inf", "--phi", "1"], "(0, 100000] N m/rad"), (["orbit", "--kt", "abc", "--phi", "1"],
                                                                        "(0, 100000] N m/rad, got 'abc'"),
-    (["family", "--energy", "300", "--kt-min", "1", "--kt-max", "2", "--points", "x"], "[1, 10000]"),
+    (["family", "--energy", "300", "--kt-min", "1", "--kt-max", "2", "--points", "x"], "[2, 10000]"),
     (["--max-seconds", "-1", "thresholds"], "(0, 86400] s"),
 ])
 def test_argparse_refusals_exit_2_and_state_the_range(capsys, argv, says):
@@ -209,3 +209,29 @@ def test_bounding_alone_lists_its_commands(capsys):
     code, _, err = run(capsys)
     assert code == 2 and len(err.strip().splitlines()) == 1
     assert all(name in err for name in ("approx", "orbit", "gait", "gait-family", "figures", "atlas", "export-c"))
+
+
+@pytest.mark.parametrize("argv, flag", [
+    (["export-c", "--model", "gait", "--out", "/proc/x"], "--out"),
+    (["figures", "--out", "/proc/figs"], "--out"),
+    (["atlas", "--model", "flexible", "--n", "1", "--energy", "200:400:6", "--kt", "50:1000:30",
+      "--store", "/dev/full/a.zarr"], "--store")])
+def test_an_unwritable_target_is_refused_at_the_door(capsys, argv, flag):
+    """A probe file, not os.access (which says yes to root in /proc): refused in one line, exit 2, no work."""
+    code, _, err = run(capsys, *argv)
+    assert code == 2 and len(err.strip().splitlines()) == 1 and flag in err and "writable folder" in err
+
+
+@pytest.mark.skipif(not __import__("os").path.exists("/dev/full"), reason="no /dev/full on this system")
+def test_a_full_disk_while_printing_the_answer_says_so_in_one_line():
+    with open("/dev/full", "w") as full:
+        out = subprocess.run([sys.executable, "-m", "bounding.cli", "thresholds", "--json"], stdout=full,
+                             stderr=subprocess.PIPE, text=True, timeout=120)
+    assert out.returncode == 3 and out.stderr.strip() == "bounding: No space left on device writing standard output"
+
+
+def test_huge_and_long_values_are_named_not_echoed_whole(capsys):
+    code, _, err = run(capsys, "approx", "--n", "1", "--phi", "1.5708", "--kt", "9" * 100_000)
+    assert code == 2 and "100000-digit number" in err and "inf" not in err
+    code, _, err = run(capsys, "approx", "--n", "1", "--phi", "1.5708", "--kt", "0." + "1" * 5000 + "x")
+    assert code == 2 and len(err) < 300 and "5003 characters" in err

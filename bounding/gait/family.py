@@ -101,7 +101,7 @@ def gait_family(E0, xdot, thetadot, *, kt_min, kt_max, points, params: Parameter
     solved at the grid's k_t from the curve and confirmed; grid points the branch does not reach are kept
     as not found, with the reason (the branch's end, located). floquet_crossings: also locate those
     (a few warm solves each)."""
-    kt_min, kt_max, points = require_kt_grid(kt_min, kt_max, points, least=1)
+    kt_min, kt_max, points = require_kt_grid(kt_min, kt_max, points, least=2)
     validate(kt_min, E0, xdot, thetadot, params, model)
     grid = np.geomspace(kt_min, kt_max, points)
     kt0 = REFERENCE_KT if kt_min <= REFERENCE_KT <= kt_max else float(grid[int(np.argmin(np.abs(
