@@ -185,7 +185,7 @@ def every_gait_at_a_point() -> float:
     fsolve on the R-symmetric half cycle (solve_ivp, DOP853), at most 60 evaluations a start (the toolkit's
     shots stop at 12 Levenberg-Marquardt iterations). Returns the slowest case's --all time."""
     from bench import gait_baseline as GB
-    from bounding.gait.multistart import PER_SEQUENCE, SHOT_ITERATIONS, _candidates, solve_gaits
+    from bounding.gait.multistart import SHOT_ITERATIONS, _candidates, chosen_starts, solve_gaits
     from bounding.gait.shooting import shoot
     from bounding.parameters import PAPER
 
@@ -197,11 +197,7 @@ def every_gait_at_a_point() -> float:
         worst = max(worst, t)
         if not (xdot or thetadot):
             continue  # the half-cycle SciPy baseline is for bounding (the hop's has one unknown)
-        per, starts = {}, []
-        for _, guess, events in _candidates(250.0, 300.0, xdot, thetadot, PAPER, "flexible", 5, None):
-            if per.get(events, 0) < PER_SEQUENCE and len(starts) < 3:  # the toolkit's own first shots
-                per[events] = per.get(events, 0) + 1
-                starts.append(guess)
+        starts = chosen_starts(_candidates(250.0, 300.0, xdot, thetadot, PAPER, "flexible", 5, None), limit=3)
 
         def ours():
             for guess in starts:

@@ -22,10 +22,14 @@ PARAMETER_KEYWORDS = ("m", "J", "L", "l", "k_leg", "g", *SIDES, "D", "D1", "D2")
 def parameters(params: Parameters | None = None, **values) -> Parameters:
     """params (default the paper's, Sec. II-A) with the given model parameters replaced; a TypeError names a
     keyword that is none."""
+    _only_parameters(values)
+    return (params or PAPER).replace(**values)
+
+
+def _only_parameters(values):
     unknown = sorted(set(values) - set(PARAMETER_KEYWORDS))
     if unknown:
         raise TypeError(f"unexpected keyword arguments {unknown}; the model parameters are {list(PARAMETER_KEYWORDS)}")
-    return (params or PAPER).replace(**values)
 
 
 def solve_orbit(kt, n=1, *, phi=None, energy=None, apex_height=None, period=None, impact="paper", guess=None,
@@ -116,9 +120,7 @@ def atlas(*, model, store, kt, n=1, energy=None, phi=None, E0=None, xdot=None, t
             argv += [f"--{flag}", _axis(value)]
     if model == "flexible":
         argv += ["--n", str(n), "--impact", impact]
-    unknown = sorted(set(values) - set(PARAMETER_KEYWORDS))
-    if unknown:
-        raise TypeError(f"unexpected keyword arguments {unknown}; the model parameters are {list(PARAMETER_KEYWORDS)}")
+    _only_parameters(values)
     for name, value in values.items():
         argv += [f"--{name.replace('_', '-')}", _axis(value)]
     try:

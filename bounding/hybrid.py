@@ -172,14 +172,13 @@ def same_events(segments_a, durations_a, segments_b, durations_b, tol: float = S
     return event_groups(segments_a, durations_a, tol) == event_groups(segments_b, durations_b, tol)
 
 
-def reproduces(traj: Trajectory, segments, period: float, tol: float = 1e-8, durations=None) -> list:
-    """Violations of a shooting solution that the simulation from its start does not reproduce (with the
-    solution's durations, events within SIMULTANEOUS of each other are one: same_events)."""
+def reproduces(traj: Trajectory, segments, durations, tol: float = 1e-8) -> list:
+    """Violations of a shooting solution (its segment list and their durations) that the simulation from its
+    start does not reproduce: the same events (those within SIMULTANEOUS of each other as one, same_events)
+    and the period."""
     out = []
-    same = [(s.mode, s.guards) for s in traj.segments] == [(s.mode, s.guards) for s in segments] \
-        if durations is None else same_events(traj.segments, traj.durations, segments, durations)
-    if not same:
+    if not same_events(traj.segments, traj.durations, segments, durations):
         out.append("event_sequence_not_reproduced")
-    if traj.status != "terminal" or not abs(traj.t[-1] - period) <= tol:
+    if traj.status != "terminal" or not abs(traj.t[-1] - float(np.sum(durations))) <= tol:
         out.append("period_not_reproduced")
     return out

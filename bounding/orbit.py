@@ -329,7 +329,7 @@ def _complete(orbit: Orbit, G_z, qminus, path, r):
     sim = simulate(FlightEvents(p), z[:4], "flight", t_max=1.5 * z[4], h=h)
     orbit.violations = [name for name, bad in (
         ("foot_below_ground_in_flight", orbit.margin is not None and orbit.margin >= 0),
-        ("no_descent_at_touchdown", not orbit.touchdown_speed > 0)) if bad] + reproduces(sim, CYCLE, z[4])
+        ("no_descent_at_touchdown", not orbit.touchdown_speed > 0)) if bad] + reproduces(sim, CYCLE, [z[4]])
     classify_multipliers(orbit, return_map_jacobian_from(G_z))
 
 

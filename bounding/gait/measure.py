@@ -144,26 +144,13 @@ def peaks(gait):
     """Peak |GRF| of each leg, as the root of d|F|/dt = F . Fdot / |F| next to the simulation's largest
     sample (same phase). Returns [(peak, segment k, fraction of segment k)] for hind and fore: where
     `gait_sensitivities` differentiates."""
-    mdl = gait.dynamics
-    sim, p = gait.simulation, gait.p
+    sim = gait.simulation
     starts = np.cumsum([0.0] + list(gait.durations))
     out = []
     for leg in range(2):
-        mags = np.hypot(sim.grf[:, 2 * leg], sim.grf[:, 2 * leg + 1])
-        i = int(np.argmax(mags))
-        lo, hi = _bracket(sim, i)
-
-        def rate(s, leg=leg, i=i):
-            F, Fdot = buffered(mdl.grf_rate)(_from_sample(mdl, sim, i, p, s), p, sim.stance[i])
-            return float(F[2 * leg] * Fdot[2 * leg] + F[2 * leg + 1] * Fdot[2 * leg + 1])
-
-        s = stationary_point(rate, lo, hi)
-        peak = float(mags[i])
-        if s is not None:
-            F = buffered(mdl.grf)(_from_sample(mdl, sim, i, p, s), p, sim.stance[i])[0]
-            peak = max(peak, math.hypot(F[2 * leg], F[2 * leg + 1]))
-        else:
-            s = 0.0
+        x, y = 2 * leg, 2 * leg + 1
+        peak, i, s = _located_maximum(gait, np.hypot(sim.grf[:, x], sim.grf[:, y]),
+                                      lambda F: math.hypot(F[x], F[y]), lambda F, Fd: F[x] * Fd[x] + F[y] * Fd[y])
         t = sim.t[i] + s
         k = int(np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(gait.segments) - 1))
         while gait.segments[k].mode[leg] != 1 and k + 1 < len(gait.segments):  # a peak at a phase's end
@@ -175,19 +162,20 @@ def peaks(gait):
 def vertical_peaks(gait) -> list:
     """Peak vertical GRF F_iy of each leg (hind, fore), as the root of dF_iy/dt next to the simulation's largest
     sample (same phase): the located maximum that much of the literature reports beside the magnitude's."""
-    mdl = gait.dynamics
-    sim, p = gait.simulation, gait.p
-    out = []
-    for leg in range(2):
-        i = int(np.argmax(sim.grf[:, 2 * leg + 1]))
-        lo, hi = _bracket(sim, i)
+    return [_located_maximum(gait, gait.simulation.grf[:, 2 * leg + 1], lambda F, y=2 * leg + 1: F[y],
+                             lambda F, Fd, y=2 * leg + 1: Fd[y])[0] for leg in range(2)]
 
-        def rate(s, leg=leg, i=i):
-            return float(buffered(mdl.grf_rate)(_from_sample(mdl, sim, i, p, s), p, sim.stance[i])[1][2 * leg + 1])
 
-        s = stationary_point(rate, lo, hi)
-        peak = float(sim.grf[i, 2 * leg + 1])
-        if s is not None:
-            peak = max(peak, float(buffered(mdl.grf)(_from_sample(mdl, sim, i, p, s), p, sim.stance[i])[0][2 * leg + 1]))
-        out.append(peak)
-    return out
+def _located_maximum(gait, samples, value, rate):
+    """(maximum, sample i, offset s from it) of a GRF function over the cycle: value(F) at the root of its
+    rate(F, Fdot) (a positive multiple of its time derivative) next to the largest of its samples, in that
+    sample's phase; the sample itself where the rate does not change sign there (s = 0)."""
+    mdl, sim, p = gait.dynamics, gait.simulation, gait.p
+    i = int(np.argmax(samples))
+    lo, hi = _bracket(sim, i)
+    s = stationary_point(lambda s: float(rate(*buffered(mdl.grf_rate)(_from_sample(mdl, sim, i, p, s), p,
+                                                                        sim.stance[i]))), lo, hi)
+    if s is None:
+        return float(samples[i]), i, 0.0
+    F = buffered(mdl.grf)(_from_sample(mdl, sim, i, p, s), p, sim.stance[i])[0]
+    return max(float(samples[i]), float(value(F))), i, s

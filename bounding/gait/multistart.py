@@ -35,7 +35,9 @@ SHOT_ITERATIONS = 12  # Levenberg-Marquardt iterations of a shot: a start that n
 class GaitList(list):
     """The gaits found at one point, sorted by period; `search` says how they were sought."""
 
-    search: dict = {}
+    def __init__(self, gaits=(), search=None):
+        super().__init__(gaits)
+        self.search = search or {}
 
 
 def _same(a: Gait, b: Gait) -> bool:
@@ -71,6 +73,17 @@ def _candidates(kt, E0, xdot, thetadot, params, model, grid, bar):
     return sorted(out, key=lambda c: c[0])
 
 
+def chosen_starts(candidates, limit=MAX_SHOTS) -> list:
+    """The (theta1, gamma1, gamma2) of the _candidates to shoot: the closest returns first, PER_SEQUENCE of
+    each phase sequence, limit in all."""
+    per, out = {}, []
+    for _, guess, events in candidates:
+        if per.get(events, 0) < PER_SEQUENCE and len(out) < limit:
+            per[events] = per.get(events, 0) + 1
+            out.append(guess)
+    return out
+
+
 def solve_gaits(kt, E0, xdot, thetadot, *, params: Parameters = PAPER, model="flexible", max_gaits=10, grid=None,
                 progress=False) -> GaitList:
     """Every periodic gait the multi-start search finds at (k_t, E0, xdot_c(0), thetadot1(0)) (module doc),
@@ -91,22 +104,17 @@ def solve_gaits(kt, E0, xdot, thetadot, *, params: Parameters = PAPER, model="fl
     candidates = _candidates(kt, E0, xdot, thetadot, params, model, grid, bar)
     if bar is not None:
         bar.close()
-    per, shots = {}, 0
-    for _, guess, events in candidates:
-        if per.get(events, 0) >= PER_SEQUENCE or shots >= MAX_SHOTS:
-            continue
-        per[events] = per.get(events, 0) + 1
-        shots += 1
+    starts = chosen_starts(candidates)
+    for guess in starts:
         keep(shoot(kt, E0, xdot, thetadot, params=params, model=model, guess=guess, max_iter=SHOT_ITERATIONS))
-    out = GaitList(sorted(found, key=lambda g: g.period)[:max_gaits])
-    out.search = {"starts": n_starts, "returned_to_apex": len(candidates), "shot": shots, "found": len(found),
-                  "grid": {"theta1_0": [-PITCHES, PITCHES, 3] if model != "rigid" else [0.0, 0.0, 1],
-                           "gamma": [-ANGLES, ANGLES, grid]},
-                  "method": "the paper's branch member, then a grid of (theta1(0), gamma1, gamma2) starts run by the "
-                            "event-located simulation to their next apex; the closest returns, "
-                            f"{PER_SEQUENCE} per phase sequence and {MAX_SHOTS} at the most, shot and confirmed; "
-                            "duplicates (same events, period within 1e-7 s, angles within 1e-6 rad) kept once"}
-    return out
+    search = {"starts": n_starts, "returned_to_apex": len(candidates), "shot": len(starts), "found": len(found),
+              "grid": {"theta1_0": [-PITCHES, PITCHES, 3] if model != "rigid" else [0.0, 0.0, 1],
+                       "gamma": [-ANGLES, ANGLES, grid]},
+              "method": "the paper's branch member, then a grid of (theta1(0), gamma1, gamma2) starts run by the "
+                        "event-located simulation to their next apex; the closest returns, "
+                        f"{PER_SEQUENCE} per phase sequence and {MAX_SHOTS} at the most, shot and confirmed; "
+                        "duplicates (same events, period within 1e-7 s, angles within 1e-6 rad) kept once"}
+    return GaitList(sorted(found, key=lambda g: g.period)[:max_gaits], search)
 
 
 def apex_condition(state, params: Parameters, model: str, kt: float):
