@@ -33,7 +33,7 @@ paper: $(STAMP)
 
 ## compile: build the compiled shooting libraries of the paper's gaits into the cache (else built on first use)
 compile: $(STAMP)
-	$(BIN)/python -m bounding.precompile
+	$(BIN)/python -m bounding.cli.precompile
 
 ## bench: time the toolkit against a plain SciPy baseline, in one process
 bench: $(STAMP)

@@ -81,9 +81,9 @@ def main():
 
 def _run() -> float:
     t0 = time.perf_counter()
-    from bounding import approx as AP
-    from bounding.family import family
-    from bounding.orbit import solve_orbit
+    from bounding.flexible import approx as AP
+    from bounding.flexible.family import family
+    from bounding.flexible.orbit import solve_orbit
 
     print(f"{'':<52} {'median':>13} {'vs SciPy':>9}  goal")
     got = {}
@@ -160,10 +160,10 @@ def _run() -> float:
     row("bounding, from [theta1, gamma1, gamma2] +0.01 (the baseline's guess)", near, "", base)
     row(f"bounding, SciPy fsolve on [theta1, gamma1, gamma2] +0.01 (mismatch {res:.0e})", base)
     print(f"{'':<4}same gait: |u - u_scipy| = {np.max(np.abs(u - bound.w[:3])):.1e}, |T - T_scipy| = {abs(T - bound.period):.1e} s")
-    imp = [float(subprocess.run([sys.executable, "-X", "importtime", "-c", "import bounding.orbit"],
+    imp = [float(subprocess.run([sys.executable, "-X", "importtime", "-c", "import bounding.flexible.orbit"],
                                 capture_output=True, text=True).stderr.strip().splitlines()[-1].split("|")[1])
            for _ in range(5)]
-    row("import bounding.orbit (cumulative, -X importtime)", statistics.median(imp) / 1e6, "<= 500 ms")
+    row("import bounding.flexible.orbit (cumulative, -X importtime)", statistics.median(imp) / 1e6, "<= 500 ms")
     from bounding.gait import gait_family
 
     gait_family(300.0, 0.5, -0.2, kt_min=200.0, kt_max=300.0, points=11)  # its phase sequences' functions once
@@ -219,18 +219,18 @@ def every_gait_at_a_point() -> float:
 
 
 def first_use_compilation() -> float:
-    """Seconds of `make compile` (bounding.precompile: the 13 most used libraries) into an empty cache."""
+    """Seconds of `make compile` (bounding.cli.precompile: the 13 most used libraries) into an empty cache."""
     with tempfile.TemporaryDirectory() as cache:
         t0 = time.perf_counter()
-        subprocess.run([sys.executable, "-m", "bounding.precompile"], env=os.environ | {"BOUNDING_CACHE": cache},
+        subprocess.run([sys.executable, "-m", "bounding.cli.precompile"], env=os.environ | {"BOUNDING_CACHE": cache},
                        check=True, capture_output=True)
         return time.perf_counter() - t0
 
 
 def where_time_goes(fn, repeat=1) -> str:
-    """`repeat` runs of fn with every compiled call (bounding.buffered) counted and timed: per run, the five
+    """`repeat` runs of fn with every compiled call (bounding.numerics.buffered) counted and timed: per run, the five
     that take the most, as calls x mean time, and what it spends outside them (Python, NumPy)."""
-    from bounding import buffered as BF
+    from bounding.numerics import buffered as BF
 
     calls, spent, names, plain = {}, {}, {}, BF.Buffered.__call__
 
@@ -267,9 +267,9 @@ def _ms(seconds: float) -> str:
 
 def goals(got):
     """The speed goals: measured, met or not, and (where not) the hot functions that take the time."""
-    from bounding.family import family
+    from bounding.flexible.family import family
     from bounding.gait import gait_family, solve_gait
-    from bounding.orbit import solve_orbit
+    from bounding.flexible.orbit import solve_orbit
 
     t_orbit, r_orbit, o = got["orbit"]
     warm, r_bound, b = got["warm_bound"]

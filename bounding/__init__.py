@@ -17,10 +17,9 @@ except _metadata.PackageNotFoundError:  # a source tree that was never installed
     __version__ = "0+unknown"
 
 _LAZY = {name: "bounding.api" for name in ("solve_orbit", "orbit_family", "solve_gait", "solve_gaits",
-                                          "gait_family")} | {
-    "atlas": None,  # the module bounding.atlas, callable as the API's atlas
-    "Parameters": "bounding.parameters", "PAPER": "bounding.parameters", "Orbit": "bounding.orbit",
-    "Family": "bounding.family", "Gait": "bounding.gait.result", "GaitFamily": "bounding.gait.family",
+                                          "gait_family", "atlas")} | {
+    "Parameters": "bounding.parameters", "PAPER": "bounding.parameters", "Orbit": "bounding.flexible.orbit",
+    "Family": "bounding.flexible.family", "Gait": "bounding.gait.result", "GaitFamily": "bounding.gait.family",
     "GaitList": "bounding.gait.multistart"}
 __all__ = ["__version__", *_LAZY]
 
@@ -29,8 +28,7 @@ def __getattr__(name):  # PEP 562: the API's modules on first use
     if name in _LAZY:
         import importlib
 
-        value = importlib.import_module(f"bounding.{name}") if _LAZY[name] is None else \
-            getattr(importlib.import_module(_LAZY[name]), name)
+        value = getattr(importlib.import_module(_LAZY[name]), name)
         globals()[name] = value
         return value
     raise AttributeError(f"module 'bounding' has no attribute {name!r}")

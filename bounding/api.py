@@ -35,8 +35,8 @@ def _only_parameters(values):
 def solve_orbit(kt, n=1, *, phi=None, energy=None, apex_height=None, period=None, impact="paper", guess=None,
                 params=None, **values):
     """The flexible body's periodic orbit at (k_t, n) picked by exactly one of phi, energy, apex_height, period
-    (`bounding orbit`; bounding.orbit.solve_orbit)."""
-    from bounding.orbit import solve_orbit as solve
+    (`bounding orbit`; bounding.flexible.orbit.solve_orbit)."""
+    from bounding.flexible.orbit import solve_orbit as solve
 
     return solve(kt, n, phi=phi, energy=energy, apex_height=apex_height, period=period, impact=impact,
                  params=parameters(params, **values), guess=guess, raise_on_failure=False)
@@ -45,8 +45,8 @@ def solve_orbit(kt, n=1, *, phi=None, energy=None, apex_height=None, period=None
 def orbit_family(n=1, *, energy=None, phi=None, kt_min, kt_max, points=50, impact="paper", params=None,
                  progress=False, **values):
     """The flexible body's orbits along a geometric k_t grid at fixed energy (Fig. 4) or phi (Fig. 3), with
-    their special points (`bounding family`; bounding.family.family)."""
-    from bounding.family import family
+    their special points (`bounding family`; bounding.flexible.family.family)."""
+    from bounding.flexible.family import family
 
     return family(n, energy=energy, phi=phi, kt_min=kt_min, kt_max=kt_max, points=points, impact=impact,
                   params=parameters(params, **values), progress=progress)
@@ -105,12 +105,12 @@ def _axis(value) -> str:
 def atlas(*, model, store, kt, n=1, energy=None, phi=None, E0=None, xdot=None, thetadot=None, thetadot_ratio=None,
           impact="paper", workers=None, scheduler=None, progress=False, **values):
     """A design atlas over a grid of axes, on Dask, stored as Zarr, resumable (`bounding atlas`;
-    bounding.atlas.build). Axes as the CLI takes them: 'A:B:K' (K points from A to B), (A, B, K), or one value;
+    bounding.studies.atlas.build). Axes as the CLI takes them: 'A:B:K' (K points from A to B), (A, B, K), or one value;
     kt is always an axis (log-spaced), and any model parameter keyword may be an axis too. Returns the
     summary {store, points, computed, skipped, failed, seconds, ...}."""
-    from bounding.atlas import build, spec_from_args
-    from bounding.cli import parser
-    from bounding.cli_parser import join_negative_values
+    from bounding.studies.atlas import build, spec_from_args
+    from bounding.cli.main import parser
+    from bounding.cli.parser import join_negative_values
 
     argv = ["atlas", "--model", model, "--store", str(store), "--kt", _axis(kt)]
     given = {"energy": energy, "phi": phi, "E0": E0, "xdot": xdot, "thetadot": thetadot,
@@ -128,4 +128,4 @@ def atlas(*, model, store, kt, n=1, energy=None, phi=None, E0=None, xdot=None, t
     except SystemExit:  # the parser has said why on stderr, in the CLI's words
         raise ValueError(f"invalid atlas arguments: {' '.join(argv[1:])}") from None
     return build(spec_from_args(args), str(store), workers=workers, scheduler=scheduler, progress=progress,
-                 command="bounding.atlas(" + ", ".join(argv[1:]) + ")")
+                 command="bounding.studies.atlas(" + ", ".join(argv[1:]) + ")")

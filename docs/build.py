@@ -9,7 +9,7 @@ ROOT = pathlib.Path(__file__).resolve().parent.parent
 
 
 def cli_page() -> str:
-    from bounding.cli import parser
+    from bounding.cli.main import parser
 
     ap = parser()
     out = ["# CLI reference", "", "From the parsers (`bounding COMMAND --help`).", "", "```text",

@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 import bounding as bd
-from bounding.family import family
+from bounding.flexible.family import family
 from bounding.gait import solve_gait
-from bounding.orbit import solve_orbit
+from bounding.flexible.orbit import solve_orbit
 from bounding.parameters import PAPER
 
 
@@ -54,7 +54,11 @@ def test_the_keyword_atlas_is_the_commands(tmp_path):
     assert np.isclose(float(ds["period"].isel(energy=0, kt=0)), one.period, rtol=1e-9)
 
 
-def test_bounding_atlas_is_both_the_module_and_the_keyword_function():
-    import bounding.atlas as module
+def test_bd_atlas_is_the_keyword_function_whatever_was_imported_before():
+    import bounding.studies.atlas as module  # a submodule of bounding.studies: it cannot shadow bd.atlas
+    from bounding.api import atlas
 
-    assert bd.atlas is module and callable(bd.atlas) and hasattr(bd.atlas, "spec_from_args")
+    assert bd.atlas is atlas and module.build is not atlas
+    import bounding.studies.atlas  # noqa: F401  (again, after bd.atlas was read)
+
+    assert bd.atlas is atlas

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from bounding import approx as AP
+from bounding.flexible import approx as AP
 from bounding.parameters import PAPER, Parameters
 from tests import paper as P
 

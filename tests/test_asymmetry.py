@@ -11,7 +11,7 @@ import generated.bounding_gait as GS
 import generated.bounding_gait_asymmetric as GA
 import generated.bounding_gait_rigid as GRS
 import generated.bounding_gait_rigid_asymmetric as GRA
-from bounding.asymmetry_figure import R_MAX, split_parameters
+from bounding.studies.asymmetry_figure import R_MAX, split_parameters
 from bounding.gait import gait_sensitivities, rank_report, solve_gait
 from bounding.gait.asymmetry import Homotopy, lift, trace_homotopy
 from bounding.gait.shooting import shoot
@@ -151,7 +151,7 @@ def test_lift_keeps_a_symmetric_gait(bounding_case):
 def test_the_issues_command_returns_a_confirmed_asymmetric_gait(capsys):
     """`bounding gait --m1 16.4 --m2 20.4 --kt 250 --E0 300 --xdot 0.5 --thetadot -0.2 --json` (in this
     process: the console script is tested in tests/test_cli.py)."""
-    from bounding.cli import main
+    from bounding.cli.main import main
 
     cmd = ["gait", "--m1", "16.4", "--m2", "20.4", "--kt", "250", "--E0", "300", "--xdot", "0.5", "--thetadot",
            "-0.2", "--json"]
@@ -169,7 +169,7 @@ def test_the_issues_command_returns_a_confirmed_asymmetric_gait(capsys):
 def fig8(tmp_path_factory):
     """`bounding figures --quick --only 8`: bounding case 2's mass split at k_t = 250 and the rigid body's, three
     ratios (make paper: all three cases at k_t = 100, 250, 500, seven ratios, and the other splits)."""
-    from bounding.cli import main
+    from bounding.cli.main import main
 
     out = tmp_path_factory.mktemp("fig8")
     assert main(["figures", "--out", str(out), "--quick", "--only", "8"]) == 0
@@ -196,8 +196,8 @@ def test_fig8_png_and_csv_and_its_finding(fig8):
 
 
 def test_the_atlas_takes_the_fore_and_hind_parameters_as_axes():
-    from bounding import atlas as AT
-    from bounding.cli import parser
+    from bounding.studies import atlas as AT
+    from bounding.cli.main import parser
 
     args = parser().parse_args(["atlas", "--model", "gait", "--E0", "300", "--xdot", "0.5", "--thetadot-ratio", "-0.4",
                                 "--kt", "200:300:2", "--m2", "18.4:20.4:3", "--k-leg1", "9000", "--store", "x.zarr"])
@@ -211,7 +211,7 @@ def test_the_atlas_takes_the_fore_and_hind_parameters_as_axes():
 
 
 def test_models_without_asymmetry_refuse_unequal_fore_and_hind_values():
-    from bounding.orbit import solve_orbit
+    from bounding.flexible.orbit import solve_orbit
 
     with pytest.raises(ValueError, match="fore and hind values of m differ"):
         solve_orbit(500.0, 1, phi=1.5, params=PAPER.replace(m1=16.4, m2=20.4))

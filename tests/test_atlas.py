@@ -1,4 +1,4 @@
-"""Design atlases (bounding.atlas): the store's shape and contract, resumption, determinism across
+"""Design atlases (bounding.studies.atlas): the store's shape and contract, resumption, determinism across
 schedulers, a worker killed mid-run, an interrupted run completed by the next, and grids that must not
 share a store."""
 import json
@@ -14,8 +14,8 @@ import psutil
 import pytest
 import xarray as xr
 
-from bounding import atlas as AT
-from bounding.cli import main, parser
+from bounding.studies import atlas as AT
+from bounding.cli.main import main, parser
 
 GRID = ["--model", "flexible", "--n", "1", "--energy", "260:340:3", "--kt", "60:900:5"]
 
@@ -65,7 +65,7 @@ def test_the_store_opens_as_one_dataset_with_the_axes_as_dimensions_and_the_orbi
     assert {"parameters", "toolkit_version", "command", "atlas"} <= set(ds.attrs)
     assert np.all(ds["done"].values == 1)
     # every stored orbit is the orbit the API gives at that grid point
-    from bounding.orbit import solve_orbit
+    from bounding.flexible.orbit import solve_orbit
 
     E, kt = float(ds["energy"][1]), float(ds["kt"][2])
     o = solve_orbit(kt, 1, energy=E, phi_guess=float(ds["phi"].sel(energy=E, kt=kt)))
@@ -204,7 +204,7 @@ def test_the_writers_chunk_files_give_the_values_zarrs_setitem_gives_and_it_is_t
     """The writer's own chunk files (the store's uncompressed layout, one line a chunk) and Zarr's setitem (the
     writer's path for any other layout) store every line of a two-line-axis grid where the axes say, value
     for value (an all-NaN line too); a second writer of the same store is refused while the first is open."""
-    from bounding.atlas_store import SPECIAL, LineWriter, StoreBusy, open_or_create
+    from bounding.studies.atlas_store import SPECIAL, LineWriter, StoreBusy, open_or_create
 
     grid = ["--model", "flexible", "--n", "1", "--energy", "260:340:3", "--m", "9:10:2", "--kt", "60:900:5"]
     spec = AT.spec_from_args(parser().parse_args(["atlas", *grid, "--store", "x"]))

@@ -6,7 +6,7 @@ import sys
 
 import pytest
 
-from bounding.cli import main
+from bounding.cli.main import main
 
 ORBIT_KEYS = {"period", "impulse", "energy", "apex_height", "q0", "phi", "n", "kt", "residual", "converged",
               "iterations", "admissible", "margin", "floquet", "success", "status", "violations", "flags", "message"}
@@ -86,7 +86,7 @@ def test_argparse_refusals_exit_2_and_state_the_range(capsys, argv, says):
 
 def test_the_version_and_every_flag_has_a_help_line(capsys):
     from bounding import __version__
-    from bounding.cli import parser
+    from bounding.cli.main import parser
 
     code, out, _ = run(capsys, "--version")
     assert code == 0 and out.strip() == f"bounding {__version__}"

@@ -1,4 +1,4 @@
-"""Compiled numerics (bounding.compiled): the C libraries give the answers of CasADi's virtual machine,
+"""Compiled numerics (bounding.numerics.compiled): the C libraries give the answers of CasADi's virtual machine,
 the toolkit runs (and says so once) without a C compiler, and a second process reuses the cache."""
 import json
 import math
@@ -10,7 +10,7 @@ import sys
 import numpy as np
 import pytest
 
-from bounding import compiled as CC
+from bounding.numerics import compiled as CC
 
 pytestmark = pytest.mark.xdist_group("gait")  # shares the compiled hop with test_gait.py
 
@@ -61,7 +61,7 @@ def test_a_second_process_reuses_the_cache_without_calling_the_compiler(tmp_path
     wrapper.write_text(f'#!/bin/sh\necho "$@" >> {log}\nexec {CC.compiler()} "$@"\n')
     wrapper.chmod(0o755)
     # a derived function compiled through the same cache as the gait's shooting systems (small: quick to build)
-    code = ("from bounding import compiled as CC; import generated.flexible_body as F; "
+    code = ("from bounding.numerics import compiled as CC; import generated.flexible_body as F; "
             "f = CC.cached('flexible_flight_rhs', lambda: F.flight_rhs); "
             "print(repr(float(f([0.6, 0.1, 0.2, 0.3], [250, 18.4, 0.18, 0.19, 0.57, 8000, 9.81])[3])))")
     env = os.environ | {"CC": str(wrapper), "BOUNDING_CACHE": str(tmp_path / "cache")}
@@ -105,10 +105,10 @@ def test_without_a_compiler_the_flexible_body_shooting_gives_the_same_numbers(tm
     """The flexible body's shooting residual and Jacobians (one library for every impact and anchor, the
     selector picking them; the continuation's dG/dk_t too) on CasADi's virtual machine, in a process
     without a compiler, at an orbit and 1e-3 off it: the numbers of this process (compiled where a compiler
-    exists); and the orbit solved there by bounding.newton is this process's (found by the compiled Newton
+    exists); and the orbit solved there by bounding.numerics.newton is this process's (found by the compiled Newton
     iteration)."""
-    from bounding.orbit import solve_orbit
-    from bounding.shooting import functions
+    from bounding.flexible.orbit import solve_orbit
+    from bounding.flexible.shooting import functions
 
     if not CC.active():
         pytest.skip("no C compiler here: both sides would be the virtual machine (the gait test covers the fallback)")
@@ -116,12 +116,12 @@ def test_without_a_compiler_the_flexible_body_shooting_gives_the_same_numbers(tm
     points = [list(orbit.z), list(orbit.z + 1e-3)]
     args = dict(points=points, p=list(orbit.p), c=orbit.anchor_value, level=orbit.level)
     code = ("import json\n"
-            "from bounding.shooting import functions\n"
+            "from bounding.flexible.shooting import functions\n"
             f"a = json.loads({json.dumps(json.dumps(args))})\n"
             "fs = functions('lagrangian', 'energy', 1, a['level'])\n"
             "print(json.dumps([[v.ravel().tolist() for v in f(z, a['p'], a['c'])]\n"
             "                  for f in (fs.newton, fs.continuation) for z in a['points']]))\n"
-            "from bounding.orbit import solve_orbit\n"  # the whole solve: bounding.newton, not newton_solve
+            "from bounding.flexible.orbit import solve_orbit\n"  # the whole solve: bounding.numerics.newton, not newton_solve
             "o = solve_orbit(300.0, 1, energy=320.0, impact='lagrangian')\n"
             "print(json.dumps([list(o.z), o.period, o.admissible]))\n")
     out = _without_a_compiler(tmp_path, code)
@@ -137,14 +137,14 @@ def test_without_a_compiler_the_flexible_body_shooting_gives_the_same_numbers(tm
 
 
 def test_a_buffered_call_gives_the_plain_calls_numbers_in_every_shape_and_thread():
-    """bounding.buffered: dense and sparse matrices, a sparse vector, vectors and 1 x 1 outputs as the plain
+    """bounding.numerics.buffered: dense and sparse matrices, a sparse vector, vectors and 1 x 1 outputs as the plain
     CasADi call gives them (column-major inputs read as such), from four threads at once with the
     interpreter switching threads every microsecond (one shared buffer would mix their arguments)."""
     import threading
 
     import casadi as ca
 
-    from bounding.buffered import Buffered
+    from bounding.numerics.buffered import Buffered
 
     x, A = ca.SX.sym("x", 3), ca.SX.sym("A", 2, 3)
     sparse, column = ca.SX(3, 3), ca.SX(4, 1)

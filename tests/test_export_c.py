@@ -6,8 +6,8 @@ import subprocess
 import numpy as np
 import pytest
 
-from bounding.cli import main
-from bounding.export_c import MODELS, functions
+from bounding.cli.main import main
+from bounding.cli.export_c import MODELS, functions
 from bounding.parameters import PAPER
 
 CC = shutil.which("cc") or shutil.which("gcc")

@@ -2,9 +2,9 @@
 import numpy as np
 import pytest
 
-from bounding import approx as AP
-from bounding.family import family
-from bounding.sweep import sweep
+from bounding.flexible import approx as AP
+from bounding.flexible.family import family
+from bounding.studies.sweep import sweep
 
 pytestmark = pytest.mark.xdist_group("flexible")  # with Figs. 2-5: one worker builds the flows of n = 1, 2 once
 
@@ -72,7 +72,7 @@ def test_special_points_are_located_on_the_curve_not_read_off_the_grid():
 def test_a_point_on_a_traced_curve_is_the_quadratic_through_three_points_and_the_chord_across_a_fold():
     """continuation.point_at: exact on a curve quadratic in u (from either neighbour), linear on the chord where
     u turns back next to it (a fold between the points)."""
-    from bounding.continuation import point_at
+    from bounding.numerics.continuation import point_at
 
     u = np.array([0.0, 0.3, 0.7, 1.2])
     X = np.column_stack([2 * u ** 2 - u + 1, np.sin(u), u])
@@ -87,7 +87,7 @@ def test_a_corrector_that_stalls_at_its_discretization_floor_raises_the_level_at
     the shooting's coarse flow) and agree at level 1. The corrector gives up after one step that does not
     halve the residual, and the trace moves to level 1 at once (formerly: 12 iterations a trial and the
     step halved nine times first, about 120 evaluations)."""
-    from bounding.continuation import trace
+    from bounding.numerics.continuation import trace
 
     calls = []
 
@@ -119,7 +119,7 @@ def test_both_members_next_to_a_fold_are_cut_where_one_step_of_the_trace_straddl
 def test_a_special_point_where_two_tests_vanish_names_both_whichever_a_trace_met_first():
     """R-symmetry ends two phases of a gait at one k_t; which duration's zero the trace locates first is
     round-off. The point keeps both tests and both reasons, sorted, so the answer does not depend on it."""
-    from bounding.continuation import SpecialPoint, merged_into
+    from bounding.numerics.continuation import SpecialPoint, merged_into
 
     reasons = {"duration_2": "the phase before apex shrinks to nothing",
                "duration_5": "the phase before fore_touchdown shrinks to nothing"}
@@ -138,8 +138,8 @@ def test_a_special_point_where_two_tests_vanish_names_both_whichever_a_trace_met
 def test_the_continuations_dg_dkt_is_the_central_difference_of_g_in_kt():
     """shooting's continuation function takes G_z and dG/dk_t from one sweep (k_t a symbol of its own bound to
     p[k_t]): dG/dk_t against central differences of G, and G_z against the Newton function's."""
-    from bounding.orbit import solve_orbit
-    from bounding.shooting import functions
+    from bounding.flexible.orbit import solve_orbit
+    from bounding.flexible.shooting import functions
 
     o = solve_orbit(300.0, 1, energy=320.0)
     fs = functions(o.impact, o.anchor, o.n, o.level)

@@ -4,7 +4,7 @@ import csv
 
 import pytest
 
-from bounding.cli import main
+from bounding.cli.main import main
 from tests.test_figures_flexible import png_and_csv
 
 

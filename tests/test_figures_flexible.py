@@ -4,7 +4,7 @@ import csv
 
 import pytest
 
-from bounding.cli import main
+from bounding.cli.main import main
 
 pytestmark = pytest.mark.xdist_group("flexible")  # one worker builds the module's figures once
 

@@ -11,7 +11,7 @@ import time
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from bounding.cli import main
+from bounding.cli.main import main
 
 WILD = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.sampled_from([0.0, -0.0, 5e-324, 1e308, -1e308]),
                  st.integers(-10**6, 10**6), st.sampled_from(["abc", "", "1e", "--", "nan", "-inf"]))
@@ -111,8 +111,8 @@ def test_an_unrolled_flow_keeps_the_time_budget_while_it_is_built():
     a raised step level): the build checks the budget at every step, so a command stops within its second."""
     import casadi as ca
 
-    from bounding.budget import BudgetExceeded, time_limit
-    from bounding.integrate import flow
+    from bounding.numerics.budget import BudgetExceeded, time_limit
+    from bounding.numerics.integrate import flow
 
     x = ca.SX.sym("x", 2)
     t0 = time.perf_counter()

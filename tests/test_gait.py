@@ -305,7 +305,7 @@ def test_the_E0_floor_is_derived_from_the_gait_model_and_equals_the_flexible_bod
     """E0's lower bound: the apex (31) with both hips at height l (vertical legs touching), minimised over
     theta1, from the gait model's own derivation; it equals the flexible body model's energy floor (the
     model at rest on its feet), lies below 2 m g l, and is where the CLI refuses."""
-    from bounding import approx as AP
+    from bounding.flexible import approx as AP
     from bounding.gait.model import energy_floor, validate
 
     for kt in (20.0, 250.0, 1000.0):

@@ -11,7 +11,7 @@ import pytest
 
 from bounding.gait import gait_family, simulate, solve_gait
 from bounding.gait.multistart import apex_condition, refine_guess, solve_gaits
-from bounding.hybrid import Segment, event_groups, same_events
+from bounding.numerics.hybrid import Segment, event_groups, same_events
 from bounding.parameters import PAPER, Parameters
 
 ROBOT = Parameters().replace(m=10.4325, J=0.45132347, L=0.138, l=0.323, k_leg=7040, g=9.8)  # a published rigid robot
@@ -153,7 +153,7 @@ def test_peak_vertical_grf_is_the_located_maximum_of_the_vertical_component():
 
 
 def test_hip_offset_flags_and_D_equal_to_L_gives_todays_answer():
-    from bounding.cli import _params, parser
+    from bounding.cli.main import _params, parser
 
     args = parser().parse_args(["gait", "--kt", "98", "--E0", "300", "--xdot", "1", "--thetadot", "0", "--D", "0.06"])
     inside = _params(args)

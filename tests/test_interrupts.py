@@ -52,7 +52,7 @@ def test_a_ctrl_c_after_the_answer_is_out_neither_kills_the_command_nor_changes_
     message and exit status -2 (seen as an atlas ended). The command ignores it once its answer is out."""
     script = ("import os, signal, sys, time\n"
               "sys.argv = ['bounding', 'thresholds', '--json']\n"
-              "from bounding.cli import entry\n"
+              "from bounding.cli.main import entry\n"
               "code = entry()\n"
               "os.kill(os.getpid(), signal.SIGINT)\n"
               "time.sleep(0.2)\n"

@@ -1,8 +1,8 @@
-"""The one Newton solver (bounding.newton): its early answers and its stall rule."""
+"""The one Newton solver (bounding.numerics.newton): its early answers and its stall rule."""
 import numpy as np
 import pytest
 
-from bounding.newton import solve
+from bounding.numerics.newton import solve
 
 
 def _system(gap=0.0):

@@ -4,8 +4,8 @@ import math
 import numpy as np
 import pytest
 
-from bounding import approx as AP
-from bounding.orbit import (ConvergenceError, return_map_jacobian, sensitivities, solve_orbit)
+from bounding.flexible import approx as AP
+from bounding.flexible.orbit import (ConvergenceError, return_map_jacobian, sensitivities, solve_orbit)
 from bounding.parameters import PAPER, Parameters
 from tests import reference as REF
 
@@ -38,7 +38,7 @@ def test_admissibility_and_margin_match_a_dense_scipy_flight(kt, n, phi):
         assert max(interior_max) == pytest.approx(o.margin, abs=1e-9)
     assert o.admissible == bool(np.all(r < 0))
     assert o.touchdown_speed > 0
-    # the one event-located simulation (bounding.hybrid) with the orbit's own guard: it reproduces the
+    # the one event-located simulation (bounding.numerics.hybrid) with the orbit's own guard: it reproduces the
     # orbit exactly when the feet stay clear, and touches down early (at the mid-flight crossing) otherwise
     assert ("period_not_reproduced" in o.violations) == (not o.admissible)
     assert o.admissible == (n == 1)  # the paper's n = 2 orbits put the feet through the ground mid-flight
@@ -209,8 +209,8 @@ def test_every_anchor_shares_one_energy_domain_the_model_at_rest_on_its_feet(kt)
 def test_the_flight_simulation_gives_the_same_steps_one_at_a_time_and_sixteen_a_call():
     """hybrid.simulate takes the flexible body's steps from advance_many (one compiled call for 16): each is
     the step advance gives, bit for bit, and the simulated touchdown is the same."""
-    from bounding.hybrid import simulate
-    from bounding.orbit import FlightEvents
+    from bounding.numerics.hybrid import simulate
+    from bounding.flexible.orbit import FlightEvents
 
     o = solve_orbit(300.0, 1, energy=300.0)
     events = FlightEvents(o.p)
@@ -232,14 +232,14 @@ def test_the_flight_simulation_gives_the_same_steps_one_at_a_time_and_sixteen_a_
 
 def test_the_compiled_newton_iteration_finds_the_orbit_bounding_newton_finds_and_stops_when_it_meets_the_tolerance():
     """shooting.newton_solve: the Gauss-Newton iteration in one compiled call (normal equations, each stage
-    after the first iterate within the tolerance skipped) against bounding.newton's from the same start."""
-    from bounding import compiled as CC
-    from bounding.anchors import initial_guess
-    from bounding.orbit import TOLERANCE, gauss_newton
-    from bounding.shooting import functions
+    after the first iterate within the tolerance skipped) against bounding.numerics.newton's from the same start."""
+    from bounding.numerics import compiled as CC
+    from bounding.flexible.anchors import initial_guess
+    from bounding.flexible.orbit import TOLERANCE, gauss_newton
+    from bounding.flexible.shooting import functions
 
     fns = functions("paper", "phi", 1, 0)
-    assert (fns.solve is not None) == CC.active()  # the virtual machine keeps bounding.newton alone
+    assert (fns.solve is not None) == CC.active()  # the virtual machine keeps bounding.numerics.newton alone
     if fns.solve is None:
         return
     for kt, phi in ((500.0, math.pi / 2), (200.0, 2.0), (1000.0, 1.0)):
@@ -255,16 +255,16 @@ def test_the_compiled_newton_iteration_finds_the_orbit_bounding_newton_finds_and
 
 def test_the_compiled_newton_iteration_is_used_only_on_the_path_bounding_newton_would_take():
     """orbit.solve_shooting from 300 random starts about (17): wherever the compiled iteration's full steps
-    would leave bounding.newton's path (a step that raises the residual or the flight's duration through 0),
-    bounding.newton answers; so both give the same orbit, or both fail (two starts fall onto the degenerate
+    would leave bounding.numerics.newton's path (a step that raises the residual or the flight's duration through 0),
+    bounding.numerics.newton answers; so both give the same orbit, or both fail (two starts fall onto the degenerate
     zero-duration flights, which refine rejects)."""
-    from bounding.anchors import initial_guess
-    from bounding.orbit import gauss_newton, solve_shooting
-    from bounding.shooting import functions
+    from bounding.flexible.anchors import initial_guess
+    from bounding.flexible.orbit import gauss_newton, solve_shooting
+    from bounding.flexible.shooting import functions
 
     fns = functions("paper", "phi", 1, 0)
     # a start whose full steps raise the residual (found by a search): the iteration's last iterate leads
-    # bounding.newton to another orbit than its own from the start
+    # bounding.numerics.newton to another orbit than its own from the start
     kt, phi = 939.2453466323642, 1.1872493564064002
     z0 = np.array([0.5333436069581214, -0.039235685911940765, 0.17983045157752975, 2.6980560316262396,
                    0.022350539134781747])

@@ -12,7 +12,7 @@ condition gamma1 = gamma2 (bounding.gait.shooting.posedness_rows). The rigid bod
 free.
 
 A homotopy p(s) = (1 - s) p_a + s p_b in the model's parameter vector (linear: dG/ds = G_p (p_b - p_a),
-one AD direction) carries a gait from p_a (s = 0) to p_b (s = 1); it is traced by bounding.continuation
+one AD direction) carries a gait from p_a (s = 0) to p_b (s = 1); it is traced by bounding.numerics.continuation
 in X = [w, s], its folds and ends (a duration through zero) located on the way.
 
 Events that the symmetry makes simultaneous (the hop's and the rigid body's touchdowns and liftoffs of
@@ -26,12 +26,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from bounding.buffered import Buffered, buffered
-from bounding.continuation import tangent, trace
+from bounding.numerics.buffered import Buffered, buffered
+from bounding.numerics.continuation import tangent, trace
 from bounding.gait.branch import as_guess, duration_tests, on_curve
 from bounding.gait.result import Gait
 from bounding.gait.segments import after_event, durations, full_shooting, shooting_once, swap
-from bounding.hybrid import Segment
+from bounding.numerics.hybrid import Segment
 from bounding.gait.shooting import TOLERANCE, bordered, extra_rows, shoot
 from bounding.parameters import GAIT_INDEX, PAIRED, Parameters
 from bounding.results import Status
@@ -218,17 +218,14 @@ def _not_found(start, line, s, message):
                           message, status=Status.NO_START)
 
 
-def solve_asymmetric(kt, E0, xdot, thetadot, *, params: Parameters, model="flexible", progress=False) -> Gait:
-    """The gait of the asymmetric model at these parameters: the paper's gait (cold solve) at the pairs'
-    means, continued along the straight homotopy to the requested values. Never raises on a failed solve."""
-    from bounding.gait.solve import solve_gait
-
-    mean = params.mean()
-    sym = solve_gait(kt, E0, xdot, thetadot, params=mean, model=model, raise_on_failure=False, progress=progress)
-    line = Homotopy(mean.gait_vector(kt), params.gait_vector(kt))
+def continued_to_asymmetric(sym: Gait, params: Parameters) -> Gait:
+    """The gait of the asymmetric model at PARAMS: SYM, the paper's gait at the pairs' means (a cold solve),
+    continued along the straight homotopy to the requested values. Never raises on a failed solve."""
     if not sym.found:
-        return Gait.not_found(kt, E0, xdot, thetadot, model, params, "no symmetric gait at the mean parameters to "
-                              f"continue from: {sym.message}", residual=sym.residual, status=sym.status)
+        return Gait.not_found(sym.kt, sym.E0, sym.xdot, sym.thetadot, sym.model, params, "no symmetric gait at the "
+                              f"mean parameters to continue from: {sym.message}", residual=sym.residual,
+                              status=sym.status)
+    line = Homotopy(params.mean().gait_vector(sym.kt), params.gait_vector(sym.kt))
     gait = trace_homotopy(sym, line, [1.0]).members[0]
     if gait.found:
         gait.message += " (continued from the symmetric gait at the mean fore/hind parameters, hips at L)"

@@ -1,4 +1,4 @@
-"""One branch of gaits continued in k_t (bounding.continuation): pseudo-arclength in X = [w, log k_t]
+"""One branch of gaits continued in k_t (bounding.numerics.continuation): pseudo-arclength in X = [w, log k_t]
 from a found gait, members solved at given k_t from the traced curve, and the special points located
 on it: folds, and the branch's ends (a segment's duration through zero, or a touchdown or liftoff that
 only grazes its guard: beyond either the phase sequence is no gait). A located end closes the curve."""
@@ -8,8 +8,8 @@ import math
 
 import numpy as np
 
-from bounding.buffered import buffered
-from bounding.continuation import Test, point_at, trace
+from bounding.numerics.buffered import buffered
+from bounding.numerics.continuation import Test, point_at, trace
 from bounding.gait.model import EVENTS
 from bounding.gait.result import Gait
 from bounding.gait.segments import durations, full_shooting, kt_direction, swap, transversal_events
@@ -200,7 +200,7 @@ def simulated(X, centre) -> dict:
     does it pass the shooting's events (those within SIMULTANEOUS of each other as one) and return to the apex
     after the shooting's period?"""
     from bounding.gait.simulate import simulate
-    from bounding.hybrid import event_groups
+    from bounding.numerics.hybrid import event_groups
 
     w, kt = X[:-1], math.exp(X[-1])
     cond = [centre.E0, centre.xdot, centre.thetadot]

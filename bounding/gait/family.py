@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from bounding.continuation import SHARED_ZERO, SPECIAL_TOLERANCE, merged_into
+from bounding.numerics.continuation import SHARED_ZERO, SPECIAL_TOLERANCE, merged_into
 from bounding.gait.branch import member_at, special_point, trace_branch
 from bounding.gait.measure import apex_floquet
 from bounding.gait.model import validate
@@ -17,10 +17,10 @@ from bounding.gait.result import Gait
 from bounding.gait.segments import located_poincare
 from bounding.gait.shooting import shoot, solve_cycle
 from bounding.gait.solve import REFERENCE_KT, solve_gait
-from bounding.locate import bracketed_root
+from bounding.numerics.locate import bracketed_root
 from bounding.parameters import PAPER, Parameters, require_kt_grid
-from bounding.progress import progress as _progress
-from bounding.sensitivity import crossing_tests
+from bounding.numerics.progress import progress as _progress
+from bounding.numerics.sensitivity import crossing_tests
 
 @dataclass
 class GaitFamily:
@@ -53,7 +53,7 @@ def _multipliers_at(kt, near: Gait):
 
 
 def _floquet_crossings(fam):
-    """Floquet crossings between neighbouring found members, located by Illinois (bounding.locate) on log k_t
+    """Floquet crossings between neighbouring found members, located by Illinois (bounding.numerics.locate) on log k_t
     (each trial a warm shooting solve and its Floquet matrix) to SPECIAL_TOLERANCE, then solved and
     confirmed there."""
     out = []
@@ -67,7 +67,7 @@ def _floquet_crossings(fam):
                 continue
             shared = [d for d, g in here if abs(_floquet_tests(g).get(key, math.inf)) <= SHARED_ZERO] \
                 if key == "unit_circle" else []
-            if shared:  # it leaves the circle through +-1 (bounding.continuation.Test.same_as)
+            if shared:  # it leaves the circle through +-1 (bounding.numerics.continuation.Test.same_as)
                 out.append({**shared[0], "test": "floquet_unit_circle",
                             "reason": f"a Floquet multiplier crosses {where}"})
                 continue

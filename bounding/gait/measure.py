@@ -7,13 +7,13 @@ import math
 
 import numpy as np
 
-from bounding.buffered import buffered
+from bounding.numerics.buffered import buffered
 from bounding.gait.model import APEX_KEYS
 from bounding.gait.simulate import simulate
-from bounding.hybrid import same_events
-from bounding.locate import stationary_point
+from bounding.numerics.hybrid import same_events
+from bounding.numerics.locate import stationary_point
 from bounding.results import status_of
-from bounding.sensitivity import floquet, return_map_jacobian
+from bounding.numerics.sensitivity import floquet, return_map_jacobian
 
 PERIOD_TOLERANCE = 1e-8  # s: the simulation's return time against the shooting's period
 OVEREXTENSION_TOLERANCE = 1e-9  # m

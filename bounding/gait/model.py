@@ -19,8 +19,8 @@ import generated.bounding_gait as GF
 import generated.bounding_gait_asymmetric as GFA
 import generated.bounding_gait_rigid as GR
 import generated.bounding_gait_rigid_asymmetric as GRA
-from bounding.budget import check
-from bounding.integrate import gbs_step
+from bounding.numerics.budget import check
+from bounding.numerics.integrate import gbs_step
 from bounding.parameters import GAIT_INDEX, INDEX
 
 MODELS = {"flexible": GF, "rigid": GR}
@@ -36,7 +36,7 @@ STATE_KEYS = {"flexible": ("x_c", "y_c", "theta1", "theta2", "xdot_c", "ydot_c",
 
 class GaitModel:
     """SX functions of one model (phase right-hand side, one order-12 step, guards, GRF, energy) and the
-    flow / guards / reset interface of bounding.hybrid. asymmetric: the fore/hind asymmetric derivation,
+    flow / guards / reset interface of bounding.numerics.hybrid. asymmetric: the fore/hind asymmetric derivation,
     whose apex has no posture (31): its flexible body's w ends with the free [theta2(0), thetadot2(0)]."""
 
     def __init__(self, kind: str, asymmetric: bool = False):
@@ -69,7 +69,7 @@ class GaitModel:
                                  ["X", "p", "gamma"], ["g", "feet", "hips", "hip_velocities", "length_rates"])
         # For the event-located simulation: the guards, the hip heights (its stop rule) and the guards' rates
         # (RATES: a guard whose rate turns inside a step may cross and cross back within it) after one step, in
-        # one call (each call from Python costs a few us through its buffer, bounding.buffered).
+        # one call (each call from Python costs a few us through its buffer, bounding.numerics.buffered).
         events = ca.vertcat(td, lengths - l, x[nq + 1], hips[1], hips[3], hip_vel[1], hip_vel[3], length_rates)
         self.event_values = ca.Function("event_values", [X, p, gam], [events], ["X", "p", "gamma"], ["g"])
         Xn = gbs_step(lambda z: self.rhs(z, p, stance), X, h)
@@ -82,7 +82,7 @@ class GaitModel:
         self.apex = mod.apex_state
         self.coms = mod.coms
         # The same step as an MX function calling the right-hand side (one AD direction at a time): looped
-        # over a phase with `fold`, it generates compact C (bounding.compiled) instead of an expanded graph.
+        # over a phase with `fold`, it generates compact C (bounding.numerics.compiled) instead of an expanded graph.
         rhs1 = ca.Function("rhs1", [X, p, stance], [rhs], {"max_num_dir": 1})
         Xm, hm, pm, sm = ca.MX.sym("X", X.shape[0]), ca.MX.sym("h"), ca.MX.sym("p", npar), ca.MX.sym("stance", 2)
         self.step_mx = ca.Function("step_mx", [Xm, hm, pm, sm], [gbs_step(lambda z: rhs1(z, pm, sm), Xm, hm)],
@@ -104,11 +104,11 @@ class GaitModel:
             return self.apex(w[0], cond[0], cond[1], cond[2], p, w[3 + n_segments:3 + n_segments + 2])
         return self.apex(w[0], cond[0], cond[1], cond[2], p)
 
-    # ---- bounding.hybrid interface ----
+    # ---- bounding.numerics.hybrid interface ----
     def flow(self, mode, X, tau, p, steps):
         st, h = ca.DM(mode), tau / steps
         for _ in range(steps):
-            check()  # an unrolled build takes up to a second: it keeps the time budget (bounding.budget)
+            check()  # an unrolled build takes up to a second: it keeps the time budget (bounding.numerics.budget)
             X = self.step(X, h, p, st)
         return X
 
@@ -170,7 +170,7 @@ def energy_floor(kt, params, model_kind="flexible") -> tuple[float, str]:
     vertical_leg_floor, 2 m g (l + L sin theta1) + 2 k_t theta1^2 under (31) (below 2 m g l by about
     (m g L)^2 / (2 k_t); it equals the flexible body model's energy floor, tested); rigid body: 2 m g l
     (theta = 0 under (31)); fore/hind asymmetry: g (m1 l1 + m2 l2)."""
-    from bounding.locate import stationary_point
+    from bounding.numerics.locate import stationary_point
 
     if not params.symmetric:
         return params.ground_energy, "g (m1 l1 + m2 l2)"

@@ -20,9 +20,9 @@ from bounding.gait.result import Gait
 from bounding.gait.shooting import shoot
 from bounding.gait.simulate import simulate
 from bounding.gait.solve import solve_gait
-from bounding.hybrid import event_groups
+from bounding.numerics.hybrid import event_groups
 from bounding.parameters import PAPER, Parameters
-from bounding.progress import progress as _progress
+from bounding.numerics.progress import progress as _progress
 
 ANGLES = 1.0  # rad: the touchdown angles' box of the multi-start grid, [-ANGLES, ANGLES]^2
 PITCHES = 0.5  # rad: the apex pitch theta1(0)'s range of the grid (flexible body; the rigid body's is 0)

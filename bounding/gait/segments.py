@@ -1,4 +1,4 @@
-"""The gait's segment lists and the shooting systems built over them (bounding.hybrid).
+"""The gait's segment lists and the shooting systems built over them (bounding.numerics.hybrid).
 
 A gait is a list of Segments from the apex (31) back to the apex: each a stance mode, the events that
 end it and the touchdowns they pin. Unknowns w = [theta1(0), gamma1, gamma2, tau_1..tau_K]; with E0,
@@ -20,11 +20,11 @@ import hashlib
 import casadi as ca
 import numpy as np
 
-from bounding import compiled as CC
+from bounding.numerics import compiled as CC
 
 from bounding.gait.model import NQUAD, Looped, section_indices
 from bounding.gait.model import model as model_of
-from bounding.hybrid import Segment, compose
+from bounding.numerics.hybrid import Segment, compose
 
 STEPS = 16  # order-12 steps per phase: the period agrees with 64 steps to 1e-13 s on the paper's gaits
 S = Segment
@@ -136,7 +136,7 @@ def full_shooting(kind: str, segments: tuple, steps: int, asymmetric: bool = Fal
     homotopy's direction for asymmetry), the apex-to-apex map's Jacobian pieces at fixed angles
     (S_s, S_t, C_s, C_t, at poincare_steps), and the residual G with the events' crossing rates T
     (_transversality) without derivatives, compiled to C where
-    that is possible (bounding.compiled), with the steps as loops."""
+    that is possible (bounding.numerics.compiled), with the steps as loops."""
     looped = CC.active()
     tag = _tag(kind, segments, steps, asymmetric)
 

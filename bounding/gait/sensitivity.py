@@ -1,4 +1,4 @@
-"""Sensitivities and well-posedness of a solved gait (bounding.sensitivity on the gait's shooting)."""
+"""Sensitivities and well-posedness of a solved gait (bounding.numerics.sensitivity on the gait's shooting)."""
 from __future__ import annotations
 
 import functools
@@ -10,9 +10,9 @@ from bounding.gait.model import NQUAD
 from bounding.gait.model import model as model_of
 from bounding.gait.segments import full_shooting, kt_direction, shooting_sensitivity
 from bounding.gait.shooting import extra_rows, posedness_rows, well_posed
-from bounding.hybrid import compose
+from bounding.numerics.hybrid import compose
 from bounding.parameters import GAIT_INDEX, INDEX
-from bounding.sensitivity import implicit_derivatives
+from bounding.numerics.sensitivity import implicit_derivatives
 
 GAIT_SENSITIVITY_PARAMETERS = ("k_t", "k_leg", "m", "J", "L")
 IMPULSE_NAMES = ("hind_horizontal", "hind_vertical", "fore_horizontal", "fore_vertical", "hind_magnitude",

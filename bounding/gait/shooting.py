@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from bounding.buffered import buffered
+from bounding.numerics.buffered import buffered
 from bounding.gait.measure import confirm_and_measure
 from bounding.gait.model import model as model_of
 from bounding.gait.model import validate
@@ -18,7 +18,7 @@ from bounding.gait.result import Gait
 from bounding.gait.segments import STEPS, full_cycle, full_shooting, half_cycle, half_shooting, kt_direction
 from bounding.gait.simulate import simulate
 from bounding.gait.starts import NoStart, _free, feasible, newton_half, symmetric_start
-from bounding.newton import solve
+from bounding.numerics.newton import solve
 
 TOLERANCE = 1e-9  # max |G| of the full-cycle shooting
 MAX_REFINEMENTS = 2  # doublings of the steps per phase when a nearly converged shooting stalls
@@ -57,7 +57,7 @@ def extra_rows(gait) -> np.ndarray:
 
 def solve_cycle(model, segments, steps, w, cond, p, max_iter=60, asymmetric=False):
     """(Solution, poincare) of the full-cycle shooting with its well-posedness rows from w: Levenberg-Marquardt
-    within the feasible set (bounding.newton)."""
+    within the feasible set (bounding.numerics.newton)."""
     newton, poincare, residual = full_shooting(model, tuple(segments), steps, asymmetric)
     rows = posedness_rows(len(w), cond[1] == 0 and cond[2] == 0, model == "rigid", asymmetric)
     system, G = well_posed(newton, rows, kt_direction(model_of(model, asymmetric))), buffered(residual)
@@ -108,7 +108,7 @@ def shoot(kt, E0, xdot, thetadot, *, params, model, guess=None, steps=STEPS, pro
     asymmetric = isinstance(guess, Gait) and guess.asymmetric
     if not (asymmetric or params.symmetric):
         raise ValueError("fore/hind asymmetric parameters need a start in the asymmetric model "
-                         "(bounding.gait.asymmetry.solve_asymmetric reaches one from the symmetric gait)")
+                         "(bounding.gait.asymmetry.continued_to_asymmetric reaches one from the symmetric gait)")
     p, cond = model_of(model, asymmetric).vector(params, kt), np.array([E0, xdot, thetadot])
     if isinstance(guess, Gait):
         steps = max(steps, guess.steps)

@@ -1,7 +1,7 @@
 """Event-located simulation of the bounding gait model: the check that a shooting solution is a gait.
 
-It runs bounding.hybrid.simulate (the one event-located simulation of both models) with the gait's
-events: each step one order-12 extrapolated midpoint step, each event located by Illinois (bounding.locate) on
+It runs bounding.numerics.hybrid.simulate (the one event-located simulation of both models) with the gait's
+events: each step one order-12 extrapolated midpoint step, each event located by Illinois (bounding.numerics.locate) on
 the step length and its reset applied. Run free, it discovers the phase sequence (the cold and guessed
 starts); the caller compares its segments with those of a shooting solution.
 """
@@ -12,10 +12,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from bounding.buffered import buffered
+from bounding.numerics.buffered import buffered
 from bounding.gait.model import EVENTS, NQUAD, RATES
 from bounding.gait.model import model as model_of
-from bounding.hybrid import simulate as run
+from bounding.numerics.hybrid import simulate as run
 from bounding.parameters import PAPER, Parameters
 
 
@@ -48,7 +48,7 @@ def _crossings(g_old, g_new, stance, flight_apex):
 
 
 class _Events:
-    """The gait model's events for bounding.hybrid.simulate: touchdowns of swinging legs, liftoffs of loaded
+    """The gait model's events for bounding.numerics.hybrid.simulate: touchdowns of swinging legs, liftoffs of loaded
     legs, the apex (terminal) once both legs have had their stance; a touchdown pins its foot."""
 
     def __init__(self, mdl, p, gamma, stance, stop_at_apex, stop_at_bottom=False):
@@ -103,7 +103,7 @@ class _Events:
 
 def simulate(x0, gamma, kt, params: Parameters = PAPER, model="flexible", stance=(0, 0), feet=(0.0, 0.0),
              t_max=2.0, h=2e-3, stop_at_apex=True, min_time=1e-6, stop_at_bottom=False, asymmetric=None):
-    """Event-located simulation (bounding.hybrid.simulate) from x0 with touchdown angles gamma, until the
+    """Event-located simulation (bounding.numerics.hybrid.simulate) from x0 with touchdown angles gamma, until the
     next apex (or t_max, or a fall; stop_at_bottom: the step after the COM turns upwards in a stance).
     asymmetric: in the fore/hind asymmetric model (default: where the parameters are asymmetric)."""
     mdl = model_of(model, (not params.symmetric) if asymmetric is None else asymmetric)

@@ -8,6 +8,7 @@ REFERENCE_KT instead.
 """
 from __future__ import annotations
 
+from bounding.gait.asymmetry import continued_to_asymmetric
 from bounding.gait.branch import member_at, trace_branch
 from bounding.gait.result import Gait
 from bounding.gait.segments import STEPS
@@ -44,9 +45,9 @@ def solve_gait(kt, E0, xdot, thetadot, *, params: Parameters = PAPER, model="fle
     (bounding.gait.asymmetry), unless the guess is a gait of the asymmetric model.
     """
     if not params.symmetric and not (isinstance(guess, Gait) and guess.asymmetric):
-        from bounding.gait.asymmetry import solve_asymmetric
-
-        gait = solve_asymmetric(kt, E0, xdot, thetadot, params=params, model=model, progress=progress)
+        sym = solve_gait(kt, E0, xdot, thetadot, params=params.mean(), model=model, raise_on_failure=False,
+                         progress=progress)
+        gait = continued_to_asymmetric(sym, params)
         if raise_on_failure and not gait.found:
             raise GaitNotFound(gait)
         return gait

@@ -13,14 +13,14 @@ import math
 
 import numpy as np
 
-from bounding.buffered import buffered
+from bounding.numerics.buffered import buffered
 from bounding.gait.model import model as model_of
 from bounding.gait.model import validate
 from bounding.gait.segments import STEPS, full_cycle, half_shooting
 from bounding.gait.simulate import simulate
-from bounding.newton import solve
+from bounding.numerics.newton import solve
 from bounding.parameters import PAPER, Parameters
-from bounding.progress import progress as _progress
+from bounding.numerics.progress import progress as _progress
 from bounding.results import Status
 
 MAX_SPLAY = 0.8  # rad: how far along the hopping family (gamma1 = -sigma, gamma2 = sigma) a branch is sought
@@ -39,7 +39,7 @@ def feasible(w, n_segments=None) -> bool:
     return bool(np.all(tau > 0) and np.all(np.abs(w[1:3]) < math.pi / 2))
 
 
-CHORD_BELOW = 0.25  # a half-cycle step that cuts |G| fourfold keeps its Jacobian, Broyden-updated (bounding.newton)
+CHORD_BELOW = 0.25  # a half-cycle step that cuts |G| fourfold keeps its Jacobian, Broyden-updated (bounding.numerics.newton)
 
 
 def newton_half(fns, w, cond, p, free, tol=1e-11, max_iter=30):

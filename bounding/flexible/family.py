@@ -1,6 +1,6 @@
 """Families of periodic orbits along k_t at a fixed anchor (Figs. 3 and 4), by continuation.
 
-Nonlinear families are traced by the pseudo-arclength continuation of bounding.continuation in
+Nonlinear families are traced by the pseudo-arclength continuation of bounding.numerics.continuation in
 X = [z, log k_t], so folds (the non-unique phi of n = 2 at fixed E) are followed, not jumped. The traced
 curve is then cut at every requested k_t of the grid (each crossing corrected by Gauss-Newton at that
 k_t), giving zero, one or several orbits per grid point, each tagged with its branch. Special points
@@ -14,14 +14,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from bounding import approx as AP
-from bounding.continuation import Test, merged_into, point_at, trace
-from bounding.anchors import initial_guess, validate_anchor
-from bounding.orbit import MAX_LEVEL, TOLERANCE, flight_margin, refine, return_map_jacobian_from
-from bounding.shooting import IMPACTS, functions
+from bounding.flexible import approx as AP
+from bounding.numerics.continuation import Test, merged_into, point_at, trace
+from bounding.flexible.anchors import initial_guess, validate_anchor
+from bounding.flexible.orbit import MAX_LEVEL, TOLERANCE, flight_margin, refine, return_map_jacobian_from
+from bounding.flexible.shooting import IMPACTS, functions
 from bounding.parameters import PAPER, Parameters, require_kt_grid, require_n
-from bounding.progress import progress as _progress
-from bounding.sensitivity import crossing_tests, floquet
+from bounding.numerics.progress import progress as _progress
+from bounding.numerics.sensitivity import crossing_tests, floquet
 
 
 @dataclass

@@ -14,9 +14,9 @@ import numpy as np
 
 import generated.flexible_body as F
 import generated.rigid_body as R
-from bounding.buffered import Buffered, buffered
+from bounding.numerics.buffered import Buffered, buffered
 from bounding.parameters import PHI_MARGIN, PAPER, Parameters, require_n, require_parameter, require_phi, require_positive
-from bounding.locate import bracketed_root, stationary_point
+from bounding.numerics.locate import bracketed_root, stationary_point
 
 
 @dataclass(frozen=True)
@@ -63,7 +63,7 @@ def approx(kt: float, n: int, phi: float, params: Parameters = PAPER) -> ApproxS
 
 
 def _roots_on_grid(fun, lo, hi, points=801, tol=1e-14):
-    """Every root of a smooth scalar function on (lo, hi): sign changes on a grid, then Illinois (bounding.locate).
+    """Every root of a smooth scalar function on (lo, hi): sign changes on a grid, then Illinois (bounding.numerics.locate).
 
     fun takes an array of abscissae and returns the values there (one vectorized call for the grid).
     """

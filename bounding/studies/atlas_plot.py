@@ -1,4 +1,4 @@
-"""Heat maps of an atlas store (bounding.atlas) over k_t and its first other axis: the impulse relative to
+"""Heat maps of an atlas store (bounding.studies.atlas) over k_t and its first other axis: the impulse relative to
 the rigid body, the peak GRF (gait), the largest Floquet modulus; grid points without an admissible orbit
 shaded; the special points of each line (folds, grazing, branch ends, Floquet crossings) on top."""
 from __future__ import annotations
@@ -8,8 +8,8 @@ import pathlib
 
 import numpy as np
 
-from bounding import figure_io
-from bounding.atlas_store import KINDS
+from bounding.studies import figure_io
+from bounding.studies.atlas_store import KINDS
 
 PANELS = {
     "flexible": (("impulse_ratio", "impulse / rigid body's", "viridis"), ("period", "period [s]", "cividis"),
@@ -82,7 +82,7 @@ def fig_a1(out: pathlib.Path, params, quick: bool, say=print):
 
     import xarray as xr
 
-    from bounding import atlas as AT
+    from bounding.studies import atlas as AT
 
     fixed = {k: v for k, v in params.as_dict().items() if k != "k_t" and v is not None}
     spec = AT.AtlasSpec("flexible", {"energy": np.linspace(*FIGA1_ENERGY, 6 if quick else 11),

@@ -1,5 +1,5 @@
 """The flexible body model's flight (1a), (1b): y in closed form, the pitch by the fixed-step order-12 flow
-(bounding.integrate). `flight_flow` is the shooting's hot path; `recorded_flight` gives every macro step,
+(bounding.numerics.integrate). `flight_flow` is the shooting's hot path; `recorded_flight` gives every macro step,
 as a CasADi mapaccum of one step (built in no time)."""
 from __future__ import annotations
 
@@ -9,12 +9,12 @@ import casadi as ca
 import numpy as np
 
 import generated.flexible_body as F
-from bounding.integrate import flow, gbs_step
+from bounding.numerics.integrate import flow, gbs_step
 
 
 def flight_flow(q0, tau, p, steps, looped=False):
     """q(tau) from q(0) = q0: y in closed form (1a), the pitch (1b) by the fixed-step flow: unrolled SX, or
-    (looped, MX) a `fold` of _pitch_step, which generates compact C (bounding.compiled)."""
+    (looped, MX) a `fold` of _pitch_step, which generates compact C (bounding.numerics.compiled)."""
     x0 = ca.vertcat(q0[1], q0[3])
     if looped:
         x = _pitch_step().fold(steps)(x0, ca.repmat(tau, 1, steps), ca.repmat(1.0 / steps, 1, steps),
@@ -27,7 +27,7 @@ def flight_flow(q0, tau, p, steps, looped=False):
 
 @functools.lru_cache(maxsize=None)
 def _pitch_step() -> ca.Function:
-    """One order-12 step of the pitch flow (1b), scaled by the flight time tau (bounding.integrate)."""
+    """One order-12 step of the pitch flow (1b), scaled by the flight time tau (bounding.numerics.integrate)."""
     x, tau, h, p = ca.SX.sym("x", 2), ca.SX.sym("tau"), ca.SX.sym("h"), ca.SX.sym("p", 7)
     return ca.Function("pitch_step", [x, tau, h, p], [gbs_step(lambda v: tau * F.pitch_rhs(v, p), x, h)])
 

@@ -1,6 +1,6 @@
 """Periodic orbits of the nonlinear flexible body model (eqs. 1-3): the paper's "Num. Sim.".
 
-One segment per cycle (bounding.hybrid): the flight, ended by the touchdown guard r = 0 and reset by an
+One segment per cycle (bounding.numerics.hybrid): the flight, ended by the touchdown guard r = 0 and reset by an
 impact map. Unknowns z = [q0, tau]: the post-impact state
 q0 = [y, theta, ydot, thetadot] and the flight duration. Residuals G(z) (6 of them):
 
@@ -11,10 +11,10 @@ q0 = [y, theta, ydot, thetadot] and the flight duration. Residuals G(z) (6 of th
 The family is one-dimensional (reversibility; with the Lagrangian impact also energy), so the
 periodicity rows are rank-deficient by one and the anchor restores full column rank; Gauss-Newton
 on the consistent 6 x 5 system converges quadratically (compiled whole, shooting.newton_solve, with
-bounding.newton's line search where that does not meet the tolerance). Residuals and Jacobians come
-from bounding.shooting (CasADi AD through the fixed-step flow of bounding.integrate, compiled); Floquet
-multipliers and sensitivities from bounding.sensitivity. Results follow bounding.results: each orbit is run
-through the event-located simulation of bounding.hybrid with its own guard; an orbit with the feet below
+bounding.numerics.newton's line search where that does not meet the tolerance). Residuals and Jacobians come
+from bounding.flexible.shooting (CasADi AD through the fixed-step flow of bounding.numerics.integrate, compiled); Floquet
+multipliers and sensitivities from bounding.numerics.sensitivity. Results follow bounding.results: each orbit is run
+through the event-located simulation of bounding.numerics.hybrid with its own guard; an orbit with the feet below
 the ground mid-flight is found but not admissible (violations `foot_below_ground_in_flight`, and
 `period_not_reproduced` where the simulation touches down early).
 """
@@ -27,16 +27,16 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from bounding.anchors import ANCHORS, initial_guess, phase_of, validate_anchor
-from bounding.budget import capped
-from bounding.flight import recorded_flight
-from bounding.hybrid import reproduces, simulate
-from bounding.locate import bracketed_root, stationary_point
-from bounding.newton import STALL_BELOW, Solution, solve, stalled
+from bounding.flexible.anchors import ANCHORS, initial_guess, phase_of, validate_anchor
+from bounding.numerics.budget import capped
+from bounding.flexible.flight import recorded_flight
+from bounding.numerics.hybrid import reproduces, simulate
+from bounding.numerics.locate import bracketed_root, stationary_point
+from bounding.numerics.newton import STALL_BELOW, Solution, solve, stalled
 from bounding.parameters import INDEX, PAPER, Parameters, require_n, require_parameter
 from bounding.results import Status, Verdict, discipline, status_of
-from bounding.sensitivity import floquet, implicit_derivatives, return_map_jacobian as _rmj
-from bounding.shooting import (CONTACT, CYCLE, IMPACTS, MEASURES, OUTPUT_NAMES, event_functions, event_steps, functions,
+from bounding.numerics.sensitivity import floquet, implicit_derivatives, return_map_jacobian as _rmj
+from bounding.flexible.shooting import (CONTACT, CYCLE, IMPACTS, MEASURES, OUTPUT_NAMES, event_functions, event_steps, functions,
                                steps_for)
 
 TOLERANCE = 1e-10
@@ -57,7 +57,7 @@ INTEGRATION_TOLERANCE = 1e-11  # a flight whose flow changes by more when its st
 
 
 class FlightEvents:
-    """The flight's events for bounding.hybrid.simulate: touchdown where r rises through 0 (terminal)."""
+    """The flight's events for bounding.numerics.hybrid.simulate: touchdown where r rises through 0 (terminal)."""
 
     def __init__(self, p):
         self.p, self.local, self.steps = p, event_functions(), event_steps()
@@ -85,7 +85,7 @@ class FlightEvents:
 
 def return_map_jacobian_from(G_z: np.ndarray) -> np.ndarray:
     """Jacobian of P(q0) = impact(flow(q0, tau(q0))), tau from the guard, out of the shooting Jacobian:
-    S_s = G_z[:4, :4] + I, S_t = G_z[:4, 4], and the guard row C = G_z[4] (bounding.sensitivity)."""
+    S_s = G_z[:4, :4] + I, S_t = G_z[:4, 4], and the guard row C = G_z[4] (bounding.numerics.sensitivity)."""
     return _rmj(G_z[:4, :4] + np.eye(4), G_z[:4, 4:5], G_z[4:5, :4], G_z[4:5, 4:5])
 
 
@@ -167,18 +167,18 @@ class Orbit(Verdict):
 
 
 def gauss_newton(newton, z, p, c, tol=TOLERANCE, max_iter=40):
-    """Solve G(z) = 0 by bounding.newton (Gauss-Newton, the flight duration kept positive)."""
+    """Solve G(z) = 0 by bounding.numerics.newton (Gauss-Newton, the flight duration kept positive)."""
     return solve(lambda v: newton(v, p, c), z, tol=tol, max_iter=max_iter,
                  feasible=lambda v: v[4] > 0)
 
 
 def solve_shooting(fns, z, p, c) -> Solution:
     """G(z) = 0 from z: the compiled Gauss-Newton iteration (shooting.newton_solve, one call) where it took
-    the path bounding.newton would have (every full step feasible and lowering max |G|, the step its line
-    search takes first); from there: converged, stalled just above TOLERANCE (bounding.newton's rule: less
+    the path bounding.numerics.newton would have (every full step feasible and lowering max |G|, the step its line
+    search takes first); from there: converged, stalled just above TOLERANCE (bounding.numerics.newton's rule: less
     than a halving over three steps below STALL_BELOW; the flow too coarse at this level, for the caller to
-    refine), or bounding.newton on from its last iterate. Where the full steps left that path, and under an
-    iteration cap (bounding.budget), bounding.newton from z alone."""
+    refine), or bounding.numerics.newton on from its last iterate. Where the full steps left that path, and under an
+    iteration cap (bounding.numerics.budget), bounding.numerics.newton from z alone."""
     if fns.solve is None or capped():
         return gauss_newton(fns.newton, z, p, c)
     zk, G, G_z, qminus, res, taus, k = fns.solve(z, p, c, TOLERANCE)
@@ -284,7 +284,7 @@ def solve_orbit(kt: float, n: int = 1, *, phi=None, energy=None, apex_height=Non
 def _energy_along_periods(kt, n, impact, energy, params, points=24):
     """The energy anchor where (17) is a poor guess (low k_t, near the energy floor): march the period anchor
     from the short end of the family's period range (T in (2(n-1) pi, 2 n pi) / omega, by (17c)) until E(T)
-    brackets the energy, locate it on T (bounding.locate) and solve with the energy anchor from there.
+    brackets the energy, locate it on T (bounding.numerics.locate) and solve with the energy anchor from there.
     Returns (orbit or None, the energies the march saw)."""
     omega = math.sqrt(2 * kt / params.J)
     lo, hi = 2 * (n - 1) * math.pi / omega, 2 * n * math.pi / omega

@@ -1,5 +1,5 @@
 """The paper's Figs. 2-7 (with the nonlinear solutions overlaid), Fig. 8 (fore/hind asymmetry,
-bounding.asymmetry_figure) and the atlas Fig. A1, as PNG plus the CSV behind each.
+bounding.studies.asymmetry_figure) and the atlas Fig. A1, as PNG plus the CSV behind each.
 
 Lines are the approximate solution (17); markers are periodic orbits of the nonlinear model (1)-(3)
 with the paper's impact map (3), filled where admissible (the feet stay above the ground during the
@@ -16,10 +16,10 @@ import time
 
 import numpy as np
 
-from bounding import approx as AP
-from bounding import figure_io
-from bounding.sweep import sweep
-from bounding.orbit import solve_orbit
+from bounding.flexible import approx as AP
+from bounding.studies import figure_io
+from bounding.studies.sweep import sweep
+from bounding.flexible.orbit import solve_orbit
 from bounding.parameters import PAPER, Parameters
 
 BLUE, RED, GREEN, GREY, ORANGE = "tab:blue", "tab:red", "tab:green", "0.4", "tab:orange"
@@ -30,7 +30,7 @@ def _plt():
 
 
 def _save(plt, fig, out, name, header, rows):
-    """name.png and name.csv, each written atomically (bounding.figure_io.save); the PNG's path."""
+    """name.png and name.csv, each written atomically (bounding.studies.figure_io.save); the PNG's path."""
     return figure_io.save(plt, fig, out, name, header, rows)
 
 
@@ -245,7 +245,7 @@ def make_all(out_dir, params: Parameters = PAPER, quick=False, which=FIGURES):
     out = pathlib.Path(out_dir)
     tasks = []  # the longest first (Fig. 8's homotopies, then the gaits), so no worker idles at the end
     if 8 in which:
-        from bounding import asymmetry_figure
+        from bounding.studies import asymmetry_figure
 
         tasks += asymmetry_figure.tasks(params, GAIT_CASES, quick)
     if {6, 7} & set(which):
@@ -394,7 +394,7 @@ def fig7(out: pathlib.Path, params: Parameters, found):
 
 
 def _fig8(out, params, found, quick):
-    from bounding import asymmetry_figure as AF
+    from bounding.studies import asymmetry_figure as AF
 
     splits = {key: res for key, res in found.items() if isinstance(key, tuple) and key[0] in AF.SPLITS}
     if quick:
@@ -403,6 +403,6 @@ def _fig8(out, params, found, quick):
 
 
 def _fig_a1(out, params, quick):
-    from bounding.atlas_plot import fig_a1
+    from bounding.studies.atlas_plot import fig_a1
 
     return fig_a1(out, params, quick, say=_say)

@@ -20,8 +20,8 @@ from typing import Hashable
 
 import numpy as np
 
-from bounding.budget import check
-from bounding.locate import bracketed_root
+from bounding.numerics.budget import check
+from bounding.numerics.locate import bracketed_root
 
 
 @dataclass(frozen=True)
@@ -67,7 +67,7 @@ def simulate(model, x0, mode, *, t_max: float, h: float, min_time: float = 1e-6)
     """The one event-located simulation of a hybrid model, from x0 in `mode` until a terminal event,
     t_max or the model's stop rule. Each step is model.advance(mode, X, h) (or comes from advance_many,
     several in one call); where a guard crosses in its direction the event time is located by Illinois
-    (bounding.locate) on the step length (to 1e-14 s), events within 1e-9 s of the first go with it, and
+    (bounding.numerics.locate) on the step length (to 1e-14 s), events within 1e-9 s of the first go with it, and
     model.jump applies the reset and picks the next mode. The model (numeric, not CasADi expressions) provides:
 
         advance(mode, X, h) -> (X after a step h, all guard values there)
@@ -141,7 +141,7 @@ def _hidden(model, mode, X, h, g0, g1, events):
 
 
 def _locate(model, mode, X, h, e, g0, g1):
-    """The step length s in (0, h] at which guard e vanishes (bounding.locate)."""
+    """The step length s in (0, h] at which guard e vanishes (bounding.numerics.locate)."""
     return bracketed_root(lambda s: float(model.advance(mode, X, s)[1][e]), 0.0, h, g0, g1,
                     xtol=1e-14, ftol=1e-15, max_iter=100)
 

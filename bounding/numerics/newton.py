@@ -15,7 +15,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from bounding.budget import check, iterations
+from bounding.numerics.budget import check, iterations
 
 
 UNDAMPED_BELOW = 1e-5  # max |G| below which a damped solve takes Gauss-Newton steps

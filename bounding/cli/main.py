@@ -10,13 +10,13 @@ import json
 import math
 import sys
 
-from bounding.cli_parser import build as _build_parser
-from bounding.cli_parser import join_negative_values
+from bounding.cli.parser import build as _build_parser
+from bounding.cli.parser import join_negative_values
 from bounding.parameters import SIDES, Parameters
 
 
 def parser():
-    """The parser of every command (bounding.cli_parser), described by this module's docstring."""
+    """The parser of every command (bounding.cli.parser), described by this module's docstring."""
     return _build_parser(__doc__)
 
 
@@ -56,7 +56,7 @@ def _print(obj, as_json, columns=None):
 def _text(obj, as_json, columns=None) -> str:
     if as_json:
         return json.dumps(_clean(obj), indent=2)
-    from bounding import table
+    from bounding.cli import table
 
     if columns is None:
         return table.result_table(_clean(obj))
@@ -87,9 +87,9 @@ def _family_code(found: int, failed: int, partial: bool) -> int:
 
 
 def run(args) -> int:
-    from bounding import approx as AP
-    from bounding import table
-    from bounding.orbit import sensitivities, solve_orbit
+    from bounding.flexible import approx as AP
+    from bounding.cli import table
+    from bounding.flexible.orbit import sensitivities, solve_orbit
 
     params = _params(args)
     code = 0
@@ -106,7 +106,7 @@ def run(args) -> int:
     elif args.command == "thresholds":
         _print(AP.thresholds(params), args.json)
     elif args.command == "family":
-        from bounding.family import family
+        from bounding.flexible.family import family
 
         fam = family(args.n, energy=args.energy, kt_min=args.kt_min, kt_max=args.kt_max, points=args.points,
                      impact=args.impact, params=params, progress=True)
@@ -132,7 +132,7 @@ def run(args) -> int:
                args.json, table.GAIT_COLUMNS)
         code = _family_code(len(rows) - len(failed), len(failed) + args.points - len(rows), args.partial)
     elif args.command == "atlas":
-        from bounding.atlas import build, spec_from_args
+        from bounding.studies.atlas import build, spec_from_args
 
         spec = spec_from_args(args)
         probe_folder("--store", args.store)
@@ -144,21 +144,21 @@ def run(args) -> int:
             print(f"bounding: {summary['failed']} atlas lines raised (first: {summary['errors'][0]}); rerun the same "
                   "command to retry them", file=sys.stderr)
     elif args.command == "atlas-plot":
-        from bounding.atlas_plot import plot_store
+        from bounding.studies.atlas_plot import plot_store
 
         _check_out(args)
         for path in plot_store(args.path, args.out):
             print(path)
     elif args.command == "export-c":
-        from bounding.export_c import export
+        from bounding.cli.export_c import export
 
         _check_out(args)
         for path in export(args.model, args.out):
             print(path)
     elif args.command == "figures":
-        from bounding.figures import make_all
+        from bounding.studies.figures import make_all
 
-        from bounding.figures import FIGURES
+        from bounding.studies.figures import FIGURES
 
         which = FIGURES if args.only is None else tuple(int(k) if k.isdigit() else k for k in args.only)
         for path in make_all(args.out, params, quick=args.quick, which=which):
@@ -199,7 +199,7 @@ def _gait_request(args, params):
 
 def _gait(args, params) -> int:
     """`bounding gait`: the paper's branch member, a user's own start refined, or (--all) every gait found."""
-    from bounding import table
+    from bounding.cli import table
     from bounding.gait import solve_gait
     from bounding.gait.multistart import refine_guess, solve_gaits
 
@@ -272,8 +272,8 @@ def _on_sigterm(signum, frame):
 
 
 def main(argv=None) -> int:
-    from bounding.budget import BudgetExceeded, iteration_limit, time_limit
-    from bounding.orbit import ConvergenceError
+    from bounding.numerics.budget import BudgetExceeded, iteration_limit, time_limit
+    from bounding.flexible.orbit import ConvergenceError
 
     import signal
     import threading
@@ -346,6 +346,3 @@ def entry() -> int:
         signal.signal(signal.SIGINT, signal.SIG_IGN)
     return code
 
-
-if __name__ == "__main__":
-    raise SystemExit(entry())

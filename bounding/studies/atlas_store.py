@@ -1,4 +1,4 @@
-"""The Zarr store of an atlas (bounding.atlas), made by xarray: created whole (metadata and coordinates under
+"""The Zarr store of an atlas (bounding.studies.atlas), made by xarray: created whole (metadata and coordinates under
 a temporary name, then renamed), uncompressed, one chunk per line, each line written into its chunks as it
 finishes (LineWriter), its data before its done flag; a store of another grid is refused."""
 from __future__ import annotations
@@ -11,12 +11,7 @@ import os
 import shutil
 import warnings
 
-from typing import TYPE_CHECKING
-
 import numpy as np
-
-if TYPE_CHECKING:
-    from bounding.atlas import AtlasSpec
 
 SPECIAL = 8  # special points kept per line
 KINDS = ("fold", "branch_end", "grazing", "floquet_crossing", "sequence_change")
@@ -26,7 +21,7 @@ class StoreMismatch(ValueError):
     """The store at PATH holds another grid."""
 
 
-def _template(spec: AtlasSpec, command: str):
+def _template(spec: "AtlasSpec", command: str):
     """The empty atlas as an xarray Dataset of lazy NaN (dask) arrays, one chunk per line."""
     import dask.array as da
     import xarray as xr
@@ -63,7 +58,7 @@ UNITS = {"kt": "N m/rad", "energy": "J", "phi": "rad", "E0": "J", "xdot": "m/s",
          "thetadot_ratio": "rad/m", "m": "kg", "J": "kg m^2", "L": "m", "l": "m", "g": "m/s^2", "k_leg": "N/m"}
 
 
-def open_or_create(spec: AtlasSpec, path: str, command: str):
+def open_or_create(spec: "AtlasSpec", path: str, command: str):
     """The store at path for this grid: created (metadata and coordinates only) if missing; a StoreMismatch
     if it holds another grid. Returns the done flags of the lines."""
     import xarray as xr
@@ -101,7 +96,7 @@ class LineWriter:
     temporary file renamed into place, 0.1-0.2 ms a chunk against about 1 ms through Zarr's setitem (its
     async store layer alone 0.55 ms). An array with any other layout is written by Zarr."""
 
-    def __init__(self, spec: AtlasSpec, path: str):
+    def __init__(self, spec: "AtlasSpec", path: str):
         import zarr
 
         self.root = os.path.abspath(path)
@@ -159,7 +154,7 @@ def _raw_chunks(array, lines: int) -> bool:
             and tuple(array.chunks) == (1,) * lines + tuple(array.shape[lines:]))
 
 
-def write_line(spec: AtlasSpec, path: str, result: dict):
+def write_line(spec: "AtlasSpec", path: str, result: dict):
     """Write one finished line (a LineWriter of its own)."""
     writer = LineWriter(spec, path)
     try:

@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from bounding import figure_io
+from bounding.studies import figure_io
 from bounding.parameters import Parameters
 
 R_MAX = 0.65
@@ -35,7 +35,7 @@ def quick_cases(cases):
 
 
 def tasks(params: Parameters, cases, quick=False):
-    """[(key, (kind, kwargs))] for bounding.sweep: one homotopy per case, model, k_t and split."""
+    """[(key, (kind, kwargs))] for bounding.studies.sweep: one homotopy per case, model, k_t and split."""
     ratios = tuple(np.linspace(0.5, R_MAX, 3 if quick else 7))
     out = []
     for xd, thd, *_ in (quick_cases(cases) if quick else cases):

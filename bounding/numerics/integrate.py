@@ -8,7 +8,7 @@ integrated over s in [0, 1].
 """
 from __future__ import annotations
 
-from bounding.budget import check
+from bounding.numerics.budget import check
 
 LEVELS = (2, 4, 6, 8, 10, 12)
 
@@ -30,7 +30,7 @@ def gbs_step(rhs, x, h, levels=LEVELS):
 
 def flow(rhs, x0, tau, steps):
     """x(tau) from x(0) = x0 under x' = rhs(x), as an SX expression. Building it unrolled takes up to a
-    second: it keeps the time budget at every step (bounding.budget)."""
+    second: it keeps the time budget at every step (bounding.numerics.budget)."""
     h = 1.0 / steps
     scaled = lambda x: tau * rhs(x)  # noqa: E731
     x = x0

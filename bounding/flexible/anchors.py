@@ -9,7 +9,7 @@ import casadi as ca
 import numpy as np
 
 import generated.flexible_body as F
-from bounding import approx as AP
+from bounding.flexible import approx as AP
 from bounding.parameters import INDEX, Parameters, require_finite, require_phi, require_positive
 
 ANCHORS = ("phi", "energy", "apex_height", "period")

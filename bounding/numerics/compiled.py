@@ -25,7 +25,7 @@ from typing import Callable
 
 import casadi as ca
 
-from bounding.budget import check, remaining
+from bounding.numerics.budget import check, remaining
 
 FLAGS = ("-O1", "-fPIC", "-shared")  # -O1: as fast as -O2 on these loops (measured), half the compile time
 _warned: set = set()
@@ -130,7 +130,7 @@ def _from_recipe(name: str, recipe: pathlib.Path, build: Callable[[], tuple]) ->
 @functools.lru_cache(maxsize=None)
 def _code_key() -> str:
     """A hash of every source file of the runtime and of generated/, CasADi's version and the flags."""
-    root = pathlib.Path(__file__).resolve().parent
+    root = pathlib.Path(__file__).resolve().parents[1]  # bounding/
     h = hashlib.sha256(" ".join([ca.__version__, *FLAGS]).encode())
     for folder in (root, root.parent / "generated"):
         for f in sorted(folder.rglob("*.py")):
@@ -165,7 +165,7 @@ def _library(fns, name: str) -> pathlib.Path | None:
 
 
 def _wait_for(lock):
-    """An exclusive lock on the open file, waited for within the time budget (bounding.budget)."""
+    """An exclusive lock on the open file, waited for within the time budget (bounding.numerics.budget)."""
     while True:
         try:
             fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -180,7 +180,7 @@ def _build(source: str, path: pathlib.Path):
     with tempfile.TemporaryDirectory(dir=path.parent, prefix=".build-") as tmp:
         src, lib = pathlib.Path(tmp, "f.c"), pathlib.Path(tmp, "f.so")
         src.write_text(source)
-        try:  # within the command's time budget (bounding.budget): the compiler is killed at the deadline
+        try:  # within the command's time budget (bounding.numerics.budget): the compiler is killed at the deadline
             subprocess.run([compiler(), *FLAGS, str(src), "-o", str(lib), "-lm"], check=True,
                            capture_output=True, timeout=max(0.01, min(600.0, remaining())))
         except subprocess.TimeoutExpired:

@@ -2,9 +2,9 @@
 
 A family is the curve G(z, u) = 0 in X = [z, u] (u = log k_t here). From an accepted point the
 predictor steps along the tangent t (the null vector of [G_z, G_u], oriented as before); the corrector
-is bounding.newton on G = 0 plus t . (Y - X_pred) = 0, so folds in u are followed, not jumped. Each accepted
+is bounding.numerics.newton on G = 0 plus t . (Y - X_pred) = 0, so folds in u are followed, not jumped. Each accepted
 point carries test functions (COCO's events): a sign change between two points is a special point,
-located by Illinois (bounding.locate) on the chord between them, each trial corrected back onto the curve,
+located by Illinois (bounding.numerics.locate) on the chord between them, each trial corrected back onto the curve,
 until u is known to `SPECIAL_TOLERANCE`. The fold's test function is the tangent's u component; models
 add their own (Floquet crossings, grazing, a duration through zero). A test marked terminal ends the
 branch where it vanishes (the phase sequence stops existing there).
@@ -17,9 +17,9 @@ from typing import Callable, NamedTuple
 
 import numpy as np
 
-from bounding.budget import check
-from bounding.locate import bracketed_root
-from bounding.newton import solve
+from bounding.numerics.budget import check
+from bounding.numerics.locate import bracketed_root
+from bounding.numerics.newton import solve
 
 SPECIAL_TOLERANCE = 1e-7  # in u = log k_t: 1e-7 relative in k_t
 TEST_ROUNDOFF = 1e-13  # |test function| below which it is zero (the tests are of order 1e-3 to 10 elsewhere):
@@ -125,7 +125,7 @@ class Correction(NamedTuple):
 
 
 def _correct(system, Y, Xp, t, scale, level, tol, max_iter=12) -> Correction:
-    """The corrector: bounding.newton on [G(Y) = 0, t . (Y - Xp) / scale = 0], full Newton steps, given up
+    """The corrector: bounding.numerics.newton on [G(Y) = 0, t . (Y - Xp) / scale = 0], full Newton steps, given up
     where one step does not halve a residual below newton.STALL_BELOW (a quadratic corrector that stops
     falling there has met its discretization's floor: more iterations cannot help)."""
     def evaluate(Y):
@@ -251,7 +251,7 @@ def _locate_on_step(system, Xa, Xb, ds, t, scale, level, tol, test, fa, fb):
 
 
 def _locate(system, Xa, Xb, t, scale, level, tol, test, fa, fb):
-    """The zero of a test function between two accepted points: bounding.locate on the chord fraction (to
+    """The zero of a test function between two accepted points: bounding.numerics.locate on the chord fraction (to
     |test| <= TEST_ROUNDOFF or the chord fraction's tolerance), each trial corrected onto the curve in the
     hyperplane orthogonal to the chord."""
     chord = (Xb - Xa) / scale

@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from bounding.atlas_store import KINDS, SPECIAL, LineWriter, StoreBusy, StoreMismatch, open_or_create, write_line
+from bounding.studies.atlas_store import KINDS, SPECIAL, LineWriter, StoreBusy, StoreMismatch, open_or_create, write_line
 from bounding.parameters import SIDES, Parameters
 from bounding.results import Status
 
@@ -209,8 +209,8 @@ def _leg_maxima(gait: dict) -> tuple:
 
 
 def _flexible_line(spec, at, params):
-    from bounding import approx as AP
-    from bounding.family import family
+    from bounding.flexible import approx as AP
+    from bounding.flexible.family import family
 
     kts = spec.axes["kt"]
     anchor = {"energy": at["energy"]} if "energy" in at else {"phi": at["phi"]}
@@ -261,7 +261,7 @@ def build(spec: AtlasSpec, path: str, *, workers: int | None = None, scheduler: 
     per_line = len(spec.axes["kt"])
     summary = {"store": os.path.abspath(path), "points": int(np.prod(spec.shape)), "computed": 0,
                "skipped": (len(spec.lines) - len(todo)) * per_line, "failed": 0, "seconds": 0.0}
-    from bounding.progress import progress as bar_of
+    from bounding.numerics.progress import progress as bar_of
 
     bar = bar_of(len(todo), "atlas lines") if progress else None
     errors = []
@@ -393,15 +393,3 @@ def spec_from_args(args) -> AtlasSpec:
     Parameters().replace(**fixed_params)  # L < l and the rest, checked now
     return spec
 
-
-class _CallableModule(type(sys)):
-    """This module, callable as the keyword API's atlas (`bd.atlas(model=..., store=...)`: bounding.api.atlas),
-    so that `bounding.atlas` names both the module and the function."""
-
-    def __call__(self, **kwargs):
-        from bounding.api import atlas
-
-        return atlas(**kwargs)
-
-
-sys.modules[__name__].__class__ = _CallableModule

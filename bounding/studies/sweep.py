@@ -7,16 +7,16 @@ import os
 import signal
 from concurrent.futures import ProcessPoolExecutor, as_completed
 
-from bounding.budget import check, remaining
-from bounding.progress import progress
+from bounding.numerics.budget import check, remaining
+from bounding.numerics.progress import progress
 
 
 def run_task(task):
     """One task of a sweep: ("family", kwargs), ("gait", kwargs), ("gait_family", kwargs) or ("asymmetry",
-    kwargs): a split of fore/hind parameters (bounding.asymmetry_figure)."""
+    kwargs): a split of fore/hind parameters (bounding.studies.asymmetry_figure)."""
     kind, kwargs = task
     if kind == "family":
-        from bounding.family import family
+        from bounding.flexible.family import family
 
         return family(**kwargs)
     if kind == "gait":
@@ -28,7 +28,7 @@ def run_task(task):
 
         return gait_family(**kwargs)
     if kind == "asymmetry":
-        from bounding.asymmetry_figure import members_along_split
+        from bounding.studies.asymmetry_figure import members_along_split
 
         return members_along_split(**kwargs)
     raise ValueError(f"unknown sweep task {kind!r}")

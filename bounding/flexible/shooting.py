@@ -1,11 +1,11 @@
-"""The flexible body orbit's shooting functions (bounding.orbit): the residual G(z) of its one segment
-(bounding.hybrid: the flight, the touchdown guard r = 0, the impact map), its Jacobians and the flow
+"""The flexible body orbit's shooting functions (bounding.flexible.orbit): the residual G(z) of its one segment
+(bounding.numerics.hybrid: the flight, the touchdown guard r = 0, the impact map), its Jacobians and the flow
 checks, for every impact map and anchor in one library per step count.
 
 The impact map and the anchor are chosen at run time by a one-hot selector over IMPACTS + ANCHORS (each
 is a few operations next to the flow): an orbit of any n, step level, impact and anchor with the same
 number of macro steps uses the same functions. Compiled, the flow is a CasADi `fold` of one order-12
-step (compact C, bounding.compiled); on CasADi's virtual machine the flow is an unrolled SX graph (it
+step (compact C, bounding.numerics.compiled); on CasADi's virtual machine the flow is an unrolled SX graph (it
 runs there fastest).
 """
 from __future__ import annotations
@@ -17,12 +17,12 @@ import casadi as ca
 import numpy as np
 
 import generated.flexible_body as F
-from bounding import compiled as CC
-from bounding.anchors import ANCHORS, anchor_expr
-from bounding.buffered import Buffered
-from bounding.flight import flight_flow, recorded_flight
-from bounding.hybrid import Segment, compose
-from bounding.integrate import flow
+from bounding.numerics import compiled as CC
+from bounding.flexible.anchors import ANCHORS, anchor_expr
+from bounding.numerics.buffered import Buffered
+from bounding.flexible.flight import flight_flow, recorded_flight
+from bounding.numerics.hybrid import Segment, compose
+from bounding.numerics.integrate import flow
 from bounding.parameters import INDEX
 
 IMPACTS = {"paper": F.impact_paper, "lagrangian": F.impact_lagrangian}
@@ -104,7 +104,7 @@ def library(steps: int) -> tuple:
     anchor (the first two take the selector last), compiled where that is possible (then with the whole
     Newton iteration, newton_solve, fifth), called through their buffers. The selector multiplies the maps
     and anchors it does not pick by 0: each stays finite (every anchor's value is positive,
-    bounding.anchors.validate_anchor), so G does too."""
+    bounding.flexible.anchors.validate_anchor), so G does too."""
     if CC.active():
         fns = CC.cached_many(f"flexible_shooting_{steps}", lambda: _build(steps, looped=True))
     else:
@@ -174,7 +174,7 @@ def _newton_solve(newton: ca.Function, steps: int) -> ca.Function:
     NEWTON_STEPS full Gauss-Newton steps z <- z - (G_z^T G_z)^-1 G_z^T G in one compiled call, stopping
     (each later stage skipped by a conditional) at the first iterate z_k with max |G| <= tol. The system is
     consistent with full column rank, cond(G_z) about 1e3-1e4: the normal equations keep a step to 1e-9
-    relative. The caller (orbit.solve_shooting) takes the answer only where it followed bounding.newton's
+    relative. The caller (orbit.solve_shooting) takes the answer only where it followed bounding.numerics.newton's
     path."""
     n_sel = len(IMPACTS) + len(ANCHORS)
     z, z_at, G0, G_z0, q0 = ca.MX.sym("z", 5), ca.MX.sym("z_at", 5), ca.MX.sym("G", 6), ca.MX.sym("G_z", 6, 5), \

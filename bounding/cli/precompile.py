@@ -1,15 +1,15 @@
-"""`make compile`: build the 13 most used compiled libraries (bounding.compiled), over all cores: the
+"""`make compile`: build the 13 most used compiled libraries (bounding.numerics.compiled), over all cores: the
 flexible body's shooting at 16-128 macro steps (n = 1 at step levels 0-3, n = 2 at 0-1) and its event
 step, and the gaits' by solving them once (the hop and both bounding cases at k_t = 250 N m/rad,
 E0 = 300 J, flexible and rigid). Later processes load them from the cache without calling the compiler;
-two processes that need one library build it once (bounding.compiled's locks)."""
+two processes that need one library build it once (bounding.numerics.compiled's locks)."""
 from __future__ import annotations
 
 import os
 import time
 from concurrent.futures import ProcessPoolExecutor
 
-from bounding import compiled as CC
+from bounding.numerics import compiled as CC
 
 CASES = ((0.0, 0.0), (0.5, -0.2), (1.0, -0.4))
 TASKS = [("flexible_shooting", steps) for steps in (16, 32, 64, 128)] + [
@@ -21,7 +21,7 @@ def build(task) -> str:
     (its libraries built)."""
     kind, arg = task
     if kind == "flexible_shooting":
-        from bounding import shooting
+        from bounding.flexible import shooting
 
         shooting.library(arg)
         shooting.event_functions()
