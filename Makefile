@@ -4,6 +4,10 @@ PYTHON ?= $(shell command -v python3.11 || command -v python3)
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-stamp
+# Bytecode cached under .venv/ for every process the targets start (the suite starts many: CLI runs, pool and
+# Dask workers), even where the environment sets PYTHONDONTWRITEBYTECODE: each would compile ~600 modules.
+export PYTHONDONTWRITEBYTECODE :=
+export PYTHONPYCACHEPREFIX := $(CURDIR)/$(VENV)/pycache
 
 .PHONY: all test test-vm derive paper bench compile docs clean
 

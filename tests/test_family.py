@@ -1,4 +1,6 @@
 """Continuation along k_t: folds followed, every member a converged orbit of the requested family."""
+import math
+
 import numpy as np
 import pytest
 
@@ -152,3 +154,57 @@ def test_the_continuations_dg_dkt_is_the_central_difference_of_g_in_kt():
     assert np.max(np.abs(fd)) > 1e-6  # k_t does move G
     G_n, G_zn, _ = fs.newton(z, o.p, o.anchor_value)
     assert np.array_equal(G, G_n) and np.allclose(G_z, G_zn, rtol=1e-12, atol=1e-14)  # other C: round-off
+
+
+def _crossing_tests(orbit) -> dict:
+    from bounding.numerics.sensitivity import crossing_tests
+
+    return crossing_tests([v for i, v in enumerate(orbit.floquet)
+                           if i not in (orbit.family_multiplier, orbit.section_multiplier)])
+
+
+@pytest.mark.parametrize("n", [1, 2])
+def test_every_special_point_of_fig4_is_what_it_says(n):
+    """Fig. 4's special points at E = 300 J, each checked for what its kind claims, on the traced curve and on
+    the orbit there (which the event-located simulation reproduces, unless a foot crosses the ground
+    mid-flight). Each lies on the curve inside one step of the trace, between two traced points a and b: a
+    fold where k_t turns back in that step; a Floquet crossing where its test (det(DP -+ I) on the
+    non-trivial multipliers, or max |lambda| - 1) is zero, changing sign between the orbits re-solved at a
+    and b (where the multipliers of a pair collide at -+1 they sit sqrt(test) off it, so the test, not the
+    multipliers, is what is zero); grazing where the highest mid-flight r is zero."""
+    from bounding.flexible.orbit import refine
+
+    fam = family(n, energy=300.0, kt_min=20.0, kt_max=1000.0, points=6)
+    kinds = [s["kind"] for s in fam.special_points]
+    assert {"fold", "floquet_crossing"} <= set(kinds) and (n == 1 or "grazing" in kinds)
+    X = fam.curve[:, :6]
+
+    def step_of(m):
+        """The step (a, a + 1) of the trace whose chord the point lies on."""
+        d = np.linalg.norm(X - np.r_[m.z, math.log(m.kt)], axis=1)
+        excess = d[:-1] + d[1:] - np.linalg.norm(np.diff(X, axis=0), axis=1)  # 0 on the chord of a step
+        a = int(np.argmin(excess))
+        assert excess[a] < 0.05 * np.linalg.norm(X[a + 1] - X[a]), m.kt  # on the curve, inside a step
+        return a
+
+    fold_steps = {step_of(s["member"]) for s in fam.special_points if s["kind"] == "fold"}
+    for s in fam.special_points:
+        m = s["member"]
+        assert m.found and m.converged and m.residual < 1e-9, s
+        # the simulation reproduces the orbit, or touches down early where the foot crosses the ground mid-flight
+        assert m.violations in ([], ["foot_below_ground_in_flight"],
+                                ["foot_below_ground_in_flight", "period_not_reproduced"]), s
+        a = step_of(m)
+        kt_a, kt_b = math.exp(X[a, 5]), math.exp(X[a + 1, 5])
+        if s["kind"] == "fold":
+            assert (kt_a - m.kt) * (kt_b - m.kt) > 0, (kt_a, m.kt, kt_b)  # k_t turned back in the step
+        elif a not in fold_steps:
+            assert (kt_a - m.kt) * (kt_b - m.kt) < 0, (kt_a, m.kt, kt_b)  # k_t passed through it
+        if s["kind"] == "floquet_crossing":
+            ends = [refine(math.exp(X[j, 5]), n, "paper", "energy", 300.0, m.params, X[j, :5]) for j in (a, a + 1)]
+            assert all(e.found for e in ends)
+            name = s["test"].split(",")[0].removeprefix("floquet_")
+            here, (ta, tb) = _crossing_tests(m)[name], (_crossing_tests(e)[name] for e in ends)
+            assert ta * tb < 0 and abs(here) < 1e-4 * max(abs(ta), abs(tb)), (s["test"], ta, here, tb)
+        if s["kind"] == "grazing":
+            assert abs(m.margin) < 1e-8
