@@ -21,13 +21,14 @@ PAIRED = ("m", "J", "L", "l", "k_leg")
 SIDES = tuple(f"{n}{i}" for n in PAIRED for i in (1, 2))
 """Their hind (1) and fore (2) names: m1, m2, J1, ..."""
 
-DOMAIN = {  # name: (lower bound, upper bound, unit); k_t only > 0; and L < l
-    "k_t": (0.0, 1e5, "N m/rad"), "m": (1e-3, 1e4, "kg"), "J": (1e-6, 1e3, "kg m^2"), "L": (1e-3, 10.0, "m"),
+DOMAIN = {  # name: (lower bound, upper bound, unit); and L < l
+    "k_t": (1e-3, 1e5, "N m/rad"), "m": (1e-3, 1e4, "kg"), "J": (1e-6, 1e3, "kg m^2"), "L": (1e-3, 10.0, "m"),
     "l": (1e-3, 10.0, "m"), "k_leg": (1.0, 1e7, "N/m"), "g": (1e-2, 100.0, "m/s^2"), "D": (0.0, 10.0, "m"),
 }
 """The input domain of every model parameter: wide around the paper's values (lengths from 1 mm, masses
 from 1 g), and narrow enough that the closed forms and the solvers stay well conditioned (outside it they
-overflow or lose all digits: at L = 1e-9 m phi_E (22) moves within 1e-6 of pi, where (17) is singular)."""
+overflow or lose all digits: at L = 1e-9 m phi_E (22) moves within 1e-6 of pi, where (17) is singular; at
+k_t = 1e-308 N m/rad the period (17c) overflows)."""
 
 
 def domain_text(name: str) -> str:
@@ -96,12 +97,12 @@ def require_phi(phi) -> float:
 
 
 def require_kt_grid(kt_min, kt_max, points, least: int):
-    """A k_t grid: 0 < kt_min < kt_max and an integer number of points >= least."""
-    _, upper, unit = DOMAIN["k_t"]
-    kt_min, kt_max = (require_finite(name, v, f"(0, {upper:g}] {unit}") for name, v in (("kt_min", kt_min),
-                                                                                       ("kt_max", kt_max)))
-    if not 0 < kt_min < upper:
-        raise ValueError(f"kt_min must be in (0, {upper:g}) {unit}, got {kt_min!r}")
+    """A k_t grid: lower <= kt_min < kt_max <= upper (DOMAIN) and an integer number of points >= least."""
+    lower, upper, unit = DOMAIN["k_t"]
+    kt_min, kt_max = (require_finite(name, v, f"[{lower:g}, {upper:g}] {unit}") for name, v in (("kt_min", kt_min),
+                                                                                              ("kt_max", kt_max)))
+    if not lower <= kt_min < upper:
+        raise ValueError(f"kt_min must be in [{lower:g}, {upper:g}) {unit}, got {kt_min!r}")
     if not kt_min < kt_max <= upper:
         raise ValueError(f"kt_max must be in (kt_min, {upper:g}] = ({kt_min:g}, {upper:g}] {unit}, got {kt_max!r}")
     if isinstance(points, bool) or int(points) != points or points < least:
@@ -150,22 +151,24 @@ class Parameters:
                 raise ValueError(f"{L} must be in (0, {l}) = (0, {getattr(self, l):g}) m (the {which}), got "
                                  f"{getattr(self, L)!r}")
 
-    def vector(self, kt: float | None = None) -> np.ndarray:
+    def vector(self, kt: float | None = None, *, domain: bool = True) -> np.ndarray:
         """The parameter vector p in the order of generated.parameters.NAMES (k_t: the argument, else the field).
-        Only for equal fore and hind values: the symmetric models have one of each."""
+        Only for equal fore and hind values: the symmetric models have one of each. domain=False: k_t need only
+        be positive (a continuation's trial point may step past the input domain's edge)."""
         if not self.symmetric:
             what = (f"the fore and hind values of {', '.join(self._unequal())} differ" if self._unequal() else
                     f"the hips sit at D = ({self.hip_offset(1):g}, {self.hip_offset(2):g}) m, not at L")
             raise ValueError(f"{what}: only the bounding gait model has fore/hind asymmetry and hip offsets "
                              "(Parameters.gait_vector, bounding.gait.solve_gait)")
-        return self._vector(NAMES, kt)
+        return self._vector(NAMES, kt, domain)
 
-    def gait_vector(self, kt: float | None = None) -> np.ndarray:
+    def gait_vector(self, kt: float | None = None, *, domain: bool = True) -> np.ndarray:
         """The parameter vector of the asymmetric gait models, in the order of generated.parameters.GAIT_NAMES."""
-        return self._vector(GAIT_NAMES, kt)
+        return self._vector(GAIT_NAMES, kt, domain)
 
-    def _vector(self, names, kt) -> np.ndarray:
-        kt = require_parameter("k_t", self.k_t if kt is None else kt)
+    def _vector(self, names, kt, domain=True) -> np.ndarray:
+        kt = self.k_t if kt is None else kt
+        kt = require_parameter("k_t", kt) if domain else require_positive("k_t", kt)
         return np.array([kt if name == "k_t" else self.hip_offset(int(name[1])) if name in ("D1", "D2")
                          else getattr(self, name) for name in names], dtype=float)
 

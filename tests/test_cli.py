@@ -74,10 +74,19 @@ def test_invalid_input_exits_2_with_one_line(capsys, argv, name):
 
 @pytest.mark.parametrize("argv,says", [
     (["orbit", "--kt", "100"], "one of the arguments"), (["orbit", "--n", "2.5", "--kt", "5", "--phi", "1"], "[1, 20]"),
-    (["orbit", "--kt", "-inf", "--phi", "1"], "(0, 100000] N m/rad"), (["orbit", "--kt", "abc", "--phi", "1"],
-                                                                       "(0, 100000] N m/rad, got 'abc'"),
+    (["orbit", "--kt", "-inf", "--phi", "1"], "[0.001, 100000] N m/rad"), (["orbit", "--kt", "abc", "--phi", "1"],
+                                                                           "[0.001, 100000] N m/rad, got 'abc'"),
     (["family", "--energy", "300", "--kt-min", "1", "--kt-max", "2", "--points", "x"], "[2, 10000]"),
     (["--max-seconds", "-1", "thresholds"], "(0, 86400] s"),
+    # ranges computed from the other inputs, stated whole
+    (["orbit", "--kt", "500", "--n", "1", "--energy", "0"], "(E_floor(k_t = 500), inf) = (204.599, inf) J"),
+    (["orbit", "--kt", "500", "--period", "0"], "--period must be in (0, 0.0842978) s at k_t = 500, n = 1"),
+    (["orbit", "--kt", "500", "--n", "2", "--period", "0.05"], "(0.0842978, 0.168596) s at k_t = 500, n = 2"),
+    (["orbit", "--kt", "500", "--apex-height", "1e6"], "--apex-height must be in (0.57, 20471.8) m at k_t = 500"),
+    (["approx", "--n", "1", "--phi", "1.5708", "--kt", "1e-308"], "--kt must be in [0.001, 100000] N m/rad"),
+    # the flag the user typed, not one the work derived from it
+    (["family", "--n", "1", "--energy", "300", "--kt-max", "1000", "--points", "5", "--kt-min", "1e-308"],
+     "--kt-min must be in [0.001, 100000) N m/rad, got 1e-308"),
 ])
 def test_argparse_refusals_exit_2_and_state_the_range(capsys, argv, says):
     code, out, err = run(capsys, *argv)

@@ -208,3 +208,10 @@ def test_every_special_point_of_fig4_is_what_it_says(n):
             assert ta * tb < 0 and abs(here) < 1e-4 * max(abs(ta), abs(tb)), (s["test"], ta, here, tb)
         if s["kind"] == "grazing":
             assert abs(m.margin) < 1e-8
+
+
+def test_a_family_from_the_domains_least_kt_steps_past_it_only_on_trial_points():
+    """k_t's input domain starts at 1e-3 N m/rad; the continuation's corrector may try a point below it (it had
+    ended the family with a refusal naming k_t, a flag the user never typed)."""
+    fam = family(1, energy=300.0, kt_min=1e-3, kt_max=1000.0, points=5)
+    assert not fam.missing and fam.kts[0] == 1e-3 and all(o.found for o in fam.orbits)

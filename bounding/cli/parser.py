@@ -245,7 +245,8 @@ def build(description: str) -> argparse.ArgumentParser:
     _num(anchor, "--phi", "[1e-06, pi - 1e-06] rad", "anchor: phase at take-off, read as in (9b) [rad]")
     _num(anchor, "--energy", "(E_floor(k_t), inf) J, E_floor the model at rest on its feet (below 2 m g l)",
          "anchor: flight energy [J]")
-    _num(anchor, "--apex-height", "(l, inf) m", "anchor: COM height at the apex [m]", dest="apex_height")
+    _num(anchor, "--apex-height", "(l, h_max(k_t, n)) m, h_max the highest apex (17) reaches",
+         "anchor: COM height at the apex [m]", dest="apex_height")
     _num(anchor, "--period", "(2 (n-1) pi, 2 n pi) / omega s, omega = sqrt(2 k_t / J)", "anchor: period [s]")
     _impact(p)
     p.add_argument("--sensitivities", action="store_true", help="add d(output)/d(parameter) at the fixed anchor")

@@ -10,7 +10,7 @@ import numpy as np
 
 import generated.flexible_body as F
 from bounding.flexible import approx as AP
-from bounding.parameters import INDEX, Parameters, require_finite, require_phi, require_positive
+from bounding.parameters import INDEX, Parameters, require_finite, require_phi
 
 ANCHORS = ("phi", "energy", "apex_height", "period")
 
@@ -55,22 +55,34 @@ def initial_guess(kt, n, anchor, value, params, phi_guess=None):
     return np.concatenate([a.q0, [a.period]])
 
 
-VALID = {"phi": "(0, pi)", "energy": "(E_floor(k_t), inf)", "apex_height": "(l, inf)", "period": "(0, inf)"}
+def period_range(kt: float, n: int, params: Parameters) -> tuple:
+    """The periods (17c) gives the n-th family at k_t, phi over (0, pi): (2 (n - 1) pi, 2 n pi) / omega."""
+    omega = math.sqrt(2 * kt / params.J)
+    return 2 * (n - 1) * math.pi / omega, 2 * n * math.pi / omega
 
 
-def validate_anchor(anchor, value, params, kt):
-    """The anchor's value within its domain at k_t (for a family: the grid's least k_t, where the energy
-    floor is lowest), or a ValueError naming it and its range."""
+def apex_range(kt: float, n: int, params: Parameters) -> tuple:
+    """The apex heights the approximate solution (17) reaches at (k_t, n), phi over [PHI_MARGIN, pi -
+    PHI_MARGIN]: (l, its greatest)."""
+    phis = np.linspace(AP.EPS, math.pi - AP.EPS, 4001)
+    return params.l, float(np.max(AP._phi_fn("h", kt, n, params)(phis)))
+
+
+def validate_anchor(anchor, value, params, kt, n=1):
+    """The anchor's value within its domain at (k_t, n) (for a family: the grid's least k_t, where the energy
+    floor is lowest), or a ValueError naming it and its range there."""
     if anchor not in ANCHORS:
         raise ValueError(f"anchor must be one of {ANCHORS}, got {anchor!r}")
-    value = require_finite(anchor, value, VALID[anchor])
     if anchor == "phi":
-        return require_phi(value)
+        return require_phi(require_finite(anchor, value, "(0, pi)"))
     if anchor == "energy":
         return AP.require_energy(value, params, kt)
-    if anchor == "apex_height":
-        v = require_positive("apex_height", value)
-        if v <= params.l:
-            raise ValueError(f"apex_height must be in (l, inf) = ({params.l:.6g}, inf) m, got {value!r}")
-        return v
-    return require_positive("period", value)
+    low, high = (apex_range if anchor == "apex_height" else period_range)(kt, n, params)
+    unit = "m" if anchor == "apex_height" else "s"
+    what = (f"({low:.6g}, {high:.6g}) {unit} at k_t = {kt:g}, n = {n}, "
+            + ("from l to the highest apex the approximate solution (17) reaches" if anchor == "apex_height"
+               else "the periods (17c) gives"))
+    v = require_finite(anchor, value, what)
+    if not low < v < high:
+        raise ValueError(f"{anchor} must be in {what}, got {value!r}")
+    return v

@@ -15,7 +15,8 @@ import numpy as np
 import generated.flexible_body as F
 import generated.rigid_body as R
 from bounding.numerics.buffered import Buffered, buffered
-from bounding.parameters import PHI_MARGIN, PAPER, Parameters, require_n, require_parameter, require_phi, require_positive
+from bounding.parameters import (PHI_MARGIN, PAPER, Parameters, require_finite, require_n, require_parameter,
+                                 require_phi, require_positive)
 from bounding.numerics.locate import bracketed_root, stationary_point
 
 
@@ -121,12 +122,13 @@ def energy_floor(kt: float, params: Parameters = PAPER) -> float:
 
 
 def require_energy(E: float, params: Parameters = PAPER, kt: float | None = None) -> float:
-    """E must exceed the energy floor at k_t (energy_floor), or 2 m g l for the rigid body (kt None)."""
-    E = require_positive("energy", E)
+    """E must exceed the energy floor at k_t (energy_floor), or 2 m g l for the rigid body (kt None); the
+    refusal states that floor, at 0 and below too."""
     if kt is None:
         floor, what = params.ground_energy, "2 m g l"
     else:
         floor, what = energy_floor(kt, params), f"E_floor(k_t = {kt:g})"
+    E = require_finite("energy", E, f"({what}, inf) = ({floor:.6g}, inf) J")
     if E <= floor:
         raise ValueError(f"energy must be in ({what}, inf) = ({floor:.6g}, inf) J, the model at rest on its feet, "
                          f"got {E!r}")

@@ -53,7 +53,7 @@ def _system(impact, kind, n, params, value):
         key = (X.tobytes(), level)
         if key not in last:
             kt = math.exp(X[5])
-            G, Gz, Gkt = functions(impact, kind, n, level).continuation(X[:5], params.vector(kt), value)
+            G, Gz, Gkt = functions(impact, kind, n, level).continuation(X[:5], params.vector(kt, domain=False), value)
             J = np.column_stack([Gz, Gkt * kt])
             G.setflags(write=False), J.setflags(write=False)  # shared by the corrector and the tests
             last.clear()
@@ -76,7 +76,7 @@ def _tests(system, impact, kind, n, params):
         return cache[key]
 
     def grazing(X, level, t):
-        p = params.vector(math.exp(X[5]))
+        p = params.vector(math.exp(X[5]), domain=False)
         path, r = functions(impact, kind, n, level).record(X[:5], p)
         margin = flight_margin(X[4], p, path, r.ravel())[0]
         return -1.0 if margin is None else margin
@@ -151,7 +151,7 @@ def family(n: int, *, energy=None, phi=None, kt_min: float, kt_max: float, point
     if (energy is None) == (phi is None):
         raise ValueError("give exactly one of energy, phi")
     anchor, value = ("energy", energy) if energy is not None else ("phi", phi)
-    value = validate_anchor(anchor, value, params, kt_min)
+    value = validate_anchor(anchor, value, params, kt_min, n)
     kts = np.geomspace(kt_min, kt_max, points)
     fam = Family(n, anchor, value, impact, kts)
     # Start at the stiff end, where (17) is closest to the nonlinear model, and trace towards kt_min;

@@ -257,7 +257,7 @@ def solve_orbit(kt: float, n: int = 1, *, phi=None, energy=None, apex_height=Non
     if len(given) != 1:
         raise ValueError(f"give exactly one anchor of {ANCHORS}, got {sorted(given) or 'none'}")
     (anchor, value), = given.items()
-    value = validate_anchor(anchor, value, params, kt)
+    value = validate_anchor(anchor, value, params, kt, n)
     try:
         z0 = np.asarray(guess, dtype=float) if guess is not None else \
             initial_guess(kt, n, anchor, value, params, phi_guess)

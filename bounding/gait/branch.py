@@ -27,7 +27,7 @@ def _system(gait):
     def system(X, level):
         kt = math.exp(X[-1])
         newton = full_shooting(gait.model, tuple(gait.segments), gait.steps * 2**level, gait.asymmetric)[0]
-        G, Gw, Gkt, _ = buffered(newton)(X[:-1], cond, gait.dynamics.vector(gait.params, kt), e_kt)
+        G, Gw, Gkt, _ = buffered(newton)(X[:-1], cond, gait.dynamics.vector(gait.params, kt, domain=False), e_kt)
         return bordered(G, Gw, Gkt * kt, rows, X[:-1])
     return system
 

@@ -89,9 +89,9 @@ class GaitModel:
                                    {"max_num_dir": 1})
         self._loops = {}
 
-    def vector(self, params, kt):
-        """The model's parameter vector p of these Parameters at k_t."""
-        return params.gait_vector(kt) if self.asymmetric else params.vector(kt)
+    def vector(self, params, kt, *, domain=True):
+        """The model's parameter vector p of these Parameters at k_t (domain: Parameters.vector)."""
+        return params.gait_vector(kt, domain=domain) if self.asymmetric else params.vector(kt, domain=domain)
 
     def leg_lengths(self, params):
         """The natural lengths (l1, l2) of the hind and fore legs."""

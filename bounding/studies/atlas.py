@@ -381,7 +381,7 @@ def spec_from_args(args) -> AtlasSpec:
             fixed_params[name] = float(values[0])
         else:
             axes[name] = values
-    axes["kt"] = parse_axis("--kt", args.kt, log=True, bounds=(0.0, DOMAIN["k_t"][1]))
+    axes["kt"] = parse_axis("--kt", args.kt, log=True, bounds=DOMAIN["k_t"][:2])
     if len(axes["kt"]) < 2:
         raise ValueError(f"--kt must have K >= 2 points (each task is a continuation line along k_t), got {args.kt!r}")
     spec = AtlasSpec(model, axes, {"parameters": fixed_params})
