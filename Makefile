@@ -9,7 +9,7 @@ STAMP := $(VENV)/.installed-stamp
 export PYTHONDONTWRITEBYTECODE :=
 export PYTHONPYCACHEPREFIX := $(CURDIR)/$(VENV)/pycache
 
-.PHONY: all test test-vm derive paper bench compile docs clean
+.PHONY: all test test-vm test-repeat derive paper bench compile docs clean
 
 all: test
 
@@ -22,6 +22,14 @@ $(STAMP): pyproject.toml
 ## test-vm: the suite once more on CasADi's virtual machine (BOUNDING_COMPILE=0: the fallback without a compiler)
 test-vm: $(STAMP)
 	BOUNDING_COMPILE=0 $(BIN)/python -m pytest
+
+## test-repeat N: the suite N times in a row (default 20), every failure recorded (tests/repeat.py)
+ifeq (test-repeat,$(firstword $(MAKECMDGOALS)))
+REPEAT := $(wordlist 2,$(words $(MAKECMDGOALS)),$(MAKECMDGOALS))
+$(eval $(REPEAT):;@:)
+endif
+test-repeat: $(STAMP)
+	$(BIN)/python tests/repeat.py $(REPEAT)
 
 ## derive: re-derive every model (SymPy) and rewrite generated/
 derive: $(STAMP)

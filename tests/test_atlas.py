@@ -3,6 +3,7 @@ schedulers, a worker killed mid-run, an interrupted run completed by the next, a
 share a store."""
 import json
 import os
+import pathlib
 import select
 import signal
 import subprocess
@@ -79,6 +80,58 @@ def test_a_rerun_skips_everything_and_another_grid_is_refused(reference, capsys)
     assert set(summary) >= {"store", "points", "computed", "skipped", "failed", "seconds"}
     code, summary, err = _atlas(capsys, *GRID[:-1], "60:900:6", "--store", reference)
     assert code == 2 and summary is None and "holds another atlas grid" in err
+
+
+@pytest.mark.parametrize("schema", [0, None])
+def test_a_store_of_another_schema_is_refused_not_mixed(reference, tmp_path, capsys, schema):
+    """The store records its layout's schema (and the toolkit's version); one of another schema, or of none (a
+    store older than the schema), is refused in one line, exit 2, and left as it was."""
+    import shutil
+
+    import zarr
+
+    assert xr.open_zarr(reference).attrs["schema"] == 1
+    store = str(tmp_path / "old.zarr")
+    shutil.copytree(reference, store)
+    group = zarr.open_group(store, mode="r+")
+    attrs = dict(group.attrs) | {"toolkit_version": "0.0.1"}
+    if schema is None:
+        attrs.pop("schema")
+    else:
+        attrs["schema"] = schema
+    group.attrs.clear()
+    group.attrs.update(attrs)
+    zarr.consolidate_metadata(store)
+    before = sorted((p.relative_to(store).as_posix(), p.stat().st_size) for p in pathlib.Path(store).rglob("*"))
+    code, summary, err = _atlas(capsys, *GRID, "--store", store, "--scheduler", "synchronous")
+    assert code == 2 and summary is None and len(err.strip().splitlines()) == 1, err
+    assert f"schema {schema if schema is not None else 'none'} (written by bounding 0.0.1)" in err
+    assert "writes schema 1" in err
+    assert sorted((p.relative_to(store).as_posix(), p.stat().st_size) for p in pathlib.Path(store).rglob("*")) == before
+
+
+def test_a_lines_chunks_are_fsynced_before_its_done_flag(tmp_path, monkeypatch):
+    """LineWriter: every chunk file fsynced before it is renamed, the folders after, the done flag last."""
+    from bounding.studies import atlas_store
+
+    path = str(tmp_path / "s.zarr")
+    spec = AT.spec_from_args(parser().parse_args(["atlas", *GRID, "--store", path]))
+    atlas_store.open_or_create(spec, path, "test")
+    calls = []
+    real_fsync, real_replace = os.fsync, os.replace
+    monkeypatch.setattr(os, "fsync", lambda fd: (calls.append(("fsync", os.readlink(f"/proc/self/fd/{fd}"))),
+                                                 real_fsync(fd))[1])
+    monkeypatch.setattr(os, "replace", lambda a, b: (calls.append(("replace", b)), real_replace(a, b))[1])
+    result = AT.run_line(spec, (0,))
+    atlas_store.write_line(spec, path, result)
+    done = [i for i, (what, where) in enumerate(calls) if what == "replace" and "/done/" in where][0]
+    data = [i for i, (what, where) in enumerate(calls) if what == "replace" and "/done/" not in where]
+    assert data and max(data) < done
+    for i in data + [done]:  # the file fsynced just before its rename
+        assert calls[i - 1][0] == "fsync" and calls[i - 1][1].endswith(".writing")
+    synced_folders = [where for what, where in calls[max(data) + 1:done] if what == "fsync"]
+    assert {os.path.dirname(calls[i][1]) for i in data} <= set(synced_folders)
+    assert calls[-1] == ("fsync", os.path.dirname(calls[done][1]))
 
 
 def _descendants(pid):

@@ -13,6 +13,7 @@ import warnings
 
 import numpy as np
 
+SCHEMA = 1  # the store's layout (variables, chunks, attributes): a store of another schema is refused
 SPECIAL = 8  # special points kept per line
 KINDS = ("fold", "branch_end", "grazing", "floquet_crossing", "sequence_change")
 
@@ -48,7 +49,8 @@ def _template(spec: "AtlasSpec", command: str):
                                {"long_name": "1: the line is written"})
     coords = {a: (a, np.asarray(v, float), {"units": UNITS.get(a, "")}) for a, v in spec.axes.items()}
     params = spec.parameters()
-    attrs = {"atlas": spec.identity(), "model": spec.model, "toolkit_version": __version__, "command": command,
+    attrs = {"atlas": spec.identity(), "model": spec.model, "toolkit_version": __version__, "schema": SCHEMA,
+             "command": command,
              "parameters": json.dumps(params.as_dict()),
              "kt_spacing": "geometric (log-spaced)", "conventions": "NaN where no orbit was found; booleans 1/0"}
     return xr.Dataset(data, coords=coords, attrs=attrs)
@@ -68,6 +70,10 @@ def open_or_create(spec: "AtlasSpec", path: str, command: str):
             ds = xr.open_zarr(path)
         except Exception as exc:  # noqa: BLE001 - not a store: say so in one line
             raise StoreMismatch(f"--store {path!r} exists and is not an atlas store ({type(exc).__name__})") from None
+        if ds.attrs.get("schema") != SCHEMA:
+            raise StoreMismatch(f"--store {path!r} has the layout of schema {ds.attrs.get('schema', 'none')} (written by "
+                                f"bounding {ds.attrs.get('toolkit_version', 'unknown')}); this toolkit reads and "
+                                f"writes schema {SCHEMA}: give a new path")
         if ds.attrs.get("atlas") != spec.identity():
             raise StoreMismatch(f"--store {path!r} holds another atlas grid (model, axes or fixed settings differ): "
                                 "give a new path")
@@ -120,17 +126,22 @@ class LineWriter:
         self.lock.close()
 
     def write(self, result: dict):
+        """The line's chunks, each fsynced before it is renamed into place, then their folders fsynced, then
+        the done flag the same way: after a power loss a line marked done has its data."""
         index = tuple(result["index"])
+        folders = set()
         for name in self.names:
             values = result[name] if name.startswith("special_") else result["values"][name]
-            self._put(name, index, np.asarray(values))
-        self._put("done", index, np.asarray(1))
+            folders.add(self._put(name, index, np.asarray(values)))
+        _fsync_folders(folders - {None})
+        _fsync_folders({self._put("done", index, np.asarray(1))} - {None})
 
     def _put(self, name: str, index: tuple, values: np.ndarray):
+        """Write one chunk; the folder it was renamed into (None where Zarr wrote it)."""
         array = self.arrays[name]
         if not self.raw[name]:
             array[index] = values.astype(array.dtype)
-            return
+            return None
         coords = index + (0,) * (array.ndim - len(index))  # the line's chunk: whole along the other axes
         target = os.path.join(self.root, name, *array.metadata.encode_chunk_key(coords).split("/"))
         os.makedirs(os.path.dirname(target), exist_ok=True)
@@ -138,7 +149,20 @@ class LineWriter:
         tmp = os.path.join(self.root, f".{name}.writing")  # this writer's alone: it holds the store's lock
         with open(tmp, "wb") as fh:
             fh.write(data.tobytes())
+            fh.flush()
+            os.fsync(fh.fileno())
         os.replace(tmp, target)  # a chunk appears whole or not at all, like Zarr's own writes
+        return os.path.dirname(target)
+
+
+def _fsync_folders(folders):
+    """fsync each folder, so that the renames into it are durable."""
+    for folder in sorted(folders):
+        fd = os.open(folder, os.O_RDONLY)
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)
 
 
 def _raw_chunks(array, lines: int) -> bool:
