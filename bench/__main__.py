@@ -183,17 +183,21 @@ def every_gait_at_a_point() -> float:
     after a first call (which builds the functions of the phase sequences it meets); then its shots alone on
     the first three starts it shoots, against the strongest plain SciPy formulation refining the same starts:
     fsolve on the R-symmetric half cycle (solve_ivp, DOP853), at most 60 evaluations a start (the toolkit's
-    shots stop at 12 Levenberg-Marquardt iterations). Returns the slowest case's --all time."""
+    shots stop at 12 Levenberg-Marquardt iterations, or after 6 above 0.5). --all runs its simulations and
+    shots over every core; the same search in one process is timed too. Returns the slowest case's --all
+    time."""
     from bench import gait_baseline as GB
-    from bounding.gait.multistart import SHOT_ITERATIONS, _candidates, chosen_starts, solve_gaits
-    from bounding.gait.shooting import shoot
+    from bounding.gait.multistart import _candidates, _shot, chosen_starts, solve_gaits
+    from bounding.numerics.pool import cores
     from bounding.parameters import PAPER
 
     worst = 0.0
     for xdot, thetadot, name in ((0.0, 0.0, "hop"), (0.5, -0.2, "case 2"), (1.0, -0.4, "case 3")):
         gaits = solve_gaits(250.0, 300.0, xdot, thetadot)
         t = median_time(lambda: solve_gaits(250.0, 300.0, xdot, thetadot), 1)
-        row(f"gait --all, {name} (k_t 250, E0 300): {len(gaits)} found, {gaits.search['shot']} shot", t, "<= 2 s")
+        row(f"gait --all, {name} (k_t 250, E0 300): {len(gaits)} found, {gaits.search['shot']} shot, "
+            f"{cores()} cores", t, "<= 2 s")
+        row("  the same in one process", median_time(lambda: solve_gaits(250.0, 300.0, xdot, thetadot, workers=1), 1))
         worst = max(worst, t)
         if not (xdot or thetadot):
             continue  # the half-cycle SciPy baseline is for bounding (the hop's has one unknown)
@@ -201,8 +205,7 @@ def every_gait_at_a_point() -> float:
 
         def ours():
             for guess in starts:
-                shoot(250.0, 300.0, xdot, thetadot, params=PAPER, model="flexible", guess=guess,
-                      max_iter=SHOT_ITERATIONS)
+                _shot((guess, 250.0, 300.0, xdot, thetadot, PAPER, "flexible"))
 
         def scipy_shots():
             import warnings

@@ -17,10 +17,12 @@ from bounding.gait.model import STATE_KEYS
 from bounding.gait.model import model as model_of
 from bounding.gait.model import validate
 from bounding.gait.result import Gait
+from bounding.gait.segments import STEPS, full_shooting
 from bounding.gait.shooting import shoot
 from bounding.gait.simulate import simulate
 from bounding.gait.solve import solve_gait
 from bounding.numerics.hybrid import event_groups
+from bounding.numerics.pool import parallel_map
 from bounding.parameters import PAPER, Parameters
 from bounding.numerics.progress import progress as _progress
 
@@ -29,7 +31,9 @@ PITCHES = 0.5  # rad: the apex pitch theta1(0)'s range of the grid (flexible bod
 PER_SEQUENCE = 3  # starts shot per phase sequence, those returning closest to themselves first
 MAX_SHOTS = 24  # starts shot at the most
 SHOT_ITERATIONS = 12  # Levenberg-Marquardt iterations of a shot: a start that needs more is left (a converging
-# one takes 4-8; a start far from any gait took 60 at 22 ms a Jacobian)
+# one takes 4-9; a start far from any gait took 60 at 22 ms a Jacobian)
+SHOT_GIVE_UP = (6, 0.5)  # a shot whose max |G| is still above 0.5 after 6 iterations is left: of 64 shots at
+# k_t = 100, 250, 400 and E0 = 300, 400 J in the three cases, the 12 that converged were at most 0.072 there
 
 
 class GaitList(list):
@@ -51,33 +55,42 @@ def _grid(model: str, grid: int):
     return [(th, g1, g2) for th in thetas for g1 in angles for g2 in angles]
 
 
-def _candidates(kt, E0, xdot, thetadot, params, model, grid, bar):
-    """(apex mismatch, (theta1, gamma1, gamma2), events) of each grid start whose simulation returns to an
-    apex after a stance of both legs."""
+def _candidate(task):
+    """(apex mismatch, (theta1, gamma1, gamma2), events, segments) of one grid start whose simulation returns
+    to an apex after a stance of both legs, else None."""
+    (theta1, g1, g2), kt, E0, xdot, thetadot, params, model = task
     mdl = model_of(model)
-    p = mdl.vector(params, kt)
-    out = []
-    for theta1, g1, g2 in _grid(model, grid):
-        if bar is not None:
-            bar.update(1)
-        x0 = np.array(mdl.apex(theta1, E0, xdot, thetadot, p)).ravel()
-        try:
-            sim = simulate(x0, [g1, g2], kt, params, model, t_max=1.5, h=5e-3)
-        except ValueError:  # a swing foot starts below the ground
-            continue
-        touched = [e for seg in sim.segments for e in seg.guards if e < 2]
-        if sim.status != "apex" or sorted(touched) != [0, 1]:  # one stride: each leg's stance once
-            continue
-        miss = float(np.max(np.abs(mdl.section(sim.X[-1][:mdl.nx]) - mdl.section(x0))))
-        out.append((miss, (float(theta1), float(g1), float(g2)), str(event_groups(sim.segments, sim.durations))))
-    return sorted(out, key=lambda c: c[0])
+    x0 = np.array(mdl.apex(theta1, E0, xdot, thetadot, mdl.vector(params, kt))).ravel()
+    try:
+        sim = simulate(x0, [g1, g2], kt, params, model, t_max=1.5, h=5e-3)
+    except ValueError:  # a swing foot starts below the ground
+        return None
+    touched = [e for seg in sim.segments for e in seg.guards if e < 2]
+    if sim.status != "apex" or sorted(touched) != [0, 1]:  # one stride: each leg's stance once
+        return None
+    miss = float(np.max(np.abs(mdl.section(sim.X[-1][:mdl.nx]) - mdl.section(x0))))
+    return (miss, (float(theta1), float(g1), float(g2)), str(event_groups(sim.segments, sim.durations)),
+            tuple(sim.segments))
+
+
+def _candidates(kt, E0, xdot, thetadot, params, model, grid, bar=None, workers=1):
+    """The _candidate of every grid start that returns to an apex, the closest returns first."""
+    tasks = [(start, kt, E0, xdot, thetadot, params, model) for start in _grid(model, grid)]
+    return sorted((c for c in parallel_map(_candidate, tasks, workers=workers, bar=bar) if c is not None),
+                  key=lambda c: c[0])
+
+
+def _shot(task) -> Gait:
+    guess, kt, E0, xdot, thetadot, params, model = task
+    return shoot(kt, E0, xdot, thetadot, params=params, model=model, guess=guess, max_iter=SHOT_ITERATIONS,
+                 give_up=SHOT_GIVE_UP)
 
 
 def chosen_starts(candidates, limit=MAX_SHOTS) -> list:
     """The (theta1, gamma1, gamma2) of the _candidates to shoot: the closest returns first, PER_SEQUENCE of
     each phase sequence, limit in all."""
     per, out = {}, []
-    for _, guess, events in candidates:
+    for _, guess, events, *_ in candidates:
         if per.get(events, 0) < PER_SEQUENCE and len(out) < limit:
             per[events] = per.get(events, 0) + 1
             out.append(guess)
@@ -85,9 +98,10 @@ def chosen_starts(candidates, limit=MAX_SHOTS) -> list:
 
 
 def solve_gaits(kt, E0, xdot, thetadot, *, params: Parameters = PAPER, model="flexible", max_gaits=10, grid=None,
-                progress=False) -> GaitList:
+                progress=False, workers=None) -> GaitList:
     """Every periodic gait the multi-start search finds at (k_t, E0, xdot_c(0), thetadot1(0)) (module doc),
-    each confirmed by the event-located simulation, at most max_gaits, sorted by period."""
+    each confirmed by the event-located simulation, at most max_gaits, sorted by period. The starts' simulations
+    and shots run over `workers` processes (default: every core; 1: in this process)."""
     kt, E0, xdot, thetadot = validate(kt, E0, xdot, thetadot, params, model)
     if not params.symmetric:
         raise ValueError("the multi-start search (--all) takes the symmetric model's parameters")
@@ -101,18 +115,21 @@ def solve_gaits(kt, E0, xdot, thetadot, *, params: Parameters = PAPER, model="fl
     keep(solve_gait(kt, E0, xdot, thetadot, params=params, model=model, raise_on_failure=False))
     n_starts = len(_grid(model, grid))
     bar = _progress(n_starts, "multi-start search") if progress else None
-    candidates = _candidates(kt, E0, xdot, thetadot, params, model, grid, bar)
+    candidates = _candidates(kt, E0, xdot, thetadot, params, model, grid, bar, workers)
     if bar is not None:
         bar.close()
     starts = chosen_starts(candidates)
-    for guess in starts:
-        keep(shoot(kt, E0, xdot, thetadot, params=params, model=model, guess=guess, max_iter=SHOT_ITERATIONS))
+    for segments in {c[3] for c in candidates if c[1] in starts}:  # built once here, not in every worker
+        full_shooting(model, segments, STEPS)
+    for gait in parallel_map(_shot, [(s, kt, E0, xdot, thetadot, params, model) for s in starts], workers=workers):
+        keep(gait)
     search = {"starts": n_starts, "returned_to_apex": len(candidates), "shot": len(starts), "found": len(found),
               "grid": {"theta1_0": [-PITCHES, PITCHES, 3] if model != "rigid" else [0.0, 0.0, 1],
                        "gamma": [-ANGLES, ANGLES, grid]},
               "method": "the paper's branch member, then a grid of (theta1(0), gamma1, gamma2) starts run by the "
                         "event-located simulation to their next apex; the closest returns, "
-                        f"{PER_SEQUENCE} per phase sequence and {MAX_SHOTS} at the most, shot and confirmed; "
+                        f"{PER_SEQUENCE} per phase sequence and {MAX_SHOTS} at the most, shot ({SHOT_ITERATIONS} "
+                        f"iterations, left where max |G| > {SHOT_GIVE_UP[1]:g} after {SHOT_GIVE_UP[0]}) and confirmed; "
                         "duplicates (same events, period within 1e-7 s, angles within 1e-6 rad) kept once"}
     return GaitList(sorted(found, key=lambda g: g.period)[:max_gaits], search)
 

@@ -55,14 +55,14 @@ def extra_rows(gait) -> np.ndarray:
     return posedness_rows(len(gait.w), gait.xdot == 0 and gait.thetadot == 0, gait.model == "rigid", gait.asymmetric)
 
 
-def solve_cycle(model, segments, steps, w, cond, p, max_iter=60, asymmetric=False):
+def solve_cycle(model, segments, steps, w, cond, p, max_iter=60, asymmetric=False, give_up=None):
     """(Solution, poincare) of the full-cycle shooting with its well-posedness rows from w: Levenberg-Marquardt
-    within the feasible set (bounding.numerics.newton)."""
+    within the feasible set (bounding.numerics.newton; give_up as there)."""
     newton, poincare, residual = full_shooting(model, tuple(segments), steps, asymmetric)
     rows = posedness_rows(len(w), cond[1] == 0 and cond[2] == 0, model == "rigid", asymmetric)
     system, G = well_posed(newton, rows, kt_direction(model_of(model, asymmetric))), buffered(residual)
     sol = solve(lambda v: system(v, cond, p), w, tol=TOLERANCE, max_iter=max_iter,
-                feasible=lambda v: feasible(v, len(segments)), damped=True, stall=False,
+                feasible=lambda v: feasible(v, len(segments)), damped=True, stall=False, give_up=give_up,
                 residual=lambda v: np.r_[G(v, cond, p)[0], rows @ v])
     return sol, poincare
 
@@ -98,10 +98,12 @@ def _start(kt, E0, xdot, thetadot, params, model, guess, steps, cond, p, progres
     return segments, np.array(w, float)
 
 
-def shoot(kt, E0, xdot, thetadot, *, params, model, guess=None, steps=STEPS, progress=False, max_iter=60) -> Gait:
+def shoot(kt, E0, xdot, thetadot, *, params, model, guess=None, steps=STEPS, progress=False, max_iter=60,
+          give_up=None) -> Gait:
     """The gait from a start: a neighbouring Gait (its segment list; its half cycle first), a guess
     (theta1(0), gamma1, gamma2) whose simulation gives the segment list, or None (`symmetric_start`);
-    max_iter: the shooting's Levenberg-Marquardt iterations at each step level.
+    max_iter: the shooting's Levenberg-Marquardt iterations at each step level; give_up = (k, level): stop
+    where after k of them max |G| is still above level (bounding.numerics.newton.solve).
     A neighbour in the fore/hind asymmetric model (Gait.asymmetric) is solved in that model, by the full
     cycle only. Never raises on a failed solve: the Gait says what happened."""
     kt, E0, xdot, thetadot = validate(kt, E0, xdot, thetadot, params, model)
@@ -117,7 +119,8 @@ def shoot(kt, E0, xdot, thetadot, *, params, model, guess=None, steps=STEPS, pro
         return start
     segments, w = start
     for level in range(MAX_REFINEMENTS + 1):  # the steps per phase double while the flow's error stalls Newton
-        sol, poincare = solve_cycle(model, segments, steps, w, cond, p, max_iter=max_iter, asymmetric=asymmetric)
+        sol, poincare = solve_cycle(model, segments, steps, w, cond, p, max_iter=max_iter, asymmetric=asymmetric,
+                                    give_up=give_up)
         if sol.converged or sol.residual > 1e-5 or level == MAX_REFINEMENTS:
             break
         w, steps = sol.x, steps * 2  # nearly converged: go on from there with a finer flow

@@ -1,0 +1,71 @@
+"""Independent calls over a process pool: results in the order of the items, the time budget kept, and on an
+interrupt, a spent budget or a failed call no worker left behind. Workers are forked, so they start with the
+compiled functions the parent has loaded."""
+from __future__ import annotations
+
+import math
+import multiprocessing
+import os
+import signal
+from concurrent.futures import ProcessPoolExecutor, as_completed
+
+from bounding.numerics.budget import check, remaining
+
+
+def cores() -> int:
+    """The cores this process may run on."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not Linux
+        return os.cpu_count() or 1
+
+
+def parallel_map(fn, items, workers=None, bar=None) -> list:
+    """[fn(item) for item in items] over `workers` processes (default: every core; 1, or one item: in this
+    process); bar.update(1) after each result."""
+    items = list(items)
+    workers = min(workers or cores(), len(items))
+    results = [None] * len(items)
+    if workers <= 1:
+        for i, item in enumerate(items):
+            check()
+            results[i] = fn(item)
+            if bar is not None:
+                bar.update(1)
+        return results
+    pool = ProcessPoolExecutor(max_workers=workers, initializer=_worker_signals,
+                               mp_context=multiprocessing.get_context("fork"))
+    try:
+        futures = {pool.submit(fn, item): i for i, item in enumerate(items)}
+        for fut in as_completed(futures, timeout=remaining() if remaining() < math.inf else None):
+            results[futures[fut]] = fut.result()
+            if bar is not None:
+                bar.update(1)
+    except TimeoutError:  # as_completed waited out the time budget
+        _terminate(pool)
+        check()
+        raise
+    except BaseException:  # an interrupt, a spent budget or a failed call: leave no worker behind
+        _terminate(pool)
+        raise
+    pool.shutdown()
+    return results
+
+
+def _worker_signals():
+    """Workers leave interrupts to the parent (which terminates them) and die quietly on SIGTERM."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
+def _terminate(pool: ProcessPoolExecutor):
+    """Cancel what has not started, terminate the workers and reap them."""
+    processes = list((getattr(pool, "_processes", None) or {}).values())
+    pool.shutdown(wait=False, cancel_futures=True)
+    for proc in processes:
+        proc.terminate()
+    for proc in processes:
+        proc.join(timeout=5)
+        if proc.is_alive():
+            proc.kill()
+            proc.join(timeout=5)
