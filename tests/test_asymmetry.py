@@ -234,3 +234,32 @@ def test_hip_offset_moves_the_legs_only_and_equals_the_paper_at_D_equal_L():
     assert np.allclose(hips_D[:2] - hips_L[:2], step * np.r_[np.cos(-0.3), np.sin(-0.3)], atol=1e-14)
     assert np.allclose(hips_D[2:] - hips_L[2:], -step * np.r_[np.cos(0.3), np.sin(0.3)], atol=1e-14)
     assert np.allclose(mdl.coms(x, mdl.vector(inside, 250.0)), mdl.coms(x, mdl.vector(PAPER, 250.0)), atol=1e-15)
+
+
+def test_a_leg_stiffness_split_ends_where_the_hind_liftoff_grazes():
+    """Case 2 at k_t = 250, E0 = 300 J along the leg-stiffness split: the branch runs to a fold at ratio
+    0.52333, turns back, and ends where the hind liftoff grazes, at ratio 0.515672 (it had gone on past it,
+    through unknowns whose liftoff rate is negative, to a branch end at 0.518127). Every traced point has
+    positive crossing rates, the last one's liftoff rate is zero, and a gait of the returning sheet next to
+    the end is confirmed by the event-located simulation."""
+    from bounding.gait.asymmetry import Homotopy, parameters_of, trace_homotopy
+    from bounding.gait.branch import as_guess, grazing_tests
+    from bounding.gait.shooting import shoot
+    from bounding.studies.asymmetry_figure import R_MAX, split_parameters
+
+    start = solve_gait(250.0, 300.0, 0.5, -0.2)
+    line = Homotopy(PAPER.gait_vector(250.0), split_parameters(PAPER, "k_leg", R_MAX).gait_vector(250.0))
+    branch = trace_homotopy(start, line, [0.2])
+    ratio = {sp["kind"]: round(0.5 + sp["s"] * (R_MAX - 0.5), 6) for sp in branch.special_points}
+    assert ratio["grazing"] == 0.515672 and "branch_end" not in ratio, branch.special_points
+    folds = [round(0.5 + sp["s"] * (R_MAX - 0.5), 5) for sp in branch.special_points if sp["kind"] == "fold"]
+    assert 0.52333 in folds
+    (gait, curve), = branch.pieces
+    rates = np.array([[t.fn(X, 0, 0) for t in grazing_tests(gait, line.at)] for X in curve.X])
+    assert np.all(rates[:-1] > 0) and abs(rates[-1]).min() < 1e-8, rates[-3:]
+    returning = curve.X[-3]  # past the fold, two points before the end
+    assert returning[-1] < curve.X[:, -1].max() - 0.01
+    params = parameters_of(line.at(returning[-1]))
+    near = shoot(250.0, 300.0, 0.5, -0.2, params=params, model="flexible",
+                 guess=as_guess(gait, returning[:-1], curve.levels[-3], params=params))
+    assert near.success, near.message

@@ -28,7 +28,7 @@ import numpy as np
 
 from bounding.numerics.buffered import Buffered, buffered
 from bounding.numerics.continuation import tangent, trace
-from bounding.gait.branch import as_guess, duration_tests, on_curve
+from bounding.gait.branch import as_guess, duration_tests, grazing_tests, on_curve
 from bounding.gait.result import Gait
 from bounding.gait.segments import after_event, durations, full_shooting, shooting_once, swap
 from bounding.numerics.hybrid import Segment
@@ -138,10 +138,11 @@ def trace_homotopy(start: Gait, line: Homotopy, s_values) -> AsymmetryBranch:
     gait = _separated(lifted(start), line)
     X0, pieces, specials = np.r_[gait.w, 0.0], [], []
     while True:
-        curve = trace(_system(gait, line), X0, lo=-1e-9, hi=hi, tests=duration_tests(gait), tol=TOLERANCE, ds=0.1,
-                      ds_max=0.25, feasible=_angles_in_range, max_level=1, show=lambda u: f"s = {u:.6g}")
+        tests = duration_tests(gait) + grazing_tests(gait, line.at)  # a phase or a crossing rate through zero
+        curve = trace(_system(gait, line), X0, lo=-1e-9, hi=hi, tests=tests, tol=TOLERANCE, ds=0.1, ds_max=0.25,
+                      feasible=_angles_in_range, max_level=1, show=lambda u: f"s = {u:.6g}")
         pieces.append((gait, curve))
-        terminal = [sp for sp in curve.specials if sp.kind == "branch_end"]
+        terminal = [sp for sp in curve.specials if sp.kind in ("branch_end", "grazing")]
         if terminal:  # the located end belongs to the curve: members up to it are interpolated from it
             curve.X, curve.levels = np.vstack([curve.X, terminal[-1].X]), curve.levels + [terminal[-1].level]
         ends = [sp for sp in terminal if sp.test.startswith("duration_")]

@@ -46,12 +46,14 @@ GRAZES = {0: "the hind hip's descent at its touchdown stops: the hind foot only 
           3: "the fore leg's length rate at its liftoff falls to zero: the leg only grazes its natural length"}
 
 
-def grazing_tests(gait):
+def grazing_tests(gait, p_of=None):
     """The crossing rate of every touchdown and liftoff (segments.transversality: positive where the event
     crosses its guard as it must), as terminal test functions on the curve: where one falls to zero the
     event only grazes its guard, and beyond it the shooting's unknowns are no gait of this sequence (the
-    leg would have lifted off, or the foot touched down, earlier than the sequence says)."""
+    leg would have lifted off, or the foot touched down, earlier than the sequence says). p_of(u): the
+    parameter vector at the curve's parameter u = X[-1] (default: the gait's at k_t = exp(u))."""
     cond = np.array([gait.E0, gait.xdot, gait.thetadot])
+    p_of = p_of or (lambda u: gait.dynamics.vector(gait.params, math.exp(u), domain=False))
     last = {}  # the rates at the last point asked: every test of a point from one evaluation
 
     def rate(X, level, t, j):
@@ -59,7 +61,7 @@ def grazing_tests(gait):
         if key not in last:
             residual = full_shooting(gait.model, tuple(gait.segments), gait.steps * 2**level, gait.asymmetric)[2]
             last.clear()
-            last[key] = buffered(residual)(X[:-1], cond, gait.dynamics.vector(gait.params, math.exp(X[-1])))[1]
+            last[key] = buffered(residual)(X[:-1], cond, p_of(X[-1]))[1]
         return float(last[key][j])
 
     return [Test(f"transversality_{k + 1}_{EVENTS[e]}", "grazing", (lambda X, level, t, j=j: rate(X, level, t, j)),
