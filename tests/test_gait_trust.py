@@ -184,3 +184,26 @@ def test_a_branch_goes_through_a_sequence_change():
     assert change[0]["at"]["same_events"] and change[0]["at"]["period_match"] < 1e-9
     assert change[0]["inside"]["same_events"]
     assert not [sp for sp in fam.special_points if sp["kind"] == "branch_end"]
+
+
+@pytest.mark.parametrize("E0,xdot,thetadot,kt", [
+    (300.0, 0.0, 0.0, 396.80), (300.0, 0.5, -0.2, 316.88), (300.0, 1.0, -0.4, 331.94),
+    (400.0, 0.0, 0.0, 70.22), (400.0, 0.0, 0.0, 88.09), (400.0, 0.0, 0.0, 100.82), (400.0, 0.0, 0.0, 419.57),
+    (400.0, 0.5, -0.2, 84.06), (400.0, 0.5, -0.2, 338.82), (400.0, 1.0, -0.4, 83.80), (400.0, 1.0, -0.4, 351.22)])
+def test_fig7_floquet_crossings_are_where_their_test_is_zero(E0, xdot, thetadot, kt):
+    """Every Floquet crossing of Fig. 7 (the hop's and both bounding cases', at 300 and 400 J): the located gait's test
+    (det(DP -+ I) on the non-trivial multipliers, or max |lambda| - 1) is zero, and gaits solved 1 N m/rad
+    to either side (from the located one, each confirmed by the event-located simulation) have it of
+    opposite signs, a thousand times larger."""
+    from bounding.numerics.sensitivity import crossing_tests
+
+    fam = gait_family(E0, xdot, thetadot, kt_min=kt - 2, kt_max=kt + 2, points=2)
+    crossings = [sp for sp in fam.special_points if sp["kind"] == "floquet_crossing"]
+    assert len(crossings) == 1 and crossings[0]["kt"] == pytest.approx(kt, abs=0.005), fam.special_points
+    sp = crossings[0]
+    centre = solve_gait(sp["kt"], E0, xdot, thetadot, guess=fam.members[0])
+    sides = [solve_gait(sp["kt"] + d, E0, xdot, thetadot, guess=centre) for d in (-1.0, 1.0)]
+    assert centre.success and all(g.success for g in sides)
+    name = sp["test"].split(",")[0].removeprefix("floquet_")
+    here, lo, hi = (crossing_tests(g.floquet_nontrivial)[name] for g in (centre, *sides))
+    assert lo * hi < 0 and abs(here) < 1e-3 * min(abs(lo), abs(hi)), (sp["test"], lo, here, hi)
