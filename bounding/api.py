@@ -93,6 +93,22 @@ def gait_family(E0, xdot, thetadot, *, kt_min, kt_max, points=10, model="flexibl
                   model=model, progress=progress, floquet_crossings=floquet_crossings)
 
 
+def special_curves(*, model="flexible", kt, E0=None, energy=None, n=1, kinds=None, seeds=3, impact="paper",
+                   params=None, **values):
+    """Curves of special points over (k_t, E) (`bounding curves`; bounding.flexible.curves.special_curves):
+    kt and E0 (or energy, the same axis for the flexible body) as 'A:B' or (A, B)."""
+    from bounding.flexible.curves import KINDS
+    from bounding.flexible.curves import special_curves as curves
+
+    if model != "flexible":
+        raise ValueError(f"special_curves: model must be 'flexible' (the flexible body's k_t families), got {model!r}")
+    if (E0 is None) == (energy is None):
+        raise TypeError("special_curves takes E0 or energy (the same axis), not both")
+    span = [tuple(float(v) for v in (s.split(":") if isinstance(s, str) else s)) for s in (kt, E0 or energy)]
+    return curves(n, kt=span[0], energy=span[1], kinds=tuple(kinds or KINDS), seeds=seeds, impact=impact,
+                  params=parameters(params, **values))
+
+
 def _axis(value) -> str:
     """An atlas axis as the CLI takes it: 'A:B:K', or one value."""
     if isinstance(value, str):

@@ -143,6 +143,8 @@ def run(args) -> int:
         if summary["failed"]:
             print(f"bounding: {summary['failed']} atlas lines raised (first: {summary['errors'][0]}); rerun the same "
                   "command to retry them", file=sys.stderr)
+    elif args.command == "curves":
+        code = _curves(args, params)
     elif args.command == "atlas-plot":
         from bounding.studies.atlas_plot import plot_store
 
@@ -164,6 +166,30 @@ def run(args) -> int:
         for path in make_all(args.out, params, quick=args.quick, which=which):
             print(path)
     return code
+
+
+def _curves(args, params) -> int:
+    from bounding.flexible.curves import special_curves
+
+    kinds = tuple(k.strip() for k in args.kinds.split(","))
+    curves = special_curves(args.n, kt=args.kt, energy=args.E0, kinds=kinds, seeds=args.seeds, impact=args.impact,
+                            params=params)
+    out = curves.as_dict()
+    if args.json:
+        _print(out, True)
+    else:
+        for c in out["curves"]:
+            a, b = c["points"][0], c["points"][-1]
+            print(f"{c['kind']:<11} {len(c['points']):>3} points from (k_t {a['kt']:.6g}, E {a['energy']:.6g}) to "
+                  f"(k_t {b['kt']:.6g}, E {b['energy']:.6g}); ends: {'; '.join(e['reason'] for e in c['ends'])}"
+                  + "".join(f"; {p['kind']} at (k_t {p['kt']:.6g}, E {p['energy']:.6g})" for p in c["codim2"]))
+    for s in out["unfollowed"]:
+        print(f"bounding: the {s['kind']} at k_t = {s['kt']:.6g}, E = {s['energy']:.6g} J was not continued: "
+              f"{s['reason']}", file=sys.stderr)
+    if not out["curves"]:
+        print(f"bounding: no special point of kinds {', '.join(kinds)} in the families at the {args.seeds} seed "
+              "energies inside the box", file=sys.stderr)
+    return 0 if out["curves"] else 3
 
 
 def _gait_request(args, params):
@@ -222,7 +248,8 @@ def _gait(args, params) -> int:
 
 FLAGS = {"k_t": "--kt", "kt_min": "--kt-min", "kt_max": "--kt-max", "points": "--points", "n": "--n", "phi": "--phi",
          "energy": "--energy", "apex_height": "--apex-height", "period": "--period", "E0": "--E0", "xdot": "--xdot",
-         "thetadot": "--thetadot", "k_leg": "--k-leg", "m": "--m", "J": "--J", "L": "--L", "l": "--l", "g": "--g",
+         "thetadot": "--thetadot", "kinds": "--kinds", "k_leg": "--k-leg", "m": "--m", "J": "--J", "L": "--L",
+         "l": "--l", "g": "--g",
          **{side: "--" + side.replace("_", "-") for side in SIDES + ("D", "D1", "D2")}}
 
 

@@ -145,6 +145,23 @@ def _numbers(flag: str, names: str, count: int | None):
     return parse
 
 
+def _span(flag: str, valid: str):
+    """argparse type: a range A:B of finite numbers with A < B, or a refusal naming the flag."""
+    VALID[flag] = f"a range A:B with A < B, in {valid}"
+
+    def parse(text):
+        parts = text.split(":")
+        try:
+            lo, hi = (float(v) for v in parts) if len(parts) == 2 else (None, None)
+        except ValueError:
+            lo = hi = None
+        if lo is None or not (lo == lo and hi == hi and abs(lo) != float("inf") and abs(hi) != float("inf")
+                              and lo < hi):
+            raise argparse.ArgumentTypeError(f"{flag} must be {VALID[flag]}, got {_shown(text)}")
+        return lo, hi
+    return parse
+
+
 def _shown(text: str) -> str:
     """A value as typed, shortened where it is long."""
     return repr(text) if len(text) <= 60 else f"{text[:40]!r}... ({len(text)} characters)"
@@ -182,6 +199,7 @@ EXAMPLES = {
     "atlas": "bounding atlas --model flexible --n 1 --energy 200:400:21 --kt 20:1000:41 --store atlas.zarr --json",
     "atlas-plot": "bounding atlas-plot atlas.zarr --out figures",
     "export-c": "bounding export-c --model gait --out controller/",
+    "curves": "bounding curves --model flexible --n 2 --over kt,E0 --kt 100:1000 --E0 250:450 --json",
 }
 DESCRIPTIONS = {
     "approx": "The approximate periodic solution (17) of the linearized flexible body model for (k_t, n, phi), "
@@ -206,6 +224,10 @@ DESCRIPTIONS = {
     "export-c": "The derived functions of one model (dynamics M(q), f(q, qdot), guards, impact maps, GRF, "
                 "energy, ...) as self-contained C (C99 and libm) with a header and a README, the parameters "
                 "an argument and every output dense, for embedding in a robot controller.",
+    "curves": "Where the k_t families change, as curves over (k_t, E): each kind of special point the families "
+              "locate (fold, Floquet multiplier at +1 or -1, grazing) continued in the energy by a minimally "
+              "augmented shooting system, seeded from the special points of families at a few energies, with the "
+              "cusps and turns on the way and where each curve leaves the box. The flexible body model.",
     "atlas-plot": "Heat maps of an atlas store over k_t and its other axis (the first value of any further "
                   "axes): impulse relative to the rigid body, peak GRF (gait), largest Floquet modulus; no "
                   "admissible orbit shaded, special points on top.",
@@ -328,6 +350,23 @@ def build(description: str) -> argparse.ArgumentParser:
                         "installed package), or 'synchronous' (this process, Dask's synchronous scheduler)")
     p.add_argument("--json", action="store_true",
                    help="print {store, points, computed, skipped, failed, seconds} as JSON")
+
+    p = _sub(sub, "curves", "curves of special points over (k_t, E): folds, Floquet +1 / -1, grazing")
+    p.add_argument("--model", choices=("flexible",), required=True,
+                   help="flexible: the flexible body model's k_t families at fixed energy (Fig. 4)")
+    p.add_argument("--over", choices=("kt,E0", "kt,energy"), default="kt,E0",
+                   help="the two parameters: k_t and the energy (E0 and energy name the same axis here)")
+    p.add_argument("--kt", type=_span("--kt", _range("k_t")), required=True, metavar="A:B",
+                   help=f"the box in k_t [N m/rad]; in {_range('k_t')}")
+    p.add_argument("--E0", "--energy", type=_span("--E0", "(E_floor, inf) J"), required=True, dest="E0",
+                   metavar="A:B", help="the box in the energy [J]; above the energy floor at --kt's least value")
+    _n(p)
+    p.add_argument("--kinds", default="fold,floquet_+1,floquet_-1,grazing",
+                   help="comma-separated kinds among fold, floquet_+1, floquet_-1, grazing; default all four")
+    p.add_argument("--seeds", type=_integer("--seeds", 1, 20), default=3, metavar="K",
+                   help="energies (evenly inside the box) whose k_t families seed the curves; in [1, 20]; default 3")
+    _impact(p)
+    _add_params(p)
 
     p = _sub(sub, "atlas-plot", "heat maps of an atlas store over its two last axes")
     p.add_argument("path", help="the atlas store (bounding atlas --store)")
