@@ -5,7 +5,7 @@ continued in the energy as a curve, not read off a grid of families.
 Each curve is traced by the pseudo-arclength continuation of bounding.numerics.continuation in
 X = [z, log k_t, log E] on a minimally augmented system: the shooting system G(z; k_t, E) = 0 of the energy
 anchor with one defining function g(X) = 0 appended,
-- fold: s of the bordered system [[Q^T G_z, b], [c^T, 0]] [v; s] = [0; 1] (Q an orthonormal basis of the
+- fold: s of the bordered system `[[Q^T G_z, b], [c^T, 0]] [v; s] = [0; 1]` (Q an orthonormal basis of the
   range of [G_z, G_log kt] at the seed, b, c the singular vectors of Q^T G_z's least singular value there:
   s is zero exactly where G_z loses rank, the family's fold in k_t);
 - Floquet +1 / -1: (l1 -+ 1)(l2 -+ 1) of the non-trivial pair: DP's multipliers are 0 (the section), 1
