@@ -9,7 +9,7 @@ STAMP := $(VENV)/.installed-stamp
 export PYTHONDONTWRITEBYTECODE :=
 export PYTHONPYCACHEPREFIX := $(CURDIR)/$(VENV)/pycache
 
-.PHONY: all test test-vm test-repeat derive paper bench compile docs clean
+.PHONY: all test test-vm test-repeat fuzz derive paper bench compile docs clean
 
 all: test
 
@@ -30,6 +30,10 @@ $(eval $(REPEAT):;@:)
 endif
 test-repeat: $(STAMP)
 	$(BIN)/python tests/repeat.py $(REPEAT)
+
+## fuzz: the whole-domain fuzz at length (400 examples a test; BOUNDING_FUZZ_SEED repeats a run)
+fuzz: $(STAMP)
+	BOUNDING_FUZZ_EXAMPLES=$${BOUNDING_FUZZ_EXAMPLES:-400} $(BIN)/python -m pytest tests/test_fuzz_domain.py
 
 ## derive: re-derive every model (SymPy) and rewrite generated/
 derive: $(STAMP)

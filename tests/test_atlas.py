@@ -185,6 +185,23 @@ def test_a_worker_killed_mid_run_has_its_task_retried_and_the_atlas_matches_a_se
     _same(_values(store), _values(reference))
 
 
+def test_a_worker_that_dies_while_the_cluster_starts_is_survived(reference, tmp_path):
+    """The first worker to start dies during its start-up (a Dask preload that exits the process once, before
+    the worker has joined): the cluster's start fails ('Nanny failed to start'), is begun again with one line
+    on stderr, and the atlas equals the one computed without faults."""
+    preload, marker = tmp_path / "die_once.py", tmp_path / "died"
+    preload.write_text(f"import os, pathlib\nmarker = pathlib.Path({str(marker)!r})\nif not marker.exists():\n"
+                       "    marker.touch()\n    os._exit(1)\n")
+    store = str(tmp_path / "startup.zarr")
+    env = os.environ | {"DASK_DISTRIBUTED__WORKER__PRELOAD": json.dumps([str(preload)])}
+    proc = subprocess.run([sys.executable, "-m", "bounding.cli", "atlas", *GRID, "--store", store, "--workers", "2",
+                           "--json"], capture_output=True, text=True, env=env, timeout=240)
+    assert marker.exists() and proc.returncode == 0, proc.stderr
+    assert "a worker died while the Dask cluster started" in proc.stderr and "(2 of 3)" in proc.stderr
+    assert json.loads(proc.stdout)["computed"] == 15
+    _same(_values(store), _values(reference))
+
+
 def test_an_interrupted_atlas_leaves_a_valid_store_that_the_next_run_completes(reference, tmp_path, capsys):
     # one worker here (two in the test above, synchronous in the reference): the same atlas, value for value
     store = str(tmp_path / "interrupted.zarr")

@@ -304,12 +304,35 @@ QUIET_CLUSTER = {"distributed.worker.profile.enabled": False, "distributed.admin
                  "distributed.admin.system-monitor.interval": "2s"}
 
 
-def _distributed(spec, todo, workers, scheduler, finished, errors, progress):
-    import contextlib
+CLUSTER_STARTS = 3  # a worker that dies while the embedded cluster starts ends that start: up to this many
+
+
+def _cluster(workers, show):
+    """The embedded LocalCluster, started again (after one line on stderr) where a worker died while it
+    started ("Nanny failed to start"); a worker that dies later is the scheduler's to replace."""
     import logging
 
+    from dask.distributed import LocalCluster
+
+    for attempt in range(1, CLUSTER_STARTS + 1):
+        try:
+            # ":0": the scheduler's HTTP server on a free port (the default 8787 would warn on stderr whenever
+            # another cluster holds it); the dashboard (bokeh) on it only where someone can look at it
+            return LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
+                                dashboard_address=":0", scheduler_kwargs={"dashboard": show},
+                                silence_logs=logging.CRITICAL)
+        except RuntimeError as exc:  # the cluster closed what it had started before raising
+            if attempt == CLUSTER_STARTS:
+                raise RuntimeError(f"the Dask cluster failed to start {CLUSTER_STARTS} times: {exc}") from None
+            print(f"bounding: a worker died while the Dask cluster started ({exc}); starting it again "
+                  f"({attempt + 1} of {CLUSTER_STARTS})", file=sys.stderr)
+
+
+def _distributed(spec, todo, workers, scheduler, finished, errors, progress):
+    import contextlib
+
     import dask
-    from dask.distributed import Client, LocalCluster, as_completed
+    from dask.distributed import Client, as_completed
 
     show = progress and sys.stderr.isatty()  # the scheduler and its dashboard, once, on a terminal only
     with contextlib.ExitStack() as stack:  # closed in reverse: the client, then the embedded cluster
@@ -317,11 +340,7 @@ def _distributed(spec, todo, workers, scheduler, finished, errors, progress):
             client = stack.enter_context(Client(scheduler, timeout=30))
         else:
             stack.enter_context(dask.config.set(QUIET_CLUSTER))
-            # ":0": the scheduler's HTTP server on a free port (the default 8787 would warn on stderr whenever
-            # another cluster holds it); the dashboard (bokeh) on it only where someone can look at it
-            cluster = stack.enter_context(LocalCluster(
-                n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True, dashboard_address=":0",
-                scheduler_kwargs={"dashboard": show}, silence_logs=logging.CRITICAL))
+            cluster = stack.enter_context(_cluster(workers, show))
             client = stack.enter_context(Client(cluster))
         if show:
             import importlib.util
