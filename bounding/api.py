@@ -93,6 +93,18 @@ def gait_family(E0, xdot, thetadot, *, kt_min, kt_max, points=10, model="flexibl
                   model=model, progress=progress, floquet_crossings=floquet_crossings)
 
 
+def optimize(*, E0, xdot, thetadot, vary="kt", bounds=None, objective="peak_grf", model="gait", starts=2,
+             scan_points=12, params=None, **values):
+    """The k_t (and k_leg) minimising a gait's peak GRF or vertical impulse (`bounding optimize`;
+    bounding.studies.optimize.optimize): vary as 'kt' or 'kt,k_leg', bounds as {'kt': (50, 1000)}."""
+    from bounding.studies.optimize import optimize as run
+
+    names = tuple(v.strip() for v in vary.split(",")) if isinstance(vary, str) else tuple(vary)
+    return run(E0=E0, xdot=xdot, thetadot=thetadot, vary=names, bounds=bounds, objective=objective,
+               params=parameters(params, **values), model="rigid" if model == "rigid" else "flexible", starts=starts,
+               scan_points=scan_points)
+
+
 def special_curves(*, model="flexible", kt, E0=None, energy=None, n=1, kinds=None, seeds=3, impact="paper",
                    params=None, **values):
     """Curves of special points over (k_t, E) (`bounding curves`; bounding.flexible.curves.special_curves):

@@ -145,6 +145,8 @@ def run(args) -> int:
                   "command to retry them", file=sys.stderr)
     elif args.command == "curves":
         code = _curves(args, params)
+    elif args.command == "optimize":
+        code = _optimize(args, params)
     elif args.command == "atlas-plot":
         from bounding.studies.atlas_plot import plot_store
 
@@ -166,6 +168,37 @@ def run(args) -> int:
         for path in make_all(args.out, params, quick=args.quick, which=which):
             print(path)
     return code
+
+
+def _optimize(args, params) -> int:
+    from bounding.studies.optimize import optimize
+
+    vary = tuple(v.strip() for v in args.vary.split(",") if v.strip())
+    bounds = {}
+    for item in filter(None, (s.strip() for s in args.bounds.split(","))):
+        name, _, span = item.partition("=")
+        try:
+            lo, hi = (float(v) for v in span.split(":"))
+        except ValueError:
+            raise ValueError(f"--bounds takes NAME=LO:HI,... (e.g. kt=50:1000), got {item!r}") from None
+        bounds[name.strip()] = (lo, hi)
+    if set(bounds) - set(vary):
+        raise ValueError(f"--bounds names {', '.join(sorted(set(bounds) - set(vary)))}, which --vary does not")
+    if args.model == "rigid" and "kt" in vary:
+        raise ValueError("--vary kt: the rigid body has no spine spring; vary k_leg")
+    design = optimize(E0=args.E0, xdot=args.xdot, thetadot=args.thetadot, vary=vary, bounds=bounds,
+                      objective=args.objective, params=params, model="rigid" if args.model == "rigid" else "flexible",
+                      starts=args.starts, scan_points=args.scan_points)
+    out = design.as_dict()
+    if args.json:
+        _print(out, True)
+    else:
+        print(design.message)
+        print(f"{design.iterations} SLSQP iterations, {design.evaluations} gait solves with their gradients, from "
+              + "; ".join(", ".join(f"{k} = {v:.6g}" for k, v in s.items()) for s in design.starts))
+    if not design.success:
+        print(f"bounding: {design.status}: {design.message}", file=sys.stderr)
+    return 0 if design.success else 3
 
 
 def _curves(args, params) -> int:

@@ -1,0 +1,265 @@
+"""Design by gradient-based optimisation: the spine stiffness k_t (and the leg stiffness k_leg) that minimise a
+bounding gait's peak ground reaction force or its vertical impulse at fixed (E0, xdot_c(0), thetadot1(0)).
+
+Reduced space: the gait is solved at every trial design (the shooting system G(w; p) = 0 as an equality
+constraint eliminated by Newton, warm-started from the nearest gait met so far), and the objective's gradient
+comes from the implicit function theorem on that system (bounding.gait.sensitivity.gait_sensitivities), not
+from finite differences. peak_grf, the larger of the two legs' located peaks, is not smooth where they are
+equal; it is minimised in epigraph form: min t subject to t >= peak_hind, t >= peak_fore. Variables are
+log k_t and log k_leg, within the given bounds and within the gait branch: a dense scan along the branch
+(bounding.gait.family, warm started member to member) finds where it exists and gives the starts, its best
+points, for SciPy's SLSQP (a few variables and two smooth constraints: a dense SQP, no interior-point
+machinery needed). The KKT residual is measured at the answer from the gradients and the active
+constraints' non-negative multipliers (NNLS).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from bounding.gait import gait_family, gait_sensitivities, solve_gait
+from bounding.parameters import PAPER, Parameters
+
+OBJECTIVES = ("peak_grf", "impulse")
+VARIABLES = {"kt": "k_t", "k_leg": "k_leg"}  # flag name -> gait_sensitivities' name
+SAME_PEAK = 1e-7  # relative: two legs' peaks this close are one (the symmetric model's R-symmetric gaits)
+WARM_STEP = 0.02  # log x: the largest step of the warm starts along the branch (2 % in k_t)
+MAX_ITERATIONS = 60  # SLSQP's, a local search
+END_MARGIN = 1e-6  # relative: how far inside a located branch end the search stays (the gait grazes there)
+KKT_TOLERANCE = 1e-5  # the KKT residual (_kkt), in log x and the objective relative to its value
+
+
+class OffBranch(Exception):
+    """A trial design at which the gait of the branch was not found."""
+
+
+@dataclass
+class Design:
+    """An optimum with its evidence, after SciPy's OptimizeResult."""
+
+    success: bool
+    status: str
+    message: str
+    x: dict = field(default_factory=dict)  # the design: kt, k_leg
+    objective: str = ""
+    value: float | None = None
+    gait: object = None
+    active: list = field(default_factory=list)  # the bounds and constraints active at the optimum
+    kkt_residual: float | None = None
+    iterations: int = 0
+    evaluations: int = 0  # gait solves (each with its gradient)
+    starts: list = field(default_factory=list)  # the scan's designs the local solves began from
+    scan: list = field(default_factory=list)  # (design, value) of the scan along the branch
+
+    def as_dict(self) -> dict:
+        return {"success": self.success, "status": self.status, "message": self.message, "x": self.x,
+                "objective": self.objective, "value": self.value, "active": self.active,
+                "kkt_residual": self.kkt_residual, "iterations": self.iterations, "evaluations": self.evaluations,
+                "starts": self.starts, "scan": [{"x": x, "value": v} for x, v in self.scan],
+                "gait": self.gait.as_dict() if self.gait is not None else None}
+
+
+class _Problem:
+    """The gait, its objective pieces and their gradients at designs y = log x, each solve warm-started from
+    the nearest gait met so far."""
+
+    def __init__(self, E0, xdot, thetadot, vary, objective, params, model, known):
+        self.E0, self.xdot, self.thetadot, self.vary = E0, xdot, thetadot, vary
+        self.objective, self.params, self.model = objective, params, model
+        self.known = list(known)  # (y, gait)
+        self.evaluations = 0
+        self._last = None
+        self._pieces = {}
+
+    def design(self, y) -> dict:
+        return {name: float(math.exp(v)) for name, v in zip(self.vary, y)}
+
+    def gait(self, y):
+        y = np.asarray(y, float)
+        if self._last is not None and np.array_equal(self._last[0], y):
+            return self._last[1]
+        y0, gait = min(self.known, key=lambda k: float(np.linalg.norm(k[0] - y)))
+        # along the branch from the nearest gait met, in steps of at most WARM_STEP in log x: a solve from far
+        # can land on the other sheet next to a fold (the branch's end), which is no gait of the branch
+        steps = max(1, math.ceil(float(np.linalg.norm(y - y0)) / WARM_STEP))
+        for s in range(1, steps + 1):
+            x = self.design(y0 + (y - y0) * s / steps)
+            params = self.params.replace(k_leg=x.get("k_leg", self.params.k_leg))
+            gait = solve_gait(x.get("kt", gait.kt), self.E0, self.xdot, self.thetadot, params=params,
+                              model=self.model, guess=gait, raise_on_failure=False)
+            self.evaluations += 1
+            if not gait.success or not gait.peaks:
+                raise OffBranch(f"no confirmed gait of the branch at {x}: {gait.message}")
+        self.known.append((y, gait))
+        self._last = (y, gait)
+        return gait
+
+    def pieces(self, y):
+        """(values, gradients in y): the two legs' peaks (peak_grf) or the total vertical impulse."""
+        key = np.asarray(y, float).tobytes()
+        if key not in self._pieces:
+            self._pieces[key] = self._measured(y)
+        return self._pieces[key]
+
+    def _measured(self, y):
+        gait = self.gait(y)
+        sens = gait_sensitivities(gait)
+        x = self.design(y)
+        scale = np.array([x[name] for name in self.vary])  # d/dlog x = x d/dx
+        if self.objective == "peak_grf":
+            values = np.array(gait.peak_grf, float)
+            grads = np.array([[sens[f"peak_grf_{leg}"][VARIABLES[v]] for v in self.vary] for leg in ("hind", "fore")])
+        else:
+            values = np.array([gait.impulse["total_vertical"]])
+            grads = np.array([[sens["impulse_hind_vertical"][VARIABLES[v]] + sens["impulse_fore_vertical"][VARIABLES[v]]
+                               for v in self.vary]])
+        return values, grads * scale
+
+
+def gradient_check(problem: _Problem, y, h=1e-4) -> float:
+    """The largest relative difference between the IFT gradient and central differences at y (each side a
+    converged gait)."""
+    _, grads = problem.pieces(y)
+    worst = 0.0
+    for j in range(len(y)):
+        e = np.eye(len(y))[j] * h
+        fd = (problem.pieces(y + e)[0] - problem.pieces(y - e)[0]) / (2 * h)
+        worst = max(worst, float(np.max(np.abs(fd - grads[:, j]) / np.maximum(np.abs(fd), 1e-9))))
+        problem.pieces(y)  # back at y: the cache holds its gait
+    return worst
+
+
+def optimize(*, E0, xdot, thetadot, vary=("kt",), bounds=None, objective="peak_grf", params: Parameters = PAPER,
+             model="flexible", starts=2, scan_points=12) -> Design:
+    """The design in `vary` (kt, k_leg) within `bounds` (name: (lo, hi)) that minimises `objective` (module
+    doc). Never raises on a failed search: the Design says what happened."""
+    from scipy.optimize import minimize
+
+    if objective not in OBJECTIVES:
+        raise ValueError(f"objective must be one of {', '.join(OBJECTIVES)} (peak_grf_vertical and max_floquet "
+                         f"have no exact gradient here yet), got {objective!r}")
+    vary = tuple(vary)
+    if not vary or set(vary) - set(VARIABLES) or len(set(vary)) != len(vary):
+        raise ValueError(f"vary must name some of {', '.join(VARIABLES)}, each once, got {','.join(vary)}")
+    bounds = {**{"kt": (50.0, 1000.0), "k_leg": (0.5 * params.k_leg, 2.0 * params.k_leg)}, **(bounds or {})}
+    for name in vary:
+        lo, hi = bounds[name]
+        if not (0 < lo < hi and math.isfinite(hi)):
+            raise ValueError(f"bounds must give {name}=LO:HI with 0 < LO < HI, got {lo}:{hi}")
+    kt_lo, kt_hi = bounds["kt"] if "kt" in vary else (250.0, 250.0)
+    # the scan along the branch in k_t at the bounds' middle k_leg: where the branch is, and the starts
+    k_leg0 = math.sqrt(bounds["k_leg"][0] * bounds["k_leg"][1]) if "k_leg" in vary else params.k_leg
+    base = params.replace(k_leg=k_leg0)
+    if "kt" in vary:
+        fam = gait_family(E0, xdot, thetadot, kt_min=kt_lo, kt_max=kt_hi, points=scan_points, params=base, model=model,
+                          floquet_crossings=False)
+        members = [g for g in fam.members if g.success and g.peaks]
+    else:
+        g = solve_gait(params.k_t or 250.0, E0, xdot, thetadot, params=base, model=model, raise_on_failure=False)
+        members = [g] if g.success and g.peaks else []
+    if not members:
+        return Design(False, "no_start", f"no confirmed gait of the branch in the bounds at E0 = {E0}, xdot = "
+                      f"{xdot}, thetadot = {thetadot}", objective=objective)
+    known = [(np.log([g.kt if v == "kt" else k_leg0 for v in vary]), g) for g in members]
+
+    def value_of(g):
+        return max(g.peak_grf) if objective == "peak_grf" else g.impulse["total_vertical"]
+
+    scan = [({"kt": g.kt, "k_leg": k_leg0}, value_of(g)) for g in members]
+    problem = _Problem(E0, xdot, thetadot, vary, objective, params, model, known)
+    # the branch's own extent in k_t bounds the search: its located end (a grazing, a branch end) if it has
+    # one inside the bounds, else its last member; past it the gait is another or none
+    ends = [s for s in (fam.special_points if "kt" in vary else []) if s["kind"] in ("grazing", "branch_end")
+            and s["kt"] >= members[-1].kt]
+    kt_top = min([bounds["kt"][1], *[s["kt"] * (1 - END_MARGIN) for s in ends]]) if ends else \
+        min(bounds["kt"][1], members[-1].kt)
+    ends_at = {"kt": (f"the branch's end ({ends[0]['kind']} at k_t = {ends[0]['kt']:.6g})" if ends else
+                      "the last k_t of the scan with a gait of the branch" if kt_top < bounds["kt"][1] else None)}
+    lo = np.log([max(bounds["kt"][0], members[0].kt) if v == "kt" else bounds[v][0] for v in vary])
+    hi = np.log([kt_top if v == "kt" else bounds[v][1] for v in vary])
+    order = sorted(range(len(members)), key=lambda i: value_of(members[i]))
+    chosen = [known[i][0] for i in order[:starts]]
+    best, iterations, failures = None, 0, []
+    for y0 in chosen:
+        values0, _ = problem.pieces(y0)
+        scale = float(np.max(values0))
+        n = len(vary)
+        # the symmetric model's gaits are R-symmetric: both legs' peaks are one function, and two identical
+        # constraints would make SLSQP's subproblems degenerate; then the peak itself is the objective
+        epigraph = objective == "peak_grf" and abs(values0[0] - values0[1]) > SAME_PEAK * scale
+
+        def f(z):
+            return z[-1] if epigraph else problem.pieces(z[:n])[0][0] / scale
+
+        def df(z):
+            return np.r_[np.zeros(n), 1.0] if epigraph else np.r_[problem.pieces(z[:n])[1][0] / scale, 0.0]
+
+        cons = [{"type": "ineq", "fun": lambda z, k=k: z[-1] - problem.pieces(z[:n])[0][k] / scale,
+                 "jac": lambda z, k=k: np.r_[-problem.pieces(z[:n])[1][k] / scale, 1.0]} for k in range(2)] \
+            if epigraph else []
+        z0 = np.r_[y0, float(np.max(values0)) / scale]
+        try:
+            res = minimize(f, z0, jac=df, method="SLSQP", constraints=cons,
+                           bounds=[*zip(lo, hi), (0.0, 10.0)], options={"ftol": 1e-12, "maxiter": MAX_ITERATIONS})
+        except OffBranch as exc:
+            failures.append(str(exc))
+            continue
+        iterations += int(res.nit)
+        try:
+            values, _ = problem.pieces(res.x[:n])
+        except OffBranch as exc:
+            failures.append(str(exc))
+            continue
+        v = float(np.max(values)) if objective == "peak_grf" else float(values[0])
+        if best is None or v < best[0]:
+            best = (v, res, y0)
+    if best is None:
+        return Design(False, "not_converged", "every local search left the branch: " + "; ".join(failures),
+                      objective=objective, evaluations=problem.evaluations, scan=scan)
+    v, res, _ = best
+    y = res.x[:len(vary)]
+    gait = problem.gait(y)
+    active, kkt = _kkt(problem, y, lo, hi, objective, vary, v, ends_at if "kt" in vary else {})
+    ok = bool(res.success) and kkt <= KKT_TOLERANCE
+    message = (f"minimum of {objective} = {v:.6g} {'N' if objective == 'peak_grf' else 'N s'} at "
+               + ", ".join(f"{k} = {x:.6g}" for k, x in problem.design(y).items())
+               + (f"; active: {', '.join(active)}" if active else "; interior")
+               + f"; KKT residual {kkt:.2e}; SLSQP: {res.message}")
+    return Design(ok, "success" if ok else "not_converged", message, problem.design(y), objective, v, gait, active,
+                  kkt, iterations, problem.evaluations, [problem.design(c) for c in chosen], scan)
+
+
+def _kkt(problem, y, lo, hi, objective, vary, scale, upper_is=None):
+    """(active bounds and constraints, KKT residual): the norm of the objective's gradient less the best
+    non-negative combination of the active constraints' gradients (NNLS), in the variables log x and the
+    objective divided by its value (dimensionless)."""
+    from scipy.optimize import nnls
+
+    values, grads = problem.pieces(y)
+    values, grads = values / scale, grads / scale
+    n = len(y)
+    active, normals = [], []
+    for j in range(n):
+        if y[j] <= lo[j] + 1e-9:
+            active.append(f"{vary[j]} at its lower bound {math.exp(lo[j]):.6g}")
+            normals.append(np.eye(n + 1)[j])
+        elif y[j] >= hi[j] - 1e-9:
+            what = (upper_is or {}).get(vary[j])
+            active.append(f"{vary[j]} at " + (what if what else f"its upper bound {math.exp(hi[j]):.6g}"))
+            normals.append(-np.eye(n + 1)[j])
+    if objective == "peak_grf":  # min t: grad (0, 1); constraints t - peak_k >= 0, active where t = peak_k
+        g = np.r_[np.zeros(n), 1.0]
+        t = float(np.max(values))
+        for k, leg in enumerate(("hind", "fore")):
+            if values[k] >= t * (1 - 1e-6):
+                active.append(f"peak_grf_{leg} is the larger peak" if values[1 - k] < t * (1 - 1e-6) else
+                              f"peak_grf_{leg} = the other leg's peak")
+                normals.append(np.r_[-grads[k], 1.0])
+    else:
+        g = np.r_[grads[0], 0.0]
+    if not normals:
+        return active, float(np.linalg.norm(g))
+    _, r = nnls(np.array(normals).T, g)
+    return active, float(r)

@@ -1,0 +1,82 @@
+"""Design by optimisation (bounding optimize, bd.optimize): exact gradients against central differences, the
+optimum against a dense scan of the gait family, and an optimum on a bound (here the branch's end) said so."""
+import json
+
+import numpy as np
+import pytest
+
+import bounding as bd
+from bounding.cli.main import main
+from bounding.gait import gait_family, solve_gait
+from bounding.parameters import PAPER
+from bounding.studies.optimize import _Problem, gradient_check
+
+
+@pytest.mark.parametrize("objective", ["peak_grf", "impulse"])
+def test_the_gradients_are_the_central_differences(objective):
+    """d(objective)/d(log k_t, log k_leg) from the implicit function theorem against central differences of
+    converged gaits (h = 1e-4 in the logs), case 3 at k_t = 250, E0 = 300 J."""
+    gait = solve_gait(250.0, 300.0, 1.0, -0.4)
+    y = np.log([250.0, PAPER.k_leg])
+    problem = _Problem(300.0, 1.0, -0.4, ("kt", "k_leg"), objective, PAPER, "flexible", [(y, gait)])
+    assert gradient_check(problem, y) < 1e-6
+
+
+def test_an_optimum_at_the_branchs_end_is_the_scans_least_and_says_so():
+    """Case 3 at 300 J: the peak GRF falls along the whole branch, so its least is at the branch's end, the
+    hind liftoff's grazing at k_t = 426.38, and the design says so; a dense scan of the family (continued
+    member to member up to the end) has its least at its last point, equal to the optimum's to 0.01 N."""
+    design = bd.optimize(E0=300, xdot=1.0, thetadot=-0.4, vary="kt", bounds={"kt": (50, 1000)}, scan_points=8)
+    assert design.success and design.kkt_residual < 1e-5, design.message
+    assert design.x["kt"] == pytest.approx(426.38, abs=0.01)
+    assert design.active[0].startswith("kt at the branch's end (grazing at k_t = 426.38")
+    scan = gait_family(300.0, 1.0, -0.4, kt_min=400.0, kt_max=design.x["kt"], points=12, floquet_crossings=False)
+    peaks = [max(g.peak_grf) for g in scan.members if g.success]
+    assert len(peaks) == 12 and int(np.argmin(peaks)) == 11
+    assert design.value == pytest.approx(peaks[-1], abs=0.01)
+    assert design.gait.success and max(design.gait.peak_grf) == pytest.approx(design.value, rel=1e-12)
+
+
+def test_an_interior_optimum_agrees_with_a_dense_scan_refined():
+    """Case 3 at 400 J (Fig. 7's non-monotone line): an interior least of the peak GRF near k_t = 81.5, with a
+    KKT residual below 1e-6; a dense scan of the family brackets it within its spacing, and Brent's method on
+    the bracket (gait solves only, no gradient) meets the optimum to 1e-6 relative."""
+    from scipy.optimize import minimize_scalar
+
+    design = bd.optimize(E0=400, xdot=1.0, thetadot=-0.4, vary="kt", bounds={"kt": (50, 1000)}, scan_points=8)
+    assert design.success and not design.active[0].startswith("kt at") and design.kkt_residual < 1e-6
+    scan = gait_family(400.0, 1.0, -0.4, kt_min=70.0, kt_max=95.0, points=11, floquet_crossings=False)
+    members = [g for g in scan.members if g.success]
+    i = int(np.argmin([max(g.peak_grf) for g in members]))
+    assert members[i - 1].kt < design.x["kt"] < members[i + 1].kt
+    near = {"gait": members[i]}
+
+    def peak(kt):
+        near["gait"] = solve_gait(kt, 400.0, 1.0, -0.4, guess=near["gait"])
+        return max(near["gait"].peak_grf)
+
+    brent = minimize_scalar(peak, bounds=(members[i - 1].kt, members[i + 1].kt), method="bounded",
+                            options={"xatol": 1e-9})
+    assert brent.x == pytest.approx(design.x["kt"], rel=1e-6)
+    assert design.value <= brent.fun + 1e-9
+
+
+def test_the_command_prints_the_design_as_json(capsys):
+    code = main(["optimize", "--model", "gait", "--objective", "peak_grf", "--vary", "kt", "--bounds", "kt=150:400",
+                 "--E0", "300", "--xdot", "0.5", "--thetadot", "-0.2", "--scan-points", "5", "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert code == 0, out["message"]
+    assert {"success", "status", "message", "x", "value", "active", "kkt_residual", "iterations", "evaluations",
+            "gait"} <= set(out)
+    assert 150 <= out["x"]["kt"] <= 400 and out["gait"]["success"]
+
+
+@pytest.mark.parametrize("argv,says", [
+    (["--vary", "kt", "--bounds", "k_leg=1:2"], "--bounds names k_leg, which --vary does not"),
+    (["--model", "rigid", "--vary", "kt"], "--vary kt: the rigid body has no spine spring"),
+    (["--vary", "kt", "--bounds", "kt=50"], "--bounds takes NAME=LO:HI"),
+])
+def test_bad_designs_are_refused_in_one_line(capsys, argv, says):
+    code = main(["optimize", *argv, "--E0", "300", "--xdot", "1", "--thetadot", "-0.4"])
+    err = capsys.readouterr().err
+    assert code == 2 and len(err.strip().splitlines()) == 1 and says in err, err
