@@ -93,7 +93,7 @@ def gait_family(E0, xdot, thetadot, *, kt_min, kt_max, points=10, model="flexibl
                   model=model, progress=progress, floquet_crossings=floquet_crossings)
 
 
-def optimize(*, E0, xdot, thetadot, vary="kt", bounds=None, objective="peak_grf", model="gait", starts=2,
+def optimize(*, E0, xdot, thetadot, vary="kt", bounds=None, objective="peak_grf", model="gait", starts=3,
              scan_points=12, params=None, **values):
     """The k_t (and k_leg) minimising a gait's peak GRF or vertical impulse (`bounding optimize`;
     bounding.studies.optimize.optimize): vary as 'kt' or 'kt,k_leg', bounds as {'kt': (50, 1000)}."""

@@ -37,18 +37,23 @@ def test_an_optimum_at_the_branchs_end_is_the_scans_least_and_says_so():
     assert design.gait.success and max(design.gait.peak_grf) == pytest.approx(design.value, rel=1e-12)
 
 
-def test_an_interior_optimum_agrees_with_a_dense_scan_refined():
-    """Case 3 at 400 J (Fig. 7's non-monotone line): an interior least of the peak GRF near k_t = 81.5, with a
-    KKT residual below 1e-6; a dense scan of the family brackets it within its spacing, and Brent's method on
-    the bracket (gait solves only, no gradient) meets the optimum to 1e-6 relative."""
+def test_several_minima_are_each_found_and_the_interior_one_agrees_with_a_dense_scan_refined():
+    """Case 3 at 400 J (Fig. 7's non-monotone line): the peak GRF has an interior local minimum near k_t = 81.5
+    (KKT residual below 1e-6) and its least at the branch's end, k_t = 432.60; a local search from each of
+    the scan's local minima finds both. A dense scan brackets the interior one within its spacing, and
+    Brent's method on the bracket (gait solves only, no gradient) meets it to 1e-6 relative."""
     from scipy.optimize import minimize_scalar
 
     design = bd.optimize(E0=400, xdot=1.0, thetadot=-0.4, vary="kt", bounds={"kt": (50, 1000)}, scan_points=8)
-    assert design.success and not design.active[0].startswith("kt at") and design.kkt_residual < 1e-6
+    assert design.success and design.x["kt"] == pytest.approx(432.60, abs=0.01), design.message
+    assert design.active[0].startswith("kt at the branch's end (grazing")
+    inner = [m for m in design.local_minima if 60 < m["x"]["kt"] < 110]
+    assert len(inner) == 1 and inner[0]["value"] > design.value and inner[0]["kkt_residual"] < 1e-6
+    assert not inner[0]["active"][0].startswith("kt at"), inner[0]["active"]
     scan = gait_family(400.0, 1.0, -0.4, kt_min=70.0, kt_max=95.0, points=11, floquet_crossings=False)
     members = [g for g in scan.members if g.success]
     i = int(np.argmin([max(g.peak_grf) for g in members]))
-    assert members[i - 1].kt < design.x["kt"] < members[i + 1].kt
+    assert members[i - 1].kt < inner[0]["x"]["kt"] < members[i + 1].kt
     near = {"gait": members[i]}
 
     def peak(kt):
@@ -57,8 +62,8 @@ def test_an_interior_optimum_agrees_with_a_dense_scan_refined():
 
     brent = minimize_scalar(peak, bounds=(members[i - 1].kt, members[i + 1].kt), method="bounded",
                             options={"xatol": 1e-9})
-    assert brent.x == pytest.approx(design.x["kt"], rel=1e-6)
-    assert design.value <= brent.fun + 1e-9
+    assert brent.x == pytest.approx(inner[0]["x"]["kt"], rel=1e-6)
+    assert inner[0]["value"] <= brent.fun + 1e-9
 
 
 def test_the_command_prints_the_design_as_json(capsys):

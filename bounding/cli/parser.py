@@ -322,8 +322,9 @@ def build(description: str) -> argparse.ArgumentParser:
     _num(p, "--E0", "(E0_floor(k_t), inf) J", "E_0 at the apex [J] (see gait)", required=True)
     _num(p, "--xdot", "(-inf, inf) m/s, finite", "forward speed xdot_c(0) at the apex [m/s]", required=True)
     _num(p, "--thetadot", "(-inf, inf) rad/s, finite", "pitch rate thetadot1(0) at the apex [rad/s]", required=True)
-    p.add_argument("--starts", type=_integer("--starts", 1, 20), default=2, metavar="N",
-                   help="local searches, from the best points of the scan; in [1, 20]; default 2")
+    p.add_argument("--starts", type=_integer("--starts", 1, 20), default=3, metavar="N",
+                   help="local searches, from the scan's local minima along the branch, the least first; in [1, 20]; "
+                        "default 3")
     p.add_argument("--scan-points", type=_integer("--scan-points", 3, 200), default=12, dest="scan_points",
                    metavar="N", help="k_t points of the scan along the branch; in [3, 200]; default 12")
     _add_params(p, leg=True)

@@ -52,12 +52,14 @@ class Design:
     evaluations: int = 0  # gait solves (each with its gradient)
     starts: list = field(default_factory=list)  # the scan's designs the local solves began from
     scan: list = field(default_factory=list)  # (design, value) of the scan along the branch
+    local_minima: list = field(default_factory=list)  # every local search's answer, the least first
 
     def as_dict(self) -> dict:
         return {"success": self.success, "status": self.status, "message": self.message, "x": self.x,
                 "objective": self.objective, "value": self.value, "active": self.active,
                 "kkt_residual": self.kkt_residual, "iterations": self.iterations, "evaluations": self.evaluations,
                 "starts": self.starts, "scan": [{"x": x, "value": v} for x, v in self.scan],
+                "local_minima": self.local_minima,
                 "gait": self.gait.as_dict() if self.gait is not None else None}
 
 
@@ -132,7 +134,7 @@ def gradient_check(problem: _Problem, y, h=1e-4) -> float:
 
 
 def optimize(*, E0, xdot, thetadot, vary=("kt",), bounds=None, objective="peak_grf", params: Parameters = PAPER,
-             model="flexible", starts=2, scan_points=12) -> Design:
+             model="flexible", starts=3, scan_points=12) -> Design:
     """The design in `vary` (kt, k_leg) within `bounds` (name: (lo, hi)) that minimises `objective` (module
     doc). Never raises on a failed search: the Design says what happened."""
     from scipy.optimize import minimize
@@ -179,9 +181,13 @@ def optimize(*, E0, xdot, thetadot, vary=("kt",), bounds=None, objective="peak_g
                       "the last k_t of the scan with a gait of the branch" if kt_top < bounds["kt"][1] else None)}
     lo = np.log([max(bounds["kt"][0], members[0].kt) if v == "kt" else bounds[v][0] for v in vary])
     hi = np.log([kt_top if v == "kt" else bounds[v][1] for v in vary])
-    order = sorted(range(len(members)), key=lambda i: value_of(members[i]))
-    chosen = [known[i][0] for i in order[:starts]]
-    best, iterations, failures = None, 0, []
+    vals = [value_of(g) for g in members]
+    # starts: the scan's local minima along the branch (its ends included), the least first; a landscape with
+    # several minima (Fig. 7 at 400 J is not monotone) gets a local search from each
+    minima = [i for i in range(len(vals)) if (i == 0 or vals[i] <= vals[i - 1]) and
+              (i == len(vals) - 1 or vals[i] <= vals[i + 1])]
+    chosen = [known[i][0] for i in sorted(minima, key=lambda i: vals[i])[:starts]]
+    best, iterations, failures, local = None, 0, [], []
     for y0 in chosen:
         values0, _ = problem.pieces(y0)
         scale = float(np.max(values0))
@@ -213,6 +219,10 @@ def optimize(*, E0, xdot, thetadot, vary=("kt",), bounds=None, objective="peak_g
             failures.append(str(exc))
             continue
         v = float(np.max(values)) if objective == "peak_grf" else float(values[0])
+        y = res.x[:n]
+        active, kkt = _kkt(problem, y, lo, hi, objective, vary, v, ends_at if "kt" in vary else {})
+        if not any(np.allclose(y, m[0], rtol=0, atol=1e-6) for m in local):
+            local.append((y, v, active, kkt))
         if best is None or v < best[0]:
             best = (v, res, y0)
     if best is None:
@@ -227,8 +237,14 @@ def optimize(*, E0, xdot, thetadot, vary=("kt",), bounds=None, objective="peak_g
                + ", ".join(f"{k} = {x:.6g}" for k, x in problem.design(y).items())
                + (f"; active: {', '.join(active)}" if active else "; interior")
                + f"; KKT residual {kkt:.2e}; SLSQP: {res.message}")
+    others = sorted((m for m in local if not np.allclose(m[0], y, rtol=0, atol=1e-6)), key=lambda m: m[1])
+    if others:
+        message += "; other local minima: " + "; ".join(
+            f"{m[1]:.6g} at " + ", ".join(f"{k} = {x:.6g}" for k, x in problem.design(m[0]).items()) for m in others)
     return Design(ok, "success" if ok else "not_converged", message, problem.design(y), objective, v, gait, active,
-                  kkt, iterations, problem.evaluations, [problem.design(c) for c in chosen], scan)
+                  kkt, iterations, problem.evaluations, [problem.design(c) for c in chosen], scan,
+                  [{"x": problem.design(m[0]), "value": m[1], "active": m[2], "kkt_residual": m[3]}
+                   for m in sorted(local, key=lambda m: m[1])])
 
 
 def _kkt(problem, y, lo, hi, objective, vary, scale, upper_is=None):
