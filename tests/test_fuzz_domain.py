@@ -21,7 +21,7 @@ from tests.test_fuzz import _finite_json, _run
 FUZZ = settings(max_examples=FUZZ_EXAMPLES, deadline=None, derandomize=False,
                 suppress_health_check=[HealthCheck.too_slow])
 BUDGET = 20.0  # s a command: past it, exit 3 with its reason
-GAIT_BUDGET = 8.0 if FUZZ_EXAMPLES < 50 else 30.0  # s a gait (a cold solve far from the paper's cases: seconds)
+GAIT_BUDGET = 5.0 if FUZZ_EXAMPLES < 50 else 30.0  # s a gait (a cold solve far from the paper's cases: seconds)
 
 
 def log_uniform(name):

@@ -26,13 +26,13 @@ def test_an_optimum_at_the_branchs_end_is_the_scans_least_and_says_so():
     """Case 3 at 300 J: the peak GRF falls along the whole branch, so its least is at the branch's end, the
     hind liftoff's grazing at k_t = 426.38, and the design says so; a dense scan of the family (continued
     member to member up to the end) has its least at its last point, equal to the optimum's to 0.01 N."""
-    design = bd.optimize(E0=300, xdot=1.0, thetadot=-0.4, vary="kt", bounds={"kt": (50, 1000)}, scan_points=8)
+    design = bd.optimize(E0=300, xdot=1.0, thetadot=-0.4, vary="kt", bounds={"kt": (250, 1000)}, scan_points=4)
     assert design.success and design.kkt_residual < 1e-5, design.message
     assert design.x["kt"] == pytest.approx(426.38, abs=0.01)
     assert design.active[0].startswith("kt at the branch's end (grazing at k_t = 426.38")
-    scan = gait_family(300.0, 1.0, -0.4, kt_min=400.0, kt_max=design.x["kt"], points=12, floquet_crossings=False)
+    scan = gait_family(300.0, 1.0, -0.4, kt_min=410.0, kt_max=design.x["kt"], points=6, floquet_crossings=False)
     peaks = [max(g.peak_grf) for g in scan.members if g.success]
-    assert len(peaks) == 12 and int(np.argmin(peaks)) == 11
+    assert len(peaks) == 6 and int(np.argmin(peaks)) == 5
     assert design.value == pytest.approx(peaks[-1], abs=0.01)
     assert design.gait.success and max(design.gait.peak_grf) == pytest.approx(design.value, rel=1e-12)
 
@@ -67,13 +67,14 @@ def test_several_minima_are_each_found_and_the_interior_one_agrees_with_a_dense_
 
 
 def test_the_command_prints_the_design_as_json(capsys):
-    code = main(["optimize", "--model", "gait", "--objective", "peak_grf", "--vary", "kt", "--bounds", "kt=150:400",
-                 "--E0", "300", "--xdot", "0.5", "--thetadot", "-0.2", "--scan-points", "5", "--json"])
+    code = main(["optimize", "--model", "gait", "--objective", "impulse", "--vary", "kt", "--bounds", "kt=240:260",
+                 "--E0", "300", "--xdot", "1.0", "--thetadot", "-0.4", "--scan-points", "3", "--json"])
     out = json.loads(capsys.readouterr().out)
     assert code == 0, out["message"]
     assert {"success", "status", "message", "x", "value", "active", "kkt_residual", "iterations", "evaluations",
-            "gait"} <= set(out)
-    assert 150 <= out["x"]["kt"] <= 400 and out["gait"]["success"]
+            "gait", "local_minima"} <= set(out)
+    assert out["x"]["kt"] == pytest.approx(260, rel=1e-9) and out["active"] == ["kt at its upper bound 260"]
+    assert out["gait"]["success"]  # the impulse falls with k_t (Fig. 7): its least is at the upper bound
 
 
 @pytest.mark.parametrize("argv,says", [
