@@ -244,3 +244,13 @@ def test_huge_and_long_values_are_named_not_echoed_whole(capsys):
     assert code == 2 and "100000-digit number" in err and "inf" not in err
     code, _, err = run(capsys, "approx", "--n", "1", "--phi", "1.5708", "--kt", "0." + "1" * 5000 + "x")
     assert code == 2 and len(err) < 300 and "5003 characters" in err
+
+
+def test_a_start_whose_residual_is_not_finite_says_so_without_inf(capsys):
+    """orbit --kt 500 --apex-height 10: inside the stated range, but (17)'s start there (phi = 0.0022) gives a
+    flight the model cannot follow: exit 3, and no 'inf' in the message (it had said 'residual inf after 0
+    iterations (residual inf)')."""
+    code, out, err = run(capsys, "orbit", "--kt", "500", "--apex-height", "10", "--json")
+    d = json.loads(out)
+    assert code == 3 and d["status"] == "not_converged" and d["residual"] is None
+    assert "residual is not finite at its start" in err and "inf" not in err and len(err.strip().splitlines()) == 1

@@ -69,7 +69,9 @@ def _text(obj, as_json, columns=None) -> str:
 
 def _fail(result) -> int:
     """One line on stderr for a result that did not succeed; the exit code 3."""
-    print(f"bounding: {result.status.label}: {result.message} (residual {result.residual:.3g})", file=sys.stderr)
+    residual = "" if result.residual is None or not math.isfinite(result.residual) else \
+        f" (residual {result.residual:.3g})"
+    print(f"bounding: {result.status.label}: {result.message}{residual}", file=sys.stderr)
     return 3
 
 

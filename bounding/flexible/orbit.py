@@ -221,7 +221,11 @@ def refine(kt, n, impact, anchor, value, params, z0, level=0) -> Orbit:
     orbit = Orbit(kt, n, impact, anchor, value, params, z, res, its, converged=res <= TOLERANCE, level=level)
     where = f"orbit at k_t = {kt}, n = {n}, {anchor} = {value}"
     if not orbit.converged:
-        orbit.message = f"{where} did not converge: residual {res:.3e} > {TOLERANCE:g} after {its} iterations"
+        orbit.message = (f"{where} did not converge: residual {res:.3e} > {TOLERANCE:g} after {its} iterations"
+                         if math.isfinite(res) else
+                         f"{where} did not converge: the shooting residual is not finite at its start (a flight "
+                         f"of {float(z0[4]):.6g} s from q0 = {np.round(np.asarray(z0[:4], float), 6).tolist()}), "
+                         "whose flow the model cannot follow")
         return orbit
     orbit.integration_error = err
     if z[4] <= 1e-6 * float(z0[4]):
