@@ -183,7 +183,7 @@ def every_gait_at_a_point() -> float:
     after a first call (which builds the functions of the phase sequences it meets); then its shots alone on
     the first three starts it shoots, against the strongest plain SciPy formulation refining the same starts:
     fsolve on the R-symmetric half cycle (solve_ivp, DOP853), at most 60 evaluations a start (the toolkit's
-    shots stop at 12 Levenberg-Marquardt iterations, or after 6 above 0.5). --all runs its simulations and
+    shots stop at 12 Levenberg-Marquardt iterations, or after 5 above 0.5). --all runs its simulations and
     shots over every core; the same search in one process is timed too. Returns the slowest case's --all
     time."""
     from bench import gait_baseline as GB

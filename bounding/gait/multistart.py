@@ -32,8 +32,8 @@ PER_SEQUENCE = 3  # starts shot per phase sequence, those returning closest to t
 MAX_SHOTS = 24  # starts shot at the most
 SHOT_ITERATIONS = 12  # Levenberg-Marquardt iterations of a shot: a start that needs more is left (a converging
 # one takes 4-9; a start far from any gait took 60 at 22 ms a Jacobian)
-SHOT_GIVE_UP = (6, 0.5)  # a shot whose max |G| is still above 0.5 after 6 iterations is left: of 64 shots at
-# k_t = 100, 250, 400 and E0 = 300, 400 J in the three cases, the 12 that converged were at most 0.072 there
+SHOT_GIVE_UP = (5, 0.5)  # a shot whose max |G| is still above 0.5 after 5 iterations is left: of 64 shots at
+# k_t = 100, 250, 400 and E0 = 300, 400 J in the three cases, the 12 that converged were at most 0.082 there
 
 
 class GaitList(list):
