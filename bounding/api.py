@@ -93,6 +93,13 @@ def gait_family(E0, xdot, thetadot, *, kt_min, kt_max, points=10, model="flexibl
                   model=model, progress=progress, floquet_crossings=floquet_crossings)
 
 
+def open_atlas(path):
+    """An atlas store as an xarray Dataset with units and long names (bounding.studies.atlas_store.open_atlas)."""
+    from bounding.studies.atlas_store import open_atlas as opened
+
+    return opened(str(path))
+
+
 def optimize(*, E0, xdot, thetadot, vary="kt", bounds=None, objective="peak_grf", model="gait", starts=3,
              scan_points=12, params=None, **values):
     """The k_t (and k_leg) minimising a gait's peak GRF or vertical impulse (`bounding optimize`;

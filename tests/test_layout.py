@@ -12,6 +12,7 @@ MAX_LINES = 420  # "about 400"
 LAYERS = {
     "generated": 0,
     "bounding": 1, "bounding.parameters": 1, "bounding.results": 1,  # the shared vocabulary
+    "bounding.units": 1.5,  # the results' units and tables (it names the parameters)
     "bounding.numerics": 2,
     "bounding.flexible": 3, "bounding.gait": 3,
     "bounding.studies": 4,
@@ -113,7 +114,7 @@ def test_every_runtime_module_is_in_a_layer_package():
     assert {"bounding.numerics.newton", "bounding.flexible.orbit", "bounding.gait.solve",
             "bounding.studies.atlas", "bounding.cli.main"} <= set(names)
     top_level = sorted(n for n in names if n.count(".") == 1 and not (RUNTIME / n.split(".")[1]).is_dir())
-    assert top_level == ["bounding.api", "bounding.parameters", "bounding.results"]
+    assert top_level == ["bounding.api", "bounding.parameters", "bounding.results", "bounding.units"]
     for name in names:
         layer_of(name)
 

@@ -110,8 +110,10 @@ def run(args) -> int:
     elif args.command == "family":
         from bounding.flexible.family import family
 
+        _check_csv(args)
         fam = family(args.n, energy=args.energy, kt_min=args.kt_min, kt_max=args.kt_max, points=args.points,
                      impact=args.impact, params=params, progress=True)
+        _write_csv(args, fam)
         rows = [dict(o.as_dict(), branch=o.branch) for o in fam.orbits]
         if fam.missing:
             print(f"bounding: no orbit of n = {args.n} at energy {args.energy} for {len(fam.missing)} of "
@@ -124,8 +126,10 @@ def run(args) -> int:
     elif args.command == "gait-family":
         from bounding.gait import gait_family
 
+        _check_csv(args)
         fam = gait_family(args.E0, args.xdot, args.thetadot, kt_min=args.kt_min, kt_max=args.kt_max,
                           points=args.points, params=params, model=args.model, progress=True)
+        _write_csv(args, fam)
         failed = [g for g in fam.members if not g.success]
         for g in failed:
             print(f"bounding: no periodic gait at k_t = {g.kt:.6g}: {g.message}", file=sys.stderr)
@@ -145,10 +149,10 @@ def run(args) -> int:
         if summary["failed"]:
             print(f"bounding: {summary['failed']} atlas lines raised (first: {summary['errors'][0]}); rerun the same "
                   "command to retry them", file=sys.stderr)
-    elif args.command == "curves":
-        code = _curves(args, params)
-    elif args.command == "optimize":
-        code = _optimize(args, params)
+    elif args.command in ("curves", "optimize"):
+        from bounding.cli import design
+
+        code = (design.curves if args.command == "curves" else design.optimize)(args, params, _print)
     elif args.command == "atlas-plot":
         from bounding.studies.atlas_plot import plot_store
 
@@ -172,59 +176,30 @@ def run(args) -> int:
     return code
 
 
-def _optimize(args, params) -> int:
-    from bounding.studies.optimize import optimize
+def _check_csv(args):
+    """--csv's folder must be writable (refused before any work)."""
+    if args.csv:
+        import pathlib
 
-    vary = tuple(v.strip() for v in args.vary.split(",") if v.strip())
-    bounds = {}
-    for item in filter(None, (s.strip() for s in args.bounds.split(","))):
-        name, _, span = item.partition("=")
-        try:
-            lo, hi = (float(v) for v in span.split(":"))
-        except ValueError:
-            raise ValueError(f"--bounds takes NAME=LO:HI,... (e.g. kt=50:1000), got {item!r}") from None
-        bounds[name.strip()] = (lo, hi)
-    if set(bounds) - set(vary):
-        raise ValueError(f"--bounds names {', '.join(sorted(set(bounds) - set(vary)))}, which --vary does not")
-    if args.model == "rigid" and "kt" in vary:
-        raise ValueError("--vary kt: the rigid body has no spine spring; vary k_leg")
-    design = optimize(E0=args.E0, xdot=args.xdot, thetadot=args.thetadot, vary=vary, bounds=bounds,
-                      objective=args.objective, params=params, model="rigid" if args.model == "rigid" else "flexible",
-                      starts=args.starts, scan_points=args.scan_points)
-    out = design.as_dict()
-    if args.json:
-        _print(out, True)
-    else:
-        print(design.message)
-        print(f"{design.iterations} SLSQP iterations, {design.evaluations} gait solves with their gradients, from "
-              + "; ".join(", ".join(f"{k} = {v:.6g}" for k, v in s.items()) for s in design.starts))
-    if not design.success:
-        print(f"bounding: {design.status}: {design.message}", file=sys.stderr)
-    return 0 if design.success else 3
+        probe_folder("--csv", str(pathlib.Path(args.csv).resolve().parent))
 
 
-def _curves(args, params) -> int:
-    from bounding.flexible.curves import special_curves
+def _write_csv(args, fam):
+    """--csv: the family's DataFrame as CSV (df.to_csv, no index), written whole or not at all."""
+    if not args.csv:
+        return
+    import os
+    import pathlib
 
-    kinds = tuple(k.strip() for k in args.kinds.split(","))
-    curves = special_curves(args.n, kt=args.kt, energy=args.E0, kinds=kinds, seeds=args.seeds, impact=args.impact,
-                            params=params)
-    out = curves.as_dict()
-    if args.json:
-        _print(out, True)
-    else:
-        for c in out["curves"]:
-            a, b = c["points"][0], c["points"][-1]
-            print(f"{c['kind']:<11} {len(c['points']):>3} points from (k_t {a['kt']:.6g}, E {a['energy']:.6g}) to "
-                  f"(k_t {b['kt']:.6g}, E {b['energy']:.6g}); ends: {'; '.join(e['reason'] for e in c['ends'])}"
-                  + "".join(f"; {p['kind']} at (k_t {p['kt']:.6g}, E {p['energy']:.6g})" for p in c["codim2"]))
-    for s in out["unfollowed"]:
-        print(f"bounding: the {s['kind']} at k_t = {s['kt']:.6g}, E = {s['energy']:.6g} J was not continued: "
-              f"{s['reason']}", file=sys.stderr)
-    if not out["curves"]:
-        print(f"bounding: no special point of kinds {', '.join(kinds)} in the families at the {args.seeds} seed "
-              "energies inside the box", file=sys.stderr)
-    return 0 if out["curves"] else 3
+    df = fam.to_dataframe()
+    path = pathlib.Path(args.csv)
+    tmp = path.with_name(f".{path.name}.part")
+    try:
+        with open(tmp, "w", newline="") as fh:
+            df.to_csv(fh, index=False)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
 
 
 def _gait_request(args, params):

@@ -129,6 +129,9 @@ def _kt_grid(p, points):
                                           f"in [2, {MAX_POINTS[p.prog.split()[-1]]}]; default {points}")
     p.add_argument("--partial", action="store_true",
                    help="exit 0 when some members were found (default: exit 3 unless every grid point has one)")
+    p.add_argument("--csv", metavar="PATH",
+                   help="also write the members as CSV: one row each, the JSON's scalar fields as columns (the "
+                        "table of .to_dataframe(), whose df.attrs hold the units)")
 
 
 def _numbers(flag: str, names: str, count: int | None):

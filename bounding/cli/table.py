@@ -4,17 +4,8 @@ from __future__ import annotations
 
 import math
 
-UNITS = {
-    "kt": "N m/rad", "k_t": "N m/rad", "period": "s", "impulse": "N s", "energy": "J", "energy_b": "J", "E0": "J",
-    "apex_height": "m", "jump_height": "m", "phi": "rad", "phi_E": "rad", "phi_Gamma": "rad", "omega": "rad/s",
-    "touchdown_speed": "m/s", "margin": "m", "q0": "m, rad, m/s, rad/s", "xdot": "m/s", "thetadot": "rad/s",
-    "touchdown_angles": "rad", "peak_grf": "N", "duty_factors": "1", "m": "kg", "J": "kg m^2", "L": "m", "l": "m",
-    "g": "m/s^2", "k_leg": "N/m", "y_c": "m", "x_c": "m", "theta1": "rad", "theta2": "rad", "xdot_c": "m/s",
-    "ydot_c": "m/s", "thetadot1": "rad/s", "thetadot2": "rad/s", "hind_vertical": "N s", "fore_vertical": "N s",
-    "hind_horizontal": "N s", "fore_horizontal": "N s", "total_vertical": "N s", "total_magnitude": "N s",
-    "peak_grf_hind": "N", "peak_grf_fore": "N", "hind_impulse": "N s", "fore_impulse": "N s",
-}
-HIDDEN = {"floquet", "definition"}  # long lists the JSON keeps; the table shows their summary fields instead
+from bounding.units import flat as _flat
+from bounding.units import unit as _unit
 
 ORBIT_COLUMNS = ("kt", "branch", "period", "impulse", "energy", "apex_height", "phi", "stability", "status")
 GAIT_COLUMNS = ("kt", "period", "jump_height", "duty_factors", "peak_grf", "impulse.hind_vertical",
@@ -31,20 +22,6 @@ def value_text(v) -> str:
     if isinstance(v, (list, tuple)):
         return "[" + ", ".join(value_text(x) for x in v) + "]" if v else "none"
     return str(v)
-
-
-def _flat(d: dict, prefix: str = ""):
-    for k, v in d.items():
-        if k in HIDDEN:
-            continue
-        if isinstance(v, dict):
-            yield from _flat(v, f"{prefix}{k}.")
-        else:
-            yield f"{prefix}{k}", v
-
-
-def _unit(name: str) -> str:
-    return UNITS.get(name.rsplit(".", 1)[-1], "")
 
 
 def _aligned(rows: list[list[str]]) -> str:

@@ -78,6 +78,14 @@ class SpecialCurves(list):
     def as_dict(self) -> dict:
         return {"curves": [c.as_dict() for c in self], "seeds": self.seeds, "unfollowed": self.unfollowed}
 
+    def to_dataframe(self):
+        """One row per curve point (kind, curve index, kt, energy, residual, defining, the orbit's scalar
+        fields as member.*), units in df.attrs["units"]."""
+        from bounding.units import to_dataframe
+
+        return to_dataframe([{"kind": c["kind"], "curve": i, **p} for i, c in enumerate(self.as_dict()["curves"])
+                             for p in c["points"]])
+
 
 def _shooting(impact, n, params):
     """(X, level) -> (G, [G_z, G_log kt, G_log E]) of the energy anchor at X = [z, log k_t, log E]."""

@@ -43,6 +43,12 @@ class Family:
         """The orbits found (the name a GaitFamily uses)."""
         return self.orbits
 
+    def to_dataframe(self):
+        """One row per orbit (its JSON's scalar fields and its branch), units in df.attrs["units"]."""
+        from bounding.units import to_dataframe
+
+        return to_dataframe([dict(o.as_dict(), branch=o.branch) for o in self.orbits])
+
 
 def _system(impact, kind, n, params, value):
     """(X, level) -> (G, [G_z, dG/dlog k_t]) at X = [z, log k_t]. The last answer is kept: the test

@@ -31,6 +31,12 @@ class GaitFamily:
     special_points: list = field(default_factory=list)  # dicts: kind, kt, reason, test, member
     curve: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
 
+    def to_dataframe(self):
+        """One row per grid point's gait, found or not (its JSON's scalar fields), units in df.attrs["units"]."""
+        from bounding.units import to_dataframe
+
+        return to_dataframe([g.as_dict() for g in self.members])
+
 
 def _floquet_tests(gait) -> dict:
     """Member-level test functions of Floquet crossings (det(DP - I), det(DP + I), max |lambda| - 1)."""

@@ -43,6 +43,12 @@ class GaitList(list):
         super().__init__(gaits)
         self.search = search or {}
 
+    def to_dataframe(self):
+        """One row per gait (its JSON's scalar fields), by period, units in df.attrs["units"]."""
+        from bounding.units import to_dataframe
+
+        return to_dataframe([g.as_dict() for g in self])
+
 
 def _same(a: Gait, b: Gait) -> bool:
     return (event_groups(a.segments, a.durations) == event_groups(b.segments, b.durations)

@@ -47,7 +47,8 @@ def _template(spec: "AtlasSpec", command: str):
                                                      ", ".join(f"{i} {k}" for i, k in enumerate(KINDS))})
     data["done"] = xr.Variable(line_dims, da.zeros(line_shape, chunks=tuple([1] * len(line_dims)), dtype="int8"),
                                {"long_name": "1: the line is written"})
-    coords = {a: (a, np.asarray(v, float), {"units": UNITS.get(a, "")}) for a, v in spec.axes.items()}
+    coords = {a: (a, np.asarray(v, float), {"units": UNITS.get(a, ""), "long_name": LONG_NAMES.get(a, a)})
+              for a, v in spec.axes.items()}
     params = spec.parameters()
     attrs = {"atlas": spec.identity(), "model": spec.model, "toolkit_version": __version__, "schema": SCHEMA,
              "command": command,
@@ -58,6 +59,30 @@ def _template(spec: "AtlasSpec", command: str):
 
 UNITS = {"kt": "N m/rad", "energy": "J", "phi": "rad", "E0": "J", "xdot": "m/s", "thetadot": "rad/s",
          "thetadot_ratio": "rad/m", "m": "kg", "J": "kg m^2", "L": "m", "l": "m", "g": "m/s^2", "k_leg": "N/m"}
+
+
+LONG_NAMES = {"kt": "spine stiffness k_t", "energy": "flight energy E", "phi": "phase at take-off phi",
+              "E0": "apex energy E0", "xdot": "forward speed at the apex", "thetadot": "pitch rate at the apex",
+              "thetadot_ratio": "pitch rate / forward speed at the apex", "m": "body mass m", "J": "body inertia J",
+              "L": "half body length L", "l": "leg length l", "g": "gravity g", "k_leg": "leg stiffness k_leg"}
+
+
+def open_atlas(path: str):
+    """An atlas store as an xarray Dataset (lazy, dask): every variable and axis with its units and long name
+    (CF-style), so that ds.peak_grf.plot() labels its axes. A store of another schema is refused."""
+    import xarray as xr
+
+    try:
+        ds = xr.open_zarr(path)
+    except Exception as exc:  # noqa: BLE001 - not a store: say so in one line
+        raise StoreMismatch(f"{path!r} is not an atlas store ({type(exc).__name__})") from None
+    if ds.attrs.get("schema") != SCHEMA:
+        raise StoreMismatch(f"{path!r} has the layout of schema {ds.attrs.get('schema', 'none')}; this toolkit reads "
+                            f"schema {SCHEMA}")
+    for name in ds.coords:
+        ds[name].attrs.setdefault("long_name", LONG_NAMES.get(name, name))
+        ds[name].attrs.setdefault("units", UNITS.get(name, ""))
+    return ds
 
 
 def open_or_create(spec: "AtlasSpec", path: str, command: str):

@@ -1,0 +1,62 @@
+"""The commands of design and bifurcation analysis: `bounding optimize` (bounding.studies.optimize) and
+`bounding curves` (bounding.flexible.curves)."""
+from __future__ import annotations
+
+import sys
+
+
+def optimize(args, params, _print) -> int:
+    """`bounding optimize`; _print(obj, as_json) is the command line's printer."""
+    from bounding.studies.optimize import optimize
+
+    vary = tuple(v.strip() for v in args.vary.split(",") if v.strip())
+    bounds = {}
+    for item in filter(None, (s.strip() for s in args.bounds.split(","))):
+        name, _, span = item.partition("=")
+        try:
+            lo, hi = (float(v) for v in span.split(":"))
+        except ValueError:
+            raise ValueError(f"--bounds takes NAME=LO:HI,... (e.g. kt=50:1000), got {item!r}") from None
+        bounds[name.strip()] = (lo, hi)
+    if set(bounds) - set(vary):
+        raise ValueError(f"--bounds names {', '.join(sorted(set(bounds) - set(vary)))}, which --vary does not")
+    if args.model == "rigid" and "kt" in vary:
+        raise ValueError("--vary kt: the rigid body has no spine spring; vary k_leg")
+    design = optimize(E0=args.E0, xdot=args.xdot, thetadot=args.thetadot, vary=vary, bounds=bounds,
+                      objective=args.objective, params=params, model="rigid" if args.model == "rigid" else "flexible",
+                      starts=args.starts, scan_points=args.scan_points)
+    out = design.as_dict()
+    if args.json:
+        _print(out, True)
+    else:
+        print(design.message)
+        print(f"{design.iterations} SLSQP iterations, {design.evaluations} gait solves with their gradients, from "
+              + "; ".join(", ".join(f"{k} = {v:.6g}" for k, v in s.items()) for s in design.starts))
+    if not design.success:
+        print(f"bounding: {design.status}: {design.message}", file=sys.stderr)
+    return 0 if design.success else 3
+
+
+def curves(args, params, _print) -> int:
+    """`bounding curves`; _print(obj, as_json) is the command line's printer."""
+    from bounding.flexible.curves import special_curves
+
+    kinds = tuple(k.strip() for k in args.kinds.split(","))
+    curves = special_curves(args.n, kt=args.kt, energy=args.E0, kinds=kinds, seeds=args.seeds, impact=args.impact,
+                            params=params)
+    out = curves.as_dict()
+    if args.json:
+        _print(out, True)
+    else:
+        for c in out["curves"]:
+            a, b = c["points"][0], c["points"][-1]
+            print(f"{c['kind']:<11} {len(c['points']):>3} points from (k_t {a['kt']:.6g}, E {a['energy']:.6g}) to "
+                  f"(k_t {b['kt']:.6g}, E {b['energy']:.6g}); ends: {'; '.join(e['reason'] for e in c['ends'])}"
+                  + "".join(f"; {p['kind']} at (k_t {p['kt']:.6g}, E {p['energy']:.6g})" for p in c["codim2"]))
+    for s in out["unfollowed"]:
+        print(f"bounding: the {s['kind']} at k_t = {s['kt']:.6g}, E = {s['energy']:.6g} J was not continued: "
+              f"{s['reason']}", file=sys.stderr)
+    if not out["curves"]:
+        print(f"bounding: no special point of kinds {', '.join(kinds)} in the families at the {args.seeds} seed "
+              "energies inside the box", file=sys.stderr)
+    return 0 if out["curves"] else 3

@@ -1,0 +1,68 @@
+"""Results for analysis: families and gait lists as pandas DataFrames (one row per member, the JSON's scalar
+keys as columns, units in df.attrs), --csv writing the same table, the atlas as a labelled xarray Dataset,
+and every row of the human table with its unit."""
+import math
+
+import pandas as pd
+import pytest
+
+import bounding as bd
+from bounding.cli.main import main
+from bounding.units import unit
+
+
+@pytest.fixture(scope="module")
+def gaits():
+    return bd.gait_family(E0=300, xdot=1.0, thetadot=-0.4, kt_min=200, kt_max=300, points=3)
+
+
+def test_a_gait_family_is_a_dataframe_of_its_json(gaits):
+    df = gaits.to_dataframe()
+    rows = [g.as_dict() for g in gaits.members]
+    assert len(df) == 3 and list(df["kt"]) == [r["kt"] for r in rows]
+    assert list(df["period"]) == [r["period"] for r in rows] and list(df["success"]) == [True] * 3
+    assert df["impulse.hind_vertical"].iloc[1] == rows[1]["impulse"]["hind_vertical"]
+    assert df.attrs["units"]["kt"] == "N m/rad" and df.attrs["units"]["period"] == "s"
+    assert df.attrs["units"]["impulse.hind_vertical"] == "N s" and df.attrs["units"]["parameters.m1"] == "kg"
+    assert "touchdown_angles" not in df.columns  # a list, not a scalar
+
+
+def test_an_orbit_family_and_the_csv_are_the_same_table(tmp_path, capsys):
+    fam = bd.orbit_family(n=1, energy=300, kt_min=200, kt_max=400, points=3)
+    df = fam.to_dataframe()
+    assert len(df) == 3 and df.attrs["units"]["energy"] == "J" and set(df["branch"]) == {o.branch for o in fam.orbits}
+    path = tmp_path / "fam.csv"
+    assert main(["family", "--n", "1", "--energy", "300", "--kt-min", "200", "--kt-max", "400", "--points", "3",
+                 "--csv", str(path)]) == 0
+    capsys.readouterr()
+    back = pd.read_csv(path)
+    assert list(back.columns) == list(df.columns)
+    for c in ("kt", "period", "impulse", "energy"):
+        assert back[c].tolist() == pytest.approx(df[c].tolist(), rel=1e-15)
+
+
+def test_a_gait_list_is_a_dataframe():
+    found = bd.solve_gaits(model="rigid", E0=300, xdot=1.0, thetadot=-0.4, max_gaits=2)
+    df = found.to_dataframe()
+    assert len(df) == len(found) >= 1 and list(df["period"]) == sorted(df["period"])
+
+
+def test_the_atlas_opens_as_a_labelled_dataset(tmp_path, capsys):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    store = str(tmp_path / "a.zarr")
+    assert main(["atlas", "--model", "flexible", "--n", "1", "--energy", "280:320:2", "--kt", "100:400:3", "--store",
+                 store, "--scheduler", "synchronous", "--json"]) == 0
+    capsys.readouterr()
+    ds = bd.open_atlas(store)
+    assert ds.kt.attrs["units"] == "N m/rad" and ds.kt.attrs["long_name"] == "spine stiffness k_t"
+    assert ds.energy.attrs["long_name"] == "flight energy E" and ds.period.attrs["units"] == "s"
+    mesh = ds.period.plot()
+    assert "[N m/rad]" in mesh.axes.get_xlabel() + mesh.axes.get_ylabel()
+    assert all(math.isfinite(v) for v in ds.period.values.ravel())
+
+
+def test_every_parameter_row_of_the_table_has_its_unit():
+    assert [unit(f"parameters.{n}") for n in ("m1", "m2", "J1", "L2", "k_leg2", "D1", "k_t", "g")] == \
+        ["kg", "kg", "kg m^2", "m", "N/m", "m", "N m/rad", "m/s^2"]
