@@ -93,6 +93,14 @@ def gait_family(E0, xdot, thetadot, *, kt_min, kt_max, points=10, model="flexibl
                   model=model, progress=progress, floquet_crossings=floquet_crossings)
 
 
+def plot_gait(gait, path, samples=400):
+    """A gait's own picture (PNG) with its trajectory as CSV beside it (`bounding plot gait`;
+    bounding.studies.gait_plot.plot_gait)."""
+    from bounding.studies.gait_plot import plot_gait as draw
+
+    return draw(gait, path, samples)
+
+
 def open_atlas(path):
     """An atlas store as an xarray Dataset with units and long names (bounding.studies.atlas_store.open_atlas)."""
     from bounding.studies.atlas_store import open_atlas as opened

@@ -270,7 +270,7 @@ def test_a_cold_solve_that_misses_the_branch_is_continued_from_the_reference_kt(
 def test_jump_height_is_the_located_minimum_of_y_c(hop):
     """The lowest COM height is located as the root of ydot_c, not read off samples: a dense event-located
     simulation never goes below it, and its lowest sample is within its sampling error above it."""
-    sim = hop.trajectory(h=hop.period / 4000)
+    sim = hop.simulated(h=hop.period / 4000)
     lowest = hop.apex["y_c"] - hop.jump_height
     assert sim.X[:, 1].min() >= lowest - 1e-12
     assert sim.X[:, 1].min() - lowest < 1e-8

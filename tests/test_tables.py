@@ -66,3 +66,31 @@ def test_the_atlas_opens_as_a_labelled_dataset(tmp_path, capsys):
 def test_every_parameter_row_of_the_table_has_its_unit():
     assert [unit(f"parameters.{n}") for n in ("m1", "m2", "J1", "L2", "k_leg2", "D1", "k_t", "g")] == \
         ["kg", "kg", "kg m^2", "m", "N/m", "m", "N m/rad", "m/s^2"]
+
+
+def test_a_gaits_trajectory_is_its_cycle_with_phases_and_grf(tmp_path, capsys):
+    """Gait.trajectory: one cycle from the apex (t from 0 to the period), the phases in the gait's order, a
+    leg's GRF zero exactly outside its stance and below its located peak inside it (within 1 % at 400
+    steps); bounding plot gait draws it, with the same table as CSV beside the PNG."""
+    import numpy as np
+    from PIL import Image
+
+    g = bd.solve_gait(kt=250, E0=300, xdot=1.0, thetadot=-0.4)
+    df = g.trajectory(400)
+    assert df["t"].iloc[0] == 0 and df["t"].iloc[-1] == pytest.approx(g.period, rel=1e-9)
+    order = [p for i, p in enumerate(df["phase"]) if i == 0 or p != df["phase"].iloc[i - 1]]
+    assert order == ["flight", "fore stance", "double stance", "hind stance", "flight"]
+    for k, leg in enumerate(("hind", "fore")):
+        down = df["phase"].isin([f"{leg} stance", "double stance"])
+        mag = np.hypot(df[f"grf_{leg}_x"], df[f"grf_{leg}_y"])
+        assert (mag[~down] == 0).all() and (mag[down].iloc[1:-1] > 0).all()
+        assert mag.max() <= g.peak_grf[k] + 1e-9 and mag.max() > 0.99 * g.peak_grf[k]
+    assert df.attrs["units"]["y_c"] == "m" and df.attrs["units"]["grf_hind_y"] == "N"
+    png = tmp_path / "gait.png"
+    assert main(["plot", "gait", "--kt", "250", "--E0", "300", "--xdot", "1.0", "--thetadot", "-0.4", "--out",
+                 str(png)]) == 0
+    capsys.readouterr()
+    with Image.open(png) as im:
+        assert im.size[0] > 800 and im.size[1] > 800
+    back = pd.read_csv(tmp_path / "gait.csv")
+    assert list(back.columns) == list(df.columns) and len(back) == len(df)

@@ -1,5 +1,5 @@
-"""The commands of design and bifurcation analysis: `bounding optimize` (bounding.studies.optimize) and
-`bounding curves` (bounding.flexible.curves)."""
+"""The commands of design, bifurcation analysis and pictures: `bounding optimize` (bounding.studies.optimize),
+`bounding curves` (bounding.flexible.curves) and `bounding plot gait` (bounding.studies.gait_plot)."""
 from __future__ import annotations
 
 import sys
@@ -60,3 +60,21 @@ def curves(args, params, _print) -> int:
         print(f"bounding: no special point of kinds {', '.join(kinds)} in the families at the {args.seeds} seed "
               "energies inside the box", file=sys.stderr)
     return 0 if out["curves"] else 3
+
+
+def plot(args, params, _print) -> int:
+    """`bounding plot gait`: the gait's picture, or exit 3 with the reason where there is no gait."""
+    from bounding.gait import solve_gait
+    from bounding.gait.solve import REFERENCE_KT
+
+    kt = args.kt if args.kt is not None else (REFERENCE_KT if args.model == "rigid" else None)
+    if kt is None:
+        raise ValueError("--kt is required for --model flexible (the rigid body has no spine spring)")
+    gait = solve_gait(kt, args.E0, args.xdot, args.thetadot, params=params, model=args.model, raise_on_failure=False)
+    if not gait.found:
+        print(f"bounding: {gait.status.label}: no gait to draw: {gait.message}", file=sys.stderr)
+        return 3
+    from bounding.studies.gait_plot import plot_gait
+
+    print(plot_gait(gait, args.out, args.samples))
+    return 0

@@ -13,6 +13,7 @@ EXAMPLES = {
     "export-c": "bounding export-c --model gait --out controller/",
     "optimize": "bounding optimize --model gait --objective peak_grf --vary kt --bounds kt=50:1000 --E0 300 --xdot 1.0 "
                 "--thetadot -0.4 --json",
+    "plot": "bounding plot gait --kt 250 --E0 300 --xdot 1.0 --thetadot -0.4 --out gait.png",
     "curves": "bounding curves --model flexible --n 2 --over kt,E0 --kt 100:1000 --E0 250:450 --json",
 }
 DESCRIPTIONS = {
@@ -42,6 +43,9 @@ DESCRIPTIONS = {
                 "speed and pitch rate: k_t and / or k_leg within bounds and within the gait branch, by SLSQP with "
                 "exact gradients from the implicit function theorem on the shooting system, started from the best "
                 "points of a scan along the branch; with the active bounds and constraints and the KKT residual.",
+    "plot": "A gait's own picture over one cycle from the apex: COM height, pitches and spine bend with the phases "
+            "shaded, both legs' GRF (magnitude and vertical) with the located peaks; the trajectory behind it as "
+            "CSV beside the PNG.",
     "curves": "Where the k_t families change, as curves over (k_t, E): each kind of special point the families "
               "locate (fold, Floquet multiplier at +1 or -1, grazing) continued in the energy by a minimally "
               "augmented shooting system, seeded from the special points of families at a few energies, with the "

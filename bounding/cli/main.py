@@ -149,10 +149,14 @@ def run(args) -> int:
         if summary["failed"]:
             print(f"bounding: {summary['failed']} atlas lines raised (first: {summary['errors'][0]}); rerun the same "
                   "command to retry them", file=sys.stderr)
-    elif args.command in ("curves", "optimize"):
+    elif args.command in ("curves", "optimize", "plot"):
         from bounding.cli import design
 
-        code = (design.curves if args.command == "curves" else design.optimize)(args, params, _print)
+        if args.command == "plot":
+            import pathlib
+
+            probe_folder("--out", str(pathlib.Path(args.out).resolve().parent))
+        code = getattr(design, args.command)(args, params, _print)
     elif args.command == "atlas-plot":
         from bounding.studies.atlas_plot import plot_store
 

@@ -332,6 +332,15 @@ def build(description: str) -> argparse.ArgumentParser:
                    metavar="N", help="k_t points of the scan along the branch; in [3, 200]; default 12")
     _add_params(p, leg=True)
 
+    p = _sub(sub, "plot", "a gait's own picture over one cycle (PNG, with its trajectory as CSV)")
+    p.add_argument("subject", choices=("gait",), help="gait: a gait of the bounding gait model (bounding gait's flags)")
+    _num(p, "--kt", _range("k_t"), KT + " (required for --model flexible)")
+    _gait_args(p)
+    p.add_argument("--out", default="gait.png", help="the PNG (its folder made if missing); default gait.png")
+    p.add_argument("--samples", type=_integer("--samples", 20, 100000), default=400, metavar="N",
+                   help="simulation steps a cycle; in [20, 100000]; default 400")
+    _add_params(p, leg=True)
+
     p = _sub(sub, "curves", "curves of special points over (k_t, E): folds, Floquet +1 / -1, grazing")
     p.add_argument("--model", choices=("flexible",), required=True,
                    help="flexible: the flexible body model's k_t families at fixed energy (Fig. 4)")

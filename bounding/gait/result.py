@@ -12,6 +12,8 @@ from bounding.gait.segments import poincare_steps
 from bounding.parameters import Parameters
 from bounding.results import Status, Verdict, discipline, finite_or_none
 
+PHASES = {(0, 0): "flight", (1, 0): "hind stance", (0, 1): "fore stance", (1, 1): "double stance"}
+
 
 @dataclass
 class Gait(Verdict):
@@ -88,13 +90,35 @@ class Gait(Verdict):
     def touchdown_angles(self):
         return None if self.w is None else [float(self.w[1]), float(self.w[2])]
 
+    def trajectory(self, samples: int = 200):
+        """One cycle from the apex as a pandas DataFrame: t, the states (STATE_KEYS), each leg's GRF (x, y) and
+        the phase (flight, hind stance, fore stance, double stance), from the event-located simulation with
+        `samples` steps a cycle (the events' own samples included); units in df.attrs["units"]."""
+        import pandas as pd
+
+        if not self.found:
+            raise ValueError(f"no trajectory of a gait that was not found ({self.message})")
+        sim = self.simulated(self.period / samples)
+        keys = STATE_KEYS[self.model]
+        df = pd.DataFrame(sim.X[:, :len(keys)], columns=list(keys))
+        df.insert(0, "t", sim.t)
+        for k, name in enumerate(("grf_hind_x", "grf_hind_y", "grf_fore_x", "grf_fore_y")):
+            df[name] = sim.grf[:, k]
+        df["phase"] = [PHASES[(int(a), int(b))] for a, b in sim.stance]
+        from bounding.units import unit
+
+        df.attrs["units"] = {c: ("s" if c == "t" else "N" if c.startswith("grf") else unit(c)) for c in df.columns}
+        df.attrs["events"] = [(float(t), name) for t, name in sim.events]
+        return df
+
     def apex_state(self) -> np.ndarray:
         """The apex state of the gait (under (31) in the symmetric model), x = [q, qdot]."""
         return np.array(self.dynamics.apex_of(self.w, len(self.segments), [self.E0, self.xdot, self.thetadot],
                                               self.p)).ravel()
 
-    def trajectory(self, h=None):
-        """One cycle from the apex by the event-located simulation, sampled every h (default T/400)."""
+    def simulated(self, h=None):
+        """One cycle from the apex by the event-located simulation (its Simulation), sampled every h (default
+        T/400)."""
         from bounding.gait.simulate import simulate
 
         return simulate(self.apex_state(), self.w[1:3], self.kt, self.params, self.model, t_max=3 * self.period,

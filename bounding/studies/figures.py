@@ -306,7 +306,7 @@ def fig6(out: pathlib.Path, params: Parameters, gaits):
             depth = -min(g.checks["swing_clearance_after_liftoff"]) * 100  # a flag, not a violation
             notes.append(f"{label}: flagged, a swing foot {depth:.1f} cm below the ground right after its liftoff "
                          "(swing leg set to its touchdown angle at once)")
-        sim, T = g.trajectory(), g.period
+        sim, T = g.simulated(), g.period
         phase = ((sim.t + T / 2) % T) / T * 100
         order = np.argsort(phase, kind="stable")
         y, bend = sim.X[:, 1], sim.X[:, 3] - sim.X[:, 2]

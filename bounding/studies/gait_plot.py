@@ -1,0 +1,59 @@
+"""A gait's own picture: over one cycle from the apex, the COM height y_c, the pitches and the spine bend
+theta2 - theta1 with the phases shaded, and both legs' GRF (vertical and magnitude) with their located peaks
+(peak_grf, peak_grf_vertical) marked; beside the PNG, the trajectory behind it as CSV."""
+from __future__ import annotations
+
+import pathlib
+
+import numpy as np
+
+from bounding.studies import figure_io
+
+SHADE = {"flight": None, "hind stance": "tab:orange", "fore stance": "tab:blue", "double stance": "tab:purple"}
+
+
+def plot_gait(gait, path, samples: int = 400):
+    """The gait's picture (module doc) written atomically to path; the path."""
+    plt = figure_io.plt()
+    df = gait.trajectory(samples)
+    t = df["t"].to_numpy()
+    fig, axes = plt.subplots(3, 1, figsize=(9, 9), sharex=True)
+    axes[0].plot(t, df["y_c"], color="k", label="y_c")
+    axes[0].set_ylabel("COM height y_c [m]")
+    pitch = axes[1]
+    if gait.model == "flexible":
+        pitch.plot(t, df["theta1"], color="tab:orange", label="theta1 (hind body)")
+        pitch.plot(t, df["theta2"], color="tab:blue", label="theta2 (fore body)")
+        pitch.plot(t, df["theta2"] - df["theta1"], "k--", label="bend theta2 - theta1")
+    else:
+        pitch.plot(t, df["theta"], label="theta (rigid body)")
+    pitch.set_ylabel("angle [rad]")
+    pitch.legend(fontsize=8)
+    grf = axes[2]
+    for leg, color in (("hind", "tab:orange"), ("fore", "tab:blue")):
+        fx, fy = df[f"grf_{leg}_x"], df[f"grf_{leg}_y"]
+        grf.plot(t, np.hypot(fx, fy), color=color, label=f"{leg} |GRF|")
+        grf.plot(t, fy, color=color, ls=":", label=f"{leg} vertical GRF")
+    for k, (leg, color) in enumerate((("hind", "tab:orange"), ("fore", "tab:blue"))):
+        grf.axhline(gait.peak_grf[k], color=color, lw=0.6, alpha=0.6)
+        grf.axhline(gait.peak_grf_vertical[k], color=color, lw=0.6, ls=":", alpha=0.6)
+    grf.plot([], [], color="gray", lw=0.6, label="located peaks (lines)")
+    grf.set_ylabel("GRF [N]")
+    grf.set_xlabel("time from the apex [s]")
+    grf.legend(fontsize=8, ncol=2)
+    phases = df["phase"].to_numpy()
+    starts = [0] + [i for i in range(1, len(phases)) if phases[i] != phases[i - 1]] + [len(phases) - 1]
+    for a, b in zip(starts, starts[1:]):
+        color = SHADE[phases[a]]
+        if color:
+            for ax in axes:
+                ax.axvspan(t[a], t[b], color=color, alpha=0.12, lw=0)
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    fig.suptitle(f"gait at k_t = {gait.kt:g} N m/rad, E0 = {gait.E0:g} J, xdot = {gait.xdot:g} m/s, thetadot = "
+                 f"{gait.thetadot:g} rad/s ({gait.model}), period {gait.period:.4g} s\nshaded: hind (orange), fore "
+                 "(blue), double (purple) stance; hind orange, fore blue", fontsize=9)
+    fig.tight_layout()
+    path = pathlib.Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    return figure_io.save(plt, fig, path.parent, path.stem, list(df.columns), df.itertuples(index=False))
