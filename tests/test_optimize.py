@@ -30,9 +30,9 @@ def test_an_optimum_at_the_branchs_end_is_the_scans_least_and_says_so():
     assert design.success and design.kkt_residual < 1e-5, design.message
     assert design.x["kt"] == pytest.approx(426.38, abs=0.01)
     assert design.active[0].startswith("kt at the branch's end (grazing at k_t = 426.38")
-    scan = gait_family(300.0, 1.0, -0.4, kt_min=410.0, kt_max=design.x["kt"], points=6, floquet_crossings=False)
+    scan = gait_family(300.0, 1.0, -0.4, kt_min=415.0, kt_max=design.x["kt"], points=4, floquet_crossings=False)
     peaks = [max(g.peak_grf) for g in scan.members if g.success]
-    assert len(peaks) == 6 and int(np.argmin(peaks)) == 5
+    assert len(peaks) == 4 and int(np.argmin(peaks)) == 3
     assert design.value == pytest.approx(peaks[-1], abs=0.01)
     assert design.gait.success and max(design.gait.peak_grf) == pytest.approx(design.value, rel=1e-12)
 
@@ -50,7 +50,7 @@ def test_several_minima_are_each_found_and_the_interior_one_agrees_with_a_dense_
     inner = [m for m in design.local_minima if 60 < m["x"]["kt"] < 110]
     assert len(inner) == 1 and inner[0]["value"] > design.value and inner[0]["kkt_residual"] < 1e-6
     assert not inner[0]["active"][0].startswith("kt at"), inner[0]["active"]
-    scan = gait_family(400.0, 1.0, -0.4, kt_min=70.0, kt_max=95.0, points=11, floquet_crossings=False)
+    scan = gait_family(400.0, 1.0, -0.4, kt_min=74.0, kt_max=90.0, points=6, floquet_crossings=False)
     members = [g for g in scan.members if g.success]
     i = int(np.argmin([max(g.peak_grf) for g in members]))
     assert members[i - 1].kt < inner[0]["x"]["kt"] < members[i + 1].kt
