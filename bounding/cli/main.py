@@ -192,18 +192,12 @@ def _write_csv(args, fam):
     """--csv: the family's DataFrame as CSV (df.to_csv, no index), written whole or not at all."""
     if not args.csv:
         return
-    import os
     import pathlib
 
-    df = fam.to_dataframe()
-    path = pathlib.Path(args.csv)
-    tmp = path.with_name(f".{path.name}.part")
-    try:
-        with open(tmp, "w", newline="") as fh:
-            df.to_csv(fh, index=False)
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
+    from bounding.studies.figure_io import atomic
+
+    with atomic(pathlib.Path(args.csv)) as tmp:
+        fam.to_dataframe().to_csv(tmp, index=False)
 
 
 def _gait_request(args, params):

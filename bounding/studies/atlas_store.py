@@ -67,18 +67,26 @@ LONG_NAMES = {"kt": "spine stiffness k_t", "energy": "flight energy E", "phi": "
               "L": "half body length L", "l": "leg length l", "g": "gravity g", "k_leg": "leg stiffness k_leg"}
 
 
-def open_atlas(path: str):
-    """An atlas store as an xarray Dataset (lazy, dask): every variable and axis with its units and long name
-    (CF-style), so that ds.peak_grf.plot() labels its axes. A store of another schema is refused."""
+def _opened(path: str, label: str):
+    """The store at path as an xarray Dataset, or a StoreMismatch (named by label) where it is not an atlas
+    store or has another schema."""
     import xarray as xr
 
     try:
         ds = xr.open_zarr(path)
     except Exception as exc:  # noqa: BLE001 - not a store: say so in one line
-        raise StoreMismatch(f"{path!r} is not an atlas store ({type(exc).__name__})") from None
+        raise StoreMismatch(f"{label} is not an atlas store ({type(exc).__name__})") from None
     if ds.attrs.get("schema") != SCHEMA:
-        raise StoreMismatch(f"{path!r} has the layout of schema {ds.attrs.get('schema', 'none')}; this toolkit reads "
-                            f"schema {SCHEMA}")
+        raise StoreMismatch(f"{label} has the layout of schema {ds.attrs.get('schema', 'none')} (written by bounding "
+                            f"{ds.attrs.get('toolkit_version', 'unknown')}); this toolkit reads and writes schema "
+                            f"{SCHEMA}")
+    return ds
+
+
+def open_atlas(path: str):
+    """An atlas store as an xarray Dataset (lazy, dask): every variable and axis with its units and long name
+    (CF-style), so that ds.peak_grf.plot() labels its axes. A store of another schema is refused."""
+    ds = _opened(path, repr(path))
     for name in ds.coords:
         ds[name].attrs.setdefault("long_name", LONG_NAMES.get(name, name))
         ds[name].attrs.setdefault("units", UNITS.get(name, ""))
@@ -88,17 +96,11 @@ def open_atlas(path: str):
 def open_or_create(spec: "AtlasSpec", path: str, command: str):
     """The store at path for this grid: created (metadata and coordinates only) if missing; a StoreMismatch
     if it holds another grid. Returns the done flags of the lines."""
-    import xarray as xr
-
     if os.path.exists(path):
         try:
-            ds = xr.open_zarr(path)
-        except Exception as exc:  # noqa: BLE001 - not a store: say so in one line
-            raise StoreMismatch(f"--store {path!r} exists and is not an atlas store ({type(exc).__name__})") from None
-        if ds.attrs.get("schema") != SCHEMA:
-            raise StoreMismatch(f"--store {path!r} has the layout of schema {ds.attrs.get('schema', 'none')} (written by "
-                                f"bounding {ds.attrs.get('toolkit_version', 'unknown')}); this toolkit reads and "
-                                f"writes schema {SCHEMA}: give a new path")
+            ds = _opened(path, f"--store {path!r}")
+        except StoreMismatch as exc:
+            raise StoreMismatch(f"{exc}: give a new path") from None
         if ds.attrs.get("atlas") != spec.identity():
             raise StoreMismatch(f"--store {path!r} holds another atlas grid (model, axes or fixed settings differ): "
                                 "give a new path")

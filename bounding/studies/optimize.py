@@ -224,14 +224,13 @@ def optimize(*, E0, xdot, thetadot, vary=("kt",), bounds=None, objective="peak_g
         if not any(np.allclose(y, m[0], rtol=0, atol=1e-6) for m in local):
             local.append((y, v, active, kkt))
         if best is None or v < best[0]:
-            best = (v, res, y0)
+            best = (v, res, active, kkt)
     if best is None:
         return Design(False, "not_converged", "every local search left the branch: " + "; ".join(failures),
                       objective=objective, evaluations=problem.evaluations, scan=scan)
-    v, res, _ = best
+    v, res, active, kkt = best
     y = res.x[:len(vary)]
     gait = problem.gait(y)
-    active, kkt = _kkt(problem, y, lo, hi, objective, vary, v, ends_at if "kt" in vary else {})
     ok = bool(res.success) and kkt <= KKT_TOLERANCE
     message = (f"minimum of {objective} = {v:.6g} {'N' if objective == 'peak_grf' else 'N s'} at "
                + ", ".join(f"{k} = {x:.6g}" for k, x in problem.design(y).items())
