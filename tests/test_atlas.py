@@ -185,6 +185,33 @@ def test_a_worker_killed_mid_run_has_its_task_retried_and_the_atlas_matches_a_se
     _same(_values(store), _values(reference))
 
 
+def test_a_worker_killed_while_the_writer_writes_a_line_is_survived(reference, tmp_path, monkeypatch):
+    """The third moment: a worker SIGKILLed by the writer itself between two chunk files of the first line it
+    writes (that line half on disk, the other lines in flight on the workers). The write goes on, the lost
+    tasks are recomputed on the replacement worker, and the store equals the one written without faults."""
+    from bounding.studies import atlas_store
+
+    store = str(tmp_path / "writer.zarr")
+    spec = AT.spec_from_args(parser().parse_args(["atlas", *GRID, "--store", store]))
+    killed = []
+    real_put = atlas_store.LineWriter._put
+
+    def put_and_kill(self, name, index, values):
+        folder = real_put(self, name, index, values)
+        if not killed and name != "done":  # after the line's first chunk, before its others and its flag
+            workers = _workers(os.getpid())
+            assert workers, "no Dask worker under this process"
+            workers[0].kill()
+            workers[0].wait(30)
+            killed.append(workers[0].pid)
+        return folder
+
+    monkeypatch.setattr(atlas_store.LineWriter, "_put", put_and_kill)
+    summary = AT.build(spec, store, workers=2)
+    assert killed and summary["computed"] == 15 and summary["failed"] == 0, summary
+    _same(_values(store), _values(reference))
+
+
 def test_a_worker_that_dies_while_the_cluster_starts_is_survived(reference, tmp_path):
     """The first worker to start dies during its start-up (a Dask preload that exits the process once, before
     the worker has joined): the cluster's start fails ('Nanny failed to start'), is begun again with one line
