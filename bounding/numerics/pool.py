@@ -1,13 +1,13 @@
 """Independent calls over a process pool: results in the order of the items, the time budget kept, and on an
 interrupt, a spent budget or a failed call no worker left behind. Workers are forked, so they start with the
-compiled functions the parent has loaded."""
+compiled functions the parent has loaded, and die with it."""
 from __future__ import annotations
 
 import math
 import multiprocessing
 import os
 import signal
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
 from bounding.numerics.budget import check, remaining
 
@@ -37,11 +37,19 @@ def parallel_map(fn, items, workers=None, bar=None) -> list:
                                mp_context=multiprocessing.get_context("fork"))
     try:
         futures = {pool.submit(fn, item): i for i, item in enumerate(items)}
-        for fut in as_completed(futures, timeout=remaining() if remaining() < math.inf else None):
-            results[futures[fut]] = fut.result()
-            if bar is not None:
-                bar.update(1)
-    except TimeoutError:  # as_completed waited out the time budget
+        pending = set(futures)
+        while pending:
+            # in slices of POLL: a signal that the kernel gave one of the pool's threads leaves the main
+            # thread's wait uninterrupted, its handler pending until the main thread next runs (a Ctrl-C
+            # once waited for the next result, minutes under load); the budget between results too
+            done, pending = wait(pending, timeout=min(POLL, max(remaining(), 0.0)), return_when=FIRST_COMPLETED)
+            for fut in done:
+                results[futures[fut]] = fut.result()
+                if bar is not None:
+                    bar.update(1)
+            if pending and remaining() <= 0:
+                raise TimeoutError
+    except TimeoutError:  # the time budget is spent
         _terminate(pool)
         check()
         raise
@@ -52,10 +60,24 @@ def parallel_map(fn, items, workers=None, bar=None) -> list:
     return results
 
 
+POLL = 0.25  # s: the longest a signal's handler waits in the main thread while the workers compute
+
+
 def _worker_signals():
-    """Workers leave interrupts to the parent (which terminates them) and die quietly on SIGTERM."""
+    """Workers leave interrupts to the parent (which terminates them), die quietly on SIGTERM, and are sent
+    SIGTERM when the parent dies, however it dies (Linux's PR_SET_PDEATHSIG): none is left computing for
+    no one."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    parent = os.getppid()
+    try:
+        import ctypes
+
+        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG = 1
+    except (OSError, AttributeError):  # not Linux: the parent's clean-up alone
+        return
+    if os.getppid() != parent:  # the parent died before the request was in place
+        os._exit(0)
 
 
 def _terminate(pool: ProcessPoolExecutor):
