@@ -120,20 +120,33 @@ def optimize(*, E0, xdot, thetadot, vary="kt", bounds=None, objective="peak_grf"
                scan_points=scan_points)
 
 
-def special_curves(*, model="flexible", kt, E0=None, energy=None, n=1, kinds=None, seeds=3, impact="paper",
-                   params=None, **values):
-    """Curves of special points over (k_t, E) (`bounding curves`; bounding.flexible.curves.special_curves):
-    kt and E0 (or energy, the same axis for the flexible body) as 'A:B' or (A, B)."""
-    from bounding.flexible.curves import KINDS
-    from bounding.flexible.curves import special_curves as curves
+def special_curves(*, model="flexible", kt, E0=None, energy=None, xdot=None, thetadot=None, thetadot_ratio=None,
+                   over="E0", n=1, kinds=None, seeds=3, impact="paper", params=None, **values):
+    """Curves of special points (`bounding curves`): of the flexible body's k_t families over (k_t, E)
+    (bounding.flexible.curves; kt and E0, or energy, as 'A:B' or (A, B)), or of the gait model's k_t
+    branches (model "gait" or "rigid"; bounding.gait.curves) over (k_t, E0) at fixed xdot and thetadot (or
+    thetadot_ratio), or with over="xdot" over (k_t, xdot) at fixed E0 and thetadot_ratio (xdot 'A:B')."""
+    def span(s):
+        return tuple(float(v) for v in (s.split(":") if isinstance(s, str) else s))
 
-    if model != "flexible":
-        raise ValueError(f"special_curves: model must be 'flexible' (the flexible body's k_t families), got {model!r}")
     if (E0 is None) == (energy is None):
         raise TypeError("special_curves takes E0 or energy (the same axis), not both")
-    span = [tuple(float(v) for v in (s.split(":") if isinstance(s, str) else s)) for s in (kt, E0 or energy)]
-    return curves(n, kt=span[0], energy=span[1], kinds=tuple(kinds or KINDS), seeds=seeds, impact=impact,
-                  params=parameters(params, **values))
+    E = E0 if E0 is not None else energy
+    if model == "flexible":
+        from bounding.flexible.curves import KINDS
+        from bounding.flexible.curves import special_curves as curves
+
+        return curves(n, kt=span(kt), energy=span(E), kinds=tuple(kinds or KINDS), seeds=seeds, impact=impact,
+                      params=parameters(params, **values))
+    if model not in ("gait", "rigid"):
+        raise ValueError(f"special_curves: model must be 'flexible', 'gait' or 'rigid', got {model!r}")
+    from bounding.gait.curves import KINDS, gait_curves
+
+    fixed = {"xdot": float(xdot)} if over == "E0" else {"E0": float(E)}
+    return gait_curves(kt=span(kt), over=over, span=span(E if over == "E0" else xdot), thetadot=thetadot,
+                       thetadot_ratio=thetadot_ratio, kinds=tuple(kinds or KINDS), seeds=seeds,
+                       params=parameters(params, **values), model="rigid" if model == "rigid" else "flexible",
+                       **fixed)
 
 
 def _axis(value) -> str:

@@ -1,9 +1,11 @@
-"""Curves of special points over (k_t, E) for the flexible body (bounding curves, bd.special_curves): each
-point satisfies its defining condition, each curve passes through the special points the one-parameter k_t
-families locate at energies it was not seeded from, and a cusp is where two folds of the families meet."""
+"""Curves of special points (bounding curves, bd.special_curves) over (k_t, E) for the flexible body and
+over (k_t, E0) for the gait model: each point satisfies its defining condition, each curve passes through
+the special points the one-parameter k_t families locate at energies it was not seeded from, and a cusp is
+where two folds of the families meet."""
 import json
 import math
 
+import numpy as np
 import pytest
 
 import bounding as bd
@@ -65,3 +67,52 @@ def test_the_command_prints_the_curves_as_json(capsys):
     assert [e["reason"] for e in c["ends"]] == ["the curve leaves the box in E at 250 J",
                                                 "the curve leaves the box in E at 450 J"]
     assert all(math.isfinite(p["kt"]) for p in c["points"])
+
+
+@pytest.fixture(scope="module")
+def case2_grazing():
+    """The hind liftoff's grazing of case 2 (xdot 0.5 m/s, thetadot -0.2 rad/s) continued over E0 in
+    [280, 320] J from the gait family at 300 J (the branch's upper end in k_t, Fig. 7)."""
+    return bd.special_curves(model="gait", kt="400:800", E0="280:320", xdot=0.5, thetadot=-0.2,
+                             kinds=["grazing"], seeds=1)
+
+
+def test_a_gait_curve_holds_its_condition_and_meets_the_families_grazing_at_other_energies(case2_grazing):
+    from bounding.gait.family import gait_family
+
+    (c,) = case2_grazing
+    assert c.kind == "grazing" and len(c.points) >= 3
+    assert all(p["residual"] <= 1e-8 and abs(p["defining"]) <= 1e-8 and p["member"].found for p in c.points)
+    assert [e["reason"] for e in c.ends] == ["the curve leaves the box in E0 at 280 J",
+                                             "the curve leaves the box in E0 at 320 J"]
+    for E0 in (285.0, 315.0):  # families at energies the curve was not seeded at
+        fam = gait_family(E0, 0.5, -0.2, kt_min=400, kt_max=800, points=4, floquet_crossings=False)
+        (sp,) = [s for s in fam.special_points if s["kind"] == "grazing"]
+        (kt,) = c.at(E0)
+        assert abs(kt - sp["kt"]) <= 1e-6 * sp["kt"], (E0, kt, sp["kt"])
+
+
+def test_the_gait_curves_command_names_the_plane_its_flags_need(capsys):
+    base = ["curves", "--model", "gait", "--kt", "400:800"]
+    assert main([*base, "--E0", "280:320", "--thetadot", "-0.2"]) == 2
+    assert "--xdot must be one number with --over kt,E0" in capsys.readouterr().err
+    assert main([*base, "--over", "kt,xdot", "--E0", "300", "--xdot", "0.3:0.6", "--thetadot", "-0.2"]) == 2
+    assert "give --thetadot-ratio, not --thetadot" in capsys.readouterr().err
+    assert main(["curves", "--model", "flexible", "--over", "kt,xdot", "--kt", "400:800", "--E0", "300"]) == 2
+    assert "the flexible body has no forward speed" in capsys.readouterr().err
+
+
+def test_the_hops_period_doubling_curve_has_a_multiplier_at_minus_one_and_meets_the_family_elsewhere():
+    """The hop's Floquet -1 crossing (k_t 396.8 at 300 J, Fig. 7) continued over E0 in [295, 305] J: each
+    member's own multipliers (from its confirmation) hold -1, and at 303 J the curve meets the crossing the
+    family locates there by bisection on its members."""
+    from bounding.gait.family import gait_family
+
+    (c,) = bd.special_curves(model="gait", kt="250:600", E0="295:305", xdot=0.0, thetadot=0.0,
+                             kinds=["floquet_-1"], seeds=1)
+    assert len(c.points) >= 3 and all(abs(p["defining"]) <= 1e-8 and p["member"].found for p in c.points)
+    assert all(min(abs(np.asarray(p["member"].floquet) + 1)) < 1e-6 for p in c.points)
+    fam = gait_family(303.0, 0.0, 0.0, kt_min=250, kt_max=600, points=8)
+    (sp,) = [s for s in fam.special_points if s["test"] == "floquet_-1"]
+    (kt,) = c.at(303.0)
+    assert abs(kt - sp["kt"]) <= 1e-6 * sp["kt"]

@@ -1,5 +1,5 @@
 """The commands of design, bifurcation analysis and pictures: `bounding optimize` (bounding.studies.optimize),
-`bounding curves` (bounding.flexible.curves) and `bounding plot gait` (bounding.studies.gait_plot)."""
+`bounding curves` (bounding.flexible.curves, bounding.gait.curves) and `bounding plot gait` (bounding.studies.gait_plot)."""
 from __future__ import annotations
 
 import sys
@@ -37,28 +37,61 @@ def optimize(args, params, _print) -> int:
     return 0 if design.success else 3
 
 
+def _curves_of(args, params):
+    """(SpecialCurves, the second parameter's key, its unit) of `bounding curves`' model and plane."""
+    over = args.over.split(",")[1]
+    kinds = tuple(k.strip() for k in args.kinds.split(",")) if args.kinds else None
+    if args.model == "flexible":
+        from bounding.flexible.curves import KINDS, special_curves
+
+        if over == "xdot":
+            raise ValueError("--over kt,xdot is for the gait models (--model gait or rigid): the flexible body "
+                             "has no forward speed")
+        if not isinstance(args.E0, tuple):
+            raise ValueError(f"--E0 must be a range A:B with --over {args.over}, got {args.E0:g}")
+        return special_curves(args.n, kt=args.kt, energy=args.E0, kinds=kinds or KINDS, seeds=args.seeds,
+                              impact=args.impact, params=params), "energy", "J"
+    from bounding.gait.curves import KINDS, gait_curves
+
+    plane = "E0" if over in ("E0", "energy") else "xdot"
+    span_flag, fixed_flag = ("--E0", "--xdot") if plane == "E0" else ("--xdot", "--E0")
+    span, fixed = (args.E0, args.xdot) if plane == "E0" else (args.xdot, args.E0)
+    if not isinstance(span, tuple):
+        raise ValueError(f"{span_flag} must be a range A:B with --over {args.over}, got "
+                         f"{'nothing' if span is None else format(span, 'g')}")
+    if fixed is None or isinstance(fixed, tuple):
+        raise ValueError(f"{fixed_flag} must be one number with --over {args.over}"
+                         + ("" if fixed is None else f", got {fixed[0]:g}:{fixed[1]:g}"))
+    if args.thetadot is not None and args.thetadot_ratio is not None:
+        raise ValueError("give --thetadot or --thetadot-ratio, not both")
+    if plane == "xdot" and args.thetadot is not None:
+        raise ValueError("--over kt,xdot keeps thetadot1(0) / xdot_c(0) fixed: give --thetadot-ratio, not --thetadot")
+    common = dict(kt=args.kt, over=plane, span=span, thetadot=args.thetadot, thetadot_ratio=args.thetadot_ratio,
+                  kinds=kinds or KINDS, seeds=args.seeds, params=params,
+                  model="rigid" if args.model == "rigid" else "flexible")
+    curves = gait_curves(**common, **({"xdot": fixed} if plane == "E0" else {"E0": fixed}))
+    return curves, plane, "J" if plane == "E0" else "m/s"
+
+
 def curves(args, params, _print) -> int:
     """`bounding curves`; _print(obj, as_json) is the command line's printer."""
-    from bounding.flexible.curves import special_curves
-
-    kinds = tuple(k.strip() for k in args.kinds.split(","))
-    curves = special_curves(args.n, kt=args.kt, energy=args.E0, kinds=kinds, seeds=args.seeds, impact=args.impact,
-                            params=params)
+    curves, key, unit = _curves_of(args, params)
     out = curves.as_dict()
+    name = {"energy": "E", "E0": "E0", "xdot": "xdot"}[key]
     if args.json:
         _print(out, True)
     else:
         for c in out["curves"]:
             a, b = c["points"][0], c["points"][-1]
-            print(f"{c['kind']:<11} {len(c['points']):>3} points from (k_t {a['kt']:.6g}, E {a['energy']:.6g}) to "
-                  f"(k_t {b['kt']:.6g}, E {b['energy']:.6g}); ends: {'; '.join(e['reason'] for e in c['ends'])}"
-                  + "".join(f"; {p['kind']} at (k_t {p['kt']:.6g}, E {p['energy']:.6g})" for p in c["codim2"]))
+            print(f"{c['kind']:<11} {len(c['points']):>3} points from (k_t {a['kt']:.6g}, {name} {a[key]:.6g}) to "
+                  f"(k_t {b['kt']:.6g}, {name} {b[key]:.6g}); ends: {'; '.join(e['reason'] for e in c['ends'])}"
+                  + "".join(f"; {p['kind']} at (k_t {p['kt']:.6g}, {name} {p[key]:.6g})" for p in c["codim2"]))
     for s in out["unfollowed"]:
-        print(f"bounding: the {s['kind']} at k_t = {s['kt']:.6g}, E = {s['energy']:.6g} J was not continued: "
+        print(f"bounding: the {s['kind']} at k_t = {s['kt']:.6g}, {name} = {s[key]:.6g} {unit} was not continued: "
               f"{s['reason']}", file=sys.stderr)
     if not out["curves"]:
-        print(f"bounding: no special point of kinds {', '.join(kinds)} in the families at the {args.seeds} seed "
-              "energies inside the box", file=sys.stderr)
+        print(f"bounding: no special point of the kinds asked in the families at the {args.seeds} seed values "
+              "inside the box", file=sys.stderr)
     return 0 if out["curves"] else 3
 
 

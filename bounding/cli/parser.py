@@ -167,6 +167,16 @@ def _span(flag: str, valid: str):
     return parse
 
 
+def _span_or_number(flag: str, valid: str):
+    """argparse type: a range A:B (as _span) or one finite number, or a refusal naming the flag."""
+    span, number = _span(flag, valid), _number(flag, valid)
+    VALID[flag] = f"a range A:B with A < B, or one number, in {valid}"
+
+    def parse(text):
+        return span(text) if ":" in text else number(text)
+    return parse
+
+
 def _shown(text: str) -> str:
     """A value as typed, shortened where it is long."""
     return repr(text) if len(text) <= 60 else f"{text[:40]!r}... ({len(text)} characters)"
@@ -341,22 +351,33 @@ def build(description: str) -> argparse.ArgumentParser:
                    help="simulation steps a cycle; in [20, 100000]; default 400")
     _add_params(p, leg=True)
 
-    p = _sub(sub, "curves", "curves of special points over (k_t, E): folds, Floquet +1 / -1, grazing")
-    p.add_argument("--model", choices=("flexible",), required=True,
-                   help="flexible: the flexible body model's k_t families at fixed energy (Fig. 4)")
-    p.add_argument("--over", choices=("kt,E0", "kt,energy"), default="kt,E0",
-                   help="the two parameters: k_t and the energy (E0 and energy name the same axis here)")
+    p = _sub(sub, "curves", "curves of special points over (k_t, E0) or (k_t, xdot): folds, ends, grazing, "
+             "Floquet +1 / -1")
+    p.add_argument("--model", choices=("flexible", "gait", "rigid"), required=True,
+                   help="flexible: the flexible body model's k_t families at fixed energy (Fig. 4); gait / rigid: "
+                        "the bounding gait model's k_t branches (Fig. 7), with the flexible or the rigid body")
+    p.add_argument("--over", choices=("kt,E0", "kt,energy", "kt,xdot"), default="kt,E0",
+                   help="the two parameters: k_t and the energy (E0 and energy name the same axis), or (gait "
+                        "models) k_t and the forward speed xdot_c(0) at fixed --E0 and --thetadot-ratio")
     p.add_argument("--kt", type=_span("--kt", _range("k_t")), required=True, metavar="A:B",
                    help=f"the box in k_t [N m/rad]; in {_range('k_t')}")
-    p.add_argument("--E0", "--energy", type=_span("--E0", "(E_floor, inf) J"), required=True, dest="E0",
-                   metavar="A:B", help="the box in the energy [J]; above the energy floor at --kt's least value")
+    p.add_argument("--E0", "--energy", type=_span_or_number("--E0", "(E_floor, inf) J"), required=True, dest="E0",
+                   metavar="A:B", help="the box in the energy [J] (--over kt,xdot: one value); above the energy "
+                                       "floor at --kt's least value")
+    p.add_argument("--xdot", type=_span_or_number("--xdot", "(-inf, inf) m/s"), default=None, metavar="V",
+                   help="gait models: xdot_c(0) at the apex [m/s] (--over kt,xdot: the box A:B)")
+    _num(p, "--thetadot", "(-inf, inf) rad/s, finite", "gait models, --over kt,E0: thetadot1(0) at the apex [rad/s]")
+    _num(p, "--thetadot-ratio", "(-inf, inf) rad/m, finite", "gait models: thetadot1(0) / xdot_c(0) [rad/m] "
+         "(instead of --thetadot; the one used along --over kt,xdot)")
     _n(p)
-    p.add_argument("--kinds", default="fold,floquet_+1,floquet_-1,grazing",
-                   help="comma-separated kinds among fold, floquet_+1, floquet_-1, grazing; default all four")
+    p.add_argument("--kinds", default=None,
+                   help="comma-separated kinds: flexible among fold, floquet_+1, floquet_-1, grazing; gait models "
+                        "among fold, branch_end, grazing, floquet_+1, floquet_-1; default all of the model's")
     p.add_argument("--seeds", type=_integer("--seeds", 1, 20), default=3, metavar="K",
-                   help="energies (evenly inside the box) whose k_t families seed the curves; in [1, 20]; default 3")
+                   help="values of the second parameter (evenly inside the box) whose k_t families seed the "
+                        "curves; in [1, 20]; default 3")
     _impact(p)
-    _add_params(p)
+    _add_params(p, leg=True)
 
     p = _sub(sub, "atlas-plot", "heat maps of an atlas store over its two last axes")
     p.add_argument("path", help="the atlas store (bounding atlas --store)")

@@ -30,6 +30,8 @@ class GaitFamily:
     members: list
     special_points: list = field(default_factory=list)  # dicts: kind, kt, reason, test, member
     curve: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+    located: list = field(default_factory=list, repr=False)  # (test, X = [w, log k_t], level, gait) of each
+    # special point, where its curve's gait has the unknowns w: what curves of special points start from
 
     def to_dataframe(self):
         """One row per grid point's gait, found or not (its JSON's scalar fields), units in df.attrs["units"]."""
@@ -94,6 +96,7 @@ def _floquet_crossings(fam):
                          steps=a.steps, asymmetric=a.asymmetric)
             g = shoot(math.exp(u), a.E0, a.xdot, a.thetadot, params=a.params, model=a.model, guess=guess)
             if g.found:
+                fam.located.append((f"floquet_{key}", np.r_[g.w, math.log(g.kt)], 0, g))
                 here.append(({"kind": "floquet_crossing", "kt": g.kt, "reason": f"a Floquet multiplier crosses {where}",
                               "test": f"floquet_{key}", "member": g.as_dict()}, g))
                 out.append(here[-1][0])
@@ -134,6 +137,7 @@ def gait_family(E0, xdot, thetadot, *, kt_min, kt_max, points, params: Parameter
             kt = math.exp(sp.X[-1])
             if merged_into(fam.special_points, sp, kt):  # two tests vanishing at one point (R-symmetry)
                 continue
+            fam.located.append((sp.test.split(",")[0].strip(), sp.X, sp.level, c.gait))
             fam.special_points.append(special_point(sp, c.gait, c))
     if floquet_crossings:
         fam.special_points += _floquet_crossings(fam)

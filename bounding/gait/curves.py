@@ -1,0 +1,151 @@
+"""Codimension-one curves of the bounding gait model (Sec. IV-C; the rigid body of Sec. IV-B too) over
+(k_t, E0) at fixed xdot_c(0) and thetadot1(0) / xdot_c(0), or over (k_t, xdot_c(0)) at fixed E0 and that
+ratio: where its k_t branches fold, end (a phase's duration through zero), graze (a touchdown or liftoff
+whose crossing rate falls to zero) or have a Floquet multiplier at +1 or -1, each continued in the second
+parameter (bounding.numerics.curves) from the special points of gait families at a few of its values.
+
+X = [w, log k_t, u] with u = log E0 or xdot_c(0); the system is the gait's full-cycle shooting with its
+well-posedness rows (as along a branch), its u column by central differences of the compiled residual.
+The defining functions: the bordered fold function; the duration w[3 + k]; the crossing rate T_j of the
+event (segments.transversality); for Floquet crossings q(+1) and q(-1) of the apex return map's
+characteristic polynomial p(l) = (l - 1) q(l) (the trivial 1 of energy divided out: q(+1) = p'(1),
+q(-1) = -p(-1) / 2; smooth where multipliers meet, as at +1 with the trivial one)."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from bounding.gait.branch import MAX_LEVEL, as_guess
+from bounding.gait.family import gait_family
+from bounding.gait.model import EVENTS, validate
+from bounding.gait.segments import full_shooting, kt_direction, located_poincare, transversal_events
+from bounding.gait.shooting import bordered, extra_rows, shoot
+from bounding.numerics.buffered import buffered
+from bounding.numerics.curves import Plane, Seed, SpecialCurves, augmented, bordered_fold, trace_seeds
+from bounding.numerics.sensitivity import return_map_jacobian
+from bounding.parameters import DOMAIN, PAPER, Parameters
+
+KINDS = ("fold", "branch_end", "grazing", "floquet_+1", "floquet_-1")
+AXES = ("E0", "xdot")
+
+
+def _kind(test: str) -> str | None:
+    if test == "fold" or test in ("floquet_+1", "floquet_-1"):
+        return test
+    if test.startswith("duration_"):
+        return "branch_end"
+    if test.startswith("transversality_"):
+        return "grazing"
+    return None
+
+
+def _conditions(gait, axis, ratio):
+    """u -> [E0, xdot_c(0), thetadot1(0)] of the plane's second parameter u."""
+    if axis == "E0":
+        return lambda u: np.array([math.exp(u), gait.xdot, gait.thetadot])
+    return lambda u: np.array([gait.E0, u, ratio * u])
+
+
+def _shooting(gait, cond_of):
+    """(X, level) -> ([G; rows w], [[G_w, G_log kt, G_u]; [rows, 0, 0]]) at X = [w, log k_t, u]."""
+    rows, e_kt = extra_rows(gait), kt_direction(gait.dynamics)
+
+    def evaluate(X, level):
+        w, kt, u = X[:-2], math.exp(X[-2]), X[-1]
+        newton, _, residual = full_shooting(gait.model, tuple(gait.segments), gait.steps * 2**level, gait.asymmetric)
+        p = gait.dynamics.vector(gait.params, kt, domain=False)
+        G, Gw, Gkt, _ = buffered(newton)(w, cond_of(u), p, e_kt)
+        h = 1e-6 * max(1.0, abs(u))
+        Gu = (np.ravel(buffered(residual)(w, cond_of(u + h), p)[0]) -
+              np.ravel(buffered(residual)(w, cond_of(u - h), p)[0])) / (2 * h)
+        H, J = bordered(G, Gw, Gkt * kt, rows, w)
+        return H, np.column_stack([J, np.r_[Gu, np.zeros(len(rows))]])
+    return evaluate
+
+
+def _defining(seed, evaluate, cond_of):
+    """g(X, level) of the seed's kind and test (module doc)."""
+    gait = seed.context
+    if seed.kind == "fold":
+        return bordered_fold(evaluate, seed.X, seed.level)
+    if seed.kind == "branch_end":
+        k = int(seed.test.split("_")[1]) - 1
+        return lambda X, level: float(X[3 + k])
+    if seed.kind == "grazing":
+        names = [f"transversality_{k + 1}_{EVENTS[e]}" for k, e in transversal_events(gait.segments)]
+        j = names.index(seed.test)
+
+        def rate(X, level):
+            residual = full_shooting(gait.model, tuple(gait.segments), gait.steps * 2**level, gait.asymmetric)[2]
+            p = gait.dynamics.vector(gait.params, math.exp(X[-2]), domain=False)
+            return float(np.ravel(buffered(residual)(X[:-2], cond_of(X[-1]), p)[1])[j])
+        return rate
+    K, sign = len(gait.segments), 1.0 if seed.kind == "floquet_+1" else -1.0
+
+    def q(X, level):
+        w = X[:-2]
+        poincare = located_poincare(gait.model, tuple(gait.segments), gait.steps * 2**level, gait.asymmetric)
+        p = gait.dynamics.vector(gait.params, math.exp(X[-2]), domain=False)
+        x0 = np.array(gait.dynamics.apex_of(w, K, cond_of(X[-1]), p)).ravel()
+        c = np.poly(return_map_jacobian(*buffered(poincare)(x0, w[1:3], w[3:3 + K], p))).real
+        return float(np.polyval(np.polyder(c), 1.0)) if sign > 0 else float(-np.polyval(c, -1.0) / 2)
+    return q
+
+
+def _member(gait, cond_of):
+    def member(X, level):
+        E0, xdot, thetadot = (float(v) for v in cond_of(X[-1]))
+        guess = as_guess(gait, X[:-2], level)
+        return shoot(math.exp(X[-2]), E0, xdot, thetadot, params=gait.params, model=gait.model, guess=guess)
+    return member
+
+
+def gait_curves(*, kt, over="E0", span, E0=None, xdot=None, thetadot=None, thetadot_ratio=None,
+                kinds=KINDS, seeds=3, params: Parameters = PAPER, model="flexible") -> SpecialCurves:
+    """The curves of special points of the gait model's k_t branches over kt = (lo, hi) N m/rad and the
+    second parameter `over` ("E0": span in J, at fixed xdot and thetadot (or thetadot_ratio * xdot);
+    "xdot": span in m/s, at fixed E0 and thetadot1(0) = thetadot_ratio * xdot), seeded from gait families at
+    `seeds` values evenly across the span (module doc)."""
+    if over not in AXES:
+        raise ValueError(f"over must be kt,E0 or kt,xdot, got kt,{over}")
+    lower, upper, unit = DOMAIN["k_t"]
+    kt_lo, kt_hi = (float(v) for v in kt)
+    if not (lower <= kt_lo < kt_hi <= upper):
+        raise ValueError(f"k_t must be a range A:B with {lower:g} <= A < B <= {upper:g} {unit}, got {kt_lo:g}:{kt_hi:g}")
+    lo, hi = (float(v) for v in span)
+    if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi and (over == "xdot" or lo > 0)):
+        raise ValueError(f"{over} must be a range A:B with {'0 < ' if over == 'E0' else ''}A < B, got {lo:g}:{hi:g}")
+    unknown = set(kinds) - set(KINDS)
+    if unknown:
+        raise ValueError(f"kinds must be among {', '.join(KINDS)}, got {', '.join(sorted(unknown))}")
+    if over == "E0":
+        if thetadot is None:
+            thetadot = (thetadot_ratio or 0.0) * xdot
+        ratio = thetadot / xdot if xdot else 0.0
+    else:
+        ratio = float(thetadot_ratio or 0.0)
+    values = np.linspace(lo, hi, seeds + 2)[1:-1] if seeds > 1 else [0.5 * (lo + hi)]
+    found = []
+    for v in values:
+        E0_v, xdot_v, thetadot_v = (v, xdot, thetadot) if over == "E0" else (E0, v, ratio * v)
+        validate(kt_lo, E0_v, xdot_v, thetadot_v, params, model)
+        fam = gait_family(E0_v, xdot_v, thetadot_v, kt_min=kt_lo, kt_max=kt_hi, points=8, params=params,
+                          model=model, floquet_crossings=bool({"floquet_+1", "floquet_-1"} & set(kinds)))
+        ends = [X[-1] for test, X, _, _ in fam.located if _kind(test) in ("grazing", "branch_end")]
+        for test, X, level, gait in fam.located:
+            kind = _kind(test)
+            if kind == "fold" and any(abs(X[-1] - e) < 1e-6 for e in ends):
+                continue  # the fold a grazing or an end makes of the curve (branch.grazing_tests): that one's curve
+            if kind in kinds:
+                u = math.log(v) if over == "E0" else float(v)
+                found.append(Seed(kind, np.r_[X, u], level, test, gait))
+    plane = Plane(over, (kt_lo, kt_hi), (lo, hi), unit="J" if over == "E0" else "m/s",
+                  to_u=math.log if over == "E0" else float, from_u=math.exp if over == "E0" else float,
+                  feasible=lambda X: bool(np.all(np.abs(X[1:3]) < math.pi / 2)), max_level=MAX_LEVEL)
+
+    def problem(seed):
+        cond_of = _conditions(seed.context, over, ratio)
+        evaluate = _shooting(seed.context, cond_of)
+        return augmented(evaluate, _defining(seed, evaluate, cond_of)), _member(seed.context, cond_of)
+    return trace_seeds(found, problem, plane)
