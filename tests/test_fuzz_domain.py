@@ -25,8 +25,11 @@ GAIT_BUDGET = 5.0 if FUZZ_EXAMPLES < 50 else 30.0  # s a gait (a cold solve far 
 
 
 def log_uniform(name):
+    """Log-uniform within the stated range, its ends included: exp(log(1e5)) is 100000.00000000001, outside it
+    (that value, drawn at the range's end, failed one run of make test-repeat), so the draw is clipped."""
     lo, hi, _ = DOMAIN[name]
-    return st.floats(min_value=math.log(lo if lo > 0 else 1e-3), max_value=math.log(hi)).map(math.exp)
+    lo = lo if lo > 0 else 1e-3
+    return st.floats(min_value=math.log(lo), max_value=math.log(hi)).map(lambda v: min(max(math.exp(v), lo), hi))
 
 
 def within(lo, hi, u):
