@@ -116,3 +116,34 @@ def test_the_hops_period_doubling_curve_has_a_multiplier_at_minus_one_and_meets_
     (sp,) = [s for s in fam.special_points if s["test"] == "floquet_-1"]
     (kt,) = c.at(303.0)
     assert abs(kt - sp["kt"]) <= 1e-6 * sp["kt"]
+
+
+def test_fig_a1s_curves_pass_through_every_floquet_crossing_its_atlas_lines_locate(tmp_path, monkeypatch):
+    """Fig. A1 (quick grid): the atlas's lines locate their Floquet crossings one energy at a time; the curves
+    drawn over them, continued in E from other energies, pass through each to 1e-6 in k_t."""
+    import csv
+
+    import xarray as xr
+
+    from bounding.flexible import curves as FC
+    from bounding.parameters import PAPER
+    from bounding.studies.atlas_plot import fig_a1
+    from bounding.studies.atlas_store import KINDS as ATLAS_KINDS
+
+    drawn, real = [], FC.special_curves
+    monkeypatch.setattr(FC, "special_curves", lambda *a, **k: drawn.append(real(*a, **k)) or drawn[-1])
+    fig_a1(tmp_path, PAPER, quick=True, say=lambda *a: None)
+    rows = list(csv.DictReader(open(tmp_path / "figA1_curves.csv")))
+    assert {r["kind"] for r in rows} == {"fold", "floquet_+1", "floquet_-1"}
+    assert all(abs(float(r["defining"])) <= 1e-8 for r in rows)
+    (curves,) = drawn
+    floquet = [c for c in curves if c.kind.startswith("floquet")]
+    ds = xr.open_zarr(tmp_path / "figA1.zarr").load()
+    code = ATLAS_KINDS.index("floquet_crossing")
+    checked = 0
+    for i, E in enumerate(ds["energy"].values):
+        for kt in ds["special_kt"].values[i][ds["special_kind"].values[i] == code]:
+            ours = [k for c in floquet for k in c.at_energy(float(E))]
+            assert ours and min(abs(k - kt) for k in ours) <= 1e-6 * kt, (E, kt, ours)
+            checked += 1
+    assert checked >= 6

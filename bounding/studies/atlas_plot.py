@@ -22,8 +22,14 @@ MARKERS = {"fold": ("o", "white"), "branch_end": ("x", "red"), "grazing": ("^", 
            "floquet_crossing": ("s", "cyan"), "sequence_change": ("D", "magenta")}
 
 
-def plot_store(path: str, out_dir: str, name: str | None = None, title: str | None = None) -> list:
-    """Draw the atlas at `path` into out_dir/<name>.png (default: the store's name); returns the paths."""
+CURVE_STYLES = {"fold": ("white", "-"), "floquet_+1": ("cyan", "--"), "floquet_-1": ("lime", "-."),
+                "grazing": ("orange", ":"), "branch_end": ("red", "-")}
+
+
+def plot_store(path: str, out_dir: str, name: str | None = None, title: str | None = None, curves=()) -> list:
+    """Draw the atlas at `path` into out_dir/<name>.png (default: the store's name); returns the paths.
+    curves: (kind, k_t values, values of the map's vertical axis) drawn as lines on every panel (the
+    continued curves of special points, bounding.numerics.curves)."""
     import xarray as xr
 
     ds = xr.open_zarr(path)
@@ -55,6 +61,12 @@ def plot_store(path: str, out_dir: str, name: str | None = None, title: str | No
                 edge = {} if marker in ("x", "+") else {"edgecolor": "black", "linewidth": 0.4}  # line markers: no edge
                 ax.scatter(kts[rows, cols], y[rows], marker=marker, s=16, color=color, label=kind.replace("_", " "),
                            zorder=3, **edge)
+        drawn = set()
+        for kind, c_kt, c_y in curves:
+            color, style = CURVE_STYLES[kind]
+            ax.plot(c_kt, c_y, style, color=color, linewidth=1.6, zorder=4,
+                    label=None if kind in drawn else f"{kind.replace('_', ' ')} curve")
+            drawn.add(kind)
         ax.set_xscale("log")
         ax.set_xlabel("k_t [N m/rad]")
         ax.set_ylabel(f"{y_axis} [{ds[y_axis].attrs.get('units', '')}]")
@@ -62,8 +74,8 @@ def plot_store(path: str, out_dir: str, name: str | None = None, title: str | No
                      fontsize=10)
     handles, labels = axes[0].get_legend_handles_labels()
     shade = plt.Rectangle((0, 0), 1, 1, color="grey", alpha=0.55)
-    fig.legend([shade] + handles, ["no admissible orbit"] + labels, loc="lower center", ncol=5, fontsize=8,
-               bbox_to_anchor=(0.5, -0.08))
+    fig.legend([shade] + handles, ["no admissible orbit"] + labels, loc="lower center", ncol=6, fontsize=8,
+               facecolor="0.75", bbox_to_anchor=(0.5, -0.08))  # grey: the white fold markers and lines show
     fig.suptitle(title or f"atlas {os.path.basename(path.rstrip('/'))}: {model} model")
     out = pathlib.Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -96,12 +108,21 @@ def fig_a1(out: pathlib.Path, params, quick: bool, say=print):
         shutil.rmtree(store)
         summary = AT.build(spec, str(store), **run)
     say(f"Fig. A1 atlas: {summary['computed']} points computed, {summary['skipped']} reused from {store.name}")
-    png = plot_store(str(store), str(out), name="figA1",
-                     title="Fig. A1: flexible body atlas, n = 1 (shaded: no admissible orbit)")[0]
+    from bounding.flexible.curves import special_curves
+
+    found = special_curves(1, kt=FIGA1_KT, energy=FIGA1_ENERGY, seeds=2 if quick else 3, params=params)
+    lines = [(c.kind, [p["kt"] for p in c.points], [p["energy"] for p in c.points]) for c in found]
+    png = plot_store(str(store), str(out), name="figA1", curves=lines,
+                     title="Fig. A1: flexible body atlas, n = 1 (shaded: no admissible orbit; lines: the special "
+                           "points continued in E)")[0]
     ds = xr.open_zarr(store).load()
     names = ("impulse", "impulse_ratio", "period", "largest_floquet_modulus", "admissible", "success")
     rows = [[float(E), float(kt), *[float(ds[v].values[i, j]) for v in names]]
             for i, E in enumerate(ds["energy"].values) for j, kt in enumerate(ds["kt"].values)]
     with figure_io.atomic(out / "figA1.csv") as tmp:
         figure_io.write_csv(tmp, ["energy", "kt", *names], rows)
+    with figure_io.atomic(out / "figA1_curves.csv") as tmp:
+        figure_io.write_csv(tmp, ["kind", "curve", "kt", "energy", "residual", "defining"],
+                            [[c.kind, i, p["kt"], p["energy"], p["residual"], p["defining"]]
+                             for i, c in enumerate(found) for p in c.points])
     return png
