@@ -134,8 +134,14 @@ def run(args) -> int:
         for g in failed:
             print(f"bounding: no periodic gait at k_t = {g.kt:.6g}: {g.message}", file=sys.stderr)
         rows = [g.as_dict() for g in fam.members]
-        _print({"members": rows, "special_points": _special(fam.special_points)} if args.special_points else rows,
-               args.json, table.GAIT_COLUMNS)
+        out = {"members": rows, "special_points": _special(fam.special_points)}
+        if args.switch:
+            from bounding.gait.switch import switched
+
+            out["switched"] = [b.as_dict() for b in switched(fam)]
+            for b in (b for b in out["switched"] if not b["success"]):
+                print(f"bounding: no branch started at k_t = {b['at']['kt']:.6g}: {b['message']}", file=sys.stderr)
+        _print(out if args.special_points or args.switch else rows, args.json, table.GAIT_COLUMNS)
         code = _family_code(len(rows) - len(failed), len(failed) + args.points - len(rows), args.partial)
     elif args.command == "atlas":
         from bounding.studies.atlas import build, spec_from_args

@@ -282,6 +282,9 @@ def build(description: str) -> argparse.ArgumentParser:
     p.add_argument("--special-points", action="store_true", dest="special_points",
                    help='print {"members": [...], "special_points": [...]}: folds, grazing touchdowns or '
                         "liftoffs and branch ends located on the traced curve, Floquet crossings between members")
+    p.add_argument("--switch", action="store_true",
+                   help='also "switched": the period-2 gaits born at each Floquet -1 crossing (two strides, at the '
+                        "crossing's touchdown angles), traced over the k_t range; implies --special-points' JSON")
     _gait_args(p)
     _add_params(p, leg=True)
 
@@ -351,19 +354,16 @@ def build(description: str) -> argparse.ArgumentParser:
                    help="simulation steps a cycle; in [20, 100000]; default 400")
     _add_params(p, leg=True)
 
-    p = _sub(sub, "curves", "curves of special points over (k_t, E0) or (k_t, xdot): folds, ends, grazing, "
-             "Floquet +1 / -1")
+    p = _sub(sub, "curves", "curves of special points over (k_t, E0) or (k_t, xdot): folds, ends, grazing, +-1")
     p.add_argument("--model", choices=("flexible", "gait", "rigid"), required=True,
-                   help="flexible: the flexible body model's k_t families at fixed energy (Fig. 4); gait / rigid: "
-                        "the bounding gait model's k_t branches (Fig. 7), with the flexible or the rigid body")
+                   help="flexible: the flexible body's k_t families at fixed energy (Fig. 4); gait / rigid: the "
+                        "bounding gait model's k_t branches (Fig. 7), flexible or rigid body")
     p.add_argument("--over", choices=("kt,E0", "kt,energy", "kt,xdot"), default="kt,E0",
-                   help="the two parameters: k_t and the energy (E0 and energy name the same axis), or (gait "
-                        "models) k_t and the forward speed xdot_c(0) at fixed --E0 and --thetadot-ratio")
+                   help="k_t and the energy (E0 and energy: one axis), or (gait models) k_t and xdot_c(0)")
     p.add_argument("--kt", type=_span("--kt", _range("k_t")), required=True, metavar="A:B",
                    help=f"the box in k_t [N m/rad]; in {_range('k_t')}")
     p.add_argument("--E0", "--energy", type=_span_or_number("--E0", "(E_floor, inf) J"), required=True, dest="E0",
-                   metavar="A:B", help="the box in the energy [J] (--over kt,xdot: one value); above the energy "
-                                       "floor at --kt's least value")
+                   metavar="A:B", help="the box in the energy [J] (--over kt,xdot: one value), above E_floor(k_t)")
     p.add_argument("--xdot", type=_span_or_number("--xdot", "(-inf, inf) m/s"), default=None, metavar="V",
                    help="gait models: xdot_c(0) at the apex [m/s] (--over kt,xdot: the box A:B)")
     _num(p, "--thetadot", "(-inf, inf) rad/s, finite", "gait models, --over kt,E0: thetadot1(0) at the apex [rad/s]")

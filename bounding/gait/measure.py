@@ -28,8 +28,8 @@ def confirm_and_measure(gait, poincare):
     T = float(np.sum(gait.durations))
     gait.period = T
     try:
-        sim = simulate(x0, gait.w[1:3], gait.kt, gait.params, gait.model, t_max=3.0, h=5e-3,
-                       asymmetric=gait.asymmetric)
+        sim = simulate(x0, gait.w[1:3], gait.kt, gait.params, gait.model, t_max=3.0 * gait.strides, h=5e-3,
+                       asymmetric=gait.asymmetric, strides=gait.strides)
     except ValueError as exc:  # the shooting solution starts with a swing foot in the ground
         gait.violations = ["starts_below_ground"]
         gait.checks = {"start": str(exc)}

@@ -83,6 +83,12 @@ class Gait(Verdict):
         return [seg.guards for seg in self.segments]
 
     @property
+    def strides(self) -> int:
+        """Apex-to-apex strides in one period: 1, or 2 for a period-doubled gait (its segments pass the apex
+        between its two strides; bounding.gait.switch)."""
+        return max(1, sum(4 in seg.guards for seg in self.segments))
+
+    @property
     def swing_foot_below_ground(self) -> bool:
         return "swing_foot_below_ground_after_liftoff" in self.flags
 
@@ -147,7 +153,7 @@ class Gait(Verdict):
             "apex_state": [float(v) for v in self.apex_state()] if found else None,
             "apex_state_keys": list(STATE_KEYS[self.model]),
             "parameters": self.params.gait_dict(self.kt), "asymmetric": self.asymmetric,
-            "steps_per_phase": self.steps, "floquet_steps_per_phase": poincare_steps(self.steps) if found else None,
+            "strides": self.strides, "steps_per_phase": self.steps, "floquet_steps_per_phase": poincare_steps(self.steps) if found else None,
             **discipline(self),
         }
 

@@ -51,10 +51,10 @@ class _Events:
     """The gait model's events for bounding.numerics.hybrid.simulate: touchdowns of swinging legs, liftoffs of loaded
     legs, the apex (terminal) once both legs have had their stance; a touchdown pins its foot."""
 
-    def __init__(self, mdl, p, gamma, stance, stop_at_apex, stop_at_bottom=False):
+    def __init__(self, mdl, p, gamma, stance, stop_at_apex, stop_at_bottom=False, strides=1):
         self.mdl, self.p, self.gamma = mdl, p, gamma
         self.start, self.stop_at_apex = {i for i in range(2) if stance[i] == 1}, stop_at_apex
-        self.stop_at_bottom = stop_at_bottom
+        self.stop_at_bottom, self.strides = stop_at_bottom, strides
 
     def advance(self, mode, X, h):
         return buffered(self.mdl.advance)(X, h, self.p, mode, self.gamma)
@@ -63,8 +63,10 @@ class _Events:
         return buffered(self.mdl.event_values)(X, self.p, self.gamma)[0]
 
     def crossed(self, mode, g_old, g_new, events):
-        touched = self.start | {e for _, e in events if e < 2}  # the section counts after both stances (IV-C)
-        return _crossings(g_old, g_new, mode, self.stop_at_apex and touched == {0, 1})
+        apexes = [k for k, (_, e) in enumerate(events) if e == 4]
+        since = events[apexes[-1] + 1:] if apexes else events  # this stride's events
+        touched = (set() if apexes else self.start) | {e for _, e in since if e < 2}
+        return _crossings(g_old, g_new, mode, self.stop_at_apex and touched == {0, 1})  # after both stances (IV-C)
 
     def turned(self, mode, g_old, g_new, events):
         """(guard, its rate's index) of the touchdown and liftoff guards that stayed on their side over a step while
@@ -86,12 +88,14 @@ class _Events:
             if e < 2:  # touchdown: pin the foot at hip_x + l sin(gamma_i)
                 X[self.mdl.nx + e] = feet[e]
                 st[e] = 1.0
-            else:  # liftoff: the leg swings back to gamma_i
+            elif e < 4:  # liftoff: the leg swings back to gamma_i
                 st[e - 2] = 0.0
+            # the apex between two strides changes nothing
         return tuple(st), X
 
-    def terminal(self, together):
-        return 4 in together
+    def terminal(self, together):  # the apex that ends the last stride (run counts the events before this one)
+        self.apexes = getattr(self, "apexes", 0) + (4 in together)
+        return 4 in together and self.apexes >= self.strides
 
     def stop(self, mode, X, g):
         if X[1] <= 0 or g[5] <= 0 or g[6] <= 0:
@@ -102,9 +106,10 @@ class _Events:
 
 
 def simulate(x0, gamma, kt, params: Parameters = PAPER, model="flexible", stance=(0, 0), feet=(0.0, 0.0),
-             t_max=2.0, h=2e-3, stop_at_apex=True, min_time=1e-6, stop_at_bottom=False, asymmetric=None):
+             t_max=2.0, h=2e-3, stop_at_apex=True, min_time=1e-6, stop_at_bottom=False, asymmetric=None, strides=1):
     """Event-located simulation (bounding.numerics.hybrid.simulate) from x0 with touchdown angles gamma, until the
-    next apex (or t_max, or a fall; stop_at_bottom: the step after the COM turns upwards in a stance).
+    apex after `strides` strides (or t_max, or a fall; stop_at_bottom: the step after the COM turns upwards in a
+    stance).
     asymmetric: in the fore/hind asymmetric model (default: where the parameters are asymmetric)."""
     mdl = model_of(model, (not params.symmetric) if asymmetric is None else asymmetric)
     p, legs = mdl.vector(params, kt), mdl.leg_lengths(params)
@@ -119,7 +124,7 @@ def simulate(x0, gamma, kt, params: Parameters = PAPER, model="flexible", stance
         if stance[i] == 0 and hip_y - legs[i] * math.cos(gamma[i]) < -1e-12:
             raise ValueError(f"the {'hind' if i == 0 else 'fore'} swing foot starts below the ground "
                              f"(hip height {hip_y:.4g} m < l cos(gamma) = {legs[i] * math.cos(gamma[i]):.4g} m)")
-    traj = run(_Events(mdl, p, gamma, stance, stop_at_apex, stop_at_bottom), X, tuple(float(v) for v in stance), t_max=t_max, h=h,
+    traj = run(_Events(mdl, p, gamma, stance, stop_at_apex, stop_at_bottom, strides), X, tuple(float(v) for v in stance), t_max=t_max, h=h,
                min_time=min_time)
     status = "apex" if traj.status == "terminal" else traj.status
     phases = [seg.mode for seg in traj.segments] + ([traj.modes[-1]] if status != "apex" else [])

@@ -1,0 +1,197 @@
+"""Branch switching at a period doubling: where a Floquet multiplier of a gait's apex return map crosses -1
+along its k_t branch (Fig. 7: case 2 at k_t 316.9, case 3 at 331.9, 300 J), a branch of period-2 gaits is
+born: two strides, twice the period.
+
+The multipliers are those of the map at fixed touchdown angles (a robot built with them), so the period-2
+gaits are sought at the crossing gait's angles gamma*, with the whole apex state on the energy level free
+(the forward speed and pitch rate, and for the flexible body theta2(0), thetadot2(0) as in the asymmetric
+model: a period-2 gait's apex need not be R-symmetric): X = [w, xdot_c(0), thetadot1(0), log k_t] of the two-stride shooting (the segment list
+twice, bounding.gait.segments.full_shooting of it: the apex between the strides is one of its events), with
+rows gamma = gamma*. The period-1 gait run twice solves it along k_t; at the crossing its Jacobian loses one
+more rank, and the null space's direction orthogonal to that family's tangent is the period-2 branch's
+(the critical eigenvector, opposite in the two strides). A first period-2 point is solved at
+v . (X - X*) = STEPS[0] off the period-1 family, then continued in k_t by pseudo-arclength
+(bounding.numerics.continuation) to where a phase's duration vanishes or the range ends, on both sides
+of the crossing. Each member is
+solved and confirmed like every gait (two strides simulated), its multipliers those of the two-stride map."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from bounding.gait.asymmetry import lifted
+from bounding.gait.branch import duration_tests
+from bounding.gait.result import Gait
+from bounding.gait.model import section_indices
+from bounding.gait.segments import full_shooting, kt_direction
+from bounding.gait.shooting import TOLERANCE, shoot
+from bounding.numerics.buffered import buffered
+from bounding.numerics.continuation import trace
+from bounding.numerics.newton import solve
+
+STEPS = (1e-2, 2e-2, 5e-3)  # v . (X - X*) of the first period-2 point (X scaled as the continuation scales it)
+RANK_DROP = 1e-5  # the two-stride Jacobian's second-smallest singular value, relative, at a period doubling
+DISTINCT = 1e-6  # s: a period-2 gait's two strides differ in some phase's duration by more than this
+
+
+@dataclass
+class SwitchedBranch:
+    """The branch born at a special point: its kind, the point, its members at the grid's k_t, and why it
+    could not be started where it could not (success False, message)."""
+
+    kind: str
+    at: dict
+    members: list = field(default_factory=list)
+    message: str = ""
+    curves: list = field(default_factory=list, repr=False)  # the traced halves (continuation Curves)
+    angles: tuple = ()
+
+    @property
+    def success(self) -> bool:
+        return bool(self.curves)
+
+    def as_dict(self) -> dict:
+        return {"at": self.at, "kind": self.kind, "success": self.success, "message": self.message,
+                "touchdown_angles": list(self.angles), "members": [g.as_dict() for g in self.members],
+                "ends": [_end(c) for c in self.curves]}
+
+
+def _end(curve) -> dict:
+    """Where a traced half ends: its located branch end, else its last point (the range's end)."""
+    ends = [sp for sp in curve.specials if sp.kind == "branch_end"]
+    X = ends[-1].X if ends else curve.X[-1]
+    return {"kt": math.exp(X[-1]), "reason": ends[-1].reason if ends else curve.end}
+
+
+def doubled(gait: Gait) -> Gait:
+    """The period-1 gait as a two-stride one (not re-solved): its segments and durations twice."""
+    K = len(gait.segments)
+    w = np.r_[gait.w[:3], gait.w[3:3 + K], gait.w[3:3 + K], gait.w[3 + K:]]
+    return Gait(gait.kt, gait.E0, gait.xdot, gait.thetadot, gait.model, gait.params, w, tuple(gait.segments) * 2,
+                0.0, 0, True, steps=gait.steps, asymmetric=gait.asymmetric)
+
+
+def _system(two: Gait, angles):
+    """(X, level) -> ([G; w[1:3] - angles], J) of the two-stride shooting at X = [w, xdot, thetadot, log k_t]
+    without y_c's closure (the apex conditions' columns by central differences of the compiled residual); the
+    event-located simulation of each member checks the whole closure."""
+    e_kt, n = kt_direction(two.dynamics), len(two.w)
+    height = len(section_indices(two.dynamics.nq))  # the closure rows, y_c's first
+    rows = np.zeros((2, n + 3))
+    rows[0, 1] = rows[1, 2] = 1.0
+
+    def system(X, level):
+        w, cond, kt = X[:n], np.r_[two.E0, X[n:n + 2]], math.exp(X[-1])
+        newton, _, residual = full_shooting(two.model, tuple(two.segments), two.steps * 2**level, two.asymmetric)
+        p = two.dynamics.vector(two.params, kt, domain=False)
+        G, Gw, Gkt, _ = buffered(newton)(w, cond, p, e_kt)
+        cols = []
+        for j in (1, 2):
+            h = 1e-5 * max(1.0, abs(cond[j]))  # central: error h^2, round-off 1e-16 / h
+            up, down = cond.copy(), cond.copy()
+            up[j] += h
+            down[j] -= h
+            cols.append((np.ravel(buffered(residual)(w, up, p)[0]) - np.ravel(buffered(residual)(w, down, p)[0]))
+                        / (2 * h))
+        J = np.column_stack([np.asarray(Gw), *cols, np.ravel(Gkt) * kt])
+        G = np.ravel(G)
+        keep = np.arange(G.size) != G.size - height  # not y_c's closure: energy's (E0 is kept), but for the
+        # flow's energy drift, which the free apex would otherwise have to absorb (a residual floor of 3e-8)
+        return np.r_[G[keep], w[1:3] - angles], np.vstack([J[keep], rows])
+    return system
+
+
+def _member(two, angles, X, level, n):
+    """The gait at a curve point, solved (its apex conditions fixed there) and confirmed."""
+    w, xdot, thetadot, kt = X[:n], float(X[n]), float(X[n + 1]), math.exp(X[-1])
+    guess = Gait(kt, two.E0, xdot, thetadot, two.model, two.params, w, two.segments, 0.0, 0, True,
+                 steps=two.steps * 2**level, asymmetric=two.asymmetric)
+    return shoot(kt, two.E0, xdot, thetadot, params=two.params, model=two.model, guess=guess)
+
+
+def period_doubled(gait: Gait, kt_lo: float, kt_hi: float, members: int = 5, at: dict | None = None) -> SwitchedBranch:
+    """The branch of period-2 gaits born where `gait` (found, with a Floquet multiplier at -1) period-doubles,
+    at its touchdown angles, traced over [kt_lo, kt_hi] (module doc); `members` gaits along it, evenly by
+    its points, each solved and confirmed (those that are period-1 gaits run twice left out)."""
+    angles = np.array(gait.w[1:3], float)
+    out = SwitchedBranch("period_doubled", at or {"kind": "floquet_crossing", "kt": gait.kt, "test": "floquet_-1"},
+                         angles=tuple(float(a) for a in angles))
+    # the flexible body's apex in the asymmetric model's unknowns: theta2(0), thetadot2(0) free of (31), whose
+    # R-symmetric apex a period-2 gait need not have (with them, and xdot, thetadot1, the whole energy level)
+    two, K = doubled(lifted(gait) if gait.model == "flexible" else gait), len(gait.segments)
+    n = len(two.w)
+    system = _system(two, angles)
+    X0 = np.r_[two.w, gait.xdot, gait.thetadot, math.log(gait.kt)]
+    scale = np.r_[np.maximum(np.abs(X0[:-1]), 1e-2), 1.0]
+    _, J = system(X0, 0)
+    s, Vt = np.linalg.svd(J * scale)[1:]
+    s = np.r_[s, np.zeros(Vt.shape[0] - s.size)]  # with the zeros of a system with fewer rows than unknowns
+    if s[-2] > RANK_DROP * s[0]:
+        out.message = (f"the two-stride system keeps its rank at k_t = {gait.kt:.6g} (its second-smallest singular "
+                       f"value is {s[-2] / s[0]:.2e} of the largest): no period-2 branch is born here")
+        return out
+    null = Vt[-2:].T  # the period-1 family's tangent and the period-2 branch's direction, mixed
+    # the period-1 family keeps its two strides' durations equal: the combination of the two that does is its
+    # tangent, the one orthogonal to it (the basis is orthonormal in the scaled unknowns) the period-2 branch's
+    split = (null * scale[:, None])[3:3 + K] - (null * scale[:, None])[3 + K:3 + 2 * K]
+    c = np.linalg.svd(split)[2][-1]
+    v = null @ np.array([-c[1], c[0]])
+
+    def on_branch(Y, step, level):
+        H, JY = system(Y, level)
+        return np.r_[H, v @ ((Y - X0) / scale) - step], np.vstack([JY, v / scale]), None
+
+    feasible = lambda Y: bool(np.all(np.abs(Y[1:3]) < math.pi / 2))  # noqa: E731
+    messages = []
+    for side in (+1, -1):  # the branch on both sides of the crossing, each traced away from it
+        # near the crossing the system is nearly singular: a step further off where Newton does not converge,
+        # the flow's steps doubled where it leaves a residual floor above the tolerance
+        for level, step in ((0, STEPS[0]), (1, STEPS[0]), (0, STEPS[1]), (1, STEPS[1]), (1, STEPS[2])):
+            sol = solve(lambda Y: on_branch(Y, side * step, level), X0 + side * step * v * scale, tol=TOLERANCE,
+                        max_iter=40, feasible=feasible)  # Gauss-Newton: three steps where it converges
+            if sol.converged:
+                break
+        if not sol.converged:
+            messages.append(f"no period-2 gait found beside k_t = {gait.kt:.6g} on one side (residual "
+                            f"{sol.residual:.2e})")
+            continue
+        X1 = sol.x
+        if float(np.max(np.abs(X1[3:3 + K] - X1[3 + K:3 + 2 * K]))) <= DISTINCT:
+            messages.append(f"the gait solved beside k_t = {gait.kt:.6g} is the period-1 gait run twice")
+            continue
+        t = np.linalg.svd(system(X1, level)[1] * scale)[2][-1]
+        direction = 1 if (t if t @ (side * v) >= 0 else -t)[-1] >= 0 else -1  # away from the crossing
+        curve = trace(system, X1, lo=math.log(kt_lo) - 1e-9, hi=math.log(kt_hi) + 1e-9, direction=direction,
+                      tol=TOLERANCE, ds=0.2, ds_max=1.0, tests=[_on(test, n) for test in duration_tests(two)],
+                      level=level, feasible=feasible, max_level=2)
+        if not np.allclose(curve.X[0], X1):
+            curve.X, curve.levels = np.vstack([X1, curve.X]), [level] + list(curve.levels)
+        out.curves.append(curve)
+        for i in np.unique(np.linspace(0, len(curve.X) - 1, min(members, len(curve.X))).round().astype(int)):
+            g = _member(two, angles, curve.X[i], curve.levels[i], n)
+            if g.found and float(np.max(np.abs(g.durations[:K] - g.durations[K:]))) > DISTINCT:
+                out.members.append(g)
+    out.members.sort(key=lambda g: g.kt)
+    out.message = "; ".join(messages)
+    return out
+
+
+def _on(test, n):
+    """A duration test of the branch (on X = [w, log k_t]) on the switched X = [w, xdot, thetadot, log k_t]."""
+    from dataclasses import replace
+
+    return replace(test, fn=lambda X, level, t, f=test.fn: f(np.r_[X[:n], X[-1]], level, t))
+
+def switched(fam, members: int = 5) -> list:
+    """The branches born at a family's period doublings (its Floquet -1 crossings), each traced over the
+    family's k_t range; a +1 crossing's other branch is not started (not yet)."""
+    lo, hi = float(fam.kts[0]), float(fam.kts[-1])
+    out = []
+    for test, _, _, gait in fam.located:
+        if test == "floquet_-1":
+            at = next((sp for sp in fam.special_points if sp.get("test") == test and abs(sp["kt"] - gait.kt) <= 1e-9
+                       * gait.kt), {"kind": "floquet_crossing", "kt": gait.kt, "test": test})
+            out.append(period_doubled(gait, lo, hi, members, at=at))
+    return out

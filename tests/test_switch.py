@@ -1,0 +1,54 @@
+"""Branch switching at a period doubling (bounding.gait.switch, gait-family --switch, bd.switch_branch): the
+period-2 gaits born at case 2's Floquet -1 crossing (k_t 316.88 at 300 J, Fig. 7), checked by the
+event-located simulation from each member's apex, not by the shooting that found them."""
+import json
+
+import numpy as np
+import pytest
+
+from bounding.cli.main import main
+from bounding.gait.simulate import simulate
+from bounding.parameters import PAPER
+
+
+@pytest.fixture(scope="module")
+def switched(tmp_path_factory):
+    import contextlib
+    import io
+
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        code = main(["gait-family", "--E0", "300", "--xdot", "0.5", "--thetadot", "-0.2", "--kt-min", "250",
+                     "--kt-max", "318", "--points", "3", "--switch", "--json"])
+    assert code == 0
+    return json.loads(out.getvalue())
+
+
+def test_the_family_lists_the_period_doubled_branch_born_at_its_minus_one_crossing(switched):
+    assert list(switched) == ["members", "special_points", "switched"]
+    (b,) = switched["switched"]
+    assert b["kind"] == "period_doubled" and b["success"] and b["at"]["test"] == "floquet_-1"
+    assert b["at"]["kt"] == pytest.approx(316.8789, abs=1e-3)
+    kts = [m["kt"] for m in b["members"]]
+    assert len(kts) >= 6 and min(kts) < b["at"]["kt"] < max(kts)  # both sides of the crossing
+    assert all(m["strides"] == 2 and m["success"] and m["touchdown_angles"] == b["touchdown_angles"]
+               for m in b["members"])
+    below, above = sorted(b["ends"], key=lambda e: e["kt"])  # one half ends, the other reaches --kt-max
+    assert below["kt"] == pytest.approx(316.4389, abs=1e-3) and below["reason"].startswith("the phase before")
+    assert above["kt"] >= 318.0 and above["reason"].startswith("left the range")
+
+
+def test_a_period_two_member_returns_after_two_strides_and_not_after_one(switched):
+    """From each member's apex, the event-located simulation (1 ms steps) at its touchdown angles: back to
+    the apex after two strides, elsewhere after one; its period twice that of one stride of neither."""
+    (b,) = switched["switched"]
+    section = [1, 4]  # y_c and xdot_c of the apex state (x_c, y_c, theta1, theta2, xdot_c, ydot_c, ...)
+    for m in b["members"]:
+        x0 = np.array(m["apex_state"])
+        one = simulate(x0, m["touchdown_angles"], m["kt"], PAPER, h=1e-3, t_max=1.0, strides=1)
+        two = simulate(x0, m["touchdown_angles"], m["kt"], PAPER, h=1e-3, t_max=1.0, strides=2)
+        assert one.status == two.status == "apex"
+        assert np.max(np.abs(two.X[-1][1:8] - x0[1:8])[[0, 1, 2, 3, 5, 6]]) < 1e-6  # ydot_c is 0 at both
+        assert np.max(np.abs(one.X[-1][section] - x0[section])) > 1e-4  # not the period-1 gait run twice
+        assert two.t[-1] == pytest.approx(m["period"], abs=1e-6)
+        assert m["largest_floquet_modulus"] > 1.0 and m["stability"] == "unstable"
