@@ -236,11 +236,11 @@ def gait_tasks(params: Parameters, quick=False):
     return tasks
 
 
-FIGURES = (2, 3, 4, 5, 6, 7, 8, "A1")
+FIGURES = (2, 3, 4, 5, 6, 7, 8, "A1", "B2")
 
 
 def make_all(out_dir, params: Parameters = PAPER, quick=False, which=FIGURES):
-    """Figs. `which` (of 2-7 and the atlas A1) into out_dir, PNG + CSV each. quick: coarse grids, no Floquet crossings
+    """Figs. `which` (of 2-8, the atlas A1 and the period doublings B2) into out_dir, PNG + CSV each. quick: coarse grids, no Floquet crossings
     located along the gait families, all computed in this process (it shares cold starts)."""
     out = pathlib.Path(out_dir)
     tasks = []  # the longest first (Fig. 8's homotopies, then the gaits), so no worker idles at the end
@@ -248,7 +248,7 @@ def make_all(out_dir, params: Parameters = PAPER, quick=False, which=FIGURES):
         from bounding.studies import asymmetry_figure
 
         tasks += asymmetry_figure.tasks(params, GAIT_CASES, quick)
-    if {6, 7} & set(which):
+    if {6, 7, "B2"} & set(which):
         tasks += gait_tasks(params, quick)
     if {3, 4} & set(which):
         tasks += [(key, ("family", kw)) for key, kw in family_tasks(params, quick)]
@@ -266,7 +266,7 @@ def make_all(out_dir, params: Parameters = PAPER, quick=False, which=FIGURES):
             5: lambda: fig5(out, params),
             6: lambda: fig6(out, params, [found[("fig6", xd, thd)] for xd, thd, _, _ in GAIT_CASES]),
             7: lambda: fig7(out, params, found), 8: lambda: _fig8(out, params, found, quick),
-            "A1": lambda: _fig_a1(out, params, quick)}
+            "A1": lambda: _fig_a1(out, params, quick), "B2": lambda: _fig_b2(out, params, found)}
     written = []
     try:
         for k in sorted(which, key=str):
@@ -400,6 +400,13 @@ def _fig8(out, params, found, quick):
     if quick:
         return AF.fig8(out, params, AF.quick_cases(GAIT_CASES), splits, kts=(AF.SPLIT_KT,))
     return AF.fig8(out, params, GAIT_CASES, splits)
+
+
+def _fig_b2(out, params, found):
+    from bounding.studies.bifurcation_figure import fig_b2
+
+    return fig_b2(out, params, {(xd, thd): found[(300.0, xd, thd, "flexible")] for xd, thd, _, _ in GAIT_CASES},
+                  GAIT_CASES)
 
 
 def _fig_a1(out, params, quick):

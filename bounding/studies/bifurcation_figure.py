@@ -1,0 +1,81 @@
+"""Fig. B2: the period doublings of Fig. 7's E0 = 300 J bounding branches (cases 2 and 3) with the period-2
+gaits born there (bounding.gait.switch), against k_t near each crossing: the hind leg's vertical impulse and
+the period and the largest Floquet modulus (stability: above 1 unstable), each per stride."""
+from __future__ import annotations
+
+import math
+import pathlib
+
+import numpy as np
+
+from bounding.gait.shooting import shoot
+from bounding.gait.switch import switched
+from bounding.numerics.pool import parallel_map
+from bounding.studies import figure_io
+
+ZOOM = 0.015  # the panels' k_t range: the crossing's k_t times 1 -+ ZOOM
+PERIOD_ONE = 9  # period-1 gaits solved across it, from the crossing's gait
+
+
+def _branches(fam):
+    """(the family's Floquet -1 crossing gaits, their switched branches, period-1 gaits near each)."""
+    out = []
+    for b in switched(fam, members=8):
+        gait = next(g for t, _, _, g in fam.located if t == "floquet_-1" and abs(g.kt - b.at["kt"]) < 1e-6 * g.kt)
+        near = [shoot(float(kt), gait.E0, gait.xdot, gait.thetadot, params=gait.params, model=gait.model, guess=gait)
+                for kt in gait.kt * np.linspace(1 - ZOOM, 1 + ZOOM, PERIOD_ONE)]
+        out.append((gait, b, [g for g in near if g.success]))
+    return out
+
+
+def _per_stride(g):
+    """Hind vertical impulse, period and largest Floquet modulus per stride (a two-stride map's multipliers
+    are a stride's squared, so its modulus is taken to the power 1/2)."""
+    return (g.impulse["hind_vertical"] / g.strides, g.period / g.strides,
+            g.largest_floquet_modulus ** (1.0 / g.strides))
+
+
+def fig_b2(out: pathlib.Path, params, families: dict, cases) -> pathlib.Path:
+    """families: (xdot, thetadot) -> the E0 = 300 J gait family of Fig. 7 (with its Floquet crossings located);
+    cases: Fig. 7's (xdot, thetadot, color, label) of the bounding cases. PNG and CSV; the PNG's path."""
+    plt = figure_io.plt()
+    bounding = [c for c in cases if c[0] != 0.0]
+    results = parallel_map(_branches, [families[(xd, thd)] for xd, thd, _, _ in bounding])
+    fig, axes = plt.subplots(len(bounding), 3, figsize=(15, 4.2 * len(bounding)), squeeze=False)
+    rows = []
+    labels = ("hind vertical impulse per stride [N s]", "period per stride [s]", "largest Floquet modulus per stride")
+    for r, ((xd, thd, color, label), found) in enumerate(zip(bounding, results)):
+        if not found:
+            axes[r, 0].text(0.5, 0.5, "no Floquet -1 crossing located on this branch", transform=axes[r, 0].transAxes,
+                            ha="center")
+        for gait, branch, near in found:
+            for strides, gaits, style in ((1, near, dict(color=color, ls="-", marker="o", ms=4)),
+                                          (2, branch.members, dict(color="k", ls="none", marker="s", ms=4, mfc="none"))):
+                gaits = sorted(gaits, key=lambda g: g.kt)
+                values = np.array([_per_stride(g) for g in gaits]).reshape(-1, 3)
+                for k in range(3):
+                    axes[r, k].plot([g.kt for g in gaits], values[:, k], **style,
+                                    label=f"period {strides}" + (" (two strides)" if strides == 2 else ""))
+                for g, v in zip(gaits, values):
+                    rows.append([xd, thd, strides, g.kt, *v, g.stability, g.xdot, g.thetadot])
+            for k, v in enumerate(_per_stride(gait)):
+                axes[r, k].plot(gait.kt, v, "D", color="red", ms=7, mfc="none",
+                                label="Floquet -1 crossing" if k == 0 else None)
+            axes[r, 2].axhline(1.0, color="grey", ls=":", lw=1)
+            rows.append([xd, thd, "crossing", gait.kt, *_per_stride(gait), gait.stability, gait.xdot, gait.thetadot])
+            for end in branch.as_dict()["ends"]:
+                rows.append([xd, thd, "period-2 end", end["kt"], math.nan, math.nan, math.nan, end["reason"], "", ""])
+        for k in range(3):
+            axes[r, k].set_xlabel("k_t [N m/rad]")
+            axes[r, k].set_ylabel(labels[k])
+            axes[r, k].set_title(f"{label.split(':')[0]}, E0 = 300 J", fontsize=10)
+        axes[r, 0].legend(fontsize=8)
+    fig.suptitle("Fig. B2: period doubling of the bounding branches (Fig. 7, 300 J) and the period-2 gaits born "
+                 "there, at the crossing's touchdown angles")
+    fig.tight_layout()
+    png = figure_io.save(plt, fig, out, "figB2", None, None, dpi=110)
+    with figure_io.atomic(out / "figB2.csv") as tmp:
+        figure_io.write_csv(tmp, ["xdot", "thetadot", "strides", "kt", "hind_vertical_impulse_per_stride",
+                                  "period_per_stride", "largest_floquet_modulus_per_stride", "stability", "apex_xdot",
+                                  "apex_thetadot"], rows)
+    return png
