@@ -125,6 +125,14 @@ def plot_gait(gait, path, samples=400):
     return draw(gait, path, samples)
 
 
+def animate_gait(gait, path, strides=3, fps=30, speed=0.25):
+    """A gait's animation as a GIF (Pillow) or MP4 (ffmpeg) (`bounding animate gait`;
+    bounding.studies.animation.animate_gait): {path, frames, size, writer, data}."""
+    from bounding.studies.animation import animate_gait as draw
+
+    return draw(gait, path, strides=strides, fps=fps, speed=speed)
+
+
 def open_atlas(path):
     """An atlas store as an xarray Dataset with units and long names (bounding.studies.atlas_store.open_atlas)."""
     from bounding.studies.atlas_store import open_atlas as opened

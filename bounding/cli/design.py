@@ -1,5 +1,5 @@
 """The commands of design, bifurcation analysis and pictures: `bounding optimize` (bounding.studies.optimize),
-`bounding curves` (bounding.flexible.curves, bounding.gait.curves) and `bounding plot gait` (bounding.studies.gait_plot)."""
+`bounding curves` (bounding.flexible.curves, bounding.gait.curves), `bounding animate gait` and `bounding plot gait` (bounding.studies.gait_plot)."""
 from __future__ import annotations
 
 import sys
@@ -95,8 +95,9 @@ def curves(args, params, _print) -> int:
     return 0 if out["curves"] else 3
 
 
-def plot(args, params, _print) -> int:
-    """`bounding plot gait`: the gait's picture, or exit 3 with the reason where there is no gait."""
+def _drawn_gait(args, params):
+    """The gait `plot gait` and `animate gait` draw (k_t optional for the rigid body), or None after saying why
+    there is none."""
     from bounding.gait import solve_gait
     from bounding.gait.solve import REFERENCE_KT
 
@@ -106,8 +107,33 @@ def plot(args, params, _print) -> int:
     gait = solve_gait(kt, args.E0, args.xdot, args.thetadot, params=params, model=args.model, raise_on_failure=False)
     if not gait.found:
         print(f"bounding: {gait.status.label}: no gait to draw: {gait.message}", file=sys.stderr)
+        return None
+    return gait
+
+
+def plot(args, params, _print) -> int:
+    """`bounding plot gait`: the gait's picture, or exit 3 with the reason where there is no gait."""
+    gait = _drawn_gait(args, params)
+    if gait is None:
         return 3
     from bounding.studies.gait_plot import plot_gait
 
     print(plot_gait(gait, args.out, args.samples))
+    return 0
+
+
+def animate(args, params, _print) -> int:
+    """`bounding animate gait`: the gait's animation, or exit 3 with the reason where there is no gait."""
+    if not 0.01 <= args.speed <= 10:
+        raise ValueError(f"--speed must be a number in [0.01, 10], got {args.speed:g}")
+    from bounding.studies.animation import writable
+
+    writable(args.out)  # the suffix and its writer, before the gait is solved
+    gait = _drawn_gait(args, params)
+    if gait is None:
+        return 3
+    from bounding.studies.animation import animate_gait
+
+    done = animate_gait(gait, args.out, strides=args.strides, fps=args.fps, speed=args.speed)
+    print(f"{done['path']} ({done['frames']} frames, {done['size'][0]} x {done['size'][1]}, {done['writer']})")
     return 0

@@ -14,6 +14,7 @@ EXAMPLES = {
     "optimize": "bounding optimize --model gait --objective peak_grf --vary kt --bounds kt=50:1000 --E0 300 --xdot 1.0 "
                 "--thetadot -0.4 --json",
     "plot": "bounding plot gait --kt 250 --E0 300 --xdot 1.0 --thetadot -0.4 --out gait.png",
+    "animate": "bounding animate gait --kt 250 --E0 300 --xdot 1.0 --thetadot -0.4 --out gait.gif",
     "curves": "bounding curves --model flexible --n 2 --over kt,E0 --kt 100:1000 --E0 250:450 --json",
 }
 DESCRIPTIONS = {
@@ -46,10 +47,14 @@ DESCRIPTIONS = {
     "plot": "A gait's own picture over one cycle from the apex: COM height, pitches and spine bend with the phases "
             "shaded, both legs' GRF (magnitude and vertical) with the located peaks; the trajectory behind it as "
             "CSV beside the PNG.",
-    "curves": "Where the k_t families change, as curves over (k_t, E): each kind of special point the families "
-              "locate (fold, Floquet multiplier at +1 or -1, grazing) continued in the energy by a minimally "
-              "augmented shooting system, seeded from the special points of families at a few energies, with the "
-              "cusps and turns on the way and where each curve leaves the box. The flexible body model.",
+    "animate": "A gait over a few strides of the event-located simulation as an animation: the two bodies and the "
+               "joint, the spring legs, the ground, the GRF as arrows to scale in stance, the phase and the time; "
+               "a GIF by Matplotlib's Pillow writer, or MP4 where ffmpeg is present.",
+    "curves": "Where the k_t families change, as curves over (k_t, E0) or (k_t, xdot): each kind of special point "
+              "the families locate (fold, branch end, grazing, Floquet multiplier at +1 or -1) continued in the "
+              "second parameter by a minimally augmented shooting system, seeded from the special points of "
+              "families at a few of its values, with the cusps and turns on the way and where each curve leaves "
+              "the box. The flexible body model, and the bounding gait model with either body.",
     "atlas-plot": "Heat maps of an atlas store over k_t and its other axis (the first value of any further "
                   "axes): impulse relative to the rigid body, peak GRF (gait), largest Floquet modulus; no "
                   "admissible orbit shaded, special points on top.",

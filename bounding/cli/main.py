@@ -155,10 +155,10 @@ def run(args) -> int:
         if summary["failed"]:
             print(f"bounding: {summary['failed']} atlas lines raised (first: {summary['errors'][0]}); rerun the same "
                   "command to retry them", file=sys.stderr)
-    elif args.command in ("curves", "optimize", "plot"):
+    elif args.command in ("curves", "optimize", "plot", "animate"):
         from bounding.cli import design
 
-        if args.command == "plot":
+        if args.command in ("plot", "animate"):
             import pathlib
 
             probe_folder("--out", str(pathlib.Path(args.out).resolve().parent))

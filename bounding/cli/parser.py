@@ -6,6 +6,7 @@ import argparse
 import re
 import sys
 
+from bounding.cli import design_flags
 from bounding.cli.help import DESCRIPTIONS, EXAMPLES
 
 
@@ -324,60 +325,7 @@ def build(description: str) -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true",
                    help="print {store, points, computed, skipped, failed, seconds} as JSON")
 
-    p = _sub(sub, "optimize", "the k_t and k_leg that minimise a gait's peak GRF or impulse (exact gradients)")
-    p.add_argument("--model", choices=("gait", "rigid"), default="gait",
-                   help="gait: the bounding gait model with its spine joint (Sec. IV-C); rigid: the joint locked (vary "
-                        "k_leg only); default gait")
-    p.add_argument("--objective", choices=("peak_grf", "impulse"), default="peak_grf",
-                   help="peak_grf: the larger leg's located peak |GRF|; impulse: the total vertical impulse; "
-                        "default peak_grf")
-    p.add_argument("--vary", default="kt", help="the design variables, comma-separated: kt, k_leg; default kt")
-    p.add_argument("--bounds", default="", metavar="NAME=LO:HI,...",
-                   help="bounds of the variables, e.g. kt=50:1000,k_leg=4000:16000; default kt=50:1000 and k_leg "
-                        "from half to twice --k-leg")
-    _num(p, "--E0", "(E0_floor(k_t), inf) J", "E_0 at the apex [J] (see gait)", required=True)
-    _num(p, "--xdot", "(-inf, inf) m/s, finite", "forward speed xdot_c(0) at the apex [m/s]", required=True)
-    _num(p, "--thetadot", "(-inf, inf) rad/s, finite", "pitch rate thetadot1(0) at the apex [rad/s]", required=True)
-    p.add_argument("--starts", type=_integer("--starts", 1, 20), default=3, metavar="N",
-                   help="local searches, from the scan's local minima along the branch, the least first; in [1, 20]; "
-                        "default 3")
-    p.add_argument("--scan-points", type=_integer("--scan-points", 3, 200), default=12, dest="scan_points",
-                   metavar="N", help="k_t points of the scan along the branch; in [3, 200]; default 12")
-    _add_params(p, leg=True)
-
-    p = _sub(sub, "plot", "a gait's own picture over one cycle (PNG, with its trajectory as CSV)")
-    p.add_argument("subject", choices=("gait",), help="gait: a gait of the bounding gait model (bounding gait's flags)")
-    _num(p, "--kt", _range("k_t"), KT + " (required for --model flexible)")
-    _gait_args(p)
-    p.add_argument("--out", default="gait.png", help="the PNG (its folder made if missing); default gait.png")
-    p.add_argument("--samples", type=_integer("--samples", 20, 100000), default=400, metavar="N",
-                   help="simulation steps a cycle; in [20, 100000]; default 400")
-    _add_params(p, leg=True)
-
-    p = _sub(sub, "curves", "curves of special points over (k_t, E0) or (k_t, xdot): folds, ends, grazing, +-1")
-    p.add_argument("--model", choices=("flexible", "gait", "rigid"), required=True,
-                   help="flexible: the flexible body's k_t families at fixed energy (Fig. 4); gait / rigid: the "
-                        "bounding gait model's k_t branches (Fig. 7), flexible or rigid body")
-    p.add_argument("--over", choices=("kt,E0", "kt,energy", "kt,xdot"), default="kt,E0",
-                   help="k_t and the energy (E0 and energy: one axis), or (gait models) k_t and xdot_c(0)")
-    p.add_argument("--kt", type=_span("--kt", _range("k_t")), required=True, metavar="A:B",
-                   help=f"the box in k_t [N m/rad]; in {_range('k_t')}")
-    p.add_argument("--E0", "--energy", type=_span_or_number("--E0", "(E_floor, inf) J"), required=True, dest="E0",
-                   metavar="A:B", help="the box in the energy [J] (--over kt,xdot: one value), above E_floor(k_t)")
-    p.add_argument("--xdot", type=_span_or_number("--xdot", "(-inf, inf) m/s"), default=None, metavar="V",
-                   help="gait models: xdot_c(0) at the apex [m/s] (--over kt,xdot: the box A:B)")
-    _num(p, "--thetadot", "(-inf, inf) rad/s, finite", "gait models, --over kt,E0: thetadot1(0) at the apex [rad/s]")
-    _num(p, "--thetadot-ratio", "(-inf, inf) rad/m, finite", "gait models: thetadot1(0) / xdot_c(0) [rad/m] "
-         "(instead of --thetadot; the one used along --over kt,xdot)")
-    _n(p)
-    p.add_argument("--kinds", default=None,
-                   help="comma-separated kinds: flexible among fold, floquet_+1, floquet_-1, grazing; gait models "
-                        "among fold, branch_end, grazing, floquet_+1, floquet_-1; default all of the model's")
-    p.add_argument("--seeds", type=_integer("--seeds", 1, 20), default=3, metavar="K",
-                   help="values of the second parameter (evenly inside the box) whose k_t families seed the "
-                        "curves; in [1, 20]; default 3")
-    _impact(p)
-    _add_params(p, leg=True)
+    design_flags.add(sub, sys.modules[__name__])  # optimize, plot, animate, curves (bounding.cli.design)
 
     p = _sub(sub, "atlas-plot", "heat maps of an atlas store over its two last axes")
     p.add_argument("path", help="the atlas store (bounding atlas --store)")

@@ -1,0 +1,139 @@
+"""A gait as an animation: the two bodies and their joint (one body for the rigid model), the spring legs
+(compressing in stance, at their touchdown angles in flight), the ground, each stance leg's GRF as an arrow
+to scale, the phase and the time, over `strides` strides of the event-located simulation (1 ms steps).
+Written as a GIF by Matplotlib's Pillow writer (no system tool), or as MP4 where ffmpeg is present."""
+from __future__ import annotations
+
+import math
+import os
+import pathlib
+import shutil
+
+import numpy as np
+
+from bounding.studies import figure_io
+
+PHASE = {(0, 0): "flight", (1, 0): "hind stance", (0, 1): "fore stance", (1, 1): "double stance"}
+ARROW = 0.25  # m: the arrow of the larger peak GRF; the others to the same scale
+COILS = 6
+
+
+def _spring(a, b, width=0.02):
+    """A zigzag from a to b (COILS turns): the leg's spring, its pitch shortening as it compresses."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    d = b - a
+    n = np.array([-d[1], d[0]]) / (np.linalg.norm(d) or 1.0)
+    s = np.linspace(0, 1, 2 * COILS + 3)
+    side = np.r_[0, [(-1) ** k for k in range(2 * COILS + 1)], 0] * width
+    return a[:, None] + np.outer(d, s) + np.outer(n, side)
+
+
+def frames(gait, strides=3, fps=30, speed=0.25, h=1e-3) -> dict:
+    """The animation's data at each frame: t, the body's points, hips, feet, stance flags, GRF, phase name
+    (the event-located simulation sampled every h, the frame at the last sample not after its time)."""
+    from bounding.gait.simulate import simulate
+
+    mdl, p = gait.dynamics, gait.p
+    sim = simulate(gait.apex_state(), gait.w[1:3], gait.kt, gait.params, gait.model, t_max=3.0 * strides + 1, h=h,
+                   asymmetric=gait.asymmetric, strides=strides * gait.strides)
+    T = float(sim.t[-1])
+    times = np.arange(0.0, T, speed / fps)
+    idx = np.clip(np.searchsorted(sim.t, times, side="right") - 1, 0, len(sim.t) - 1)
+    legs = mdl.leg_lengths(gait.params)
+    prm = gait.params
+    m1, m2 = (prm.m1 or prm.m), (prm.m2 or prm.m)
+    L1, L2 = (prm.L1 or prm.L), (prm.L2 or prm.L)
+    out = {"t": times, "body": [], "hips": [], "feet": [], "stance": [], "grf": [], "phase": []}
+    for i in idx:
+        X = sim.X[i]
+        hips = np.array(mdl.guard(X, p, gait.w[1:3])[2]).ravel().reshape(2, 2)
+        st = tuple(int(v) for v in sim.stance[i])
+        feet = np.array([[X[mdl.nx + k], 0.0] if st[k] else
+                         hips[k] + legs[k] * np.array([math.sin(gait.w[1 + k]), -math.cos(gait.w[1 + k])])
+                         for k in range(2)])
+        c = X[:2]
+        if gait.model == "flexible":
+            e1, e2 = (np.array([math.cos(X[k]), math.sin(X[k])]) for k in (2, 3))
+            joint = c + (m1 * L1 * e1 - m2 * L2 * e2) / (m1 + m2)
+            body = np.array([hips[0], joint, hips[1]])
+        else:
+            body = np.array([hips[0], c, hips[1]])
+        out["body"].append(body)
+        out["hips"].append(hips)
+        out["feet"].append(feet)
+        out["stance"].append(st)
+        out["grf"].append(sim.grf[i].reshape(2, 2) * np.array(st)[:, None])
+        out["phase"].append(PHASE[st])
+    out["period"], out["events"] = gait.period, [(float(t), name) for t, name in sim.events]
+    out["x_range"] = (min(float(np.min(f[:, 0])) for f in out["feet"]) - 0.3,
+                      max(float(np.max(b[:, 0])) for b in out["body"]) + 0.3)
+    return out
+
+
+def writable(path) -> pathlib.Path:
+    """The output path, or a ValueError: a .gif (Pillow), or a .mp4 where ffmpeg is present."""
+    path = pathlib.Path(path)
+    if path.suffix.lower() not in (".gif", ".mp4"):
+        raise ValueError(f"--out must end in .gif or .mp4, got {str(path)!r}")
+    if path.suffix.lower() == ".mp4" and shutil.which("ffmpeg") is None:
+        raise ValueError("--out: MP4 needs ffmpeg, which this machine does not have: give a .gif (Pillow) instead")
+    return path
+
+
+def animate_gait(gait, path, strides=3, fps=30, speed=0.25) -> dict:
+    """The gait's animation (module doc) written atomically to path (.gif, or .mp4 with ffmpeg); returns
+    {path, frames, size, writer} and the frame data (`frames`)."""
+    if not gait.found:
+        raise ValueError(f"no animation of a gait that was not found ({gait.message})")
+    path = writable(path)
+    data = frames(gait, strides, fps, speed)
+    plt = figure_io.plt()
+    from matplotlib import animation
+
+    fig, ax = plt.subplots(figsize=(8, 3.6), dpi=80)
+    top = max(float(np.max(b[:, 1])) for b in data["body"]) + 0.15
+    peak = max(max(gait.peak_grf), 1e-9)
+    ax.set_xlim(*data["x_range"])
+    ax.set_ylim(-0.05, max(top, ARROW + 0.1))
+    ax.set_aspect("equal")
+    ax.axhline(0.0, color="saddlebrown", lw=2)
+    body, = ax.plot([], [], "-", color="k", lw=4, solid_capstyle="round")
+    joint, = ax.plot([], [], "o", color="w", mec="k", ms=7)
+    springs = [ax.plot([], [], "-", color=c, lw=1.5)[0] for c in ("tab:orange", "tab:blue")]
+    arrows = []
+    label = ax.text(0.01, 0.97, "", transform=ax.transAxes, va="top", fontsize=9, family="monospace")
+    ax.set_xlabel("x [m]")
+    ax.set_title(f"{gait.model} gait, k_t = {gait.kt:g} N m/rad, E0 = {gait.E0:g} J, xdot = {gait.xdot:g} m/s "
+                 f"(x{speed:g} speed; arrows: GRF, {peak:.0f} N = {ARROW} m)", fontsize=9)
+
+    def draw(k):
+        for a in arrows:
+            a.remove()
+        arrows.clear()
+        b, feet, hips = data["body"][k], data["feet"][k], data["hips"][k]
+        body.set_data(b[:, 0], b[:, 1])
+        joint.set_data([b[1, 0]], [b[1, 1]])
+        for leg in range(2):
+            zig = _spring(hips[leg], feet[leg])
+            springs[leg].set_data(zig[0], zig[1])
+            F = data["grf"][k][leg] * ARROW / peak
+            if data["stance"][k][leg] and np.hypot(*F) > 1e-6:
+                arrows.append(ax.arrow(feet[leg][0], 0.0, F[0], F[1], width=0.006, color="red",
+                                       length_includes_head=True))
+        label.set_text(f"t = {data['t'][k]:.3f} s  {data['phase'][k]}")
+        return [body, joint, *springs, label, *arrows]
+
+    anim = animation.FuncAnimation(fig, draw, frames=len(data["t"]), blit=False)
+    writer = animation.PillowWriter(fps=fps) if path.suffix.lower() == ".gif" else animation.FFMpegWriter(fps=fps)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.parent / f".{path.stem}.part{path.suffix}"  # the writers read the format from the suffix
+    try:
+        anim.save(str(tmp), writer=writer)
+        os.replace(tmp, path)  # whole or not at all
+    finally:
+        tmp.unlink(missing_ok=True)
+    size = fig.get_size_inches() * fig.dpi
+    plt.close(fig)
+    return {"path": str(path), "frames": len(data["t"]), "size": [int(size[0]), int(size[1])],
+            "writer": type(writer).__name__, "data": data}
+
