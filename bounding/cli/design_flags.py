@@ -25,20 +25,14 @@ def add(sub, h):
                    metavar="N", help="k_t points of the scan along the branch; in [3, 200]; default 12")
     h._add_params(p, leg=True)
 
-    p = h._sub(sub, "plot", "a gait's own picture over one cycle (PNG, with its trajectory as CSV)")
-    p.add_argument("subject", choices=("gait",), help="gait: a gait of the bounding gait model (bounding gait's flags)")
-    h._num(p, "--kt", h._range("k_t"), h.KT + " (required for --model flexible)")
-    h._gait_args(p)
-    p.add_argument("--out", default="gait.png", help="the PNG (its folder made if missing); default gait.png")
+    p = _drawn(sub, h, "plot", "a gait's own picture over one cycle (PNG, with its trajectory as CSV)", "gait.png",
+               "the PNG (its folder made if missing); default gait.png")
     p.add_argument("--samples", type=h._integer("--samples", 20, 100000), default=400, metavar="N",
                    help="simulation steps a cycle; in [20, 100000]; default 400")
     h._add_params(p, leg=True)
 
-    p = h._sub(sub, "animate", "a gait as an animation (GIF by Pillow; MP4 where ffmpeg is present)")
-    p.add_argument("subject", choices=("gait",), help="gait: a gait of the bounding gait model (bounding gait's flags)")
-    h._num(p, "--kt", h._range("k_t"), h.KT + " (required for --model flexible)")
-    h._gait_args(p)
-    p.add_argument("--out", default="gait.gif", help="the .gif (or .mp4) file (its folder made if missing)")
+    p = _drawn(sub, h, "animate", "a gait as an animation (GIF by Pillow; MP4 where ffmpeg is present)", "gait.gif",
+               "the .gif (or .mp4) file (its folder made if missing); default gait.gif")
     p.add_argument("--strides", type=h._integer("--strides", 1, 20), default=3, metavar="N", help="strides shown; in [1, 20]")
     p.add_argument("--fps", type=h._integer("--fps", 1, 60), default=30, metavar="F", help="frames a second; in [1, 60]")
     h._num(p, "--speed", "[0.01, 10]", "playback speed against real time", default=0.25)
@@ -68,3 +62,13 @@ def add(sub, h):
                         "curves; in [1, 20]; default 3")
     h._impact(p)
     h._add_params(p, leg=True)
+
+
+def _drawn(sub, h, name, summary, out, out_help):
+    """A command that draws one gait: its subject, bounding gait's flags (k_t optional for the rigid body), --out."""
+    p = h._sub(sub, name, summary)
+    p.add_argument("subject", choices=("gait",), help="gait: a gait of the bounding gait model (bounding gait's flags)")
+    h._num(p, "--kt", h._range("k_t"), h.KT + " (required for --model flexible)")
+    h._gait_args(p)
+    p.add_argument("--out", default=out, help=out_help)
+    return p
