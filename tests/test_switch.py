@@ -10,6 +10,8 @@ from bounding.cli.main import main
 from bounding.gait.simulate import simulate
 from bounding.parameters import PAPER
 
+pytestmark = pytest.mark.xdist_group("switch")  # one worker: the module's fixture is computed once
+
 
 @pytest.fixture(scope="module")
 def switched(tmp_path_factory):
@@ -19,7 +21,7 @@ def switched(tmp_path_factory):
     out = io.StringIO()
     with contextlib.redirect_stdout(out):
         code = main(["gait-family", "--E0", "300", "--xdot", "0.5", "--thetadot", "-0.2", "--kt-min", "250",
-                     "--kt-max", "318", "--points", "3", "--switch", "--json"])
+                     "--kt-max", "317.5", "--points", "3", "--switch", "--json"])
     assert code == 0
     return json.loads(out.getvalue())
 
@@ -35,7 +37,7 @@ def test_the_family_lists_the_period_doubled_branch_born_at_its_minus_one_crossi
                for m in b["members"])
     below, above = sorted(b["ends"], key=lambda e: e["kt"])  # one half ends, the other reaches --kt-max
     assert below["kt"] == pytest.approx(316.4389, abs=1e-3) and below["reason"].startswith("the phase before")
-    assert above["kt"] >= 318.0 and above["reason"].startswith("left the range")
+    assert above["kt"] >= 317.5 and above["reason"].startswith("left the range")
 
 
 def test_a_period_two_member_returns_after_two_strides_and_not_after_one(switched):
