@@ -2,6 +2,7 @@ site_name: bounding
 site_description: Derived dynamics and periodic gaits of a quadruped with a flexible spine
 theme:
   name: material
+  font: false  # the system's fonts: the site loads nothing from the network (docs/build.py checks)
 docs_dir: build/docs
 site_dir: build/site
 nav:
@@ -18,11 +19,7 @@ nav:
   - API reference: api.md
   - The equations as derived: equations.md
   - Errata in the paper: errata.md
-markdown_extensions:
-  - pymdownx.arithmatex:
-      generic: true
-extra_javascript:
-  - https://cdn.jsdelivr.net/npm/mathjax@3/es5/tex-mml-chtml.js
+# the equations are MathML, rendered from TeX when the pages are staged (docs/build.py): no MathJax
 plugins:
   - search
   - mkdocstrings:

@@ -1,9 +1,15 @@
 """`make docs`: stage the pages (docs/*.md and their pictures, the CLI reference from the parsers, the errata
-from docs/validation.md) in build/docs, then mkdocs builds build/site."""
+from docs/validation.md) in build/docs, their TeX displays rendered to MathML (which browsers show natively),
+then mkdocs builds build/site, and the build fails where a page would load anything from the network."""
 import pathlib
+import re
 import shutil
 import subprocess
 import sys
+
+DISPLAY = re.compile(r"^\$\$\n(.*?)\n\$\$$", re.M | re.S)  # a $$ ... $$ display, each $$ on its own line
+REMOTE = re.compile(r"<(?:script|img|iframe|source)\b[^>]*\bsrc=[\"']?(?:https?:)?//|<link\b[^>]*\bhref=[\"']?"
+                    r"(?:https?:)?//|@import\s+(?:url\()?[\"']?(?:https?:)?//|url\([\"']?(?:https?:)?//", re.I)
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 
@@ -28,16 +34,38 @@ def errata_page() -> str:
     return "# Errata in the paper\n" + text[start + len("## Errata in the paper"):end if end > 0 else None]
 
 
+def mathml(text: str) -> str:
+    """The page with each $$ TeX $$ display as a MathML block (latex2mathml), rendered at build time."""
+    from latex2mathml.converter import convert
+
+    return DISPLAY.sub(lambda m: convert(m.group(1), display="block"), text)
+
+
+def remote_loads(site: pathlib.Path) -> list:
+    """(file, the tag) of everything the built site would fetch from another host: scripts, stylesheets,
+    fonts, images."""
+    out = []
+    for f in [*site.rglob("*.html"), *site.rglob("*.css")]:
+        out += [(str(f.relative_to(site)), m.group(0)[:80]) for m in REMOTE.finditer(f.read_text(errors="replace"))]
+    return out
+
+
 def main() -> int:
     stage = ROOT / "build" / "docs"
     shutil.rmtree(stage, ignore_errors=True)
     stage.mkdir(parents=True)
-    for page in [*(ROOT / "docs").glob("*.md"), *(ROOT / "docs").glob("*.png")]:
+    for page in (ROOT / "docs").glob("*.png"):
         shutil.copy(page, stage / page.name)
+    for page in (ROOT / "docs").glob("*.md"):
+        (stage / page.name).write_text(mathml(page.read_text()))
     (stage / "cli.md").write_text(cli_page())
     (stage / "errata.md").write_text(errata_page())
-    return subprocess.run([sys.executable, "-m", "mkdocs", "build", "--strict", "-f", str(ROOT / "mkdocs.yml")],
+    code = subprocess.run([sys.executable, "-m", "mkdocs", "build", "--strict", "-f", str(ROOT / "mkdocs.yml")],
                           cwd=ROOT).returncode
+    remote = remote_loads(ROOT / "build" / "site") if code == 0 else []
+    for where, tag in remote:
+        print(f"docs: {where} loads from the network: {tag}", file=sys.stderr)
+    return code or (1 if remote else 0)
 
 
 if __name__ == "__main__":

@@ -207,3 +207,15 @@ def test_fig7_floquet_crossings_are_where_their_test_is_zero(E0, xdot, thetadot,
     name = sp["test"].split(",")[0].removeprefix("floquet_")
     here, lo, hi = (crossing_tests(g.floquet_nontrivial)[name] for g in (centre, *sides))
     assert lo * hi < 0 and abs(here) < 1e-3 * min(abs(lo), abs(hi)), (sp["test"], lo, here, hi)
+
+
+def test_a_high_energy_hops_confirmation_closes_to_1e_6_with_finer_steps_where_5_ms_do_not():
+    """Found by the whole-domain fuzz (seed-dependent, one make test-repeat run in twelve): the hop at 750 J,
+    k_t = e^6 = 403.4 closed to only 3.5e-6 with the confirmation's 5 ms steps (its stances are short); the
+    confirmation takes quarter steps there (2.4e-10, as with 2 ms or 0.25 ms)."""
+    import math
+
+    from bounding.gait import solve_gait
+
+    g = solve_gait(math.exp(6.0), 750.0, 0.0, 0.0, raise_on_failure=False)
+    assert g.success and g.checks["apex_return"] <= 1e-9 and g.checks["period_match"] < 1e-8

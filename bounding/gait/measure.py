@@ -19,6 +19,10 @@ PERIOD_TOLERANCE = 1e-8  # s: the simulation's return time against the shooting'
 OVEREXTENSION_TOLERANCE = 1e-9  # m
 
 
+APEX_RETURN = 1e-6  # max |section(end) - section(start)| of a confirming simulation; above it, steps of a quarter
+# (a hop at 750 J, k_t 403: 3.5e-6 with 5 ms steps, 2.6e-10 with 2 ms, found by the whole-domain fuzz)
+
+
 def confirm_and_measure(gait, poincare):
     """Simulate the gait from its apex, list violations and flags, set its status and measure it."""
     mdl = gait.dynamics
@@ -35,11 +39,17 @@ def confirm_and_measure(gait, poincare):
         gait.checks = {"start": str(exc)}
         _set_status(gait, f"converged, but not physical: {exc}")
         return
+    def closure(sim):
+        return float(np.max(np.abs(mdl.section(sim.X[-1][:nx]) - mdl.section(x0))))
+
+    if sim.status == "apex" and closure(sim) > APEX_RETURN:  # the 5 ms steps too coarse for this gait's stances
+        sim = simulate(x0, gait.w[1:3], gait.kt, gait.params, gait.model, t_max=3.0 * gait.strides, h=1.25e-3,
+                       asymmetric=gait.asymmetric, strides=gait.strides)
     gait.simulation = sim
     checks = {"same_phase_sequence": sim.status == "apex" and same_events(sim.segments, sim.durations,
                                                                          gait.segments, gait.durations),
               "period_match": abs(sim.t[-1] - T) if sim.status == "apex" else math.inf,
-              "apex_return": float(np.max(np.abs(mdl.section(sim.X[-1][:nx]) - mdl.section(x0))))}
+              "apex_return": closure(sim)}
     clearance = []
     hips = _along(mdl.guard, sim.X, p, gait.w[1:3], out=2)  # every sample's hips in one call
     both = (sim.stance[1:] == 1) & (sim.stance[:-1] == 1)  # stance legs never longer than l inside a stance
