@@ -9,6 +9,7 @@ nav:
   - Getting started: index.md
   - Tutorial: tutorial.md
   - Using it: usage.md
+  - Gallery: gallery.md
   - The models and what they say: models.md
   - Design atlases: atlas.md
   - Validation: validation.md

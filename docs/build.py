@@ -50,6 +50,35 @@ def remote_loads(site: pathlib.Path) -> list:
     return out
 
 
+CASES = ((1, 0.0, 0.0, "hopping"), (2, 0.5, -0.2, "bounding at 0.5 m/s"), (3, 1.0, -0.4, "bounding at 1.0 m/s"))
+FIGURES = {"fig2": "Fig. 2: the flexible body's orbits", "fig3": "Fig. 3: families along k_t",
+           "fig4": "Fig. 4: special points of the families", "fig5": "Fig. 5", "fig6": "Fig. 6: the gaits at k_t 250",
+           "fig7": "Fig. 7: impulse, jump height and peak GRF along k_t", "fig8": "Fig. 8: fore/hind asymmetry",
+           "figA1": "Fig. A1: the flexible body atlas with its curves of special points",
+           "figB2": "Fig. B2: period doubling and the period-2 gaits"}
+
+
+def gallery(stage: pathlib.Path) -> str:
+    """The gallery page: an animation of each of the paper's three cases (made here, k_t 250, E0 300 J) and
+    each figure `make paper` has written into figures/, with the commands that make them."""
+    import bounding as bd
+
+    out = ["# Gallery", "", "The paper's three gait cases at k_t = 250 N m/rad, E0 = 300 J, animated (a quarter of real "
+           "speed; arrows: the GRF to scale), made by `make docs` with", ""]
+    for k, xd, thd, name in CASES:
+        gait = bd.solve_gait(kt=250, E0=300, xdot=xd, thetadot=thd)
+        bd.animate_gait(gait, stage / f"case{k}.gif", strides=2)
+        out += [f"## Case {k}: {name}", "", f"`bounding animate gait --kt 250 --E0 300 --xdot {xd:g} --thetadot "
+                f"{thd:g} --out case{k}.gif --strides 2`", "", f"![Case {k}](case{k}.gif)", ""]
+    found = [(name, title) for name, title in FIGURES.items() if (ROOT / "figures" / f"{name}.png").exists()]
+    out += ["## The figures", "", "`make paper` writes each as PNG with the CSV behind it into figures/."
+            + ("" if found else " (Run it before `make docs` to see them here.)"), ""]
+    for name, title in found:
+        shutil.copy(ROOT / "figures" / f"{name}.png", stage / f"{name}.png")
+        out += [f"### {title}", "", f"![{title}]({name}.png)", ""]
+    return "\n".join(out)
+
+
 def main() -> int:
     stage = ROOT / "build" / "docs"
     shutil.rmtree(stage, ignore_errors=True)
@@ -60,6 +89,7 @@ def main() -> int:
         (stage / page.name).write_text(mathml(page.read_text()))
     (stage / "cli.md").write_text(cli_page())
     (stage / "errata.md").write_text(errata_page())
+    (stage / "gallery.md").write_text(gallery(stage))
     code = subprocess.run([sys.executable, "-m", "mkdocs", "build", "--strict", "-f", str(ROOT / "mkdocs.yml")],
                           cwd=ROOT).returncode
     remote = remote_loads(ROOT / "build" / "site") if code == 0 else []
