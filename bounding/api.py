@@ -133,6 +133,14 @@ def animate_gait(gait, path, strides=3, fps=30, speed=0.25):
     return draw(gait, path, strides=strides, fps=fps, speed=speed)
 
 
+def control(gait, Q=None, R=None):
+    """A stride-to-stride controller of a found gait (`bounding control`; bounding.gait.control.control): the
+    LQR gain on the touchdown angles, open- and closed-loop multipliers and the closed-loop simulations."""
+    from bounding.gait.control import control as design
+
+    return design(gait, Q=Q, R=R)
+
+
 def open_atlas(path):
     """An atlas store as an xarray Dataset with units and long names (bounding.studies.atlas_store.open_atlas)."""
     from bounding.studies.atlas_store import open_atlas as opened

@@ -111,6 +111,30 @@ def _drawn_gait(args, params):
     return gait
 
 
+def control(args, params, _print) -> int:
+    """`bounding control`: the controller and its closed-loop simulations; exit 3 where there is no gait or it
+    is not stabilised."""
+    import numpy as np
+
+    from bounding.gait.control import control as design
+
+    gait = _drawn_gait(args, params)
+    if gait is None:
+        return 3
+    Q = None if args.Q is None else np.diag(args.Q)
+    size = (2 * gait.dynamics.nq - 3)  # the energy level's dimension on the apex section
+    if Q is not None and len(args.Q) != size:
+        raise ValueError(f"--Q must be {size} comma-separated numbers for --model {args.model} (the energy level's "
+                         f"directions), got {len(args.Q)}")
+    if (args.Q is not None and min(args.Q) < 0) or (args.R is not None and min(args.R) <= 0):
+        raise ValueError("--Q must be >= 0 and --R > 0 (LQR weights)")
+    out = design(gait, Q=Q, R=None if args.R is None else np.diag(args.R))
+    _print(out.as_dict(), args.json)
+    if not out.success:
+        print(f"bounding: {out.message}", file=sys.stderr)
+    return 0 if out.success else 3
+
+
 def plot(args, params, _print) -> int:
     """`bounding plot gait`: the gait's picture, or exit 3 with the reason where there is no gait."""
     gait = _drawn_gait(args, params)

@@ -1,5 +1,5 @@
 """The flags of the design commands (bounding.cli.design): optimize, plot gait, animate gait, curves. Added by
-bounding.cli.parser, whose flag types and helpers they use (h: that module, handed over, not imported)."""
+bounding.cli.parser (and control), whose flag types and helpers they use (h: that module, handed over, not imported)."""
 
 
 def add(sub, h):
@@ -23,6 +23,16 @@ def add(sub, h):
                         "default 3")
     p.add_argument("--scan-points", type=h._integer("--scan-points", 3, 200), default=12, dest="scan_points",
                    metavar="N", help="k_t points of the scan along the branch; in [3, 200]; default 12")
+    h._add_params(p, leg=True)
+
+    p = h._sub(sub, "control", "a stride-to-stride controller (discrete LQR on the touchdown angles) of a gait")
+    h._num(p, "--kt", h._range("k_t"), h.KT + " (required for --model flexible)")
+    h._gait_args(p)
+    p.add_argument("--Q", type=h._numbers("--Q", "(the state weights on the energy level, diagonal)", None),
+                   default=None, help="diagonal of Q, one weight per direction of the energy level (5 for the "
+                                      "flexible body, 3 for the rigid); default ones")
+    p.add_argument("--R", type=h._numbers("--R", "(the two angles' weights, diagonal)", 2), default=None,
+                   help="diagonal of R, two weights [rad^-2]; default 0.01,0.01")
     h._add_params(p, leg=True)
 
     p = _drawn(sub, h, "plot", "a gait's own picture over one cycle (PNG, with its trajectory as CSV)", "gait.png",

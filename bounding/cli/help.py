@@ -14,6 +14,7 @@ EXAMPLES = {
     "optimize": "bounding optimize --model gait --objective peak_grf --vary kt --bounds kt=50:1000 --E0 300 --xdot 1.0 "
                 "--thetadot -0.4 --json",
     "plot": "bounding plot gait --kt 250 --E0 300 --xdot 1.0 --thetadot -0.4 --out gait.png",
+    "control": "bounding control --kt 250 --E0 300 --xdot 0.5 --thetadot -0.2 --json",
     "animate": "bounding animate gait --kt 250 --E0 300 --xdot 1.0 --thetadot -0.4 --out gait.gif",
     "curves": "bounding curves --model flexible --n 2 --over kt,E0 --kt 100:1000 --E0 250:450 --json",
 }
@@ -47,6 +48,11 @@ DESCRIPTIONS = {
     "plot": "A gait's own picture over one cycle from the apex: COM height, pitches and spine bend with the phases "
             "shaded, both legs' GRF (magnitude and vertical) with the located peaks; the trajectory behind it as "
             "CSV beside the PNG.",
+    "control": "A stride-to-stride controller of a gait: the apex-to-apex map linearised in the apex state and "
+               "the touchdown angles (AD through the stride), a discrete LQR on the energy level set (the "
+               "conservative model keeps its energy whatever the angles), the open- and closed-loop "
+               "multipliers, and closed-loop event-located simulations of 50 strides from perturbed apex states "
+               "in each direction of the level: the largest perturbation that still converges (a basin estimate).",
     "animate": "A gait over a few strides of the event-located simulation as an animation: the two bodies and the "
                "joint, the spring legs, the ground, the GRF as arrows to scale in stance, the phase and the time; "
                "a GIF by Matplotlib's Pillow writer, or MP4 where ffmpeg is present.",

@@ -155,7 +155,7 @@ def run(args) -> int:
         if summary["failed"]:
             print(f"bounding: {summary['failed']} atlas lines raised (first: {summary['errors'][0]}); rerun the same "
                   "command to retry them", file=sys.stderr)
-    elif args.command in ("curves", "optimize", "plot", "animate"):
+    elif args.command in ("curves", "optimize", "plot", "animate", "control"):
         from bounding.cli import design
 
         if args.command in ("plot", "animate"):
