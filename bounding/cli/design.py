@@ -128,7 +128,11 @@ def control(args, params, _print) -> int:
                          f"directions), got {len(args.Q)}")
     if (args.Q is not None and min(args.Q) < 0) or (args.R is not None and min(args.R) <= 0):
         raise ValueError("--Q must be >= 0 and --R > 0 (LQR weights)")
-    out = design(gait, Q=Q, R=None if args.R is None else np.diag(args.R))
+    try:
+        out = design(gait, Q=Q, R=None if args.R is None else np.diag(args.R))
+    except ValueError as exc:  # found while working: the gait has no linear controller
+        print(f"bounding: no controller: {exc}", file=sys.stderr)
+        return 3
     _print(out.as_dict(), args.json)
     if not out.success:
         print(f"bounding: {out.message}", file=sys.stderr)

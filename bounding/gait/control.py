@@ -81,6 +81,10 @@ def linearised(gait):
     mdl, p, x0 = gait.dynamics, gait.p, gait.apex_state()
     f, on = _map(gait.model, tuple(gait.segments), gait.steps, gait.asymmetric)
     S, C, S_s, S_t, S_g, C_s, C_t, C_g = (np.array(v) for v in f(x0, gait.w[1:3], gait.durations, p))
+    if C_t.shape[0] != C_t.shape[1]:
+        raise ValueError("the gait's events coincide (the hop's two touchdowns and two liftoffs): a change of "
+                         "the touchdown angles splits them and changes its phase sequence, so its return map is "
+                         "not differentiable there; the linearised controller does not handle it")
     solve = np.linalg.solve(C_t, np.hstack([C_s, C_g]))  # the events' times: C(s, tau(s, g), g) = 0
     nx = mdl.nx
     A_sec = (S_s - S_t @ solve[:, :nx])[:, on]  # on the section coordinates
