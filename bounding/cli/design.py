@@ -133,7 +133,11 @@ def control(args, params, _print) -> int:
     except ValueError as exc:  # found while working: the gait has no linear controller
         print(f"bounding: no controller: {exc}", file=sys.stderr)
         return 3
-    _print(out.as_dict(), args.json)
+    result = out.as_dict()
+    if not args.json:  # the table: each direction's largest converging perturbation, not the 50-stride series
+        result["basin"] = [b["largest_converging"] for b in result["basin"]]
+        result["commanded_touchdown_angles"] = f"{len(result['commanded_touchdown_angles'])} strides (--json lists them)"
+    _print(result, args.json)
     if not out.success:
         print(f"bounding: {out.message}", file=sys.stderr)
     return 0 if out.success else 3
