@@ -55,7 +55,8 @@ FIGURES = {"fig2": "Fig. 2: the flexible body's orbits", "fig3": "Fig. 3: famili
            "fig4": "Fig. 4: special points of the families", "fig5": "Fig. 5", "fig6": "Fig. 6: the gaits at k_t 250",
            "fig7": "Fig. 7: impulse, jump height and peak GRF along k_t", "fig8": "Fig. 8: fore/hind asymmetry",
            "figA1": "Fig. A1: the flexible body atlas with its curves of special points",
-           "figB2": "Fig. B2: period doubling and the period-2 gaits"}
+           "figB2": "Fig. B2: period doubling and the period-2 gaits",
+           "figC1": "Fig. C1: the stride-to-stride controller, open and closed loop"}
 
 
 def gallery(stage: pathlib.Path) -> str:

@@ -338,14 +338,14 @@ def build(description: str) -> argparse.ArgumentParser:
                         "free / locked")
     p.add_argument("--out", required=True, help="folder for bounding_<model>.c, .h and README.md (made if missing)")
 
-    p = _sub(sub, "figures", "Figs. 2-8, A1 and B2 as PNG with the CSV behind each")
+    p = _sub(sub, "figures", "Figs. 2-8, A1, B2 and C1 as PNG with the CSV behind each")
     p.add_argument("--out", default="figures", help="folder for the PNG and CSV files (made if missing); "
                                                     "default figures")
     p.add_argument("--quick", action="store_true", help="coarse grids, Floquet crossings of the gait families not "
                                                         "located (the test suite's preview)")
-    p.add_argument("--only", nargs="+", choices=[str(k) for k in range(2, 9)] + ["A1", "B2"], default=None,
+    p.add_argument("--only", nargs="+", choices=[str(k) for k in range(2, 9)] + ["A1", "B2", "C1"], default=None,
                    metavar="K", help="draw only these of Figs. 2-7, 8 (fore/hind asymmetry), A1 (the atlas) and B2 "
-                                     "(period doubling) (default: all)")
+                                     "(period doubling), C1 (the controller) (default: all)")
     _add_params(p)
     return ap
 

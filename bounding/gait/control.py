@@ -201,3 +201,40 @@ def _on_level(gait, x, on):
         up[1] += h
         x[1] -= e / ((E(up) - E(x)) / h)
     return x
+
+
+def deviations(gait, gain, size=1e-3, direction=0, strides=STRIDES) -> list:
+    """max |apex - apex*| on the section after each stride from the apex moved `size` along the level's
+    direction, with the touchdown angles gamma* + gain (apex - apex*) (a zero gain: the passive gait); it
+    ends early where a stride falls or the angles leave (-pi/2, pi/2)."""
+    _, _, N, x0, on = linearised(gait)
+    gamma0 = np.asarray(gait.w[1:3], float)
+    x = x0.copy()
+    x[on] += size * N[:, direction]
+    x = _on_level(gait, x, on)
+    out = [float(np.max(np.abs((x - x0)[on])))]
+    for _ in range(strides):
+        g = gamma0 + gain @ (x - x0)
+        if np.any(np.abs(g) >= math.pi / 2):
+            break
+        x = stride(gait, x, g)
+        if x is None:
+            break
+        out.append(float(np.max(np.abs((x - x0)[on]))))
+    return out
+
+
+def figure_task(kt, E0, xdot, thetadot, params) -> dict:
+    """Fig. C1's data of one case: the controller (or why there is none) and the open- and closed-loop
+    deviations over strides from one perturbation of 1e-3."""
+    from bounding.gait import solve_gait
+
+    gait = solve_gait(kt, E0, xdot, thetadot, params=params, raise_on_failure=False)
+    if not gait.found:
+        return {"xdot": xdot, "thetadot": thetadot, "message": gait.message}
+    try:
+        c = control(gait)
+    except ValueError as exc:
+        return {"xdot": xdot, "thetadot": thetadot, "message": str(exc)}
+    return {"xdot": xdot, "thetadot": thetadot, "controller": c.as_dict(),
+            "open": deviations(gait, np.zeros_like(c.gain), strides=15), "closed": deviations(gait, c.gain)}

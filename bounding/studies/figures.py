@@ -1,5 +1,6 @@
 """The paper's Figs. 2-7 (with the nonlinear solutions overlaid), Fig. 8 (fore/hind asymmetry,
-bounding.studies.asymmetry_figure) and the atlas Fig. A1, as PNG plus the CSV behind each.
+bounding.studies.asymmetry_figure), the atlas Fig. A1, the period doublings Fig. B2 (bifurcation_figure) and
+the controller Fig. C1 (control_figure), as PNG plus the CSV behind each.
 
 Lines are the approximate solution (17); markers are periodic orbits of the nonlinear model (1)-(3)
 with the paper's impact map (3), filled where admissible (the feet stay above the ground during the
@@ -17,7 +18,7 @@ import time
 import numpy as np
 
 from bounding.flexible import approx as AP
-from bounding.studies import figure_io
+from bounding.studies import bifurcation_figure, control_figure, figure_io
 from bounding.studies.sweep import sweep
 from bounding.flexible.orbit import solve_orbit
 from bounding.parameters import PAPER, Parameters
@@ -236,11 +237,11 @@ def gait_tasks(params: Parameters, quick=False):
     return tasks
 
 
-FIGURES = (2, 3, 4, 5, 6, 7, 8, "A1", "B2")
+FIGURES = (2, 3, 4, 5, 6, 7, 8, "A1", "B2", "C1")
 
 
 def make_all(out_dir, params: Parameters = PAPER, quick=False, which=FIGURES):
-    """Figs. `which` (of 2-8, the atlas A1 and the period doublings B2) into out_dir, PNG + CSV each. quick: coarse grids, no Floquet crossings
+    """Figs. `which` (of 2-8, the atlas A1, the period doublings B2 and the controller C1) into out_dir, PNG + CSV each. quick: coarse grids, no Floquet crossings
     located along the gait families, all computed in this process (it shares cold starts)."""
     out = pathlib.Path(out_dir)
     tasks = []  # the longest first (Fig. 8's homotopies, then the gaits), so no worker idles at the end
@@ -248,6 +249,8 @@ def make_all(out_dir, params: Parameters = PAPER, quick=False, which=FIGURES):
         from bounding.studies import asymmetry_figure
 
         tasks += asymmetry_figure.tasks(params, GAIT_CASES, quick)
+    if "C1" in which:
+        tasks += control_figure.tasks(params, GAIT_CASES)
     if {6, 7, "B2"} & set(which):
         tasks += gait_tasks(params, quick)
     if {3, 4} & set(which):
@@ -266,7 +269,8 @@ def make_all(out_dir, params: Parameters = PAPER, quick=False, which=FIGURES):
             5: lambda: fig5(out, params),
             6: lambda: fig6(out, params, [found[("fig6", xd, thd)] for xd, thd, _, _ in GAIT_CASES]),
             7: lambda: fig7(out, params, found), 8: lambda: _fig8(out, params, found, quick),
-            "A1": lambda: _fig_a1(out, params, quick), "B2": lambda: _fig_b2(out, params, found)}
+            "A1": lambda: _fig_a1(out, params, quick), "B2": lambda: _fig_b2(out, params, found),
+            "C1": lambda: control_figure.fig_c1(out, found, GAIT_CASES)}
     written = []
     try:
         for k in sorted(which, key=str):
@@ -403,10 +407,8 @@ def _fig8(out, params, found, quick):
 
 
 def _fig_b2(out, params, found):
-    from bounding.studies.bifurcation_figure import fig_b2
-
-    return fig_b2(out, params, {(xd, thd): found[(300.0, xd, thd, "flexible")] for xd, thd, _, _ in GAIT_CASES},
-                  GAIT_CASES)
+    return bifurcation_figure.fig_b2(out, params, {(xd, thd): found[(300.0, xd, thd, "flexible")]
+                                                   for xd, thd, _, _ in GAIT_CASES}, GAIT_CASES)
 
 
 def _fig_a1(out, params, quick):

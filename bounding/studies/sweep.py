@@ -7,8 +7,9 @@ from bounding.numerics.progress import progress
 
 
 def run_task(task):
-    """One task of a sweep: ("family", kwargs), ("gait", kwargs), ("gait_family", kwargs) or ("asymmetry",
-    kwargs): a split of fore/hind parameters (bounding.studies.asymmetry_figure)."""
+    """One task of a sweep: ("family", kwargs), ("gait", kwargs), ("gait_family", kwargs), ("control", kwargs)
+    (Fig. C1's controller of one case) or ("asymmetry", kwargs): a split of fore/hind parameters
+    (bounding.studies.asymmetry_figure)."""
     kind, kwargs = task
     if kind == "family":
         from bounding.flexible.family import family
@@ -22,6 +23,10 @@ def run_task(task):
         from bounding.gait import gait_family
 
         return gait_family(**kwargs)
+    if kind == "control":
+        from bounding.gait.control import figure_task
+
+        return figure_task(**kwargs)
     if kind == "asymmetry":
         from bounding.studies.asymmetry_figure import members_along_split
 
