@@ -13,7 +13,7 @@ CASE3 = ["--kt", "250", "--E0", "300", "--xdot", "1.0", "--thetadot", "-0.4"]
 
 def test_the_command_writes_a_gif_of_the_frames_it_says(tmp_path, capsys):
     out = tmp_path / "case3.gif"
-    assert main(["animate", "gait", *CASE3, "--out", str(out), "--strides", "1", "--fps", "20"]) == 0
+    assert main(["animate", "gait", *CASE3, "--out", str(out), "--strides", "1", "--fps", "12"]) == 0
     said = capsys.readouterr().out
     frames = int(said.split("(")[1].split()[0])
     with Image.open(out) as im:

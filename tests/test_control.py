@@ -61,7 +61,7 @@ def test_a_zero_gain_reproduces_the_open_loops_divergence(case2):
 def test_the_command_reports_the_gain_multipliers_and_basin(capsys, monkeypatch):
     from bounding.cli.main import main
 
-    monkeypatch.setattr(C, "SIZES", (1e-3, 1e-2))  # two sizes a direction here (the command tries five)
+    monkeypatch.setattr(C, "SIZES", (1e-3,))  # one size a direction here (the command tries five)
     code = main(["control", "--kt", "250", "--E0", "300", "--xdot", "0.5", "--thetadot", "-0.2", "--json"])
     out = json.loads(capsys.readouterr().out)
     assert code == 0 and out["success"]

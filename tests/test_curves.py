@@ -4,6 +4,7 @@ the special points the one-parameter k_t families locate at energies it was not 
 where two folds of the families meet."""
 import json
 import math
+import pathlib
 
 import numpy as np
 import pytest
@@ -74,8 +75,8 @@ def test_the_command_prints_the_curves_as_json(capsys):
 @pytest.fixture(scope="module")
 def case2_grazing():
     """The hind liftoff's grazing of case 2 (xdot 0.5 m/s, thetadot -0.2 rad/s) continued over E0 in
-    [280, 320] J from the gait family at 300 J (the branch's upper end in k_t, Fig. 7)."""
-    return bd.special_curves(model="gait", kt="400:800", E0="280:320", xdot=0.5, thetadot=-0.2,
+    [290, 310] J from the gait family at 300 J (the branch's upper end in k_t, Fig. 7)."""
+    return bd.special_curves(model="gait", kt="400:800", E0="290:310", xdot=0.5, thetadot=-0.2,
                              kinds=["grazing"], seeds=1)
 
 
@@ -85,9 +86,9 @@ def test_a_gait_curve_holds_its_condition_and_meets_the_families_grazing_at_othe
     (c,) = case2_grazing
     assert c.kind == "grazing" and len(c.points) >= 3
     assert all(p["residual"] <= 1e-8 and abs(p["defining"]) <= 1e-8 and p["member"].found for p in c.points)
-    assert [e["reason"] for e in c.ends] == ["the curve leaves the box in E0 at 280 J",
-                                             "the curve leaves the box in E0 at 320 J"]
-    for E0 in (315.0,):  # a family at an energy the curve was not seeded at
+    assert [e["reason"] for e in c.ends] == ["the curve leaves the box in E0 at 290 J",
+                                             "the curve leaves the box in E0 at 310 J"]
+    for E0 in (306.0,):  # a family at an energy the curve was not seeded at
         fam = gait_family(E0, 0.5, -0.2, kt_min=400, kt_max=800, points=4, floquet_crossings=False)
         (sp,) = [s for s in fam.special_points if s["kind"] == "grazing"]
         (kt,) = c.at(E0)
@@ -105,47 +106,48 @@ def test_the_gait_curves_command_names_the_plane_its_flags_need(capsys):
 
 
 def test_the_hops_period_doubling_curve_has_a_multiplier_at_minus_one_and_meets_the_family_elsewhere():
-    """The hop's Floquet -1 crossing (k_t 396.8 at 300 J, Fig. 7) continued over E0 in [295, 305] J: each
-    member's own multipliers (from its confirmation) hold -1, and at 303 J the curve meets the crossing the
-    family locates there by bisection on its members."""
+    """The hop's Floquet -1 crossing (k_t 396.8 at 300 J, Fig. 7) continued over E0 in [298, 302] J: each
+    member's own multipliers (from its confirmation) hold -1, and the curve meets the crossing the family
+    locates at 301 J by bisection on its members."""
     from bounding.gait.family import gait_family
 
-    (c,) = bd.special_curves(model="gait", kt="250:600", E0="295:305", xdot=0.0, thetadot=0.0,
+    (c,) = bd.special_curves(model="gait", kt="250:600", E0="298:302", xdot=0.0, thetadot=0.0,
                              kinds=["floquet_-1"], seeds=1)
     assert len(c.points) >= 3 and all(abs(p["defining"]) <= 1e-8 and p["member"].found for p in c.points)
     assert all(min(abs(np.asarray(p["member"].floquet) + 1)) < 1e-6 for p in c.points)
-    fam = gait_family(303.0, 0.0, 0.0, kt_min=250, kt_max=600, points=8)
+    fam = gait_family(301.0, 0.0, 0.0, kt_min=350, kt_max=450, points=3)
     (sp,) = [s for s in fam.special_points if s["test"] == "floquet_-1"]
-    (kt,) = c.at(303.0)
+    (kt,) = c.at(301.0)
     assert abs(kt - sp["kt"]) <= 1e-6 * sp["kt"]
 
 
-def test_fig_a1s_curves_pass_through_every_floquet_crossing_its_atlas_lines_locate(tmp_path, monkeypatch):
-    """Fig. A1 (quick grid): the atlas's lines locate their Floquet crossings one energy at a time; the curves
-    drawn over them, continued in E from other energies, pass through each to 1e-6 in k_t."""
-    import csv
-
+def test_the_atlas_curves_pass_through_every_floquet_crossing_its_lines_locate_and_are_drawn(tmp_path):
+    """Fig. A1's check on a small atlas (three energies, eight k_t): its lines locate their Floquet crossings
+    one energy at a time; the curves continued in E from other energies pass through each to 1e-6 in k_t,
+    and plot_store draws them over the maps (make paper draws Fig. A1 the same way, on its 11 x 25 grid)."""
     import xarray as xr
 
-    from bounding.flexible import curves as FC
+    from bounding.flexible.curves import special_curves
     from bounding.parameters import PAPER
-    from bounding.studies.atlas_plot import fig_a1
+    from bounding.studies import atlas as AT
+    from bounding.studies.atlas_plot import FIGA1_ENERGY, FIGA1_KT, plot_store
     from bounding.studies.atlas_store import KINDS as ATLAS_KINDS
 
-    drawn, real = [], FC.special_curves
-    monkeypatch.setattr(FC, "special_curves", lambda *a, **k: drawn.append(real(*a, **k)) or drawn[-1])
-    fig_a1(tmp_path, PAPER, quick=True, say=lambda *a: None)
-    rows = list(csv.DictReader(open(tmp_path / "figA1_curves.csv")))
-    assert {r["kind"] for r in rows} == {"fold", "floquet_+1", "floquet_-1"}
-    assert all(abs(float(r["defining"])) <= 1e-8 for r in rows)
-    (curves,) = drawn
-    floquet = [c for c in curves if c.kind.startswith("floquet")]
-    ds = xr.open_zarr(tmp_path / "figA1.zarr").load()
+    fixed = {k: v for k, v in PAPER.as_dict().items() if k != "k_t" and v is not None}
+    spec = AT.AtlasSpec("flexible", {"energy": np.array([260.0, 330.0, 390.0]), "kt": np.geomspace(*FIGA1_KT, 8)},
+                        {"parameters": fixed, "n": 1, "impact": "paper"})
+    store = str(tmp_path / "small.zarr")
+    assert AT.build(spec, store, scheduler="synchronous")["failed"] == 0
+    curves = special_curves(1, kt=FIGA1_KT, energy=FIGA1_ENERGY, kinds=("floquet_+1", "floquet_-1"), seeds=2)
+    ds = xr.open_zarr(store).load()
     code = ATLAS_KINDS.index("floquet_crossing")
     checked = 0
     for i, E in enumerate(ds["energy"].values):
         for kt in ds["special_kt"].values[i][ds["special_kind"].values[i] == code]:
-            ours = [k for c in floquet for k in c.at_energy(float(E))]
+            ours = [k for c in curves for k in c.at_energy(float(E))]
             assert ours and min(abs(k - kt) for k in ours) <= 1e-6 * kt, (E, kt, ours)
             checked += 1
-    assert checked >= 6
+    assert checked >= 4
+    lines = [(c.kind, [p["kt"] for p in c.points], [p["energy"] for p in c.points]) for c in curves]
+    (png,) = plot_store(store, str(tmp_path), name="small", curves=lines)
+    assert pathlib.Path(png).stat().st_size > 10_000

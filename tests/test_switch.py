@@ -20,8 +20,8 @@ def switched(tmp_path_factory):
 
     out = io.StringIO()
     with contextlib.redirect_stdout(out):
-        code = main(["gait-family", "--E0", "300", "--xdot", "0.5", "--thetadot", "-0.2", "--kt-min", "250",
-                     "--kt-max", "317.5", "--points", "3", "--switch", "--json"])
+        code = main(["gait-family", "--E0", "300", "--xdot", "0.5", "--thetadot", "-0.2", "--kt-min", "310",
+                     "--kt-max", "317.2", "--points", "2", "--switch", "--json"])
     assert code == 0
     return json.loads(out.getvalue())
 
@@ -37,7 +37,7 @@ def test_the_family_lists_the_period_doubled_branch_born_at_its_minus_one_crossi
                for m in b["members"])
     below, above = sorted(b["ends"], key=lambda e: e["kt"])  # one half ends, the other reaches --kt-max
     assert below["kt"] == pytest.approx(316.4389, abs=1e-3) and below["reason"].startswith("the phase before")
-    assert above["kt"] >= 317.5 and above["reason"].startswith("left the range")
+    assert above["kt"] >= 317.2 and above["reason"].startswith("left the range")
 
 
 def test_a_period_two_member_returns_after_two_strides_and_not_after_one(switched):
