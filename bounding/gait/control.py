@@ -59,6 +59,7 @@ class Controller:
     commanded: list = field(default_factory=list)  # the angles commanded in the first simulation
     success: bool = False
     message: str = ""
+    level: tuple = field(default=None, repr=False)  # (N, apex*, section indices) of the linearisation
 
     def as_dict(self) -> dict:
         g = self.gait
@@ -130,27 +131,15 @@ def control(gait, Q=None, R=None, strides=STRIDES, zero_gain=False) -> Controlle
     KT = np.zeros((2, AT.shape[0])) if zero_gain else lqr(AT, BT, Q, R)
     gain = np.zeros((2, len(x0)))
     gain[:, on] = -KT @ N.T
-    out = Controller(gait, gain, np.linalg.eigvals(AT), np.linalg.eigvals(AT - BT @ KT))
-    gamma0 = np.asarray(gait.w[1:3], float)
+    out = Controller(gait, gain, np.linalg.eigvals(AT), np.linalg.eigvals(AT - BT @ KT), level=(N, x0, on))
     for d in range(N.shape[1]):
         best = {"direction": d, "largest_converging": 0.0, "tried": list(SIZES), "deviation_per_stride": []}
         for size in SIZES:
-            x = x0.copy()
-            x[on] += size * N[:, d]
-            x = _on_level(gait, x, on)
-            dev, commanded = [], []
-            for _ in range(strides):
-                g = gamma0 + gain @ (x - x0)
-                if np.any(np.abs(g) >= math.pi / 2):
-                    break
-                commanded.append(g.tolist())
-                x = stride(gait, x, g)
-                if x is None:
-                    break
-                dev.append(float(np.max(np.abs((x - x0)[on]))))
+            dev, commanded, completed = _run(gait, (N, x0, on), gain, size, d, strides)
+            dev = dev[1:]  # after each stride
             if d == 0 and size == SIZES[0]:
                 out.commanded = commanded
-            if x is not None and len(dev) == strides and dev[-1] < SHRINK * dev[0] and max(dev) <= 2 * dev[0]:
+            if completed and dev[-1] < SHRINK * dev[0] and max(dev) <= 2 * dev[0]:
                 best.update(largest_converging=size, deviation_per_stride=dev)
             else:
                 if not best["deviation_per_stride"]:
@@ -203,25 +192,34 @@ def _on_level(gait, x, on):
     return x
 
 
-def deviations(gait, gain, size=1e-3, direction=0, strides=STRIDES) -> list:
-    """max |apex - apex*| on the section after each stride from the apex moved `size` along the level's
-    direction, with the touchdown angles gamma* + gain (apex - apex*) (a zero gain: the passive gait); it
-    ends early where a stride falls or the angles leave (-pi/2, pi/2)."""
-    _, _, N, x0, on = linearised(gait)
+def _run(gait, level, gain, size, direction, strides):
+    """(the deviation max |apex - apex*| on the section at the start and after each stride, the angles
+    commanded, whether all strides were taken) from the apex moved `size` along the level's direction (back
+    onto the level), with the touchdown angles gamma* + gain (apex - apex*); it ends early where a stride
+    falls or the angles leave (-pi/2, pi/2). level: (N, apex*, section indices) of `linearised`."""
+    N, x0, on = level
     gamma0 = np.asarray(gait.w[1:3], float)
     x = x0.copy()
     x[on] += size * N[:, direction]
     x = _on_level(gait, x, on)
-    out = [float(np.max(np.abs((x - x0)[on])))]
+    dev, commanded = [float(np.max(np.abs((x - x0)[on])))], []
     for _ in range(strides):
         g = gamma0 + gain @ (x - x0)
         if np.any(np.abs(g) >= math.pi / 2):
-            break
+            return dev, commanded, False
+        commanded.append(g.tolist())
         x = stride(gait, x, g)
         if x is None:
-            break
-        out.append(float(np.max(np.abs((x - x0)[on]))))
-    return out
+            return dev, commanded, False
+        dev.append(float(np.max(np.abs((x - x0)[on]))))
+    return dev, commanded, True
+
+
+def deviations(gait, gain, size=1e-3, direction=0, strides=STRIDES, level=None) -> list:
+    """The deviation from the apex at the start and after each stride of one closed-loop (a zero gain: the
+    passive gait) simulation (_run); level as there (default: the gait's `linearised`)."""
+    level = level or linearised(gait)[2:]
+    return _run(gait, level, gain, size, direction, strides)[0]
 
 
 def figure_task(kt, E0, xdot, thetadot, params) -> dict:
@@ -237,4 +235,5 @@ def figure_task(kt, E0, xdot, thetadot, params) -> dict:
     except ValueError as exc:
         return {"xdot": xdot, "thetadot": thetadot, "message": str(exc)}
     return {"xdot": xdot, "thetadot": thetadot, "controller": c.as_dict(),
-            "open": deviations(gait, np.zeros_like(c.gain), strides=15), "closed": deviations(gait, c.gain)}
+            "open": deviations(gait, np.zeros_like(c.gain), strides=15, level=c.level),
+            "closed": deviations(gait, c.gain, level=c.level)}

@@ -20,7 +20,7 @@ from bounding.gait.branch import MAX_LEVEL, as_guess
 from bounding.gait.family import gait_family
 from bounding.gait.model import EVENTS, validate
 from bounding.gait.segments import full_shooting, kt_direction, located_poincare, transversal_events
-from bounding.gait.shooting import bordered, extra_rows, shoot
+from bounding.gait.shooting import bordered, extra_rows, residual_slope, shoot
 from bounding.numerics.buffered import buffered
 from bounding.numerics.curves import Plane, Seed, SpecialCurves, augmented, bordered_fold, trace_seeds
 from bounding.numerics.sensitivity import return_map_jacobian
@@ -56,9 +56,7 @@ def _shooting(gait, cond_of):
         newton, _, residual = full_shooting(gait.model, tuple(gait.segments), gait.steps * 2**level, gait.asymmetric)
         p = gait.dynamics.vector(gait.params, kt, domain=False)
         G, Gw, Gkt, _ = buffered(newton)(w, cond_of(u), p, e_kt)
-        h = 1e-6 * max(1.0, abs(u))
-        Gu = (np.ravel(buffered(residual)(w, cond_of(u + h), p)[0]) -
-              np.ravel(buffered(residual)(w, cond_of(u - h), p)[0])) / (2 * h)
+        Gu = residual_slope(residual, w, cond_of, u, p, 1e-6 * max(1.0, abs(u)))
         H, J = bordered(G, Gw, Gkt * kt, rows, w)
         return H, np.column_stack([J, np.r_[Gu, np.zeros(len(rows))]])
     return evaluate

@@ -50,6 +50,14 @@ def bordered(G, G_w, G_u, rows, w):
     return np.r_[G, rows @ w], np.vstack([np.column_stack([G_w, G_u]), np.hstack([rows, np.zeros((len(rows), 1))])])
 
 
+def residual_slope(residual, w, cond_of, u, p, h) -> np.ndarray:
+    """dG/du of the full-cycle shooting's residual (segments.full_shooting's third function) at the
+    conditions cond_of(u), by central differences of step h: the conditions' column, which the compiled
+    Jacobian does not carry."""
+    call = buffered(residual)
+    return (np.ravel(call(w, cond_of(u + h), p)[0]) - np.ravel(call(w, cond_of(u - h), p)[0])) / (2 * h)
+
+
 def extra_rows(gait) -> np.ndarray:
     """The `posedness_rows` of a gait."""
     return posedness_rows(len(gait.w), gait.xdot == 0 and gait.thetadot == 0, gait.model == "rigid", gait.asymmetric)

@@ -26,7 +26,7 @@ from bounding.gait.branch import duration_tests
 from bounding.gait.result import Gait
 from bounding.gait.model import section_indices
 from bounding.gait.segments import full_shooting, kt_direction
-from bounding.gait.shooting import TOLERANCE, shoot
+from bounding.gait.shooting import TOLERANCE, residual_slope, shoot
 from bounding.numerics.buffered import buffered
 from bounding.numerics.continuation import trace
 from bounding.numerics.newton import solve
@@ -47,6 +47,7 @@ class SwitchedBranch:
     message: str = ""
     curves: list = field(default_factory=list, repr=False)  # the traced halves (continuation Curves)
     angles: tuple = ()
+    gait: object = field(default=None, repr=False)  # the period-1 gait at the special point
 
     @property
     def success(self) -> bool:
@@ -87,14 +88,9 @@ def _system(two: Gait, angles):
         newton, _, residual = full_shooting(two.model, tuple(two.segments), two.steps * 2**level, two.asymmetric)
         p = two.dynamics.vector(two.params, kt, domain=False)
         G, Gw, Gkt, _ = buffered(newton)(w, cond, p, e_kt)
-        cols = []
-        for j in (1, 2):
-            h = 1e-5 * max(1.0, abs(cond[j]))  # central: error h^2, round-off 1e-16 / h
-            up, down = cond.copy(), cond.copy()
-            up[j] += h
-            down[j] -= h
-            cols.append((np.ravel(buffered(residual)(w, up, p)[0]) - np.ravel(buffered(residual)(w, down, p)[0]))
-                        / (2 * h))
+        cols = [residual_slope(residual, w, lambda t, e=np.eye(3)[j]: cond + t * e, 0.0, p,
+                               1e-5 * max(1.0, abs(cond[j])))  # central: error h^2, round-off 1e-16 / h
+                for j in (1, 2)]
         J = np.column_stack([np.asarray(Gw), *cols, np.ravel(Gkt) * kt])
         G = np.ravel(G)
         keep = np.arange(G.size) != G.size - height  # not y_c's closure: energy's (E0 is kept), but for the
@@ -117,7 +113,7 @@ def period_doubled(gait: Gait, kt_lo: float, kt_hi: float, members: int = 5, at:
     its points, each solved and confirmed (those that are period-1 gaits run twice left out)."""
     angles = np.array(gait.w[1:3], float)
     out = SwitchedBranch("period_doubled", at or {"kind": "floquet_crossing", "kt": gait.kt, "test": "floquet_-1"},
-                         angles=tuple(float(a) for a in angles))
+                         angles=tuple(float(a) for a in angles), gait=gait)
     # the flexible body's apex in the asymmetric model's unknowns: theta2(0), thetadot2(0) free of (31), whose
     # R-symmetric apex a period-2 gait need not have (with them, and xdot, thetadot1, the whole energy level)
     two, K = doubled(lifted(gait) if gait.model == "flexible" else gait), len(gait.segments)

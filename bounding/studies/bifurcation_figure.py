@@ -21,7 +21,7 @@ def _branches(fam):
     """(the family's Floquet -1 crossing gaits, their switched branches, period-1 gaits near each)."""
     out = []
     for b in switched(fam, members=8):
-        gait = next(g for t, _, _, g in fam.located if t == "floquet_-1" and abs(g.kt - b.at["kt"]) < 1e-6 * g.kt)
+        gait = b.gait
         near = [shoot(float(kt), gait.E0, gait.xdot, gait.thetadot, params=gait.params, model=gait.model, guess=gait)
                 for kt in gait.kt * np.linspace(1 - ZOOM, 1 + ZOOM, PERIOD_ONE)]
         out.append((gait, b, [g for g in near if g.success]))
