@@ -37,6 +37,7 @@ def test_the_family_lists_the_period_doubled_branch_born_at_its_minus_one_crossi
                for m in b["members"])
     below, above = sorted(b["ends"], key=lambda e: e["kt"])  # one half ends, the other reaches --kt-max
     assert below["kt"] == pytest.approx(316.4389, abs=1e-3) and below["reason"].startswith("the phase before")
+    assert below["inside"]["same_events"] and below["inside"]["apex_return"] < 1e-6  # simulated before the end
     assert above["kt"] >= 317.2 and above["reason"].startswith("left the range")
 
 

@@ -48,6 +48,7 @@ class SwitchedBranch:
     curves: list = field(default_factory=list, repr=False)  # the traced halves (continuation Curves)
     angles: tuple = ()
     gait: object = field(default=None, repr=False)  # the period-1 gait at the special point
+    ends: list = field(default_factory=list)  # where each traced half ends, with the simulation's evidence
 
     @property
     def success(self) -> bool:
@@ -56,14 +57,21 @@ class SwitchedBranch:
     def as_dict(self) -> dict:
         return {"at": self.at, "kind": self.kind, "success": self.success, "message": self.message,
                 "touchdown_angles": list(self.angles), "members": [g.as_dict() for g in self.members],
-                "ends": [_end(c) for c in self.curves]}
+                "ends": self.ends}
 
 
-def _end(curve) -> dict:
-    """Where a traced half ends: its located branch end, else its last point (the range's end)."""
+def _end(curve, inside) -> dict:
+    """Where a traced half ends: its located branch end, else its last point (the range's end); at a branch
+    end, `inside`: the gait at the last traced point before it, solved and confirmed (the event-located
+    simulation of both strides passes the same events), as in bounding.gait.branch.special_point."""
     ends = [sp for sp in curve.specials if sp.kind == "branch_end"]
     X = ends[-1].X if ends else curve.X[-1]
-    return {"kt": math.exp(X[-1]), "reason": ends[-1].reason if ends else curve.end}
+    out = {"kt": math.exp(X[-1]), "reason": ends[-1].reason if ends else curve.end}
+    if ends and ends[-1].after is not None:
+        g = inside(ends[-1].after)
+        out["inside"] = {"kt": g.kt, "same_events": bool(g.found and g.checks.get("same_phase_sequence")),
+                         "apex_return": g.checks.get("apex_return"), "status": g.status.label}
+    return out
 
 
 def doubled(gait: Gait) -> Gait:
@@ -162,9 +170,11 @@ def period_doubled(gait: Gait, kt_lo: float, kt_hi: float, members: int = 5, at:
         curve = trace(system, X1, lo=math.log(kt_lo) - 1e-9, hi=math.log(kt_hi) + 1e-9, direction=direction,
                       tol=TOLERANCE, ds=0.2, ds_max=1.0, tests=[_on(test, n) for test in duration_tests(two)],
                       level=level, feasible=feasible, max_level=2)
+        shift = 0
         if not np.allclose(curve.X[0], X1):
-            curve.X, curve.levels = np.vstack([X1, curve.X]), [level] + list(curve.levels)
+            curve.X, curve.levels, shift = np.vstack([X1, curve.X]), [level] + list(curve.levels), 1
         out.curves.append(curve)
+        out.ends.append(_end(curve, lambda i, c=curve, k=shift: _member(two, angles, c.X[i + k], c.levels[i + k], n)))
         for i in np.unique(np.linspace(0, len(curve.X) - 1, min(members, len(curve.X))).round().astype(int)):
             g = _member(two, angles, curve.X[i], curve.levels[i], n)
             if g.found and float(np.max(np.abs(g.durations[:K] - g.durations[K:]))) > DISTINCT:
