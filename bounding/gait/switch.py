@@ -5,15 +5,15 @@ born: two strides, twice the period.
 The multipliers are those of the map at fixed touchdown angles (a robot built with them), so the period-2
 gaits are sought at the crossing gait's angles gamma*, with the whole apex state on the energy level free
 (the forward speed and pitch rate, and for the flexible body theta2(0), thetadot2(0) as in the asymmetric
-model: a period-2 gait's apex need not be R-symmetric): X = [w, xdot_c(0), thetadot1(0), log k_t] of the two-stride shooting (the segment list
-twice, bounding.gait.segments.full_shooting of it: the apex between the strides is one of its events), with
-rows gamma = gamma*. The period-1 gait run twice solves it along k_t; at the crossing its Jacobian loses one
-more rank, and the null space's direction orthogonal to that family's tangent is the period-2 branch's
-(the critical eigenvector, opposite in the two strides). A first period-2 point is solved at
-v . (X - X*) = STEPS[0] off the period-1 family, then continued in k_t by pseudo-arclength
-(bounding.numerics.continuation) to where a phase's duration vanishes or the range ends, on both sides
-of the crossing. Each member is
-solved and confirmed like every gait (two strides simulated), its multipliers those of the two-stride map."""
+model: a period-2 gait's apex need not be R-symmetric): X = [w, xdot_c(0), thetadot1(0), log k_t] of the
+two-stride shooting (the segment list twice, bounding.gait.segments.full_shooting of it: the apex between
+the strides is one of its events), with rows gamma = gamma* and y_c's closure left out (energy's). The
+period-1 gait run twice solves it along k_t; at the crossing its Jacobian's null space is two-dimensional,
+and the direction in it whose two strides differ is the period-2 branch's (the critical eigenvector,
+opposite in the two strides). A first period-2 point is solved at v . (X - X*) = STEPS[0] on each side,
+then continued away in k_t by pseudo-arclength (bounding.numerics.continuation) to where a phase's duration
+vanishes (located, and the gait just before it simulated) or the range ends. Each member is solved and
+confirmed like every gait (two strides simulated), its multipliers those of the two-stride map."""
 from __future__ import annotations
 
 import math
