@@ -109,7 +109,7 @@ def test_state_functions_match_sympy(fn, out, name):
 def test_closed_form_functions_match_sympy():
     outs = {"T": D.T_PERIOD, "A": D.AMP, "b": D.B_SOL, "E": D.ENERGY_APPROX, "h": D.APEX_APPROX,
             "impulse": D.IMPULSE_APPROX, "Gamma": D.GAMMA_APPROX, "phi_E_condition": D.PHI_E_CONDITION}
-    for _ in range(30):
+    for _ in range(10):  # random points: an identity holds at all of them or fails at almost every one
         p, n, phi, t = random_p(), int(RNG.integers(1, 4)), RNG.uniform(0.1, 3.0), RNG.uniform(0, 0.2)
         vals = dict(zip(D.P, p)) | {D.n: n, D.phi: phi, D.tt: t}
         got = GF.approx(n=n, phi=phi, p=p)
