@@ -1,8 +1,11 @@
 """C export for controllers: the derived functions of one model (generated/) as self-contained C sources
 and a header, by CasADi's code generator, with the parameters as an argument. Every output is dense
-(column-major), so a controller indexes it without CasADi's sparsity patterns."""
+(column-major), so a controller indexes it without CasADi's sparsity patterns. With a stride-to-stride
+controller (`bounding control --json`), its law gamma = gamma* + K (apex - apex*) is exported too."""
 from __future__ import annotations
 
+import json
+import math
 import os
 import pathlib
 import tempfile
@@ -41,14 +44,84 @@ def functions(model: str) -> list[ca.Function]:
     return out
 
 
-def export(model: str, out_dir) -> list[pathlib.Path]:
+CONTROLLER_MODELS = {"flexible": ("gait", "gait-asymmetric"), "rigid": ("gait-rigid", "gait-rigid-asymmetric")}
+"""The gait models whose state a controller of `bounding control --model M` reads, by M."""
+
+
+def read_controller(path: str, model: str) -> dict:
+    """The controller that `bounding control --json` wrote to `path`, checked against the exported model: a
+    successful design, its apex state and touchdown angles finite, its gain 2 x len(apex_state)."""
+    flag = f"--controller {path!r}"
+    try:
+        with open(path, encoding="utf-8") as f:
+            data = json.load(f)
+    except OSError as exc:
+        raise ValueError(f"{flag} must be a readable file ({exc.strerror or exc})") from None
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise ValueError(f"{flag} must hold the JSON of `bounding control --json` (not JSON: {exc})") from None
+    needed = ("model", "apex_state", "apex_state_keys", "touchdown_angles", "gain", "success")
+    if not isinstance(data, dict) or any(k not in data for k in needed):
+        raise ValueError(f"{flag} must hold the JSON of `bounding control --json`, with the keys {', '.join(needed)}")
+    if model not in CONTROLLER_MODELS.get(data["model"], ()):
+        raise ValueError(f"{flag}: a controller of the {data['model']!r} gait model goes with --model "
+                         f"{' or '.join(CONTROLLER_MODELS.get(data['model'], ('(none)',)))}, got --model {model}")
+    if data["success"] is not True:
+        raise ValueError(f"{flag}: that design did not succeed ({data.get('message', 'no message')}); "
+                         "nothing to export")
+    n = len(data["apex_state_keys"])
+    shapes = {"apex_state": (n,), "touchdown_angles": (2,), "gain": (2, n)}
+    for key, shape in shapes.items():
+        try:
+            value = [float(v) for v in (data[key] if len(shape) == 1 else
+                                        [v for row in data[key] if len(row) == shape[1] for v in row])]
+        except (TypeError, ValueError):
+            value = []
+        if len(value) != math.prod(shape) or not all(math.isfinite(v) for v in value):
+            raise ValueError(f"{flag}: {key} must be {' x '.join(map(str, shape))} finite numbers")
+    return data
+
+
+def controller_functions(ctrl: dict) -> list[ca.Function]:
+    """controller_step(apex_state) -> touchdown_angles, the law gamma* + K (apex - apex*), and
+    controller_nominal() -> (apex_state, touchdown_angles, gain): the design's numbers."""
+    x0, g0, K = (ca.DM(ctrl[k]) for k in ("apex_state", "touchdown_angles", "gain"))
+    apex = ca.SX.sym("apex_state", x0.numel())
+    step = ca.Function("controller_step", [apex], [ca.densify(g0 + K @ (apex - x0))], ["apex_state"],
+                       ["touchdown_angles"])
+    nominal = ca.Function("controller_nominal", [], [ca.densify(x0), ca.densify(g0), ca.densify(K)], [],
+                          ["apex_state", "touchdown_angles", "gain"])
+    return [step, nominal]
+
+
+def _controller_readme(ctrl: dict, path: str) -> str:
+    keys = ", ".join(ctrl["apex_state_keys"])
+    rho = ctrl.get("largest_closed_loop_modulus")
+    return f"""
+## The stride-to-stride controller
+
+From `{pathlib.Path(path).name}` (`bounding control --json`): the gait at k_t = {ctrl.get('kt', float('nan')):g} N m/rad,
+E0 = {ctrl.get('E0', float('nan')):g} J, xdot = {ctrl.get('xdot', float('nan')):g} m/s, thetadot = {ctrl.get('thetadot', float('nan')):g} rad/s,
+stabilised on its energy level (largest closed-loop multiplier {rho if rho is None else format(rho, '.4g')}).
+At each apex, the touchdown angles of the next stride are
+
+    touchdown_angles = touchdown_angles* + gain (apex_state - apex_state*)
+
+with the apex state in the order {keys}. `controller_step(apex_state) -> touchdown_angles` computes it
+(same calling convention as above); `controller_nominal() -> (apex_state*, touchdown_angles*, gain)` gives
+the design's numbers (the gain 2 x {len(ctrl['apex_state_keys'])}, column-major).
+"""
+
+
+def export(model: str, out_dir, controller: str | None = None) -> list[pathlib.Path]:
     """Write bounding_<model>.c, bounding_<model>.h and README.md into out_dir (each under a temporary name,
-    then renamed); return their paths."""
+    then renamed); return their paths. controller: the JSON file of `bounding control --json`, whose law is
+    added as controller_step and controller_nominal (read_controller checks it first)."""
     from generated import parameters as P
 
+    ctrl = None if controller is None else read_controller(controller, model)
     rows_p = P.GAIT_PARAMETERS if model.endswith("asymmetric") else P.PARAMETERS
     names, defaults = [row[0] for row in rows_p], {row[0]: row[3] for row in rows_p if row[3] is not None}
-    fns = functions(model)
+    fns = functions(model) + ([] if ctrl is None else controller_functions(ctrl))
     stem = f"bounding_{model.replace('-', '_')}"
     out = pathlib.Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -86,7 +159,7 @@ The parameter vector `p` ({len(names)} values): {params}. SI units throughout: N
 
 | function | inputs | outputs |
 | --- | --- | --- |
-""" + "\n".join(rows) + "\n"
+""" + "\n".join(rows) + "\n" + ("" if ctrl is None else _controller_readme(ctrl, controller))
     written = []
     for name, text in texts.items():
         path, tmp = out / name, out / f".{name}.part"

@@ -173,7 +173,7 @@ def run(args) -> int:
         from bounding.cli.export_c import export
 
         _check_out(args)
-        for path in export(args.model, args.out):
+        for path in export(args.model, args.out, controller=args.controller):
             print(path)
     elif args.command == "figures":
         from bounding.studies.figures import make_all

@@ -337,6 +337,9 @@ def build(description: str) -> argparse.ArgumentParser:
                    help="flexible / rigid: Fig. 1(b) and Sec. IV-B; gait / gait-rigid: Fig. 1(a) with the joint "
                         "free / locked")
     p.add_argument("--out", required=True, help="folder for bounding_<model>.c, .h and README.md (made if missing)")
+    p.add_argument("--controller", metavar="GAITJSON", default=None,
+                   help="the JSON of `bounding control --json` (a file): adds its law, controller_step(apex_state) "
+                        "-> touchdown_angles, and controller_nominal() to the export (--model gait or gait-rigid)")
 
     p = _sub(sub, "figures", "Figs. 2-8, A1, B2 and C1 as PNG with the CSV behind each")
     p.add_argument("--out", default="figures", help="folder for the PNG and CSV files (made if missing); "
