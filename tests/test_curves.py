@@ -95,6 +95,27 @@ def test_a_gait_curve_holds_its_condition_and_meets_the_families_grazing_at_othe
         assert abs(kt - sp["kt"]) <= 1e-6 * sp["kt"], (E0, kt, sp["kt"])
 
 
+def test_the_grazing_curve_bounds_where_the_seed_family_has_gaits_and_fig_b1_draws_both(case2_grazing, tmp_path):
+    """Fig. B1's panel from the same curves: the seed family (300 J, 8 k_t from 400 to 800) has a gait at
+    exactly the grid points below the grazing curve's k_t there (598.84, the branch's end), and the figure's
+    CSV holds every curve point and every family member."""
+    import csv
+
+    from bounding.studies.existence_figure import fig_b1, plain
+
+    ((E0, fam),) = case2_grazing.families
+    (edge,) = case2_grazing[0].at(E0)
+    assert E0 == 300.0 and edge == pytest.approx(598.84, abs=0.01)
+    assert [g.success for g in fam.members] == [g.kt < edge for g in fam.members]
+    assert 0 < sum(g.success for g in fam.members) < len(fam.members)
+    png = fig_b1(tmp_path, [("case 2", "E0", plain(case2_grazing))])
+    assert png.stat().st_size > 20_000
+    rows = list(csv.DictReader(open(tmp_path / "figB1.csv")))
+    assert len([r for r in rows if r["what"] == "grazing"]) == len(case2_grazing[0].points)
+    members = [r for r in rows if r["what"] == "family"]
+    assert [r["found"] for r in members] == [str(g.success) for g in fam.members]
+
+
 def test_the_gait_curves_command_names_the_plane_its_flags_need(capsys):
     base = ["curves", "--model", "gait", "--kt", "400:800"]
     assert main([*base, "--E0", "280:320", "--thetadot", "-0.2"]) == 2

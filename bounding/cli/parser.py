@@ -341,14 +341,15 @@ def build(description: str) -> argparse.ArgumentParser:
                    help="the JSON of `bounding control --json` (a file): adds its law, controller_step(apex_state) "
                         "-> touchdown_angles, and controller_nominal() to the export (--model gait or gait-rigid)")
 
-    p = _sub(sub, "figures", "Figs. 2-8, A1, B2 and C1 as PNG with the CSV behind each")
+    p = _sub(sub, "figures", "Figs. 2-8, A1, B1, B2 and C1 as PNG with the CSV behind each")
     p.add_argument("--out", default="figures", help="folder for the PNG and CSV files (made if missing); "
                                                     "default figures")
     p.add_argument("--quick", action="store_true", help="coarse grids, Floquet crossings of the gait families not "
                                                         "located (the test suite's preview)")
-    p.add_argument("--only", nargs="+", choices=[str(k) for k in range(2, 9)] + ["A1", "B2", "C1"], default=None,
-                   metavar="K", help="draw only these of Figs. 2-7, 8 (fore/hind asymmetry), A1 (the atlas) and B2 "
-                                     "(period doubling), C1 (the controller) (default: all)")
+    p.add_argument("--only", nargs="+", choices=[str(k) for k in range(2, 9)] + ["A1", "B1", "B2", "C1"], default=None,
+                   metavar="K", help="draw only these of Figs. 2-7, 8 (fore/hind asymmetry), A1 (the atlas), B1 "
+                                     "(where the gaits exist and are stable), B2 (period doubling), C1 (the "
+                                     "controller) (default: all)")
     _add_params(p)
     return ap
 

@@ -124,12 +124,13 @@ def gait_curves(*, kt, over="E0", span, E0=None, xdot=None, thetadot=None, theta
     else:
         ratio = float(thetadot_ratio or 0.0)
     values = np.linspace(lo, hi, seeds + 2)[1:-1] if seeds > 1 else [0.5 * (lo + hi)]
-    found = []
+    found, families = [], []
     for v in values:
         E0_v, xdot_v, thetadot_v = (v, xdot, thetadot) if over == "E0" else (E0, v, ratio * v)
         validate(kt_lo, E0_v, xdot_v, thetadot_v, params, model)
         fam = gait_family(E0_v, xdot_v, thetadot_v, kt_min=kt_lo, kt_max=kt_hi, points=8, params=params,
                           model=model, floquet_crossings=bool({"floquet_+1", "floquet_-1"} & set(kinds)))
+        families.append((float(v), fam))
         ends = [X[-1] for test, X, _, _ in fam.located if _kind(test) in ("grazing", "branch_end")]
         for test, X, level, gait in fam.located:
             kind = _kind(test)
@@ -146,4 +147,6 @@ def gait_curves(*, kt, over="E0", span, E0=None, xdot=None, thetadot=None, theta
         cond_of = _conditions(seed.context, over, ratio)
         evaluate = _shooting(seed.context, cond_of)
         return augmented(evaluate, _defining(seed, evaluate, cond_of)), _member(seed.context, cond_of)
-    return trace_seeds(found, problem, plane)
+    out = trace_seeds(found, problem, plane)
+    out.families = families
+    return out

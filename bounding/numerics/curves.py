@@ -75,8 +75,8 @@ class SpecialCurve:
         for a, b, level in zip(self.X, self.X[1:], np.maximum(self.levels[:-1], self.levels[1:])):
             if min(a[-1], b[-1]) <= u <= max(a[-1], b[-1]) and a[-1] != b[-1]:
                 on = on_level(self.system, a, b, u, int(level))
-                if on is not None:
-                    out.append(math.exp(on[-2]))
+                if on is not None and not any(abs(on[-2] - math.log(k)) < 1e-9 for k in out):
+                    out.append(math.exp(on[-2]))  # a traced point at u itself ends one segment and starts the next
         return out
 
     at_energy = at  # the flexible body's second parameter
@@ -94,6 +94,7 @@ class SpecialCurves(list):
         super().__init__(curves)
         self.seeds = list(seeds)
         self.unfollowed = []  # seeds whose curve could not be continued, with the reason
+        self.families = []  # (the second parameter's value, the one-parameter family the seeds came from)
 
     def as_dict(self) -> dict:
         return {"curves": [c.as_dict() for c in self], "seeds": self.seeds, "unfollowed": self.unfollowed}

@@ -18,7 +18,7 @@ import time
 import numpy as np
 
 from bounding.flexible import approx as AP
-from bounding.studies import bifurcation_figure, control_figure, figure_io
+from bounding.studies import bifurcation_figure, control_figure, existence_figure, figure_io
 from bounding.studies.sweep import sweep
 from bounding.flexible.orbit import solve_orbit
 from bounding.parameters import PAPER, Parameters
@@ -237,14 +237,16 @@ def gait_tasks(params: Parameters, quick=False):
     return tasks
 
 
-FIGURES = (2, 3, 4, 5, 6, 7, 8, "A1", "B2", "C1")
+FIGURES = (2, 3, 4, 5, 6, 7, 8, "A1", "B1", "B2", "C1")
 
 
 def make_all(out_dir, params: Parameters = PAPER, quick=False, which=FIGURES):
-    """Figs. `which` (of 2-8, the atlas A1, the period doublings B2 and the controller C1) into out_dir, PNG + CSV each. quick: coarse grids, no Floquet crossings
-    located along the gait families, all computed in this process (it shares cold starts)."""
+    """Figs. `which` (of 2-8, the atlas A1, the existence map B1, the period doublings B2 and the controller C1)
+    into out_dir, PNG + CSV each. quick: coarse grids, no Floquet crossings located along the gait families,
+    all computed in this process (it shares cold starts)."""
     out = pathlib.Path(out_dir)
-    tasks = []  # the longest first (Fig. 8's homotopies, then the gaits), so no worker idles at the end
+    # the longest first (Fig. B1's curves, Fig. 8's homotopies, then the gaits), so no worker idles at the end
+    tasks = existence_figure.tasks(params) if "B1" in which else []
     if 8 in which:
         from bounding.studies import asymmetry_figure
 
@@ -257,7 +259,7 @@ def make_all(out_dir, params: Parameters = PAPER, quick=False, which=FIGURES):
         tasks += [(key, ("family", kw)) for key, kw in family_tasks(params, quick)]
     t0 = start = time.perf_counter()
     if tasks:
-        _say(f"computing the families and gaits of Figs. {', '.join(str(k) for k in sorted(which, key=str) if k in (3, 4, 6, 7, 8))}"
+        _say(f"computing the families and gaits of Figs. {', '.join(str(k) for k in sorted(which, key=str) if k in (3, 4, 6, 7, 8, 'B1', 'C1'))}"
              f" ({len(tasks)} sweeps)")
     results = sweep([task for _, task in tasks], workers=1 if quick else None, desc="families and gaits")
     found = {key: res for (key, _), res in zip(tasks, results)}
@@ -269,7 +271,9 @@ def make_all(out_dir, params: Parameters = PAPER, quick=False, which=FIGURES):
             5: lambda: fig5(out, params),
             6: lambda: fig6(out, params, [found[("fig6", xd, thd)] for xd, thd, _, _ in GAIT_CASES]),
             7: lambda: fig7(out, params, found), 8: lambda: _fig8(out, params, found, quick),
-            "A1": lambda: _fig_a1(out, params, quick), "B2": lambda: _fig_b2(out, params, found),
+            "A1": lambda: _fig_a1(out, params, quick),
+            "B1": lambda: existence_figure.from_sweep(out, found),
+            "B2": lambda: _fig_b2(out, params, found),
             "C1": lambda: control_figure.fig_c1(out, found, GAIT_CASES)}
     written = []
     try:
@@ -412,6 +416,5 @@ def _fig_b2(out, params, found):
 
 
 def _fig_a1(out, params, quick):
-    from bounding.studies.atlas_plot import fig_a1
-
+    from bounding.studies.atlas_plot import fig_a1  # xarray and Zarr: imported only for Fig. A1
     return fig_a1(out, params, quick, say=_say)

@@ -8,7 +8,7 @@ from bounding.numerics.progress import progress
 
 def run_task(task):
     """One task of a sweep: ("family", kwargs), ("gait", kwargs), ("gait_family", kwargs), ("control", kwargs)
-    (Fig. C1's controller of one case) or ("asymmetry", kwargs): a split of fore/hind parameters
+    (Fig. C1's controller of one case), ("existence", kwargs) (Fig. B1's curves of one panel) or ("asymmetry", kwargs): a split of fore/hind parameters
     (bounding.studies.asymmetry_figure)."""
     kind, kwargs = task
     if kind == "family":
@@ -27,6 +27,10 @@ def run_task(task):
         from bounding.gait.control import figure_task
 
         return figure_task(**kwargs)
+    if kind == "existence":
+        from bounding.studies.existence_figure import curves_task
+
+        return curves_task(**kwargs)
     if kind == "asymmetry":
         from bounding.studies.asymmetry_figure import members_along_split
 
