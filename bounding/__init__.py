@@ -4,7 +4,8 @@
 result types, each imported on first use (`import bounding` alone loads neither CasADi nor NumPy):
 
     bd.solve_orbit, bd.orbit_family, bd.solve_gait, bd.solve_gaits, bd.gait_family, bd.atlas, bd.special_curves,
-    bd.optimize, bd.switch_branch, bd.open_atlas, bd.plot_gait, bd.animate_gait, bd.control,
+    bd.optimize, bd.switch_branch, bd.open_atlas, bd.plot_gait, bd.animate_gait, bd.animate_orbit,
+    bd.control,
     bd.Parameters, bd.PAPER, bd.Orbit, bd.Family,
     bd.Gait, bd.GaitFamily, bd.GaitList
 
@@ -20,7 +21,8 @@ except _metadata.PackageNotFoundError:  # a source tree that was never installed
 
 _LAZY = {name: "bounding.api" for name in ("solve_orbit", "orbit_family", "solve_gait", "solve_gaits",
                                           "gait_family", "atlas", "special_curves", "optimize", "switch_branch",
-                                          "open_atlas", "plot_gait", "animate_gait", "control")} | {
+                                          "open_atlas", "plot_gait", "animate_gait", "animate_orbit",
+                                          "control")} | {
     "Parameters": "bounding.parameters", "PAPER": "bounding.parameters", "Orbit": "bounding.flexible.orbit",
     "Family": "bounding.flexible.family", "Gait": "bounding.gait.result", "GaitFamily": "bounding.gait.family",
     "GaitList": "bounding.gait.multistart"}

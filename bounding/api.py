@@ -133,6 +133,14 @@ def animate_gait(gait, path, strides=3, fps=30, speed=0.25):
     return draw(gait, path, strides=strides, fps=fps, speed=speed)
 
 
+def animate_orbit(orbit, path, periods=3, fps=30, speed=0.25):
+    """A flexible body orbit's animation as a GIF (Pillow) or MP4 (ffmpeg) (`bounding animate orbit`;
+    bounding.studies.animation.animate_orbit): {path, frames, size, writer, data}."""
+    from bounding.studies.animation import animate_orbit as draw
+
+    return draw(orbit, path, periods=periods, fps=fps, speed=speed)
+
+
 def control(gait, Q=None, R=None):
     """A stride-to-stride controller of a found gait (`bounding control`; bounding.gait.control.control): the
     LQR gain on the touchdown angles, open- and closed-loop multipliers and the closed-loop simulations."""

@@ -1,6 +1,6 @@
-"""`bounding animate gait` (bounding.studies.animation): a GIF a person can open (Pillow reads its frames),
-whose feet stand on the ground exactly in the stance phases and for the share of the stride the gait's
-confirmation measured (its duty factors)."""
+"""`bounding animate gait` and `animate orbit` (bounding.studies.animation): a GIF a person can open (Pillow
+reads its frames), whose feet stand on the ground exactly in the stance phases and for the share of the
+stride the gait's confirmation measured (its duty factors); an orbit's feet at its touchdowns alone."""
 import numpy as np
 import pytest
 from PIL import Image
@@ -49,3 +49,25 @@ def test_an_mp4_without_ffmpeg_or_another_suffix_is_refused_at_the_door(tmp_path
     if shutil.which("ffmpeg") is None:
         assert main(["animate", "gait", *CASE3, "--out", str(tmp_path / "g.mp4")]) == 2
         assert "MP4 needs ffmpeg" in capsys.readouterr().err
+
+
+def test_an_orbits_feet_touch_the_ground_at_its_touchdowns_alone_and_the_command_writes_its_gif(tmp_path, capsys):
+    """The flexible body orbit (k_t 300, n = 1, 300 J): foot height -r(q) from the orbit's flow, zero at each
+    period's start (the touchdown, to the solver's 1e-10) and above the ground in every other frame."""
+    from bounding.studies.animation import orbit_frames
+
+    orbit = bd.solve_orbit(300.0, n=1, energy=300.0)
+    data = orbit_frames(orbit, periods=2, fps=30, speed=0.05)
+    feet_y = np.array([f[:, 1] for f in data["feet"]])
+    impact = np.array(data["impact"])
+    assert np.flatnonzero(impact).tolist() == [0, len(impact) // 2]  # each period's first frame
+    assert data["t"][len(impact) // 2] == pytest.approx(orbit.period, rel=1e-12)
+    assert np.all(np.abs(feet_y[impact]) < 1e-9) and np.all(feet_y[~impact] > 1e-4)
+    out = tmp_path / "orbit.gif"
+    assert main(["animate", "orbit", "--kt", "300", "--n", "1", "--energy", "300", "--out", str(out), "--periods", "1",
+                 "--fps", "10"]) == 0
+    frames = int(capsys.readouterr().out.split("(")[1].split()[0])
+    with Image.open(out) as im:
+        assert im.format == "GIF" and im.n_frames == frames >= 3 and im.size == (480, 320)
+    assert main(["animate", "orbit", "--kt", "300", "--n", "1", "--out", str(out)]) == 2  # no anchor
+    assert "one of the arguments --phi --energy --apex-height --period is required" in capsys.readouterr().err

@@ -104,6 +104,8 @@ def test_the_version_and_every_flag_has_a_help_line(capsys):
         assert p.description and p.epilog.startswith("example: bounding " + name)
         for action in p._actions:
             assert action.help, (name, action.dest)
+            for nested, q in getattr(action, "choices", None).items() if hasattr(action, "add_parser") else ():
+                assert q.description and all(a.help for a in q._actions), (name, nested)
 
 
 def test_tables_without_json_hold_no_numpy_repr_and_give_units(capsys):

@@ -155,17 +155,26 @@ def plot(args, params, _print) -> int:
 
 
 def animate(args, params, _print) -> int:
-    """`bounding animate gait`: the gait's animation, or exit 3 with the reason where there is no gait."""
+    """`bounding animate gait` / `animate orbit`: the animation, or exit 3 with the reason where there is no
+    gait or orbit."""
     if not 0.01 <= args.speed <= 10:
         raise ValueError(f"--speed must be a number in [0.01, 10], got {args.speed:g}")
-    from bounding.studies.animation import writable
+    from bounding.studies import animation
 
-    writable(args.out)  # the suffix and its writer, before the gait is solved
-    gait = _drawn_gait(args, params)
-    if gait is None:
-        return 3
-    from bounding.studies.animation import animate_gait
+    animation.writable(args.out)  # the suffix and its writer, before the gait is solved
+    if args.subject == "orbit":
+        from bounding.flexible.orbit import solve_orbit
 
-    done = animate_gait(gait, args.out, strides=args.strides, fps=args.fps, speed=args.speed)
+        orbit = solve_orbit(args.kt, args.n, phi=args.phi, energy=args.energy, apex_height=args.apex_height,
+                            period=args.period, impact=args.impact, params=params, raise_on_failure=False)
+        if not orbit.found:
+            print(f"bounding: {orbit.status.label}: no orbit to draw: {orbit.message}", file=sys.stderr)
+            return 3
+        done = animation.animate_orbit(orbit, args.out, periods=args.strides, fps=args.fps, speed=args.speed)
+    else:
+        gait = _drawn_gait(args, params)
+        if gait is None:
+            return 3
+        done = animation.animate_gait(gait, args.out, strides=args.strides, fps=args.fps, speed=args.speed)
     print(f"{done['path']} ({done['frames']} frames, {done['size'][0]} x {done['size'][1]}, {done['writer']})")
     return 0

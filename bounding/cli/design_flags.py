@@ -1,4 +1,4 @@
-"""The flags of the design commands (bounding.cli.design): optimize, plot gait, animate gait, curves. Added by
+"""The flags of the design commands (bounding.cli.design): optimize, plot gait, animate gait / orbit, curves. Added by
 bounding.cli.parser (and control), whose flag types and helpers they use (h: that module, handed over, not imported)."""
 
 
@@ -41,12 +41,25 @@ def add(sub, h):
                    help="simulation steps a cycle; in [20, 100000]; default 400")
     h._add_params(p, leg=True)
 
-    p = _drawn(sub, h, "animate", "a gait as an animation (GIF by Pillow; MP4 where ffmpeg is present)", "gait.gif",
-               "the .gif (or .mp4) file (its folder made if missing); default gait.gif")
-    p.add_argument("--strides", type=h._integer("--strides", 1, 20), default=3, metavar="N", help="strides shown; in [1, 20]")
-    p.add_argument("--fps", type=h._integer("--fps", 1, 60), default=30, metavar="F", help="frames a second; in [1, 60]")
-    h._num(p, "--speed", "[0.01, 10]", "playback speed against real time", default=0.25)
-    h._add_params(p, leg=True)
+    p = h._sub(sub, "animate", "a gait or an orbit as an animation (GIF by Pillow; MP4 where ffmpeg is present)")
+    kinds = p.add_subparsers(dest="subject", required=True, metavar="{gait,orbit}",
+                             help="gait: bounding gait's flags; orbit: bounding orbit's flags")
+    g = kinds.add_parser("gait", help="a gait of the bounding gait model (bounding gait's flags)",
+                         description="The gait's animation: the bodies, the spring legs, GRF arrows, phase and time.")
+    h._num(g, "--kt", h._range("k_t"), h.KT + " (required for --model flexible)")
+    h._gait_args(g)
+    o = kinds.add_parser("orbit", help="a periodic orbit of the flexible body model (bounding orbit's flags)",
+                         description="The orbit's animation: the two bodies, the joint and the rigid legs.")
+    h._orbit_args(o)
+    for q, name, shown in ((g, "gait", "strides"), (o, "orbit", "periods")):
+        q.add_argument("--out", default=f"{name}.gif", help=f"the .gif (or .mp4) file (its folder made if missing); "
+                                                           f"default {name}.gif")
+        q.add_argument(f"--{shown}", type=h._integer(f"--{shown}", 1, 20), default=3, metavar="N", dest="strides",
+                       help=f"{shown} shown; in [1, 20]")
+        q.add_argument("--fps", type=h._integer("--fps", 1, 60), default=30, metavar="F",
+                       help="frames a second; in [1, 60]")
+        h._num(q, "--speed", "[0.01, 10]", "playback speed against real time", default=0.25)
+        h._add_params(q, leg=(name == "gait"))
 
     p = h._sub(sub, "curves", "curves of special points over (k_t, E0) or (k_t, xdot): folds, ends, grazing, +-1")
     p.add_argument("--model", choices=("flexible", "gait", "rigid"), required=True,

@@ -193,6 +193,20 @@ def _gait_args(p, required=True):
                    help="flexible: the spine joint with k_t; rigid: the joint locked (Sec. IV-C); default flexible")
 
 
+def _orbit_args(p):
+    """An orbit's flags (bounding orbit, animate orbit): k_t, n, one anchor, the impact map."""
+    _num(p, "--kt", _range("k_t"), KT, required=True)
+    _n(p)
+    anchor = p.add_mutually_exclusive_group(required=True)
+    _num(anchor, "--phi", "[1e-06, pi - 1e-06] rad", "anchor: phase at take-off, read as in (9b) [rad]")
+    _num(anchor, "--energy", "(E_floor(k_t), inf) J, E_floor the model at rest on its feet (below 2 m g l)",
+         "anchor: flight energy [J]")
+    _num(anchor, "--apex-height", "(l, h_max(k_t, n)) m, h_max the highest apex (17) reaches",
+         "anchor: COM height at the apex [m]", dest="apex_height")
+    _num(anchor, "--period", "(2 (n-1) pi, 2 n pi) / omega s, omega = sqrt(2 k_t / J)", "anchor: period [s]")
+    _impact(p)
+
+
 def _n(p):
     p.add_argument("--n", type=_integer("--n", 1, N_MAX), default=1, metavar="N",
                    help=f"body-spring oscillations per cycle (13); in [1, {N_MAX}]; default 1")
@@ -232,16 +246,7 @@ def build(description: str) -> argparse.ArgumentParser:
     _add_params(p)
 
     p = _sub(sub, "orbit", "a periodic orbit of the nonlinear model (1)-(3)")
-    _num(p, "--kt", _range("k_t"), KT, required=True)
-    _n(p)
-    anchor = p.add_mutually_exclusive_group(required=True)
-    _num(anchor, "--phi", "[1e-06, pi - 1e-06] rad", "anchor: phase at take-off, read as in (9b) [rad]")
-    _num(anchor, "--energy", "(E_floor(k_t), inf) J, E_floor the model at rest on its feet (below 2 m g l)",
-         "anchor: flight energy [J]")
-    _num(anchor, "--apex-height", "(l, h_max(k_t, n)) m, h_max the highest apex (17) reaches",
-         "anchor: COM height at the apex [m]", dest="apex_height")
-    _num(anchor, "--period", "(2 (n-1) pi, 2 n pi) / omega s, omega = sqrt(2 k_t / J)", "anchor: period [s]")
-    _impact(p)
+    _orbit_args(p)
     p.add_argument("--sensitivities", action="store_true", help="add d(output)/d(parameter) at the fixed anchor")
     _add_params(p)
 

@@ -1,6 +1,7 @@
-"""A gait as an animation: the two bodies and their joint (one body for the rigid model), the spring legs
+"""A gait or a flexible body orbit as an animation. A gait: the two bodies and their joint (one body for the rigid model), the spring legs
 (compressing in stance, at their touchdown angles in flight), the ground, each stance leg's GRF as an arrow
-to scale, the phase and the time, over `strides` strides of the event-located simulation (1 ms steps).
+to scale, the phase and the time, over `strides` strides of the event-located simulation (1 ms steps). An
+orbit (Fig. 1(b)): the two bodies, the joint and the rigid legs over `periods` periods of its flow.
 Written as a GIF by Matplotlib's Pillow writer (no system tool), or as MP4 where ffmpeg is present."""
 from __future__ import annotations
 
@@ -88,8 +89,6 @@ def animate_gait(gait, path, strides=3, fps=30, speed=0.25) -> dict:
     path = writable(path)
     data = frames(gait, strides, fps, speed)
     plt = figure_io.plt()
-    from matplotlib import animation
-
     fig, ax = plt.subplots(figsize=(8, 3.6), dpi=80)
     top = max(float(np.max(b[:, 1])) for b in data["body"]) + 0.15
     peak = max(max(gait.peak_grf), 1e-9)
@@ -123,6 +122,13 @@ def animate_gait(gait, path, strides=3, fps=30, speed=0.25) -> dict:
         label.set_text(f"t = {data['t'][k]:.3f} s  {data['phase'][k]}")
         return [body, joint, *springs, label, *arrows]
 
+    return _written(plt, fig, draw, path, fps, data)
+
+
+def _written(plt, fig, draw, path: pathlib.Path, fps: int, data: dict) -> dict:
+    """The animation of draw(k) over data's frames written atomically to path; {path, frames, size, writer, data}."""
+    from matplotlib import animation
+
     anim = animation.FuncAnimation(fig, draw, frames=len(data["t"]), blit=False)
     writer = animation.PillowWriter(fps=fps) if path.suffix.lower() == ".gif" else animation.FFMpegWriter(fps=fps)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -132,8 +138,65 @@ def animate_gait(gait, path, strides=3, fps=30, speed=0.25) -> dict:
         os.replace(tmp, path)  # whole or not at all
     finally:
         tmp.unlink(missing_ok=True)
-    size = fig.get_size_inches() * fig.dpi
-    plt.close(fig)
+        size = fig.get_size_inches() * fig.dpi
+        plt.close(fig)
     return {"path": str(path), "frames": len(data["t"]), "size": [int(size[0]), int(size[1])],
             "writer": type(writer).__name__, "data": data}
+
+
+def orbit_frames(orbit, periods=3, fps=30, speed=0.25) -> dict:
+    """The flexible body orbit's frames (Fig. 1(b)): each body's hip, COM and the joint, the legs (rigid, vertical,
+    below the hips), about every speed / fps s over `periods` periods (a whole number of frames a period, the
+    first at its touchdown t = k T, where the feet are on the ground), from the orbit's own flow (Orbit.sample)."""
+    T = orbit.period
+    per = max(1, round(T * fps / speed))  # frames a period, each period's first at its touchdown
+    k = np.arange(periods * per)
+    times, phase = T * k / per, T * (k % per) / per
+    q = orbit.sample(phase)
+    prm = orbit.params
+    L, leg = prm.L, prm.l
+    out = {"t": times, "body": [], "feet": [], "impact": []}
+    for (y, theta, _, _), tau in zip(q, phase):
+        c, s = math.cos(theta), math.sin(theta)
+        hind_hip, fore_hip = np.array([-2 * L * c, y + L * s]), np.array([2 * L * c, y + L * s])
+        joint = np.array([0.0, y - L * s])
+        out["body"].append(np.array([hind_hip, [-L * c, y], joint, [L * c, y], fore_hip]))
+        out["feet"].append(np.array([hind_hip - [0.0, leg], fore_hip - [0.0, leg]]))
+        out["impact"].append(bool(tau == 0.0))  # the touchdown (the impact map's state after it)
+    out["period"] = T
+    return out
+
+
+def animate_orbit(orbit, path, periods=3, fps=30, speed=0.25) -> dict:
+    """The flexible body orbit's animation (orbit_frames) written atomically to path (.gif, or .mp4 with
+    ffmpeg); {path, frames, size, writer, data}."""
+    if not orbit.found:
+        raise ValueError(f"no animation of an orbit that was not found ({orbit.message})")
+    path = writable(path)
+    data = orbit_frames(orbit, periods, fps, speed)
+    plt = figure_io.plt()
+    fig, ax = plt.subplots(figsize=(6, 4), dpi=80)
+    top = max(float(np.max(b[:, 1])) for b in data["body"]) + 0.1
+    half = 2 * orbit.params.L + 0.25
+    ax.set_xlim(-half, half)
+    ax.set_ylim(-0.05, top)
+    ax.set_aspect("equal")
+    ax.axhline(0.0, color="saddlebrown", lw=2)
+    body, = ax.plot([], [], "-", color="k", lw=4, solid_capstyle="round")
+    joint, = ax.plot([], [], "o", color="w", mec="k", ms=7)
+    legs = [ax.plot([], [], "-", color=c, lw=2)[0] for c in ("tab:orange", "tab:blue")]
+    label = ax.text(0.01, 0.97, "", transform=ax.transAxes, va="top", fontsize=9, family="monospace")
+    ax.set_xlabel("x [m]")
+    ax.set_title(f"flexible body orbit, k_t = {orbit.kt:g} N m/rad, n = {orbit.n}, E = {orbit.energy:.1f} J, "
+                 f"T = {orbit.period:.3f} s (x{speed:g} speed)", fontsize=9)
+
+    def draw(k):
+        b, feet = data["body"][k], data["feet"][k]
+        body.set_data(b[:, 0], b[:, 1])
+        joint.set_data([b[2, 0]], [b[2, 1]])
+        for i in range(2):
+            legs[i].set_data([b[4 * i, 0], feet[i, 0]], [b[4 * i, 1], feet[i, 1]])
+        label.set_text(f"t = {data['t'][k]:.3f} s  {'impact' if data['impact'][k] else 'flight'}")
+        return [body, joint, *legs, label]
+    return _written(plt, fig, draw, path, fps, data)
 
