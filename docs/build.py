@@ -55,6 +55,7 @@ FIGURES = {"fig2": "Fig. 2: the flexible body's orbits", "fig3": "Fig. 3: famili
            "fig4": "Fig. 4: special points of the families", "fig5": "Fig. 5", "fig6": "Fig. 6: the gaits at k_t 250",
            "fig7": "Fig. 7: impulse, jump height and peak GRF along k_t", "fig8": "Fig. 8: fore/hind asymmetry",
            "figA1": "Fig. A1: the flexible body atlas with its curves of special points",
+           "figB1": "Fig. B1: where the three cases' gaits exist and are stable, as curves of special points",
            "figB2": "Fig. B2: period doubling and the period-2 gaits",
            "figC1": "Fig. C1: the stride-to-stride controller, open and closed loop"}
 
@@ -71,6 +72,10 @@ def gallery(stage: pathlib.Path) -> str:
         bd.animate_gait(gait, stage / f"case{k}.gif", strides=2)
         out += [f"## Case {k}: {name}", "", f"`bounding animate gait --kt 250 --E0 300 --xdot {xd:g} --thetadot "
                 f"{thd:g} --out case{k}.gif --strides 2`", "", f"![Case {k}](case{k}.gif)", ""]
+    orbit = bd.solve_orbit(300.0, n=1, energy=300.0)
+    bd.animate_orbit(orbit, stage / "orbit.gif", periods=2, speed=0.1)
+    out += ["## The flexible body model (Fig. 1(b)): an orbit", "", "`bounding animate orbit --kt 300 --n 1 --energy 300 "
+            "--out orbit.gif --periods 2 --speed 0.1`", "", "![The flexible body orbit](orbit.gif)", ""]
     found = [(name, title) for name, title in FIGURES.items() if (ROOT / "figures" / f"{name}.png").exists()]
     out += ["## The figures", "", "`make paper` writes each as PNG with the CSV behind it into figures/."
             + ("" if found else " (Run it before `make docs` to see them here.)"), ""]

@@ -94,3 +94,24 @@ def test_a_gaits_trajectory_is_its_cycle_with_phases_and_grf(tmp_path, capsys):
         assert im.size[0] > 800 and im.size[1] > 800
     back = pd.read_csv(tmp_path / "gait.csv")
     assert list(back.columns) == list(df.columns) and len(back) == len(df)
+
+
+def test_an_orbits_trajectory_is_its_flight_between_touchdowns_and_plot_orbit_draws_it(tmp_path, capsys):
+    """Orbit.trajectory: one period from the touchdown, the feet on the ground (-r(q) = 0, eq. (2)) at both ends
+    and above it inside, the state at the end the impact map's pre-image of the start (same position); bounding
+    plot orbit draws it with the same table as CSV."""
+    import numpy as np
+
+    o = bd.solve_orbit(300.0, n=1, energy=300.0)
+    df = o.trajectory(200)
+    assert len(df) == 201 and df["t"].iloc[-1] == pytest.approx(o.period, rel=1e-12)
+    feet = df["feet_height"].to_numpy()
+    assert abs(feet[0]) < 1e-9 and abs(feet[-1]) < 1e-9 and (feet[1:-1] > 0).all()
+    assert np.allclose(df[["y", "theta"]].iloc[-1], df[["y", "theta"]].iloc[0], atol=1e-9)
+    assert df.attrs["units"]["thetadot"] == "rad/s"
+    png = tmp_path / "orbit.png"
+    assert main(["plot", "orbit", "--kt", "300", "--n", "1", "--energy", "300", "--out", str(png), "--samples", "200"]) == 0
+    capsys.readouterr()
+    back = pd.read_csv(tmp_path / "orbit.csv")
+    assert list(back.columns) == list(df.columns) and np.allclose(back.to_numpy(), df.to_numpy(), rtol=1e-15, atol=0)
+    assert png.stat().st_size > 20_000

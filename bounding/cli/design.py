@@ -144,14 +144,32 @@ def control(args, params, _print) -> int:
 
 
 def plot(args, params, _print) -> int:
-    """`bounding plot gait`: the gait's picture, or exit 3 with the reason where there is no gait."""
+    """`bounding plot gait` / `plot orbit`: the picture, or exit 3 with the reason where there is none to draw."""
+    from bounding.studies import gait_plot
+
+    if args.subject == "orbit":
+        orbit = _drawn_orbit(args, params)
+        if orbit is None:
+            return 3
+        print(gait_plot.plot_orbit(orbit, args.out, args.samples))
+        return 0
     gait = _drawn_gait(args, params)
     if gait is None:
         return 3
-    from bounding.studies.gait_plot import plot_gait
-
-    print(plot_gait(gait, args.out, args.samples))
+    print(gait_plot.plot_gait(gait, args.out, args.samples))
     return 0
+
+
+def _drawn_orbit(args, params):
+    """The orbit `plot orbit` and `animate orbit` draw, or None after saying why there is none."""
+    from bounding.flexible.orbit import solve_orbit
+
+    orbit = solve_orbit(args.kt, args.n, phi=args.phi, energy=args.energy, apex_height=args.apex_height,
+                        period=args.period, impact=args.impact, params=params, raise_on_failure=False)
+    if not orbit.found:
+        print(f"bounding: {orbit.status.label}: no orbit to draw: {orbit.message}", file=sys.stderr)
+        return None
+    return orbit
 
 
 def animate(args, params, _print) -> int:
@@ -163,12 +181,8 @@ def animate(args, params, _print) -> int:
 
     animation.writable(args.out)  # the suffix and its writer, before the gait is solved
     if args.subject == "orbit":
-        from bounding.flexible.orbit import solve_orbit
-
-        orbit = solve_orbit(args.kt, args.n, phi=args.phi, energy=args.energy, apex_height=args.apex_height,
-                            period=args.period, impact=args.impact, params=params, raise_on_failure=False)
-        if not orbit.found:
-            print(f"bounding: {orbit.status.label}: no orbit to draw: {orbit.message}", file=sys.stderr)
+        orbit = _drawn_orbit(args, params)
+        if orbit is None:
             return 3
         done = animation.animate_orbit(orbit, args.out, periods=args.strides, fps=args.fps, speed=args.speed)
     else:

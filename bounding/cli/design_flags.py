@@ -35,23 +35,16 @@ def add(sub, h):
                    help="diagonal of R, two weights [rad^-2]; default 0.01,0.01")
     h._add_params(p, leg=True)
 
-    p = _drawn(sub, h, "plot", "a gait's own picture over one cycle (PNG, with its trajectory as CSV)", "gait.png",
-               "the PNG (its folder made if missing); default gait.png")
-    p.add_argument("--samples", type=h._integer("--samples", 20, 100000), default=400, metavar="N",
-                   help="simulation steps a cycle; in [20, 100000]; default 400")
-    h._add_params(p, leg=True)
+    for name, q in _subjects(sub, h, "plot", "a gait's or an orbit's own picture over one cycle (PNG, with its "
+                                            "trajectory as CSV)", "picture"):
+        q.add_argument("--out", default=f"{name}.png", help=f"the PNG (its folder made if missing); default {name}.png")
+        q.add_argument("--samples", type=h._integer("--samples", 20, 100000), default=400, metavar="N",
+                       help="samples a cycle; in [20, 100000]; default 400")
+        h._add_params(q, leg=(name == "gait"))
 
-    p = h._sub(sub, "animate", "a gait or an orbit as an animation (GIF by Pillow; MP4 where ffmpeg is present)")
-    kinds = p.add_subparsers(dest="subject", required=True, metavar="{gait,orbit}",
-                             help="gait: bounding gait's flags; orbit: bounding orbit's flags")
-    g = kinds.add_parser("gait", help="a gait of the bounding gait model (bounding gait's flags)",
-                         description="The gait's animation: the bodies, the spring legs, GRF arrows, phase and time.")
-    h._num(g, "--kt", h._range("k_t"), h.KT + " (required for --model flexible)")
-    h._gait_args(g)
-    o = kinds.add_parser("orbit", help="a periodic orbit of the flexible body model (bounding orbit's flags)",
-                         description="The orbit's animation: the two bodies, the joint and the rigid legs.")
-    h._orbit_args(o)
-    for q, name, shown in ((g, "gait", "strides"), (o, "orbit", "periods")):
+    for name, q in _subjects(sub, h, "animate", "a gait or an orbit as an animation (GIF by Pillow; MP4 where "
+                                               "ffmpeg is present)", "animation"):
+        shown = "strides" if name == "gait" else "periods"
         q.add_argument("--out", default=f"{name}.gif", help=f"the .gif (or .mp4) file (its folder made if missing); "
                                                            f"default {name}.gif")
         q.add_argument(f"--{shown}", type=h._integer(f"--{shown}", 1, 20), default=3, metavar="N", dest="strides",
@@ -87,11 +80,17 @@ def add(sub, h):
     h._add_params(p, leg=True)
 
 
-def _drawn(sub, h, name, summary, out, out_help):
-    """A command that draws one gait: its subject, bounding gait's flags (k_t optional for the rigid body), --out."""
-    p = h._sub(sub, name, summary)
-    p.add_argument("subject", choices=("gait",), help="gait: a gait of the bounding gait model (bounding gait's flags)")
-    h._num(p, "--kt", h._range("k_t"), h.KT + " (required for --model flexible)")
-    h._gait_args(p)
-    p.add_argument("--out", default=out, help=out_help)
-    return p
+def _subjects(sub, h, command, summary, what):
+    """`command gait` and `command orbit`: each a subcommand with bounding gait's or bounding orbit's flags;
+    [(subject, its parser)] for the command's own flags."""
+    p = h._sub(sub, command, summary)
+    kinds = p.add_subparsers(dest="subject", required=True, metavar="{gait,orbit}",
+                             help="gait: bounding gait's flags; orbit: bounding orbit's flags")
+    g = kinds.add_parser("gait", help="a gait of the bounding gait model (bounding gait's flags)",
+                         description=f"The {what} of a gait of the bounding gait model (Sec. IV-C).")
+    h._num(g, "--kt", h._range("k_t"), h.KT + " (required for --model flexible)")
+    h._gait_args(g)
+    o = kinds.add_parser("orbit", help="a periodic orbit of the flexible body model (bounding orbit's flags)",
+                         description=f"The {what} of a periodic orbit of the flexible body model (Fig. 1(b)).")
+    h._orbit_args(o)
+    return [("gait", g), ("orbit", o)]

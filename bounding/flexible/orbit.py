@@ -150,6 +150,22 @@ class Orbit(Verdict):
         fn = _sampler(self.n, self.level).map(t.size)
         return np.array(fn(np.tile(self.q0[:, None], (1, t.size)), t[None, :], self.p)).T
 
+    def trajectory(self, samples: int = 200):
+        """One period from the touchdown (the state after the impact map) as a pandas DataFrame: t, y, theta,
+        ydot, thetadot and the feet's height above the ground -r(q) (2), from the orbit's flow at `samples`
+        equal steps (t = 0 and t = T, the next touchdown, included); units in df.attrs["units"]."""
+        import pandas as pd
+
+        if not self.found:
+            raise ValueError(f"no trajectory of an orbit that was not found ({self.message})")
+        t = np.linspace(0.0, self.period, samples + 1)
+        q = self.sample(t)
+        df = pd.DataFrame(q, columns=["y", "theta", "ydot", "thetadot"])
+        df.insert(0, "t", t)
+        df["feet_height"] = q[:, 0] + self.params.L * np.sin(q[:, 1]) - self.params.l
+        df.attrs["units"] = {"t": "s", "y": "m", "theta": "rad", "ydot": "m/s", "thetadot": "rad/s", "feet_height": "m"}
+        return df
+
     def as_dict(self) -> dict:
         """The JSON form of the CLI (`bounding orbit --json`); measured fields null unless found."""
         m = (lambda v: v) if self.found else (lambda v: None)  # noqa: E731

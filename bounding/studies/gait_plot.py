@@ -1,6 +1,8 @@
 """A gait's own picture: over one cycle from the apex, the COM height y_c, the pitches and the spine bend
 theta2 - theta1 with the phases shaded, and both legs' GRF (vertical and magnitude) with their located peaks
-(peak_grf, peak_grf_vertical) marked; beside the PNG, the trajectory behind it as CSV."""
+(peak_grf, peak_grf_vertical) marked; beside the PNG, the trajectory behind it as CSV. An orbit's: over one
+period from the touchdown, the COM height y, the pitch theta and the feet's height, the impulse at the
+impacts (the flexible body's contact is an impact, eq. (3))."""
 from __future__ import annotations
 
 import pathlib
@@ -53,6 +55,35 @@ def plot_gait(gait, path, samples: int = 400):
     fig.suptitle(f"gait at k_t = {gait.kt:g} N m/rad, E0 = {gait.E0:g} J, xdot = {gait.xdot:g} m/s, thetadot = "
                  f"{gait.thetadot:g} rad/s ({gait.model}), period {gait.period:.4g} s\nshaded: hind (orange), fore "
                  "(blue), double (purple) stance; hind orange, fore blue", fontsize=9)
+    fig.tight_layout()
+    path = pathlib.Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    return figure_io.save(plt, fig, path.parent, path.stem, list(df.columns), df.itertuples(index=False))
+
+
+def plot_orbit(orbit, path, samples: int = 400):
+    """The flexible body orbit's picture (module doc) written atomically to path; the path."""
+    plt = figure_io.plt()
+    df = orbit.trajectory(samples)
+    t = df["t"].to_numpy()
+    fig, axes = plt.subplots(3, 1, figsize=(9, 8), sharex=True)
+    axes[0].plot(t, df["y"], color="k")
+    axes[0].set_ylabel("COM height y [m]")
+    axes[1].plot(t, df["theta"], color="tab:orange", label="theta (each body's pitch)")
+    axes[1].plot(t, 2 * df["theta"], "k--", label="bend 2 theta")
+    axes[1].set_ylabel("angle [rad]")
+    axes[1].legend(fontsize=8)
+    axes[2].plot(t, df["feet_height"], color="tab:blue")
+    axes[2].axhline(0.0, color="saddlebrown", lw=1.5)
+    axes[2].set_ylabel("feet above the ground -r(q) [m]")
+    axes[2].set_xlabel("time from the touchdown [s]")
+    for ax in axes:
+        for edge in (0.0, orbit.period):
+            ax.axvline(edge, color="red", lw=1, alpha=0.6)
+        ax.grid(alpha=0.3)
+    fig.suptitle(f"flexible body orbit at k_t = {orbit.kt:g} N m/rad, n = {orbit.n}, E = {orbit.energy:.4g} J, period "
+                 f"{orbit.period:.4g} s\nred: the impacts, each with impulse {orbit.impulse:.4g} N s ({orbit.stability})",
+                 fontsize=9)
     fig.tight_layout()
     path = pathlib.Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
