@@ -210,6 +210,17 @@ def test_fig7_floquet_crossings_are_where_their_test_is_zero(E0, xdot, thetadot,
     assert lo * hi < 0 and abs(here) < 1e-3 * min(abs(lo), abs(hi)), (sp["test"], lo, here, hi)
 
 
+def test_two_floquet_crossings_between_two_members_are_both_located():
+    """The hop at 400 J has a multiplier through -1 at 88.09 and back at 100.82, both between the members at
+    76.7 and 117.7 (the 8-point grid over 50-1000 that Fig. B1 seeds from): the interval's middle (95.0, its
+    test of the other sign) splits them, and each trial starts from the nearest solve or the traced curve
+    (from a member 20 % away Newton did not converge, and the sign change was dropped: the 16-point family
+    listed only 100.82 and 419.57)."""
+    fam = gait_family(400.0, 0.0, 0.0, kt_min=76.7, kt_max=117.7, points=2)
+    crossings = [(round(sp["kt"], 2), sp["test"]) for sp in fam.special_points if sp["kind"] == "floquet_crossing"]
+    assert crossings == [(88.09, "floquet_-1"), (100.82, "floquet_-1")], fam.special_points
+
+
 def test_a_high_energy_hops_confirmation_closes_to_1e_6_with_finer_steps_where_5_ms_do_not():
     """Found by the whole-domain fuzz (seed-dependent, one make test-repeat run in twelve): the hop at 750 J,
     k_t = e^6 = 403.4 closed to only 3.5e-6 with the confirmation's 5 ms steps (its stances are short); the

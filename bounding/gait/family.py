@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from bounding.numerics.continuation import SHARED_ZERO, SPECIAL_TOLERANCE, merged_into
-from bounding.gait.branch import member_at, special_point, trace_branch
+from bounding.gait.branch import member_at, on_curve, special_point, trace_branch
 from bounding.gait.measure import apex_floquet
 from bounding.gait.model import validate
 from bounding.gait.result import Gait
@@ -45,13 +45,13 @@ def _floquet_tests(gait) -> dict:
     return crossing_tests(gait.floquet_nontrivial) if gait.found else {}
 
 
-def _multipliers_at(kt, near: Gait):
-    """(w, Floquet test functions) of the shooting solution at kt from the neighbour `near`, without the
-    confirmation (the located point is solved and confirmed afterwards); the multipliers from the Poincare
-    map at the shooting's own steps (segments.located_poincare)."""
+def _multipliers_at(kt, near: Gait, w0=None):
+    """(w, Floquet test functions) of the shooting solution at kt from the neighbour `near` (its unknowns, or
+    w0 from a nearer solve), without the confirmation (the located point is solved and confirmed afterwards);
+    the multipliers from the Poincare map at the shooting's own steps (segments.located_poincare)."""
     mdl = near.dynamics
     cond, p = np.array([near.E0, near.xdot, near.thetadot]), mdl.vector(near.params, kt)
-    sol, _ = solve_cycle(near.model, near.segments, near.steps, near.w, cond, p, max_iter=30,
+    sol, _ = solve_cycle(near.model, near.segments, near.steps, near.w if w0 is None else w0, cond, p, max_iter=30,
                          asymmetric=near.asymmetric)
     if not sol.converged:
         return None, {}
@@ -60,47 +60,79 @@ def _multipliers_at(kt, near: Gait):
     return sol.x, crossing_tests(apex_floquet(mdl, poincare, x0, sol.x, p, len(near.segments)).nontrivial)
 
 
-def _floquet_crossings(fam):
+def _floquet_crossings(fam, curves=()):
     """Floquet crossings between neighbouring found members, located by Illinois (bounding.numerics.locate) on log k_t
     (each trial a warm shooting solve and its Floquet matrix) to SPECIAL_TOLERANCE, then solved and
-    confirmed there."""
+    confirmed there. Each interval is split at its geometric middle (one more warm solve), so that two
+    crossings of one test between two members (the hop's -1 pair at 88.09 and 100.82 at 400 J) are seen.
+    curves: the traced branch, whose interpolated unknowns start the solves between members."""
+    def from_curve(u, segments):
+        for c in curves:
+            found = on_curve(c, u) if c.gait.segments == segments else None
+            if found is not None:
+                return found[0]
+        return None
+
     out = []
     found = [g for g in fam.members if g.found]
     for a, b in zip(found, found[1:]):
-        ta, tb = _floquet_tests(a), _floquet_tests(b)
+        nodes = [(math.log(a.kt), a.w, _floquet_tests(a))]
+        if b.segments == a.segments:
+            mid = 0.5 * (math.log(a.kt) + math.log(b.kt))
+            for w0 in (from_curve(mid, a.segments), a.w, b.w):
+                w, tests = (None, {}) if w0 is None else _multipliers_at(math.exp(mid), a, w0)
+                if w is not None:
+                    nodes.append((mid, w, tests))
+                    break
+        nodes.append((math.log(b.kt), b.w, _floquet_tests(b)))
         here = []  # crossings located between a and b
-        for key, where in (("+1", "+1"), ("-1", "-1"), ("unit_circle", "the unit circle")):
-            fa, fb = ta.get(key, math.nan), tb.get(key, math.nan)
-            if not (math.isfinite(fa) and math.isfinite(fb) and fa * fb < 0):
-                continue
-            shared = [d for d, g in here if abs(_floquet_tests(g).get(key, math.inf)) <= SHARED_ZERO] \
-                if key == "unit_circle" else []
-            if shared:  # it leaves the circle through +-1 (bounding.numerics.continuation.Test.same_as)
-                out.append({**shared[0], "test": "floquet_unit_circle",
-                            "reason": f"a Floquet multiplier crosses {where}"})
-                continue
-            trials = {}
-
-            def f(u, a=a, key=key):
-                w, tests = _multipliers_at(math.exp(u), a)
-                if w is None or key not in tests:
-                    raise ArithmeticError
-                trials[u] = w
-                return tests[key]
-
-            try:
-                u = bracketed_root(f, math.log(a.kt), math.log(b.kt), fa, fb, xtol=SPECIAL_TOLERANCE, max_iter=40)
-            except ArithmeticError:
-                continue
-            guess = Gait(a.kt, a.E0, a.xdot, a.thetadot, a.model, a.params, trials[u], a.segments, 0.0, 0, True,
-                         steps=a.steps, asymmetric=a.asymmetric)
-            g = shoot(math.exp(u), a.E0, a.xdot, a.thetadot, params=a.params, model=a.model, guess=guess)
-            if g.found:
-                fam.located.append((f"floquet_{key}", np.r_[g.w, math.log(g.kt)], 0, g))
-                here.append(({"kind": "floquet_crossing", "kt": g.kt, "reason": f"a Floquet multiplier crosses {where}",
-                              "test": f"floquet_{key}", "member": g.as_dict()}, g))
-                out.append(here[-1][0])
+        trials = {u: w for u, w, _ in nodes if u != nodes[-1][0] or b.segments == a.segments}
+        for (u0, _, ta), (u1, _, tb) in zip(nodes, nodes[1:]):
+            for key, where in (("+1", "+1"), ("-1", "-1"), ("unit_circle", "the unit circle")):
+                fa, fb = ta.get(key, math.nan), tb.get(key, math.nan)
+                if not (math.isfinite(fa) and math.isfinite(fb) and fa * fb < 0):
+                    continue
+                shared = [d for d, g in here if abs(_floquet_tests(g).get(key, math.inf)) <= SHARED_ZERO] \
+                    if key == "unit_circle" else []
+                if shared:  # it leaves the circle through +-1 (bounding.numerics.continuation.Test.same_as)
+                    out.append({**shared[0], "test": "floquet_unit_circle",
+                                "reason": f"a Floquet multiplier crosses {where}"})
+                    continue
+                located = _located_crossing(a, key, where, u0, u1, fa, fb, trials, from_curve)
+                if located is not None:
+                    fam.located.append((f"floquet_{key}", np.r_[located[1].w, math.log(located[1].kt)], 0, located[1]))
+                    here.append(located)
+                    out.append(located[0])
     return out
+
+
+def _located_crossing(a, key, where, u0, u1, fa, fb, trials, from_curve):
+    """(special point, its gait) of the zero of test `key` between u0 and u1 (log k_t), or None where a trial or
+    the final solve fails. Each trial starts from the nearest solve so far (trials: u -> unknowns), then from
+    the traced curve (from_curve(u, segments)): a member's unknowns 10-20 % of k_t away do not always converge
+    in 30 Newton steps."""
+    def f(u):
+        w, tests = None, {}
+        for w0 in [trials[v] for v in sorted(trials, key=lambda v: abs(v - u))[:2]] + [from_curve(u, a.segments)]:
+            w, tests = (None, {}) if w0 is None else _multipliers_at(math.exp(u), a, w0)
+            if w is not None:
+                break
+        if w is None or key not in tests:
+            raise ArithmeticError
+        trials[u] = w
+        return tests[key]
+
+    try:
+        u = bracketed_root(f, u0, u1, fa, fb, xtol=SPECIAL_TOLERANCE, max_iter=40)
+    except ArithmeticError:
+        return None
+    guess = Gait(a.kt, a.E0, a.xdot, a.thetadot, a.model, a.params, trials[u], a.segments, 0.0, 0, True,
+                 steps=a.steps, asymmetric=a.asymmetric)
+    g = shoot(math.exp(u), a.E0, a.xdot, a.thetadot, params=a.params, model=a.model, guess=guess)
+    if not g.found:
+        return None
+    return {"kind": "floquet_crossing", "kt": g.kt, "reason": f"a Floquet multiplier crosses {where}",
+            "test": f"floquet_{key}", "member": g.as_dict()}, g
 
 
 def gait_family(E0, xdot, thetadot, *, kt_min, kt_max, points, params: Parameters = PAPER, model="flexible",
@@ -140,7 +172,7 @@ def gait_family(E0, xdot, thetadot, *, kt_min, kt_max, points, params: Parameter
             fam.located.append((sp.test.split(",")[0].strip(), sp.X, sp.level, c.gait))
             fam.special_points.append(special_point(sp, c.gait, c))
     if floquet_crossings:
-        fam.special_points += _floquet_crossings(fam)
+        fam.special_points += _floquet_crossings(fam, curves)
     fam.special_points.sort(key=lambda s: s["kt"])
     fam.curve = np.vstack([c.X for c in curves])
     return fam
