@@ -96,6 +96,8 @@ def fig_b1(out: pathlib.Path, panels: list) -> pathlib.Path:
         ax.plot([], [], "o", color="tab:blue", mfc="none", label="gait, unstable")
         ax.plot([], [], "x", color="grey", label="no gait")
         ax.set_xscale("log")
+        ax.set_xticks([50, 100, 200, 300, 500, 1000], ["50", "100", "200", "300", "500", "1000"])
+        ax.set_xticks([], minor=True)
         ax.set_xlim(*KT)
         ax.set_xlabel("k_t [N m/rad]")
         ax.set_ylabel(f"{'E0' if over == 'E0' else 'xdot_c(0)'} [{unit}]")
