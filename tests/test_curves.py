@@ -126,6 +126,23 @@ def test_the_gait_curves_command_names_the_plane_its_flags_need(capsys):
     assert "the flexible body has no forward speed" in capsys.readouterr().err
 
 
+def test_a_curve_over_the_speed_meets_the_family_at_a_speed_it_was_not_seeded_at():
+    """Over (k_t, xdot) at E0 = 300 J along thetadot1 / xdot = -0.4 rad/m: the Floquet -1 curve seeded at 0.55 m/s
+    (the box's middle) passes, at 0.5 m/s, through case 2's crossing that the k_t family at 300 J locates
+    (Fig. 7's 316.88) to 1e-6 in k_t; its members hold -1 to 1e-8."""
+    from bounding.gait.family import gait_family
+
+    (c,) = bd.special_curves(model="gait", over="xdot", kt="305:330", E0=300.0, xdot="0.5:0.6",
+                             thetadot_ratio=-0.4, kinds=["floquet_-1"], seeds=1)
+    assert all(abs(p["defining"]) <= 1e-8 and p["member"].found for p in c.points)
+    assert [e["reason"] for e in c.ends] == ["the curve leaves the box in xdot at 0.5 m/s",
+                                             "the curve leaves the box in xdot at 0.6 m/s"]
+    fam = gait_family(300.0, 0.5, -0.2, kt_min=315.0, kt_max=318.0, points=2)
+    (sp,) = [s for s in fam.special_points if s["test"] == "floquet_-1"]
+    (kt,) = c.at(0.5)
+    assert abs(kt - sp["kt"]) <= 1e-6 * sp["kt"] and kt == pytest.approx(316.88, abs=0.005)
+
+
 def test_the_hops_period_doubling_curve_has_a_multiplier_at_minus_one_and_meets_the_family_elsewhere():
     """The hop's Floquet -1 crossing (k_t 396.8 at 300 J, Fig. 7) continued over E0 in [298, 302] J: each
     member's own multipliers (from its confirmation) hold -1, and the curve meets the crossing the family

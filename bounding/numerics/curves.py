@@ -109,8 +109,11 @@ class SpecialCurves(list):
 
 
 def augmented(evaluate, g):
-    """(X, level) -> ([G; g], [J; dg/dX]) with dg/dX by central differences; NaN where G or g cannot be
-    evaluated (a corrector's trial far from the curve: the solver then shortens its step)."""
+    """(X, level) -> ([G; g], [J; dg/dX]) with dg/dX by forward differences (h = 1e-7 relative: the row's error,
+    about 1e-7 of it, slows the corrector's Newton steps only to a contraction of that size, and it halves
+    the evaluations of g, each a Floquet matrix or a bordered solve: 80 % of a Floquet curve's time with
+    central differences); NaN where G or g cannot be evaluated (a corrector's trial far from the curve: the
+    solver then shortens its step)."""
     def safe(X, level):
         try:
             return g(X, level)
@@ -128,9 +131,9 @@ def augmented(evaluate, g):
         if not (np.all(np.isfinite(G)) and np.all(np.isfinite(J))):
             return np.r_[G, math.nan], np.vstack([J, np.full(X.size, math.nan)])
         h = 1e-7 * np.maximum(np.abs(X), 1.0)
-        grad = np.array([(safe(X + hi * e, level) - safe(X - hi * e, level)) / (2 * hi)
-                         for hi, e in zip(h, np.eye(X.size))])
-        return np.r_[G, safe(X, level)], np.vstack([J, grad])
+        g0 = safe(X, level)
+        grad = np.array([(safe(X + hi * e, level) - g0) / hi for hi, e in zip(h, np.eye(X.size))])
+        return np.r_[G, g0], np.vstack([J, grad])
     return system
 
 
