@@ -20,6 +20,9 @@ from bounding.numerics.continuation import Test, trace
 from bounding.numerics.newton import solve
 
 CURVE_TOLERANCE = 1e-9  # max |[G; g]| at every curve point
+REUSE = 1e-4  # an augmented system's defining row is differenced again once X has moved this far (relative):
+# closer, within one corrector's iterations, the last row serves (a chord step: linear convergence at a rate of
+# about the change of the row, 1e-4 of it at most)
 SAME_CURVE = 1e-5  # a seed whose log k_t is within this of a traced curve's at its u lies on it (families
 # locate their special points to 1e-8 in k_t; two curves of one kind at one u are far further apart)
 
@@ -121,6 +124,7 @@ def augmented(evaluate, g):
             return math.nan
 
     size = []  # rows of G, from the first evaluation (at the seed)
+    last = {}  # the row's gradient where it was last differenced: (level, X, grad)
 
     def system(X, level):
         if not (np.all(np.isfinite(X)) and np.all(np.abs(X[-2:]) < 50)):  # a trial far off: no model there
@@ -130,9 +134,14 @@ def augmented(evaluate, g):
         size[:] = [G.size]
         if not (np.all(np.isfinite(G)) and np.all(np.isfinite(J))):
             return np.r_[G, math.nan], np.vstack([J, np.full(X.size, math.nan)])
-        h = 1e-7 * np.maximum(np.abs(X), 1.0)
         g0 = safe(X, level)
+        ref = last.get("at")
+        if ref is not None and ref[0] == level and np.max(np.abs(X - ref[1]) / np.maximum(np.abs(ref[1]), 1.0)) < REUSE:
+            return np.r_[G, g0], np.vstack([J, ref[2]])  # a corrector's later iterations: the chord's row
+        h = 1e-7 * np.maximum(np.abs(X), 1.0)
         grad = np.array([(safe(X + hi * e, level) - g0) / hi for hi, e in zip(h, np.eye(X.size))])
+        if np.all(np.isfinite(grad)):
+            last["at"] = (level, X.copy(), grad)
         return np.r_[G, g0], np.vstack([J, grad])
     return system
 
