@@ -171,6 +171,7 @@ def _run() -> float:
     row("gait family (0.5 m/s, -0.2 rad/s), 11 k_t in [200, 300], per point", t_gf, "<= 20 ms")
     got["gait_family"] = t_gf
     got["all"] = every_gait_at_a_point()
+    got["curves"] = curves_against_bisection()
     got["compile"] = first_use_compilation()
     goals(got)
     print(f"(whole benchmark: {time.perf_counter() - t0:.1f} s; first solve of each kind builds its CasADi "
@@ -219,6 +220,44 @@ def every_gait_at_a_point() -> float:
                     pass
         row(f"  its first {len(starts)} shots, toolkit", median_time(ours, 1), "", median_time(scipy_shots, 1))
     return worst
+
+
+def curves_against_bisection() -> float:
+    """Fig. B1's curves: (a) case 3's grazing edge over E0 in [250, 450] J (gait_curves, one seed) against the
+    plain way to the same edge, an atlas row of 8 k_t a energy (gait_family's members only) and bisection
+    in k_t on `success` between its last gait and the next grid point, warm solves, to the curve's 1e-6,
+    at three of the curve's energies (the baseline's time scaled to all of them); (b) the three cases'
+    Fig. B1 curves over (k_t, E0) as `make paper` computes them (existence_figure.curves_task), in one
+    process. Returns (b)'s seconds."""
+    from bounding.gait import gait_family, solve_gait
+    from bounding.gait.curves import gait_curves
+    from bounding.parameters import PAPER
+    from bounding.studies import existence_figure as EF
+
+    t0 = time.perf_counter()
+    (edge,) = gait_curves(kt=EF.KT, over="E0", span=EF.E0_SPAN, xdot=1.0, thetadot=-0.4, kinds=("grazing",), seeds=1)
+    ours = time.perf_counter() - t0
+    energies = [p["E0"] for p in edge.points]
+    sample = energies[1::max(1, len(energies) // 3)][:3]
+    t0, worst = time.perf_counter(), 0.0
+    for E0 in sample:
+        row_ = gait_family(E0, 1.0, -0.4, kt_min=EF.KT[0], kt_max=EF.KT[1], points=8, floquet_crossings=False)
+        last = max((g for g in row_.members if g.success), key=lambda g: g.kt)
+        lo, hi, g = last.kt, min(g.kt for g in row_.members if g.kt > last.kt), last
+        while hi / lo - 1 > 1e-6:
+            mid = math.sqrt(lo * hi)
+            trial = solve_gait(mid, E0, 1.0, -0.4, guess=g, raise_on_failure=False)
+            lo, hi, g = (mid, hi, trial) if trial.success else (lo, mid, g)
+        (kt,) = edge.at(E0)
+        worst = max(worst, abs(lo - kt) / kt)
+    base = (time.perf_counter() - t0) / len(sample) * len(energies)
+    row(f"case 3's grazing edge, {len(energies)} energies (curve; vs bisection on an atlas)", ours, "", base)
+    print(f"{'':<4}same edge: |k_t(bisection) - k_t(curve)| / k_t <= {worst:.1e} at {len(sample)} energies")
+    t0 = time.perf_counter()
+    for title, over, fixed in EF.PANELS[:3]:
+        out = EF.curves_task(over, PAPER, **fixed)
+        row(f"  Fig. B1 {title.split(':')[0]}: {len(out['curves'])} curves", out["seconds"])
+    return time.perf_counter() - t0
 
 
 def first_use_compilation() -> float:
@@ -300,6 +339,9 @@ def goals(got):
         ("bounding gait --all, the paper's three cases (slowest)", f"{got['all']:.2f} s", "<= 2 s",
          got["all"] <= 2.0, "the grid's 75 event-located simulations (about 12 ms each) and the shots from the "
          "closest returns (warm full-cycle shooting, 0.1-0.9 s where a start converges slowly or not at all)"),
+        ("Fig. B1's curves, the three cases over (k_t, E0)", f"{got['curves']:.0f} s", "<= 60 s",
+         got["curves"] <= 60, "each curve point's corrector: the shooting and, for a Floquet curve, the defining "
+         "row's forward-difference gradient (a Floquet matrix an unknown); the seed families' cold starts"),
         ("first-use compilation, all models (make compile)", f"{got['compile']:.1f} s", "<= 30 s in all, then 0",
          got["compile"] <= 30, "13 libraries over the cores"),
         ("make paper", "not timed here", "<= 60 s", None,
