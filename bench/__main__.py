@@ -225,12 +225,14 @@ def every_gait_at_a_point() -> float:
 def curves_against_bisection() -> float:
     """Fig. B1's curves: (a) case 3's grazing edge over E0 in [250, 450] J (gait_curves, one seed) against the
     plain way to the same edge, an atlas row of 8 k_t a energy (gait_family's members only) and bisection
-    in k_t on `success` between its last gait and the next grid point, warm solves, to the curve's 1e-6,
+    in k_t on `success` between its last gait and the next grid point, each trial one warm shooting from the
+    last gait (shoot: no cold restart where it fails), to the curve's 1e-6,
     at three of the curve's energies (the baseline's time scaled to all of them); (b) the three cases'
     Fig. B1 curves over (k_t, E0) as `make paper` computes them (existence_figure.curves_task), in one
     process. Returns (b)'s seconds."""
-    from bounding.gait import gait_family, solve_gait
+    from bounding.gait import gait_family
     from bounding.gait.curves import gait_curves
+    from bounding.gait.shooting import shoot
     from bounding.parameters import PAPER
     from bounding.studies import existence_figure as EF
 
@@ -246,7 +248,7 @@ def curves_against_bisection() -> float:
         lo, hi, g = last.kt, min(g.kt for g in row_.members if g.kt > last.kt), last
         while hi / lo - 1 > 1e-6:
             mid = math.sqrt(lo * hi)
-            trial = solve_gait(mid, E0, 1.0, -0.4, guess=g, raise_on_failure=False)
+            trial = shoot(mid, E0, 1.0, -0.4, params=PAPER, model="flexible", guess=g)
             lo, hi, g = (mid, hi, trial) if trial.success else (lo, mid, g)
         (kt,) = edge.at(E0)
         worst = max(worst, abs(lo - kt) / kt)
