@@ -22,7 +22,7 @@ from bounding.gait.model import EVENTS, validate
 from bounding.gait.segments import full_shooting, kt_direction, located_poincare, transversal_events
 from bounding.gait.shooting import bordered, extra_rows, residual_slope, shoot
 from bounding.numerics.buffered import buffered
-from bounding.numerics.curves import Plane, Seed, SpecialCurves, augmented, bordered_fold, trace_seeds
+from bounding.numerics.curves import REUSE, Plane, Seed, SpecialCurves, augmented, bordered_fold, trace_seeds
 from bounding.numerics.sensitivity import return_map_jacobian
 from bounding.parameters import DOMAIN, PAPER, Parameters
 
@@ -146,7 +146,8 @@ def gait_curves(*, kt, over="E0", span, E0=None, xdot=None, thetadot=None, theta
     def problem(seed):
         cond_of = _conditions(seed.context, over, ratio)
         evaluate = _shooting(seed.context, cond_of)
-        return augmented(evaluate, _defining(seed, evaluate, cond_of)), _member(seed.context, cond_of)
+        reuse = REUSE if seed.kind.startswith("floquet") else 0.0  # a Floquet matrix an unknown: the dear row
+        return augmented(evaluate, _defining(seed, evaluate, cond_of), reuse), _member(seed.context, cond_of)
     out = trace_seeds(found, problem, plane)
     out.families = families
     return out

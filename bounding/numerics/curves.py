@@ -20,9 +20,10 @@ from bounding.numerics.continuation import Test, trace
 from bounding.numerics.newton import solve
 
 CURVE_TOLERANCE = 1e-9  # max |[G; g]| at every curve point
-REUSE = 1e-4  # an augmented system's defining row is differenced again once X has moved this far (relative):
+REUSE = 1e-4  # augmented(reuse=REUSE): the defining row is differenced again once X has moved this far (relative);
 # closer, within one corrector's iterations, the last row serves (a chord step: linear convergence at a rate of
-# about the change of the row, 1e-4 of it at most)
+# about the change of the row). Only where the row is dear (a Floquet matrix an unknown): on case 3's grazing
+# curve (a cheap row) the slower corrector shortened the steps, 112 points in 142 s against 26 in 42 s
 SAME_CURVE = 1e-5  # a seed whose log k_t is within this of a traced curve's at its u lies on it (families
 # locate their special points to 1e-8 in k_t; two curves of one kind at one u are far further apart)
 
@@ -111,12 +112,12 @@ class SpecialCurves(list):
                              for p in c["points"]])
 
 
-def augmented(evaluate, g):
+def augmented(evaluate, g, reuse: float = 0.0):
     """(X, level) -> ([G; g], [J; dg/dX]) with dg/dX by forward differences (h = 1e-7 relative: the row's error,
     about 1e-7 of it, slows the corrector's Newton steps only to a contraction of that size, and it halves
     the evaluations of g, each a Floquet matrix or a bordered solve: 80 % of a Floquet curve's time with
     central differences); NaN where G or g cannot be evaluated (a corrector's trial far from the curve: the
-    solver then shortens its step)."""
+    solver then shortens its step). reuse: see REUSE (0: a fresh row at every evaluation)."""
     def safe(X, level):
         try:
             return g(X, level)
@@ -136,7 +137,8 @@ def augmented(evaluate, g):
             return np.r_[G, math.nan], np.vstack([J, np.full(X.size, math.nan)])
         g0 = safe(X, level)
         ref = last.get("at")
-        if ref is not None and ref[0] == level and np.max(np.abs(X - ref[1]) / np.maximum(np.abs(ref[1]), 1.0)) < REUSE:
+        if reuse and ref is not None and ref[0] == level and \
+                np.max(np.abs(X - ref[1]) / np.maximum(np.abs(ref[1]), 1.0)) < reuse:
             return np.r_[G, g0], np.vstack([J, ref[2]])  # a corrector's later iterations: the chord's row
         h = 1e-7 * np.maximum(np.abs(X), 1.0)
         grad = np.array([(safe(X + hi * e, level) - g0) / hi for hi, e in zip(h, np.eye(X.size))])
