@@ -34,31 +34,15 @@ def frames(gait, strides=3, fps=30, speed=0.25, h=1e-3) -> dict:
     (the event-located simulation sampled every h, the frame at the last sample not after its time)."""
     from bounding.gait.simulate import simulate
 
-    mdl, p = gait.dynamics, gait.p
     sim = simulate(gait.apex_state(), gait.w[1:3], gait.kt, gait.params, gait.model, t_max=3.0 * strides + 1, h=h,
                    asymmetric=gait.asymmetric, strides=strides * gait.strides)
     T = float(sim.t[-1])
     times = np.arange(0.0, T, speed / fps)
     idx = np.clip(np.searchsorted(sim.t, times, side="right") - 1, 0, len(sim.t) - 1)
-    legs = mdl.leg_lengths(gait.params)
-    prm = gait.params
-    m1, m2 = (prm.m1 or prm.m), (prm.m2 or prm.m)
-    L1, L2 = (prm.L1 or prm.L), (prm.L2 or prm.L)
     out = {"t": times, "body": [], "hips": [], "feet": [], "stance": [], "grf": [], "phase": []}
     for i in idx:
-        X = sim.X[i]
-        hips = np.array(mdl.guard(X, p, gait.w[1:3])[2]).ravel().reshape(2, 2)
         st = tuple(int(v) for v in sim.stance[i])
-        feet = np.array([[X[mdl.nx + k], 0.0] if st[k] else
-                         hips[k] + legs[k] * np.array([math.sin(gait.w[1 + k]), -math.cos(gait.w[1 + k])])
-                         for k in range(2)])
-        c = X[:2]
-        if gait.model == "flexible":
-            e1, e2 = (np.array([math.cos(X[k]), math.sin(X[k])]) for k in (2, 3))
-            joint = c + (m1 * L1 * e1 - m2 * L2 * e2) / (m1 + m2)
-            body = np.array([hips[0], joint, hips[1]])
-        else:
-            body = np.array([hips[0], c, hips[1]])
+        body, hips, feet = pose(gait, sim.X[i], st)
         out["body"].append(body)
         out["hips"].append(hips)
         out["feet"].append(feet)
@@ -69,6 +53,25 @@ def frames(gait, strides=3, fps=30, speed=0.25, h=1e-3) -> dict:
     out["x_range"] = (min(float(np.min(f[:, 0])) for f in out["feet"]) - 0.3,
                       max(float(np.max(b[:, 0])) for b in out["body"]) + 0.3)
     return out
+
+
+def pose(gait, X, stance):
+    """(body polyline hind hip - joint - fore hip (hip - COM - hip for the rigid body), hips, feet) of the gait's
+    model at the state X (with the stance feet's contact points) and stance flags."""
+    mdl, p, prm = gait.dynamics, gait.p, gait.params
+    legs = mdl.leg_lengths(prm)
+    hips = np.array(mdl.guard(X, p, gait.w[1:3])[2]).ravel().reshape(2, 2)
+    feet = np.array([[X[mdl.nx + k], 0.0] if stance[k] else
+                     hips[k] + legs[k] * np.array([math.sin(gait.w[1 + k]), -math.cos(gait.w[1 + k])])
+                     for k in range(2)])
+    c = X[:2]
+    if gait.model != "flexible":
+        return np.array([hips[0], c, hips[1]]), hips, feet
+    m1, m2 = (prm.m1 or prm.m), (prm.m2 or prm.m)
+    L1, L2 = (prm.L1 or prm.L), (prm.L2 or prm.L)
+    e1, e2 = (np.array([math.cos(X[k]), math.sin(X[k])]) for k in (2, 3))
+    joint = c + (m1 * L1 * e1 - m2 * L2 * e2) / (m1 + m2)
+    return np.array([hips[0], joint, hips[1]]), hips, feet
 
 
 def writable(path) -> pathlib.Path:

@@ -1,6 +1,7 @@
 """A gait's own picture: over one cycle from the apex, the COM height y_c, the pitches and the spine bend
 theta2 - theta1 with the phases shaded, and both legs' GRF (vertical and magnitude) with their located peaks
-(peak_grf, peak_grf_vertical) marked; beside the PNG, the trajectory behind it as CSV. An orbit's: over one
+(peak_grf, peak_grf_vertical) marked, and the stick figure at each event; beside the PNG, the trajectory
+behind it as CSV. An orbit's: over one
 period from the touchdown, the COM height y, the pitch theta and the feet's height, the impulse at the
 impacts (the flexible body's contact is an impact, eq. (3))."""
 from __future__ import annotations
@@ -19,7 +20,10 @@ def plot_gait(gait, path, samples: int = 400):
     plt = figure_io.plt()
     df = gait.trajectory(samples)
     t = df["t"].to_numpy()
-    fig, axes = plt.subplots(3, 1, figsize=(9, 9), sharex=True)
+    fig = plt.figure(figsize=(9, 11.5))
+    grid = fig.add_gridspec(4, 1, height_ratios=(1, 1, 1, 0.9))
+    axes = [fig.add_subplot(grid[0])]
+    axes += [fig.add_subplot(grid[k], sharex=axes[0]) for k in (1, 2)]
     axes[0].plot(t, df["y_c"], color="k", label="y_c")
     axes[0].set_ylabel("COM height y_c [m]")
     pitch = axes[1]
@@ -52,6 +56,7 @@ def plot_gait(gait, path, samples: int = 400):
                 ax.axvspan(t[a], t[b], color=color, alpha=0.12, lw=0)
     for ax in axes:
         ax.grid(alpha=0.3)
+    _events(fig.add_subplot(grid[3]), gait, samples)
     fig.suptitle(f"gait at k_t = {gait.kt:g} N m/rad, E0 = {gait.E0:g} J, xdot = {gait.xdot:g} m/s, thetadot = "
                  f"{gait.thetadot:g} rad/s ({gait.model}), period {gait.period:.4g} s\nshaded: hind (orange), fore "
                  "(blue), double (purple) stance; hind orange, fore blue", fontsize=9)
@@ -59,6 +64,31 @@ def plot_gait(gait, path, samples: int = 400):
     path = pathlib.Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     return figure_io.save(plt, fig, path.parent, path.stem, list(df.columns), df.itertuples(index=False))
+
+
+def _events(ax, gait, samples):
+    """The stick figure (bounding.studies.animation.pose) at each event of the cycle, side by side (each about
+    its COM, 1 m apart), the stance legs drawn solid and the swing legs dashed."""
+    from bounding.studies.animation import pose
+
+    sim = gait.simulated(gait.period / samples)
+    for k, (t, name) in enumerate(sim.events):
+        i = min(int(np.searchsorted(sim.t, t, side="right")), len(sim.t) - 1)  # the first sample after it
+        st = tuple(int(v) for v in sim.stance[i])
+        body, hips, feet = pose(gait, sim.X[i], st)
+        shift = np.array([k - sim.X[i][0], 0.0])
+        body, hips, feet = body + shift, hips + shift, feet + shift
+        ax.plot(body[:, 0], body[:, 1], "-", color="k", lw=2.5)
+        for leg, color in enumerate(("tab:orange", "tab:blue")):
+            ax.plot([hips[leg][0], feet[leg][0]], [hips[leg][1], feet[leg][1]], color=color,
+                    ls="-" if st[leg] else "--", lw=1.5)
+        ax.text(k, float(np.max(body[:, 1])) + 0.08, f"{name.replace('_', ' ')}\nt = {t:.3f} s", ha="center",
+                fontsize=7)
+    ax.axhline(0.0, color="saddlebrown", lw=1.5)
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_yticks([0.0, 0.25, 0.5])
+    ax.set_xticks([])
+    ax.set_xlabel("the stick figure at each event, 1 m apart (hind leg orange, fore blue; stance solid, swing dashed)")
 
 
 def plot_orbit(orbit, path, samples: int = 400):
