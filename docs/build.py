@@ -74,8 +74,9 @@ def gallery(stage: pathlib.Path) -> str:
                 f"{thd:g} --out case{k}.gif --strides 2`", "", f"![Case {k}](case{k}.gif)", ""]
     orbit = bd.solve_orbit(300.0, n=1, energy=300.0)
     bd.animate_orbit(orbit, stage / "orbit.gif", periods=2, speed=0.1)
-    out += ["## The flexible body model (Fig. 1(b)): an orbit", "", "`bounding animate orbit --kt 300 --n 1 --energy 300 "
-            "--out orbit.gif --periods 2 --speed 0.1`", "", "![The flexible body orbit](orbit.gif)", ""]
+    out += ["## The flexible body model (Fig. 1(b)): an orbit", "",
+            "`bounding animate orbit --kt 300 --n 1 --energy 300 --out orbit.gif --periods 2 --speed 0.1`", "",
+            "![The flexible body orbit](orbit.gif)", ""]
     found = [(name, title) for name, title in FIGURES.items() if (ROOT / "figures" / f"{name}.png").exists()]
     out += ["## The figures", "", "`make paper` writes each as PNG with the CSV behind it into figures/."
             + ("" if found else " (Run it before `make docs` to see them here.)"), ""]

@@ -96,11 +96,12 @@ def controller_functions(ctrl: dict) -> list[ca.Function]:
 def _controller_readme(ctrl: dict, path: str) -> str:
     keys = ", ".join(ctrl["apex_state_keys"])
     rho = ctrl.get("largest_closed_loop_modulus")
+    kt, E0, xdot, thetadot = (ctrl.get(k, float("nan")) for k in ("kt", "E0", "xdot", "thetadot"))
     return f"""
 ## The stride-to-stride controller
 
-From `{pathlib.Path(path).name}` (`bounding control --json`): the gait at k_t = {ctrl.get('kt', float('nan')):g} N m/rad,
-E0 = {ctrl.get('E0', float('nan')):g} J, xdot = {ctrl.get('xdot', float('nan')):g} m/s, thetadot = {ctrl.get('thetadot', float('nan')):g} rad/s,
+From `{pathlib.Path(path).name}` (`bounding control --json`): the gait at k_t = {kt:g} N m/rad,
+E0 = {E0:g} J, xdot = {xdot:g} m/s, thetadot = {thetadot:g} rad/s,
 stabilised on its energy level (largest closed-loop multiplier {rho if rho is None else format(rho, '.4g')}).
 At each apex, the touchdown angles of the next stride are
 

@@ -1,7 +1,8 @@
-"""A gait or a flexible body orbit as an animation. A gait: the two bodies and their joint (one body for the rigid model), the spring legs
-(compressing in stance, at their touchdown angles in flight), the ground, each stance leg's GRF as an arrow
-to scale, the phase and the time, over `strides` strides of the event-located simulation (1 ms steps). An
-orbit (Fig. 1(b)): the two bodies, the joint and the rigid legs over `periods` periods of its flow.
+"""A gait or a flexible body orbit as an animation. A gait: the two bodies and their joint (one body for the
+rigid model), the spring legs (compressing in stance, at their touchdown angles in flight), the ground, each
+stance leg's GRF as an arrow to scale, the phase and the time, over `strides` strides of the event-located
+simulation (1 ms steps). An orbit (Fig. 1(b)): the two bodies, the joint and the rigid legs over `periods`
+periods of its flow.
 Written as a GIF by Matplotlib's Pillow writer (no system tool), or as MP4 where ffmpeg is present."""
 from __future__ import annotations
 

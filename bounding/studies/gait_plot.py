@@ -112,7 +112,8 @@ def plot_orbit(orbit, path, samples: int = 400):
             ax.axvline(edge, color="red", lw=1, alpha=0.6)
         ax.grid(alpha=0.3)
     fig.suptitle(f"flexible body orbit at k_t = {orbit.kt:g} N m/rad, n = {orbit.n}, E = {orbit.energy:.4g} J, period "
-                 f"{orbit.period:.4g} s\nred: the impacts, each with impulse {orbit.impulse:.4g} N s ({orbit.stability})",
+                 f"{orbit.period:.4g} s\nred: the impacts, each with impulse {orbit.impulse:.4g} N s "
+                 f"({orbit.stability})",
                  fontsize=9)
     fig.tight_layout()
     path = pathlib.Path(path)

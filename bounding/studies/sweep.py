@@ -8,7 +8,8 @@ from bounding.numerics.progress import progress
 
 def run_task(task):
     """One task of a sweep: ("family", kwargs), ("gait", kwargs), ("gait_family", kwargs), ("control", kwargs)
-    (Fig. C1's controller of one case), ("existence", kwargs) (Fig. B1's curves of one panel) or ("asymmetry", kwargs): a split of fore/hind parameters
+    (Fig. C1's controller of one case), ("existence", kwargs) (Fig. B1's curves of one panel) or
+    ("asymmetry", kwargs): a split of fore/hind parameters
     (bounding.studies.asymmetry_figure)."""
     kind, kwargs = task
     if kind == "family":
