@@ -60,6 +60,17 @@ def _multipliers_at(kt, near: Gait, w0=None):
     return sol.x, crossing_tests(apex_floquet(mdl, poincare, x0, sol.x, p, len(near.segments)).nontrivial)
 
 
+def _multipliers_from(kt, near: Gait, starts):
+    """_multipliers_at from the first of `starts` (unknowns, None skipped) whose solve converges; (None, {})
+    where none does."""
+    for w0 in starts:
+        if w0 is not None:
+            w, tests = _multipliers_at(kt, near, w0)
+            if w is not None:
+                return w, tests
+    return None, {}
+
+
 def _floquet_crossings(fam, curves=()):
     """Floquet crossings between neighbouring found members, located by Illinois (bounding.numerics.locate) on log k_t
     (each trial a warm shooting solve and its Floquet matrix) to SPECIAL_TOLERANCE, then solved and
@@ -79,14 +90,14 @@ def _floquet_crossings(fam, curves=()):
         nodes = [(math.log(a.kt), a.w, _floquet_tests(a))]
         if b.segments == a.segments:
             mid = 0.5 * (math.log(a.kt) + math.log(b.kt))
-            for w0 in (from_curve(mid, a.segments), a.w, b.w):
-                w, tests = (None, {}) if w0 is None else _multipliers_at(math.exp(mid), a, w0)
-                if w is not None:
-                    nodes.append((mid, w, tests))
-                    break
+            w, tests = _multipliers_from(math.exp(mid), a, (from_curve(mid, a.segments), a.w, b.w))
+            if w is not None:
+                nodes.append((mid, w, tests))
+        trials = {u: w for u, w, _ in nodes}  # the solves so far, b's only in a's phase sequence
+        if b.segments == a.segments:
+            trials[math.log(b.kt)] = b.w
         nodes.append((math.log(b.kt), b.w, _floquet_tests(b)))
         here = []  # crossings located between a and b
-        trials = {u: w for u, w, _ in nodes if u != nodes[-1][0] or b.segments == a.segments}
         for (u0, _, ta), (u1, _, tb) in zip(nodes, nodes[1:]):
             for key, where in (("+1", "+1"), ("-1", "-1"), ("unit_circle", "the unit circle")):
                 fa, fb = ta.get(key, math.nan), tb.get(key, math.nan)
@@ -112,11 +123,8 @@ def _located_crossing(a, key, where, u0, u1, fa, fb, trials, from_curve):
     the traced curve (from_curve(u, segments)): a member's unknowns 10-20 % of k_t away do not always converge
     in 30 Newton steps."""
     def f(u):
-        w, tests = None, {}
-        for w0 in [trials[v] for v in sorted(trials, key=lambda v: abs(v - u))[:2]] + [from_curve(u, a.segments)]:
-            w, tests = (None, {}) if w0 is None else _multipliers_at(math.exp(u), a, w0)
-            if w is not None:
-                break
+        nearest = [trials[v] for v in sorted(trials, key=lambda v: abs(v - u))[:2]]
+        w, tests = _multipliers_from(math.exp(u), a, nearest + [from_curve(u, a.segments)])
         if w is None or key not in tests:
             raise ArithmeticError
         trials[u] = w
