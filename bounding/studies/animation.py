@@ -93,19 +93,10 @@ def animate_gait(gait, path, strides=3, fps=30, speed=0.25) -> dict:
     path = writable(path)
     data = frames(gait, strides, fps, speed)
     plt = figure_io.plt()
-    fig, ax = plt.subplots(figsize=(8, 3.6), dpi=80)
     top = max(float(np.max(b[:, 1])) for b in data["body"]) + 0.15
     peak = max(max(gait.peak_grf), 1e-9)
-    ax.set_xlim(*data["x_range"])
-    ax.set_ylim(-0.05, max(top, ARROW + 0.1))
-    ax.set_aspect("equal")
-    ax.axhline(0.0, color="saddlebrown", lw=2)
-    body, = ax.plot([], [], "-", color="k", lw=4, solid_capstyle="round")
-    joint, = ax.plot([], [], "o", color="w", mec="k", ms=7)
-    springs = [ax.plot([], [], "-", color=c, lw=1.5)[0] for c in ("tab:orange", "tab:blue")]
+    fig, ax, body, joint, springs, label = _stage(plt, (8, 3.6), data["x_range"], max(top, ARROW + 0.1), 1.5)
     arrows = []
-    label = ax.text(0.01, 0.97, "", transform=ax.transAxes, va="top", fontsize=9, family="monospace")
-    ax.set_xlabel("x [m]")
     ax.set_title(f"{gait.model} gait, k_t = {gait.kt:g} N m/rad, E0 = {gait.E0:g} J, xdot = {gait.xdot:g} m/s "
                  f"(x{speed:g} speed; arrows: GRF, {peak:.0f} N = {ARROW} m)", fontsize=9)
 
@@ -127,6 +118,22 @@ def animate_gait(gait, path, strides=3, fps=30, speed=0.25) -> dict:
         return [body, joint, *springs, label, *arrows]
 
     return _written(plt, fig, draw, path, fps, data)
+
+
+def _stage(plt, size, x_range, top, leg_width):
+    """(fig, ax, body line, joint marker, the two legs' lines, the time label) of an animation: the ground at
+    y = 0, x in x_range, y up to top, equal scales."""
+    fig, ax = plt.subplots(figsize=size, dpi=80)
+    ax.set_xlim(*x_range)
+    ax.set_ylim(-0.05, top)
+    ax.set_aspect("equal")
+    ax.axhline(0.0, color="saddlebrown", lw=2)
+    body, = ax.plot([], [], "-", color="k", lw=4, solid_capstyle="round")
+    joint, = ax.plot([], [], "o", color="w", mec="k", ms=7)
+    legs = [ax.plot([], [], "-", color=c, lw=leg_width)[0] for c in ("tab:orange", "tab:blue")]
+    label = ax.text(0.01, 0.97, "", transform=ax.transAxes, va="top", fontsize=9, family="monospace")
+    ax.set_xlabel("x [m]")
+    return fig, ax, body, joint, legs, label
 
 
 def _written(plt, fig, draw, path: pathlib.Path, fps: int, data: dict) -> dict:
@@ -179,18 +186,9 @@ def animate_orbit(orbit, path, periods=3, fps=30, speed=0.25) -> dict:
     path = writable(path)
     data = orbit_frames(orbit, periods, fps, speed)
     plt = figure_io.plt()
-    fig, ax = plt.subplots(figsize=(6, 4), dpi=80)
     top = max(float(np.max(b[:, 1])) for b in data["body"]) + 0.1
     half = 2 * orbit.params.L + 0.25
-    ax.set_xlim(-half, half)
-    ax.set_ylim(-0.05, top)
-    ax.set_aspect("equal")
-    ax.axhline(0.0, color="saddlebrown", lw=2)
-    body, = ax.plot([], [], "-", color="k", lw=4, solid_capstyle="round")
-    joint, = ax.plot([], [], "o", color="w", mec="k", ms=7)
-    legs = [ax.plot([], [], "-", color=c, lw=2)[0] for c in ("tab:orange", "tab:blue")]
-    label = ax.text(0.01, 0.97, "", transform=ax.transAxes, va="top", fontsize=9, family="monospace")
-    ax.set_xlabel("x [m]")
+    fig, ax, body, joint, legs, label = _stage(plt, (6, 4), (-half, half), top, 2)
     ax.set_title(f"flexible body orbit, k_t = {orbit.kt:g} N m/rad, n = {orbit.n}, E = {orbit.energy:.1f} J, "
                  f"T = {orbit.period:.3f} s (x{speed:g} speed)", fontsize=9)
 
