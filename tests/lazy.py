@@ -11,4 +11,6 @@ class LazyModule:
         self._name = name
 
     def __getattr__(self, attr):
+        if attr.startswith("_"):  # what pytest's collection probes on every module global (__wrapped__,
+            raise AttributeError(attr)  # _mock_name, ...): answered without the import, or each worker derives
         return getattr(importlib.import_module(self._name), attr)

@@ -4,7 +4,6 @@ share a store."""
 import json
 import os
 import pathlib
-import select
 import signal
 import subprocess
 import sys
@@ -147,9 +146,10 @@ def _workers(pid):
             "resource_tracker" not in " ".join(p.cmdline())]
 
 
-def _start(store, workers=2):
+def _start(store, workers=2, env=None):
     return subprocess.Popen([sys.executable, "-m", "bounding.cli", "atlas", *GRID, "--store", store, "--workers",
-                             str(workers), "--json"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                             str(workers), "--json"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env=env)
 
 
 def _wait_for_workers(proc, count, timeout=60):
@@ -171,17 +171,27 @@ def _wait_for_a_line(store, timeout=120):
     raise AssertionError("no line was written")
 
 
-def test_a_worker_killed_mid_run_has_its_task_retried_and_the_atlas_matches_a_serial_run(reference, tmp_path):
-    store = str(tmp_path / "killed.zarr")
-    proc = _start(store, workers=2)
+def test_a_worker_that_dies_at_start_up_and_one_killed_mid_run_are_survived(reference, tmp_path):
+    """Two faults in one run. The first worker to start dies during its start-up (a Dask preload that exits
+    the process once, before the worker has joined): the cluster's start fails ('Nanny failed to start'),
+    is begun again with one line on stderr. Then, once a line is in the store and the others are in
+    flight, a worker is SIGKILLed: its task is retried. The atlas equals the one computed without faults,
+    and stderr holds nothing but the start-up's line."""
+    preload, marker = tmp_path / "die_once.py", tmp_path / "died"
+    preload.write_text(f"import os, pathlib\nmarker = pathlib.Path({str(marker)!r})\nif not marker.exists():\n"
+                       "    marker.touch()\n    os._exit(1)\n")
+    store = str(tmp_path / "faults.zarr")
+    proc = _start(store, workers=2, env=os.environ | {"DASK_DISTRIBUTED__WORKER__PRELOAD": json.dumps([str(preload)])})
     _wait_for_workers(proc, 2)
     _wait_for_a_line(store)  # the cluster is up; the other lines are in flight on the workers
     victim = _workers(proc.pid)[0]
     victim.kill()
     out, err = proc.communicate(timeout=240)
-    assert proc.returncode == 0, err
+    assert marker.exists() and proc.returncode == 0, err
     summary = json.loads(out)
-    assert summary["computed"] == 15 and summary["failed"] == 0 and err == ""  # nothing but the JSON
+    assert summary["computed"] == 15 and summary["failed"] == 0
+    lines = err.splitlines()
+    assert len(lines) == 1 and "a worker died while the Dask cluster started" in lines[0] and "(2 of 3)" in lines[0], err
     _same(_values(store), _values(reference))
 
 
@@ -212,33 +222,45 @@ def test_a_worker_killed_while_the_writer_writes_a_line_is_survived(reference, t
     _same(_values(store), _values(reference))
 
 
-def test_a_worker_that_dies_while_the_cluster_starts_is_survived(reference, tmp_path):
-    """The first worker to start dies during its start-up (a Dask preload that exits the process once, before
-    the worker has joined): the cluster's start fails ('Nanny failed to start'), is begun again with one line
-    on stderr, and the atlas equals the one computed without faults."""
-    preload, marker = tmp_path / "die_once.py", tmp_path / "died"
-    preload.write_text(f"import os, pathlib\nmarker = pathlib.Path({str(marker)!r})\nif not marker.exists():\n"
-                       "    marker.touch()\n    os._exit(1)\n")
-    store = str(tmp_path / "startup.zarr")
-    env = os.environ | {"DASK_DISTRIBUTED__WORKER__PRELOAD": json.dumps([str(preload)])}
-    proc = subprocess.run([sys.executable, "-m", "bounding.cli", "atlas", *GRID, "--store", store, "--workers", "2",
-                           "--json"], capture_output=True, text=True, env=env, timeout=240)
-    assert marker.exists() and proc.returncode == 0, proc.stderr
-    assert "a worker died while the Dask cluster started" in proc.stderr and "(2 of 3)" in proc.stderr
-    assert json.loads(proc.stdout)["computed"] == 15
-    _same(_values(store), _values(reference))
+def test_an_interrupted_atlas_on_a_terminal_names_its_dashboard_and_leaves_a_store_the_next_run_completes(
+        reference, tmp_path, capsys):
+    """Run with its stderr on a pseudo-terminal, `bounding atlas` prints one line with the scheduler and the
+    address of Dask's dashboard (bokeh is installed; piped, as in the other tests, it prints none). SIGINT
+    once a line is in the store: nothing is left running, and the next run (synchronous here, one worker
+    there, two in the test above) completes the store to the reference, value for value."""
+    import pty
+    import threading
 
+    leader, follower = pty.openpty()
+    chunks = []
 
-def test_an_interrupted_atlas_leaves_a_valid_store_that_the_next_run_completes(reference, tmp_path, capsys):
-    # one worker here (two in the test above, synchronous in the reference): the same atlas, value for value
+    def drain():  # the terminal read as it is written (a full one would block the writer)
+        while True:
+            try:
+                data = os.read(leader, 4096)
+            except OSError:  # the terminal closed with the process
+                return
+            if not data:
+                return
+            chunks.append(data)
+
     store = str(tmp_path / "interrupted.zarr")
-    proc = _start(store, workers=1)
+    proc = subprocess.Popen([sys.executable, "-m", "bounding.cli", "atlas", *GRID, "--store", store, "--workers", "1",
+                             "--json"], stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=follower, text=True)
+    os.close(follower)
+    reader = threading.Thread(target=drain, daemon=True)
+    reader.start()
     _wait_for_workers(proc, 1)
     _wait_for_a_line(store)  # interrupt once at least one line is in the store
     children = _descendants(proc.pid)
     proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=60)
-    assert proc.returncode in (0, 130), err  # 0: it finished before the signal arrived
+    proc.communicate(timeout=60)
+    reader.join(timeout=10)
+    os.close(leader)
+    text = b"".join(chunks).decode(errors="replace")
+    assert proc.returncode in (0, 130), text  # 0: it finished before the signal arrived
+    lines = [ln for ln in text.splitlines() if "dashboard:" in ln]
+    assert len(lines) == 1 and "http://127.0.0.1:" in lines[0] and "tcp://" in lines[0], text
     time.sleep(0.5)
     assert not [c for c in children if c.is_running() and c.status() != psutil.STATUS_ZOMBIE]
     done = int(xr.open_zarr(store)["done"].values.sum())
@@ -251,39 +273,6 @@ def test_atlas_plot_draws_the_maps(reference, tmp_path, capsys):
     assert main(["atlas-plot", reference, "--out", str(tmp_path)]) == 0
     png = tmp_path / "reference.png"
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 20_000
-
-
-def test_on_a_terminal_the_atlas_names_its_scheduler_and_dashboard_once(tmp_path):
-    """Run on a pseudo-terminal, `bounding atlas` prints one line with the scheduler and the address of Dask's
-    dashboard (bokeh is installed), then its summary; piped, it prints neither (the other tests)."""
-    import pty
-
-    leader, follower = pty.openpty()
-    tiny = ["--model", "flexible", "--n", "1", "--energy", "300", "--kt", "100:200:2"]  # the line, not the work
-    proc = subprocess.Popen([sys.executable, "-m", "bounding.cli", "atlas", *tiny, "--store", str(tmp_path / "t.zarr"),
-                             "--workers", "1"], stdin=follower, stdout=follower, stderr=follower, close_fds=True)
-    os.close(follower)
-    chunks, deadline = [], time.monotonic() + 120
-    while time.monotonic() < deadline:
-        if not select.select([leader], [], [], 1.0)[0]:
-            if proc.poll() is not None:
-                break
-            continue
-        try:
-            data = os.read(leader, 4096)
-        except OSError:  # the terminal closed with the process
-            break
-        if not data:
-            break
-        chunks.append(data)
-    if proc.poll() is None:
-        proc.kill()
-    assert proc.wait(timeout=10) == 0
-    os.close(leader)
-    text = b"".join(chunks).decode(errors="replace")
-    lines = [ln for ln in text.splitlines() if "dashboard:" in ln]
-    assert len(lines) == 1 and "http://127.0.0.1:" in lines[0] and "tcp://" in lines[0], text
-    assert "computed" in text
 
 
 def test_each_line_is_stored_as_its_task_computed_it(reference):
