@@ -38,6 +38,7 @@ def test_flight_reduces_to_eq1_under_the_constraint_of_sec2b():
 
 
 @ON_DERIVE
+@ON_DERIVE
 def test_kinetic_energy_reduces_to_the_flexible_models():
     th, thd, yd = sp.symbols("theta thetadot ydot", real=True)
     subs = {DG.FLEX["qs"][2]: -th, DG.FLEX["qs"][3]: th, DG.FLEX["qds"][0]: 0, DG.FLEX["qds"][1]: yd,
@@ -158,7 +159,8 @@ def test_generated_gait_functions_match_the_sympy_derivation():
 @pytest.mark.parametrize("name,key,x0", [("k_t", "kt", 250.0), ("k_leg", "k_leg", 8000.0), ("m", "m", 18.4),
                                          ("J", "J", 0.18), ("L", "L", 0.19)])
 def test_gait_sensitivities_match_central_finite_differences(hop, name, key, x0):
-    """Period, hind vertical impulse and hind peak GRF against central differences of re-solved hops."""
+    """Period, hind vertical impulse and hind peak GRF (magnitude and vertical) against central differences of
+    re-solved hops."""
     S = GT.gait_sensitivities(hop)
 
     def solve(x):
@@ -172,6 +174,8 @@ def test_gait_sensitivities_match_central_finite_differences(hop, name, key, x0)
     fd = (a.impulse["hind_vertical"] - b.impulse["hind_vertical"]) / (2 * h)
     assert S["impulse_hind_vertical"][name] == pytest.approx(fd, rel=1e-5, abs=1e-9)
     assert S["peak_grf_hind"][name] == pytest.approx((a.peak_grf[0] - b.peak_grf[0]) / (2 * h), rel=1e-4)
+    fd = (a.peak_grf_vertical[0] - b.peak_grf_vertical[0]) / (2 * h)
+    assert S["peak_grf_vertical_hind"][name] == pytest.approx(fd, rel=1e-4)
 
 
 def test_the_paper_branch_is_the_hop_whose_joint_oscillates_once(hop):

@@ -12,7 +12,7 @@ from bounding.parameters import PAPER
 from bounding.studies.optimize import _Problem, gradient_check
 
 
-@pytest.mark.parametrize("objective", ["peak_grf", "impulse"])
+@pytest.mark.parametrize("objective", ["peak_grf", "peak_grf_vertical", "impulse"])
 def test_the_gradients_are_the_central_differences(objective):
     """d(objective)/d(log k_t, log k_leg) from the implicit function theorem against central differences of
     converged gaits (h = 1e-4 in the logs), case 3 at k_t = 250, E0 = 300 J."""

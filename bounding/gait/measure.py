@@ -88,7 +88,8 @@ def confirm_and_measure(gait, poincare):
     gait.duty_factors = [float(s / T) for s in stance_time]
     gait.peaks = peaks(gait)
     gait.peak_grf = [peak for peak, _, _ in gait.peaks]
-    gait.peak_grf_vertical = vertical_peaks(gait)
+    gait.vertical_peaks = vertical_peaks(gait)
+    gait.peak_grf_vertical = [peak for peak, _, _ in gait.vertical_peaks]
     I = sim.X[-1, nx + 2:]
     gait.impulse = {"hind_vertical": float(I[1]), "fore_vertical": float(I[3]), "hind_horizontal": float(I[0]),
                     "fore_horizontal": float(I[2]), "total_vertical": float(I[1] + I[3]),
@@ -154,26 +155,30 @@ def peaks(gait):
     """Peak |GRF| of each leg, as the root of d|F|/dt = F . Fdot / |F| next to the simulation's largest
     sample (same phase). Returns [(peak, segment k, fraction of segment k)] for hind and fore: where
     `gait_sensitivities` differentiates."""
-    sim = gait.simulation
-    starts = np.cumsum([0.0] + list(gait.durations))
-    out = []
-    for leg in range(2):
-        x, y = 2 * leg, 2 * leg + 1
-        peak, i, s = _located_maximum(gait, np.hypot(sim.grf[:, x], sim.grf[:, y]),
-                                      lambda F: math.hypot(F[x], F[y]), lambda F, Fd: F[x] * Fd[x] + F[y] * Fd[y])
-        t = sim.t[i] + s
-        k = int(np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(gait.segments) - 1))
-        while gait.segments[k].mode[leg] != 1 and k + 1 < len(gait.segments):  # a peak at a phase's end
-            k += 1
-        out.append((peak, k, float(np.clip((t - starts[k]) / gait.w[3 + k], 0, 1))))
-    return out
+    grf = gait.simulation.grf
+    return [_located(gait, leg, *_located_maximum(
+        gait, np.hypot(grf[:, 2 * leg], grf[:, 2 * leg + 1]), lambda F, x=2 * leg, y=2 * leg + 1: math.hypot(F[x], F[y]),
+        lambda F, Fd, x=2 * leg, y=2 * leg + 1: F[x] * Fd[x] + F[y] * Fd[y])) for leg in range(2)]
 
 
 def vertical_peaks(gait) -> list:
     """Peak vertical GRF F_iy of each leg (hind, fore), as the root of dF_iy/dt next to the simulation's largest
-    sample (same phase): the located maximum that much of the literature reports beside the magnitude's."""
-    return [_located_maximum(gait, gait.simulation.grf[:, 2 * leg + 1], lambda F, y=2 * leg + 1: F[y],
-                             lambda F, Fd, y=2 * leg + 1: Fd[y])[0] for leg in range(2)]
+    sample (same phase): the located maximum that much of the literature reports beside the magnitude's.
+    [(peak, segment k, fraction of segment k)], as `peaks`."""
+    return [_located(gait, leg, *_located_maximum(gait, gait.simulation.grf[:, 2 * leg + 1],
+                                                  lambda F, y=2 * leg + 1: F[y], lambda F, Fd, y=2 * leg + 1: Fd[y]))
+            for leg in range(2)]
+
+
+def _located(gait, leg, peak, i, s):
+    """(peak, segment k, fraction of segment k) of a maximum at the simulation's sample i and offset s: the
+    phase of the cycle (from the apex) it lies in, the next one where the leg is down if it is at an end."""
+    starts = np.cumsum([0.0] + list(gait.durations))
+    t = gait.simulation.t[i] + s
+    k = int(np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(gait.segments) - 1))
+    while gait.segments[k].mode[leg] != 1 and k + 1 < len(gait.segments):  # a peak at a phase's end
+        k += 1
+    return peak, k, float(np.clip((t - starts[k]) / gait.w[3 + k], 0, 1))
 
 
 def _located_maximum(gait, samples, value, rate):

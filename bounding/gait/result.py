@@ -51,6 +51,7 @@ class Gait(Verdict):
     floquet_nontrivial: np.ndarray = field(default_factory=lambda: np.zeros(0, complex))  # without energy's 1
     simulation: object = None
     peaks: list = field(default_factory=list)  # (peak, segment k, fraction of segment k) per leg
+    vertical_peaks: list = field(default_factory=list)  # the same of the vertical component F_iy's peaks
     asymmetric: bool = False  # solved in the fore/hind asymmetric model (w ends with theta2(0), thetadot2(0))
 
     @classmethod

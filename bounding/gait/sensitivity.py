@@ -20,8 +20,9 @@ IMPULSE_NAMES = ("hind_horizontal", "hind_vertical", "fore_horizontal", "fore_ve
 
 
 @functools.lru_cache(maxsize=None)
-def grf_at(kind: str, segments: tuple, steps: int, k: int, leg: int, asymmetric: bool = False):
-    """|F_leg| at the fraction `frac` of segment k of the cycle from the apex, and its Jacobians in w and p."""
+def grf_at(kind: str, segments: tuple, steps: int, k: int, leg: int, asymmetric: bool = False, vertical=False):
+    """|F_leg| (vertical: its vertical component F_leg,y) at the fraction `frac` of segment k of the cycle from
+    the apex, and its Jacobians in w and p."""
     mdl = model_of(kind, asymmetric)
     w, frac, cond, p = (ca.MX.sym("w", 3 + len(segments) + mdl.n_rest), ca.MX.sym("frac"), ca.MX.sym("cond", 3),
                         ca.MX.sym("p", mdl.np))
@@ -29,7 +30,7 @@ def grf_at(kind: str, segments: tuple, steps: int, k: int, leg: int, asymmetric:
     X = compose(mdl, segments[:k], ca.vertcat(x0, ca.MX.zeros(2 + NQUAD)), w[3:3 + k], p, w[1:3], steps, [])
     X = mdl.flow(segments[k].mode, X, frac * w[3 + k], p, steps)
     F = mdl.grf(X, p, ca.DM(segments[k].mode))
-    mag = ca.norm_2(F[2 * leg:2 * leg + 2])
+    mag = F[2 * leg + 1] if vertical else ca.norm_2(F[2 * leg:2 * leg + 2])
     return ca.Function("grf_at", [w, frac, cond, p], [mag, ca.jacobian(mag, w), ca.jacobian(mag, p)],
                        ["w", "frac", "cond", "p"], ["F", "F_w", "F_p"])
 
@@ -53,7 +54,7 @@ def gait_sensitivities(gait, directions: dict | None = None) -> dict:
     implicit function theorem on the shooting system with its well-posedness rows (which do not depend
     on p); also along each of `directions` (name: a vector in the gait's p, e.g. a mass split). The
     impulses are quadratures carried by the flow, I(w, p); the peak GRF moves with w and p at its located
-    time (at the peak d|F|/dt = 0: the envelope theorem)."""
+    time (at the peak d|F|/dt = 0: the envelope theorem), and so does the peak vertical GRF at its own."""
     if not gait.found or not gait.peaks:
         raise ValueError(f"no sensitivities of a gait that was not found and measured ({gait.message})")
     sens = shooting_sensitivity(gait.model, tuple(gait.segments), gait.steps, gait.asymmetric)
@@ -74,6 +75,10 @@ def gait_sensitivities(gait, directions: dict | None = None) -> dict:
         _, Fw, Fp = (np.array(v) for v in fn(gait.w, frac, cond, p))
         dF = implicit_derivatives(Gw, Gd, Fw, Fp @ D)
         out[f"peak_grf_{name}"] = dict(zip(names, map(float, dF[0])))
+    for leg, (name, (_, k, frac)) in enumerate(zip(("hind", "fore"), gait.vertical_peaks)):
+        fn = grf_at(gait.model, tuple(gait.segments), gait.steps, k, leg, gait.asymmetric, vertical=True)
+        _, Fw, Fp = (np.array(v) for v in fn(gait.w, frac, cond, p))
+        out[f"peak_grf_vertical_{name}"] = dict(zip(names, map(float, implicit_derivatives(Gw, Gd, Fw, Fp @ D)[0])))
     return out
 
 

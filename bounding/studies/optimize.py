@@ -1,11 +1,13 @@
 """Design by gradient-based optimisation: the spine stiffness k_t (and the leg stiffness k_leg) that minimise a
-bounding gait's peak ground reaction force or its vertical impulse at fixed (E0, xdot_c(0), thetadot1(0)).
+bounding gait's peak ground reaction force (its magnitude, or its vertical component), or its vertical impulse,
+at fixed (E0, xdot_c(0), thetadot1(0)).
 
 Reduced space: the gait is solved at every trial design (the shooting system G(w; p) = 0 as an equality
 constraint eliminated by Newton, warm-started from the nearest gait met so far), and the objective's gradient
 comes from the implicit function theorem on that system (bounding.gait.sensitivity.gait_sensitivities), not
-from finite differences. peak_grf, the larger of the two legs' located peaks, is not smooth where they are
-equal; it is minimised in epigraph form: min t subject to t >= peak_hind, t >= peak_fore. Variables are
+from finite differences. peak_grf, the larger of the two legs' located peaks (of |F_i|; peak_grf_vertical: of
+F_iy), is not smooth where they are equal; it is minimised in epigraph form: min t subject to
+t >= peak_hind, t >= peak_fore. Variables are
 log k_t and log k_leg, within the given bounds and within the gait branch: a dense scan along the branch
 (bounding.gait.family, warm started member to member) finds where it exists and gives the starts, its best
 points, for SciPy's SLSQP (a few variables and two smooth constraints: a dense SQP, no interior-point
@@ -22,7 +24,9 @@ import numpy as np
 from bounding.gait import gait_family, gait_sensitivities, solve_gait
 from bounding.parameters import PAPER, Parameters
 
-OBJECTIVES = ("peak_grf", "impulse")
+OBJECTIVES = ("peak_grf", "peak_grf_vertical", "impulse")
+PEAKS = ("peak_grf", "peak_grf_vertical")  # the objectives that are the larger of the two legs' peaks
+UNITS = {"peak_grf": "N", "peak_grf_vertical": "N", "impulse": "N s"}
 VARIABLES = {"kt": "k_t", "k_leg": "k_leg"}  # flag name -> gait_sensitivities' name
 SAME_PEAK = 1e-7  # relative: two legs' peaks this close are one (the symmetric model's R-symmetric gaits)
 WARM_STEP = 0.02  # log x: the largest step of the warm starts along the branch (2 % in k_t)
@@ -99,7 +103,8 @@ class _Problem:
         return gait
 
     def pieces(self, y):
-        """(values, gradients in y): the two legs' peaks (peak_grf) or the total vertical impulse."""
+        """(values, gradients in y): the two legs' peaks (peak_grf, peak_grf_vertical) or the total vertical
+        impulse."""
         key = np.asarray(y, float).tobytes()
         if key not in self._pieces:
             self._pieces[key] = self._measured(y)
@@ -110,9 +115,10 @@ class _Problem:
         sens = gait_sensitivities(gait)
         x = self.design(y)
         scale = np.array([x[name] for name in self.vary])  # d/dlog x = x d/dx
-        if self.objective == "peak_grf":
-            values = np.array(gait.peak_grf, float)
-            grads = np.array([[sens[f"peak_grf_{leg}"][VARIABLES[v]] for v in self.vary] for leg in ("hind", "fore")])
+        if self.objective in PEAKS:
+            values = np.array(getattr(gait, self.objective), float)
+            grads = np.array([[sens[f"{self.objective}_{leg}"][VARIABLES[v]] for v in self.vary]
+                              for leg in ("hind", "fore")])
         else:
             values = np.array([gait.impulse["total_vertical"]])
             grads = np.array([[sens["impulse_hind_vertical"][VARIABLES[v]] + sens["impulse_fore_vertical"][VARIABLES[v]]
@@ -140,8 +146,8 @@ def optimize(*, E0, xdot, thetadot, vary=("kt",), bounds=None, objective="peak_g
     from scipy.optimize import minimize
 
     if objective not in OBJECTIVES:
-        raise ValueError(f"objective must be one of {', '.join(OBJECTIVES)} (peak_grf_vertical and max_floquet "
-                         f"have no exact gradient here yet), got {objective!r}")
+        raise ValueError(f"objective must be one of {', '.join(OBJECTIVES)} (max_floquet has no exact gradient "
+                         f"here yet), got {objective!r}")
     vary = tuple(vary)
     if not vary or set(vary) - set(VARIABLES) or len(set(vary)) != len(vary):
         raise ValueError(f"vary must name some of {', '.join(VARIABLES)}, each once, got {','.join(vary)}")
@@ -167,7 +173,7 @@ def optimize(*, E0, xdot, thetadot, vary=("kt",), bounds=None, objective="peak_g
     known = [(np.log([g.kt if v == "kt" else k_leg0 for v in vary]), g) for g in members]
 
     def value_of(g):
-        return max(g.peak_grf) if objective == "peak_grf" else g.impulse["total_vertical"]
+        return max(getattr(g, objective)) if objective in PEAKS else g.impulse["total_vertical"]
 
     scan = [({"kt": g.kt, "k_leg": k_leg0}, value_of(g)) for g in members]
     problem = _Problem(E0, xdot, thetadot, vary, objective, params, model, known)
@@ -194,7 +200,7 @@ def optimize(*, E0, xdot, thetadot, vary=("kt",), bounds=None, objective="peak_g
         n = len(vary)
         # the symmetric model's gaits are R-symmetric: both legs' peaks are one function, and two identical
         # constraints would make SLSQP's subproblems degenerate; then the peak itself is the objective
-        epigraph = objective == "peak_grf" and abs(values0[0] - values0[1]) > SAME_PEAK * scale
+        epigraph = objective in PEAKS and abs(values0[0] - values0[1]) > SAME_PEAK * scale
 
         def f(z):
             return z[-1] if epigraph else problem.pieces(z[:n])[0][0] / scale
@@ -218,7 +224,7 @@ def optimize(*, E0, xdot, thetadot, vary=("kt",), bounds=None, objective="peak_g
         except OffBranch as exc:
             failures.append(str(exc))
             continue
-        v = float(np.max(values)) if objective == "peak_grf" else float(values[0])
+        v = float(np.max(values)) if objective in PEAKS else float(values[0])
         y = res.x[:n]
         active, kkt = _kkt(problem, y, lo, hi, objective, vary, v, ends_at if "kt" in vary else {})
         if not any(np.allclose(y, m[0], rtol=0, atol=1e-6) for m in local):
@@ -232,7 +238,7 @@ def optimize(*, E0, xdot, thetadot, vary=("kt",), bounds=None, objective="peak_g
     y = res.x[:len(vary)]
     gait = problem.gait(y)
     ok = bool(res.success) and kkt <= KKT_TOLERANCE
-    message = (f"minimum of {objective} = {v:.6g} {'N' if objective == 'peak_grf' else 'N s'} at "
+    message = (f"minimum of {objective} = {v:.6g} {UNITS[objective]} at "
                + ", ".join(f"{k} = {x:.6g}" for k, x in problem.design(y).items())
                + (f"; active: {', '.join(active)}" if active else "; interior")
                + f"; KKT residual {kkt:.2e}; SLSQP: {res.message}")
@@ -264,13 +270,13 @@ def _kkt(problem, y, lo, hi, objective, vary, scale, upper_is=None):
             what = (upper_is or {}).get(vary[j])
             active.append(f"{vary[j]} at " + (what if what else f"its upper bound {math.exp(hi[j]):.6g}"))
             normals.append(-np.eye(n + 1)[j])
-    if objective == "peak_grf":  # min t: grad (0, 1); constraints t - peak_k >= 0, active where t = peak_k
+    if objective in PEAKS:  # min t: grad (0, 1); constraints t - peak_k >= 0, active where t = peak_k
         g = np.r_[np.zeros(n), 1.0]
         t = float(np.max(values))
         for k, leg in enumerate(("hind", "fore")):
             if values[k] >= t * (1 - 1e-6):
-                active.append(f"peak_grf_{leg} is the larger peak" if values[1 - k] < t * (1 - 1e-6) else
-                              f"peak_grf_{leg} = the other leg's peak")
+                active.append(f"{objective}_{leg} is the larger peak" if values[1 - k] < t * (1 - 1e-6) else
+                              f"{objective}_{leg} = the other leg's peak")
                 normals.append(np.r_[-grads[k], 1.0])
     else:
         g = np.r_[grads[0], 0.0]
