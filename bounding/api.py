@@ -157,15 +157,17 @@ def open_atlas(path):
 
 
 def optimize(*, E0, xdot, thetadot, vary="kt", bounds=None, objective="peak_grf", model="gait", starts=3,
-             scan_points=12, params=None, **values):
-    """The k_t (and k_leg) minimising a gait's peak GRF or vertical impulse (`bounding optimize`;
-    bounding.studies.optimize.optimize): vary as 'kt' or 'kt,k_leg', bounds as {'kt': (50, 1000)}."""
+             scan_points=12, constraint=None, params=None, **values):
+    """The k_t (and k_leg) minimising a gait's peak GRF (magnitude or vertical), vertical impulse or largest
+    Floquet modulus (`bounding optimize`; bounding.studies.optimize.optimize): vary as 'kt' or 'kt,k_leg',
+    bounds as {'kt': (50, 1000)}, constraint as 'max_floquet<=1.5'."""
     from bounding.studies.optimize import optimize as run
+    from bounding.studies.optimize import parse_constraint
 
     names = tuple(v.strip() for v in vary.split(",")) if isinstance(vary, str) else tuple(vary)
     return run(E0=E0, xdot=xdot, thetadot=thetadot, vary=names, bounds=bounds, objective=objective,
                params=parameters(params, **values), model="rigid" if model == "rigid" else "flexible", starts=starts,
-               scan_points=scan_points)
+               scan_points=scan_points, max_floquet=None if constraint is None else parse_constraint(constraint))
 
 
 def special_curves(*, model="flexible", kt, E0=None, energy=None, xdot=None, thetadot=None, thetadot_ratio=None,

@@ -12,7 +12,7 @@ from bounding.parameters import PAPER
 from bounding.studies.optimize import _Problem, gradient_check
 
 
-@pytest.mark.parametrize("objective", ["peak_grf", "peak_grf_vertical", "impulse"])
+@pytest.mark.parametrize("objective", ["peak_grf", "peak_grf_vertical", "impulse", "max_floquet"])
 def test_the_gradients_are_the_central_differences(objective):
     """d(objective)/d(log k_t, log k_leg) from the implicit function theorem against central differences of
     converged gaits (h = 1e-4 in the logs), case 3 at k_t = 250, E0 = 300 J."""
@@ -20,6 +20,37 @@ def test_the_gradients_are_the_central_differences(objective):
     y = np.log([250.0, PAPER.k_leg])
     problem = _Problem(300.0, 1.0, -0.4, ("kt", "k_leg"), objective, PAPER, "flexible", [(y, gait)])
     assert gradient_check(problem, y) < 1e-6
+
+
+def test_a_stability_constraint_below_the_least_max_floquet_is_infeasible_and_says_where_the_least_is(capsys):
+    """Case 2 at 300 J: no gait of the branch has all its multipliers inside |lambda| <= 1.05. The command says
+    so (status infeasible, exit 3, one line on stderr) with its evidence, the least max_floquet and where;
+    gaits solved independently at 0.1 % either side of it are less stable, and the one there has it."""
+    code = main(["optimize", "--E0", "300", "--xdot", "0.5", "--thetadot", "-0.2", "--bounds", "kt=250:1000",
+                 "--scan-points", "4", "--constraint", "max_floquet<=1.05", "--json"])
+    out, err = capsys.readouterr()
+    design = json.loads(out)
+    assert code == 3 and design["status"] == "infeasible" and design["x"] == {} and design["value"] is None
+    assert len(err.splitlines()) == 1 and "max_floquet <= 1.05" in err and design["constraint"] == "max_floquet<=1.05"
+    least, kt = design["evidence"]["least_max_floquet"], design["evidence"]["at"]["kt"]
+    assert 1.05 < least < 1.2 and 250 < kt < 1000 and design["evidence"]["kkt_residual"] < 1e-6
+    there = solve_gait(kt, 300.0, 0.5, -0.2)
+    assert there.largest_floquet_modulus == pytest.approx(least, rel=1e-9)
+    for side in (0.999, 1.001):
+        assert solve_gait(kt * side, 300.0, 0.5, -0.2, guess=there).largest_floquet_modulus > least
+
+
+def test_a_binding_stability_constraint_is_active_at_the_optimum():
+    """Case 2 at 300 J: the peak GRF falls with k_t while the largest Floquet modulus grows past k_t = 323, so
+    max_floquet <= 1.15 stops the search where the modulus is 1.15, short of the bound (590; the branch
+    ends at 598.84): a gait solved 0.1 % stiffer has a smaller peak GRF and a modulus above 1.15."""
+    design = bd.optimize(E0=300, xdot=0.5, thetadot=-0.2, vary="kt", bounds={"kt": (250, 590)}, scan_points=4,
+                         constraint="max_floquet<=1.15")
+    assert design.success and design.kkt_residual < 1e-5, design.message
+    assert any(a.startswith("max_floquet <= 1.15") for a in design.active) and design.x["kt"] < 589
+    assert design.gait.largest_floquet_modulus == pytest.approx(1.15, abs=1e-6)
+    stiffer = solve_gait(design.x["kt"] * 1.001, 300.0, 0.5, -0.2, guess=design.gait)
+    assert stiffer.largest_floquet_modulus > 1.15 and max(stiffer.peak_grf) < design.value
 
 
 def test_an_optimum_at_the_branchs_end_is_the_scans_least_and_says_so():
@@ -81,6 +112,9 @@ def test_the_command_prints_the_design_as_json(capsys):
     (["--vary", "kt", "--bounds", "k_leg=1:2"], "--bounds names k_leg, which --vary does not"),
     (["--model", "rigid", "--vary", "kt"], "--vary kt: the rigid body has no spine spring"),
     (["--vary", "kt", "--bounds", "kt=50"], "--bounds takes NAME=LO:HI"),
+    (["--constraint", "max_floqet<=2"], "--constraint takes max_floquet<=X with X in (0, inf), got 'max_floqet<=2'"),
+    (["--constraint", "max_floquet<=-1"], "--constraint takes max_floquet<=X with X in (0, inf)"),
+    (["--constraint", "max_floquet<=nan"], "--constraint takes max_floquet<=X with X in (0, inf)"),
 ])
 def test_bad_designs_are_refused_in_one_line(capsys, argv, says):
     code = main(["optimize", *argv, "--E0", "300", "--xdot", "1", "--thetadot", "-0.4"])

@@ -7,7 +7,7 @@ import sys
 
 def optimize(args, params, _print) -> int:
     """`bounding optimize`; _print(obj, as_json) is the command line's printer."""
-    from bounding.studies.optimize import optimize
+    from bounding.studies.optimize import optimize, parse_constraint
 
     vary = tuple(v.strip() for v in args.vary.split(",") if v.strip())
     bounds = {}
@@ -24,7 +24,8 @@ def optimize(args, params, _print) -> int:
         raise ValueError("--vary kt: the rigid body has no spine spring; vary k_leg")
     design = optimize(E0=args.E0, xdot=args.xdot, thetadot=args.thetadot, vary=vary, bounds=bounds,
                       objective=args.objective, params=params, model="rigid" if args.model == "rigid" else "flexible",
-                      starts=args.starts, scan_points=args.scan_points)
+                      starts=args.starts, scan_points=args.scan_points,
+                      max_floquet=None if args.constraint is None else parse_constraint(args.constraint))
     out = design.as_dict()
     if args.json:
         _print(out, True)

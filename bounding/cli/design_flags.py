@@ -8,9 +8,13 @@ def add(sub, h):
     p.add_argument("--model", choices=("gait", "rigid"), default="gait",
                    help="gait: the bounding gait model with its spine joint (Sec. IV-C); rigid: the joint locked (vary "
                         "k_leg only); default gait")
-    p.add_argument("--objective", choices=("peak_grf", "peak_grf_vertical", "impulse"), default="peak_grf",
-                   help="peak_grf: the larger leg's located peak |GRF|; peak_grf_vertical: of its vertical component; "
-                        "impulse: the total vertical impulse; default peak_grf")
+    p.add_argument("--objective", choices=("peak_grf", "peak_grf_vertical", "impulse", "max_floquet"),
+                   default="peak_grf", help="peak_grf: the larger leg's located peak |GRF|; peak_grf_vertical: of its "
+                   "vertical component; impulse: the total vertical impulse; max_floquet: the largest modulus of the "
+                   "Floquet multipliers (touchdown angles fixed); default peak_grf")
+    p.add_argument("--constraint", default=None, metavar="max_floquet<=X",
+                   help="keep the largest Floquet modulus at most X, X in (0, inf) (the passive gaits are unstable: "
+                        "X >= 1)")
     p.add_argument("--vary", default="kt", help="the design variables, comma-separated: kt, k_leg; default kt")
     p.add_argument("--bounds", default="", metavar="NAME=LO:HI,...",
                    help="bounds of the variables, e.g. kt=50:1000,k_leg=4000:16000; default kt=50:1000 and k_leg "

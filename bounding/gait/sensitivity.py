@@ -12,7 +12,8 @@ from bounding.gait.segments import full_shooting, kt_direction, shooting_sensiti
 from bounding.gait.shooting import extra_rows, posedness_rows, well_posed
 from bounding.numerics.hybrid import compose
 from bounding.parameters import GAIT_INDEX, INDEX
-from bounding.numerics.sensitivity import implicit_derivatives
+from bounding.numerics.buffered import buffered
+from bounding.numerics.sensitivity import implicit_derivatives, return_map_jacobian
 
 GAIT_SENSITIVITY_PARAMETERS = ("k_t", "k_leg", "m", "J", "L")
 IMPULSE_NAMES = ("hind_horizontal", "hind_vertical", "fore_horizontal", "fore_vertical", "hind_magnitude",
@@ -80,6 +81,48 @@ def gait_sensitivities(gait, directions: dict | None = None) -> dict:
         _, Fw, Fp = (np.array(v) for v in fn(gait.w, frac, cond, p))
         out[f"peak_grf_vertical_{name}"] = dict(zip(names, map(float, implicit_derivatives(Gw, Gd, Fw, Fp @ D)[0])))
     return out
+
+
+FLOQUET_STEP = 1e-6  # relative: the central difference of DP along the implicit function theorem's tangent
+
+
+def floquet_sensitivities(gait, parameters=("k_t", "k_leg")) -> tuple[np.ndarray, dict]:
+    """(|lambda_i|, {name: d|lambda_i|/d name}) of the nontrivial Floquet multipliers of the apex return map
+    at fixed touchdown angles (those of gait.floquet_nontrivial, in their order), at fixed E0, xdot_c(0),
+    thetadot1(0). The tangent (dw, dp) of the gait along each parameter comes from the implicit function
+    theorem on the shooting system; a simple multiplier moves by u^H dDP v / u^H v (v, u its right and left
+    eigenvectors) and its modulus by Re(conj(lambda) dlambda) / |lambda|. dDP, the derivative of the return
+    map's Jacobian along the tangent, is a central difference of the compiled Poincare blocks at
+    w +- h dw, p +- h dp (h = FLOQUET_STEP of the parameter; no gait is re-solved): their own derivative by
+    AD, on CasADi's virtual machine, took 2.9 s a direction against 20 ms."""
+    if not gait.found or not gait.floquet_nontrivial.size:
+        raise ValueError(f"no Floquet sensitivities of a gait that was not found and measured ({gait.message})")
+    names, D = _directions(gait, None)
+    cols = [names.index(n) for n in parameters]
+    newton, poincare, _ = (buffered(f) for f in full_shooting(gait.model, tuple(gait.segments), gait.steps,
+                                                              gait.asymmetric))
+    cond, p, K = np.array([gait.E0, gait.xdot, gait.thetadot]), np.asarray(gait.p, float), len(gait.segments)
+    D = D[:, cols]
+    Gd = [newton(gait.w, cond, p, D[:, j]) for j in range(D.shape[1])]  # G_w and G_p . d, compiled
+    rows = extra_rows(gait)
+    dw = -np.linalg.lstsq(np.vstack([Gd[0][1], rows]), np.vstack([np.column_stack([g[2] for g in Gd]),
+                                                                   np.zeros((len(rows), D.shape[1]))]), rcond=None)[0]
+    mdl = gait.dynamics
+
+    def DP(w, p):
+        x0 = np.array(mdl.apex_of(w, K, cond, p)).ravel()
+        return return_map_jacobian(*poincare(x0, w[1:3], w[3:3 + K], p))
+
+    lam, V = np.linalg.eig(DP(np.asarray(gait.w, float), p))
+    U = np.linalg.inv(V)  # rows: the left eigenvectors, scaled so that U V = I
+    idx = [int(np.argmin(np.abs(lam - m))) for m in gait.floquet_nontrivial]
+    out = {}
+    for j, name in enumerate(parameters):
+        h = FLOQUET_STEP * max(1.0, float(np.max(np.abs(p[D[:, j] != 0]))))
+        dDP = (DP(gait.w + h * dw[:, j], p + h * D[:, j]) - DP(gait.w - h * dw[:, j], p - h * D[:, j])) / (2 * h)
+        dlam = np.einsum("ij,jk,ki->i", U[idx], dDP, V[:, idx])
+        out[name] = (np.conj(lam[idx]) * dlam).real / np.abs(lam[idx])
+    return np.abs(lam[idx]), out
 
 
 def rank_report(gait) -> dict:

@@ -1,13 +1,16 @@
 """Design by gradient-based optimisation: the spine stiffness k_t (and the leg stiffness k_leg) that minimise a
 bounding gait's peak ground reaction force (its magnitude, or its vertical component), or its vertical impulse,
-at fixed (E0, xdot_c(0), thetadot1(0)).
+or the largest modulus of its Floquet multipliers (max_floquet), at fixed (E0, xdot_c(0), thetadot1(0)), optionally
+subject to max_floquet <= X.
 
 Reduced space: the gait is solved at every trial design (the shooting system G(w; p) = 0 as an equality
 constraint eliminated by Newton, warm-started from the nearest gait met so far), and the objective's gradient
 comes from the implicit function theorem on that system (bounding.gait.sensitivity.gait_sensitivities), not
 from finite differences. peak_grf, the larger of the two legs' located peaks (of |F_i|; peak_grf_vertical: of
 F_iy), is not smooth where they are equal; it is minimised in epigraph form: min t subject to
-t >= peak_hind, t >= peak_fore. Variables are
+t >= peak_hind, t >= peak_fore; max_floquet likewise over the nontrivial multipliers' moduli (one of each
+conjugate pair), whose gradients are bounding.gait.sensitivity.floquet_sensitivities', and the constraint
+max_floquet <= X is X - |lambda_i| >= 0 for each of them. Variables are
 log k_t and log k_leg, within the given bounds and within the gait branch: a dense scan along the branch
 (bounding.gait.family, warm started member to member) finds where it exists and gives the starts, its best
 points, for SciPy's SLSQP (a few variables and two smooth constraints: a dense SQP, no interior-point
@@ -22,17 +25,32 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from bounding.gait import gait_family, gait_sensitivities, solve_gait
+from bounding.gait.sensitivity import floquet_sensitivities
 from bounding.parameters import PAPER, Parameters
 
-OBJECTIVES = ("peak_grf", "peak_grf_vertical", "impulse")
+OBJECTIVES = ("peak_grf", "peak_grf_vertical", "impulse", "max_floquet")
 PEAKS = ("peak_grf", "peak_grf_vertical")  # the objectives that are the larger of the two legs' peaks
-UNITS = {"peak_grf": "N", "peak_grf_vertical": "N", "impulse": "N s"}
+EPIGRAPHS = PEAKS + ("max_floquet",)  # the objectives that are the largest of several smooth pieces
+UNITS = {"peak_grf": " N", "peak_grf_vertical": " N", "impulse": " N s", "max_floquet": ""}
+FEASIBLE = 1e-6  # relative: how far past the constraint max_floquet <= X an answer may lie
 VARIABLES = {"kt": "k_t", "k_leg": "k_leg"}  # flag name -> gait_sensitivities' name
 SAME_PEAK = 1e-7  # relative: two legs' peaks this close are one (the symmetric model's R-symmetric gaits)
 WARM_STEP = 0.02  # log x: the largest step of the warm starts along the branch (2 % in k_t)
 MAX_ITERATIONS = 60  # SLSQP's, a local search
 END_MARGIN = 1e-6  # relative: how far inside a located branch end the search stays (the gait grazes there)
 KKT_TOLERANCE = 1e-5  # the KKT residual (_kkt), in log x and the objective relative to its value
+
+
+def parse_constraint(text: str) -> float:
+    """X of the constraint 'max_floquet<=X' (the one constraint there is), X in (0, inf)."""
+    name, sep, bound = str(text).replace(" ", "").partition("<=")
+    try:
+        x = float(bound)
+    except ValueError:
+        x = math.nan
+    if name != "max_floquet" or not sep or not 0 < x < math.inf:
+        raise ValueError(f"--constraint takes max_floquet<=X with X in (0, inf), got {text!r}")
+    return x
 
 
 class OffBranch(Exception):
@@ -57,13 +75,15 @@ class Design:
     starts: list = field(default_factory=list)  # the scan's designs the local solves began from
     scan: list = field(default_factory=list)  # (design, value) of the scan along the branch
     local_minima: list = field(default_factory=list)  # every local search's answer, the least first
+    constraint: str | None = None  # "max_floquet<=X", where one was given
+    evidence: dict = field(default_factory=dict)  # an infeasible constraint's: where the least max_floquet is
 
     def as_dict(self) -> dict:
         return {"success": self.success, "status": self.status, "message": self.message, "x": self.x,
                 "objective": self.objective, "value": self.value, "active": self.active,
                 "kkt_residual": self.kkt_residual, "iterations": self.iterations, "evaluations": self.evaluations,
                 "starts": self.starts, "scan": [{"x": x, "value": v} for x, v in self.scan],
-                "local_minima": self.local_minima,
+                "local_minima": self.local_minima, "constraint": self.constraint, "evidence": self.evidence,
                 "gait": self.gait.as_dict() if self.gait is not None else None}
 
 
@@ -71,9 +91,10 @@ class _Problem:
     """The gait, its objective pieces and their gradients at designs y = log x, each solve warm-started from
     the nearest gait met so far."""
 
-    def __init__(self, E0, xdot, thetadot, vary, objective, params, model, known):
+    def __init__(self, E0, xdot, thetadot, vary, objective, params, model, known, max_floquet=None):
         self.E0, self.xdot, self.thetadot, self.vary = E0, xdot, thetadot, vary
         self.objective, self.params, self.model = objective, params, model
+        self.max_floquet = max_floquet  # the constraint's bound X, or None
         self.known = list(known)  # (y, gait)
         self.evaluations = 0
         self._last = None
@@ -83,7 +104,7 @@ class _Problem:
         return {name: float(math.exp(v)) for name, v in zip(self.vary, y)}
 
     def gait(self, y):
-        y = np.asarray(y, float)
+        y = np.array(y, float)  # a copy: SLSQP changes its iterate in place, and the last design is kept
         if self._last is not None and np.array_equal(self._last[0], y):
             return self._last[1]
         y0, gait = min(self.known, key=lambda k: float(np.linalg.norm(k[0] - y)))
@@ -93,9 +114,15 @@ class _Problem:
         for s in range(1, steps + 1):
             x = self.design(y0 + (y - y0) * s / steps)
             params = self.params.replace(k_leg=x.get("k_leg", self.params.k_leg))
-            gait = solve_gait(x.get("kt", gait.kt), self.E0, self.xdot, self.thetadot, params=params,
-                              model=self.model, guess=gait, raise_on_failure=False)
+            guess = gait
+            gait = solve_gait(x.get("kt", guess.kt), self.E0, self.xdot, self.thetadot, params=params,
+                              model=self.model, guess=guess, raise_on_failure=False)
             self.evaluations += 1
+            if (not gait.success or not gait.peaks) and s == steps:  # next to a branch's end a warm start can
+                # converge to unknowns the simulation rejects: the gait continued from the cold start instead
+                gait = solve_gait(x.get("kt", guess.kt), self.E0, self.xdot, self.thetadot, params=params,
+                                  model=self.model, raise_on_failure=False)
+                self.evaluations += 1
             if not gait.success or not gait.peaks:
                 raise OffBranch(f"no confirmed gait of the branch at {x}: {gait.message}")
         self.known.append((y, gait))
@@ -103,18 +130,34 @@ class _Problem:
         return gait
 
     def pieces(self, y):
-        """(values, gradients in y): the two legs' peaks (peak_grf, peak_grf_vertical) or the total vertical
-        impulse."""
+        """(values, gradients in y): the two legs' peaks (peak_grf, peak_grf_vertical), the total vertical
+        impulse, or the nontrivial Floquet multipliers' moduli (max_floquet)."""
+        return self._cached(y)[0]
+
+    def floquet_pieces(self, y):
+        """(|lambda_i|, their gradients in y): one of each conjugate pair of the nontrivial multipliers, the largest
+        first."""
+        return self._cached(y)[1]
+
+    def _cached(self, y):
         key = np.asarray(y, float).tobytes()
         if key not in self._pieces:
-            self._pieces[key] = self._measured(y)
+            gait = self.gait(y)
+            x = self.design(y)
+            scale = np.array([x[name] for name in self.vary])  # d/dlog x = x d/dx
+            wanted = self.objective == "max_floquet" or self.max_floquet is not None
+            floquet = self._floquet(gait, scale) if wanted else None
+            self._pieces[key] = (floquet if self.objective == "max_floquet" else self._measured(gait, scale), floquet)
         return self._pieces[key]
 
-    def _measured(self, y):
-        gait = self.gait(y)
+    def _floquet(self, gait, scale):
+        moduli, d = floquet_sensitivities(gait, tuple(VARIABLES[v] for v in self.vary))
+        keep = [i for i, lam in enumerate(gait.floquet_nontrivial) if lam.imag >= 0]
+        keep.sort(key=lambda i: -moduli[i])  # the largest first: the pieces keep their places from design to design
+        return moduli[keep], np.array([[d[VARIABLES[v]][i] for v in self.vary] for i in keep]) * scale
+
+    def _measured(self, gait, scale):
         sens = gait_sensitivities(gait)
-        x = self.design(y)
-        scale = np.array([x[name] for name in self.vary])  # d/dlog x = x d/dx
         if self.objective in PEAKS:
             values = np.array(getattr(gait, self.objective), float)
             grads = np.array([[sens[f"{self.objective}_{leg}"][VARIABLES[v]] for v in self.vary]
@@ -140,14 +183,22 @@ def gradient_check(problem: _Problem, y, h=1e-4) -> float:
 
 
 def optimize(*, E0, xdot, thetadot, vary=("kt",), bounds=None, objective="peak_grf", params: Parameters = PAPER,
-             model="flexible", starts=3, scan_points=12) -> Design:
+             model="flexible", starts=3, scan_points=12, max_floquet=None) -> Design:
     """The design in `vary` (kt, k_leg) within `bounds` (name: (lo, hi)) that minimises `objective` (module
-    doc). Never raises on a failed search: the Design says what happened."""
+    doc), subject to max_floquet <= X where max_floquet = X is given. Never raises on a failed search: the
+    Design says what happened."""
+    design = _search(E0, xdot, thetadot, vary, bounds, objective, params, model, starts, scan_points, max_floquet)
+    design.constraint = None if max_floquet is None else f"max_floquet<={max_floquet:g}"
+    return design
+
+
+def _search(E0, xdot, thetadot, vary, bounds, objective, params, model, starts, scan_points, max_floquet) -> Design:
     from scipy.optimize import minimize
 
     if objective not in OBJECTIVES:
-        raise ValueError(f"objective must be one of {', '.join(OBJECTIVES)} (max_floquet has no exact gradient "
-                         f"here yet), got {objective!r}")
+        raise ValueError(f"objective must be one of {', '.join(OBJECTIVES)}, got {objective!r}")
+    if max_floquet is not None and not (0 < max_floquet < math.inf):
+        raise ValueError(f"the constraint max_floquet<=X needs 0 < X < inf, got {max_floquet}")
     vary = tuple(vary)
     if not vary or set(vary) - set(VARIABLES) or len(set(vary)) != len(vary):
         raise ValueError(f"vary must name some of {', '.join(VARIABLES)}, each once, got {','.join(vary)}")
@@ -173,10 +224,12 @@ def optimize(*, E0, xdot, thetadot, vary=("kt",), bounds=None, objective="peak_g
     known = [(np.log([g.kt if v == "kt" else k_leg0 for v in vary]), g) for g in members]
 
     def value_of(g):
+        if objective == "max_floquet":
+            return g.largest_floquet_modulus
         return max(getattr(g, objective)) if objective in PEAKS else g.impulse["total_vertical"]
 
     scan = [({"kt": g.kt, "k_leg": k_leg0}, value_of(g)) for g in members]
-    problem = _Problem(E0, xdot, thetadot, vary, objective, params, model, known)
+    problem = _Problem(E0, xdot, thetadot, vary, objective, params, model, known, max_floquet)
     # the branch's own extent in k_t bounds the search: its located end (a grazing, a branch end) if it has
     # one inside the bounds, else its last member; past it the gait is another or none
     ends = [s for s in (fam.special_points if "kt" in vary else []) if s["kind"] in ("grazing", "branch_end")
@@ -192,7 +245,25 @@ def optimize(*, E0, xdot, thetadot, vary=("kt",), bounds=None, objective="peak_g
     # several minima (Fig. 7 at 400 J is not monotone) gets a local search from each
     minima = [i for i in range(len(vals)) if (i == 0 or vals[i] <= vals[i - 1]) and
               (i == len(vals) - 1 or vals[i] <= vals[i + 1])]
-    chosen = [known[i][0] for i in sorted(minima, key=lambda i: vals[i])[:starts]]
+    over = [max(0.0, g.largest_floquet_modulus - max_floquet) if max_floquet is not None else 0.0 for g in members]
+    chosen = [known[i][0] for i in sorted(minima, key=lambda i: (over[i], vals[i]))[:starts]]  # feasible first
+    if max_floquet is not None and min(over) > 0:
+        # no gait of the scan meets the constraint: first the least max_floquet on the branch (a search of its
+        # own); where even that exceeds X, no design does, and the answer says where the least is
+        least = _search(E0, xdot, thetadot, vary, bounds, "max_floquet", params, model, starts, scan_points, None)
+        where = ", ".join(f"{k} = {x:.6g}" for k, x in least.x.items())
+        if not least.success or least.value > max_floquet * (1 + FEASIBLE):
+            return Design(False, "infeasible" if least.success else "not_converged",
+                          f"no design on the branch in the bounds meets max_floquet <= {max_floquet:g}: the least "
+                          f"max_floquet there is {least.value:.6g} at {where} (KKT residual {least.kkt_residual:.2e})"
+                          if least.success else "no gait of the scan meets max_floquet <= "
+                          f"{max_floquet:g} and the least max_floquet was not found: {least.message}",
+                          objective=objective, evaluations=least.evaluations, scan=scan,
+                          evidence={"least_max_floquet": least.value, "at": least.x,
+                                    "kkt_residual": least.kkt_residual} if least.success else {})
+        y_least = np.log([least.x[v] for v in vary])
+        problem.known.append((y_least, least.gait))
+        chosen = [y_least] + chosen[:max(0, starts - 1)]
     best, iterations, failures, local = None, 0, [], []
     for y0 in chosen:
         values0, _ = problem.pieces(y0)
@@ -200,7 +271,8 @@ def optimize(*, E0, xdot, thetadot, vary=("kt",), bounds=None, objective="peak_g
         n = len(vary)
         # the symmetric model's gaits are R-symmetric: both legs' peaks are one function, and two identical
         # constraints would make SLSQP's subproblems degenerate; then the peak itself is the objective
-        epigraph = objective in PEAKS and abs(values0[0] - values0[1]) > SAME_PEAK * scale
+        epigraph = objective == "max_floquet" and len(values0) > 1 or \
+            objective in PEAKS and abs(values0[0] - values0[1]) > SAME_PEAK * scale
 
         def f(z):
             return z[-1] if epigraph else problem.pieces(z[:n])[0][0] / scale
@@ -209,8 +281,12 @@ def optimize(*, E0, xdot, thetadot, vary=("kt",), bounds=None, objective="peak_g
             return np.r_[np.zeros(n), 1.0] if epigraph else np.r_[problem.pieces(z[:n])[1][0] / scale, 0.0]
 
         cons = [{"type": "ineq", "fun": lambda z, k=k: z[-1] - problem.pieces(z[:n])[0][k] / scale,
-                 "jac": lambda z, k=k: np.r_[-problem.pieces(z[:n])[1][k] / scale, 1.0]} for k in range(2)] \
-            if epigraph else []
+                 "jac": lambda z, k=k: np.r_[-problem.pieces(z[:n])[1][k] / scale, 1.0]}
+                for k in range(len(values0))] if epigraph else []
+        if max_floquet is not None:  # X - |lambda_i| >= 0, relative to X
+            cons += [{"type": "ineq", "fun": lambda z, k=k: 1.0 - problem.floquet_pieces(z[:n])[0][k] / max_floquet,
+                      "jac": lambda z, k=k: np.r_[-problem.floquet_pieces(z[:n])[1][k] / max_floquet, 0.0]}
+                     for k in range(len(problem.floquet_pieces(y0)[0]))]
         z0 = np.r_[y0, float(np.max(values0)) / scale]
         try:
             res = minimize(f, z0, jac=df, method="SLSQP", constraints=cons,
@@ -224,21 +300,30 @@ def optimize(*, E0, xdot, thetadot, vary=("kt",), bounds=None, objective="peak_g
         except OffBranch as exc:
             failures.append(str(exc))
             continue
-        v = float(np.max(values)) if objective in PEAKS else float(values[0])
+        v = float(np.max(values)) if objective in EPIGRAPHS else float(values[0])
         y = res.x[:n]
         active, kkt = _kkt(problem, y, lo, hi, objective, vary, v, ends_at if "kt" in vary else {})
+        excess = float(np.max(problem.floquet_pieces(y)[0])) - max_floquet if max_floquet is not None else 0.0
+        if excess > FEASIBLE * max_floquet if max_floquet is not None else False:
+            failures.append(f"a local search from {problem.design(y0)} ended at {problem.design(y)} with max_floquet "
+                            f"{excess + max_floquet:.6g} > {max_floquet:g}")
+            continue
         if not any(np.allclose(y, m[0], rtol=0, atol=1e-6) for m in local):
             local.append((y, v, active, kkt))
         if best is None or v < best[0]:
             best = (v, res, active, kkt)
     if best is None:
-        return Design(False, "not_converged", "every local search left the branch: " + "; ".join(failures),
+        infeasible = max_floquet is not None and failures and all("max_floquet" in f for f in failures)
+        return Design(False, "infeasible" if infeasible else "not_converged",
+                      ("no design on the branch in the bounds meets max_floquet <= "
+                       f"{max_floquet:g} (the scan's least is {min(g.largest_floquet_modulus for g in members):.6g}): "
+                       if infeasible else "every local search left the branch: ") + "; ".join(failures),
                       objective=objective, evaluations=problem.evaluations, scan=scan)
     v, res, active, kkt = best
     y = res.x[:len(vary)]
     gait = problem.gait(y)
     ok = bool(res.success) and kkt <= KKT_TOLERANCE
-    message = (f"minimum of {objective} = {v:.6g} {UNITS[objective]} at "
+    message = (f"minimum of {objective} = {v:.6g}{UNITS[objective]} at "
                + ", ".join(f"{k} = {x:.6g}" for k, x in problem.design(y).items())
                + (f"; active: {', '.join(active)}" if active else "; interior")
                + f"; KKT residual {kkt:.2e}; SLSQP: {res.message}")
@@ -270,16 +355,25 @@ def _kkt(problem, y, lo, hi, objective, vary, scale, upper_is=None):
             what = (upper_is or {}).get(vary[j])
             active.append(f"{vary[j]} at " + (what if what else f"its upper bound {math.exp(hi[j]):.6g}"))
             normals.append(-np.eye(n + 1)[j])
-    if objective in PEAKS:  # min t: grad (0, 1); constraints t - peak_k >= 0, active where t = peak_k
+    if objective in EPIGRAPHS:  # min t: grad (0, 1); constraints t - piece_k >= 0, active where t = piece_k
         g = np.r_[np.zeros(n), 1.0]
         t = float(np.max(values))
-        for k, leg in enumerate(("hind", "fore")):
-            if values[k] >= t * (1 - 1e-6):
-                active.append(f"{objective}_{leg} is the larger peak" if values[1 - k] < t * (1 - 1e-6) else
+        on = [k for k in range(len(values)) if values[k] >= t * (1 - 1e-6)]
+        for k in on:
+            if objective == "max_floquet":
+                active.append(f"|lambda_{k + 1}| = {values[k] * scale:.6g} is the largest modulus")
+            else:
+                leg = ("hind", "fore")[k]
+                active.append(f"{objective}_{leg} is the larger peak" if len(on) == 1 else
                               f"{objective}_{leg} = the other leg's peak")
-                normals.append(np.r_[-grads[k], 1.0])
+            normals.append(np.r_[-grads[k], 1.0])
     else:
         g = np.r_[grads[0], 0.0]
+    if problem.max_floquet is not None:  # X - |lambda_i| >= 0, active where |lambda_i| = X
+        moduli, dm = problem.floquet_pieces(y)
+        for k in np.flatnonzero(moduli >= problem.max_floquet * (1 - FEASIBLE)):
+            active.append(f"max_floquet <= {problem.max_floquet:g} (|lambda| = {moduli[k]:.6g})")
+            normals.append(np.r_[-dm[k] / problem.max_floquet, 0.0])
     if not normals:
         return active, float(np.linalg.norm(g))
     _, r = nnls(np.array(normals).T, g)
