@@ -40,6 +40,19 @@ def test_a_stability_constraint_below_the_least_max_floquet_is_infeasible_and_sa
         assert solve_gait(kt * side, 300.0, 0.5, -0.2, guess=there).largest_floquet_modulus > least
 
 
+def test_the_hops_least_max_floquet_at_400_J_is_at_the_bound_and_says_so():
+    """The hop at 400 J: its largest Floquet modulus falls with k_t over the whole range (a complex pair of its
+    multipliers turns into two real ones on the way, which changes how many distinct moduli there are), so
+    the least is at the upper bound and the design says so; a gait solved 1 % softer has a larger one."""
+    design = bd.optimize(E0=400, xdot=0.0, thetadot=0.0, vary="kt", bounds={"kt": (50, 1000)}, scan_points=4,
+                         objective="max_floquet")
+    assert design.success and design.x["kt"] == pytest.approx(1000.0, rel=1e-12), design.message
+    assert design.active[0] == "kt at its upper bound 1000"
+    assert design.value == pytest.approx(design.gait.largest_floquet_modulus, rel=1e-12)
+    softer = solve_gait(990.0, 400.0, 0.0, 0.0, guess=design.gait)
+    assert softer.largest_floquet_modulus > design.value > 1.0
+
+
 def test_a_binding_stability_constraint_is_active_at_the_optimum():
     """Case 2 at 300 J: the peak GRF falls with k_t while the largest Floquet modulus grows past k_t = 323, so
     max_floquet <= 1.15 stops the search where the modulus is 1.15, short of the bound (590; the branch

@@ -8,8 +8,8 @@ constraint eliminated by Newton, warm-started from the nearest gait met so far),
 comes from the implicit function theorem on that system (bounding.gait.sensitivity.gait_sensitivities), not
 from finite differences. peak_grf, the larger of the two legs' located peaks (of |F_i|; peak_grf_vertical: of
 F_iy), is not smooth where they are equal; it is minimised in epigraph form: min t subject to
-t >= peak_hind, t >= peak_fore; max_floquet likewise over the nontrivial multipliers' moduli (one of each
-conjugate pair), whose gradients are bounding.gait.sensitivity.floquet_sensitivities', and the constraint
+t >= peak_hind, t >= peak_fore; max_floquet likewise over the two largest of the nontrivial multipliers'
+moduli (one of each conjugate pair), whose gradients are bounding.gait.sensitivity.floquet_sensitivities', and the constraint
 max_floquet <= X is X - |lambda_i| >= 0 for each of them. Variables are
 log k_t and log k_leg, within the given bounds and within the gait branch: a dense scan along the branch
 (bounding.gait.family, warm started member to member) finds where it exists and gives the starts, its best
@@ -32,6 +32,7 @@ OBJECTIVES = ("peak_grf", "peak_grf_vertical", "impulse", "max_floquet")
 PEAKS = ("peak_grf", "peak_grf_vertical")  # the objectives that are the larger of the two legs' peaks
 EPIGRAPHS = PEAKS + ("max_floquet",)  # the objectives that are the largest of several smooth pieces
 UNITS = {"peak_grf": " N", "peak_grf_vertical": " N", "impulse": " N s", "max_floquet": ""}
+FLOQUET_PIECES = 2  # the largest moduli max_floquet is the epigraph of: where the two largest meet, it has a kink
 FEASIBLE = 1e-6  # relative: how far past the constraint max_floquet <= X an answer may lie
 VARIABLES = {"kt": "k_t", "k_leg": "k_leg"}  # flag name -> gait_sensitivities' name
 SAME_PEAK = 1e-7  # relative: two legs' peaks this close are one (the symmetric model's R-symmetric gaits)
@@ -135,8 +136,8 @@ class _Problem:
         return self._cached(y)[0]
 
     def floquet_pieces(self, y):
-        """(|lambda_i|, their gradients in y): one of each conjugate pair of the nontrivial multipliers, the largest
-        first."""
+        """(|lambda_i|, their gradients in y): the FLOQUET_PIECES largest of the nontrivial multipliers' moduli
+        (one of each conjugate pair), the largest first."""
         return self._cached(y)[1]
 
     def _cached(self, y):
@@ -153,7 +154,8 @@ class _Problem:
     def _floquet(self, gait, scale):
         moduli, d = floquet_sensitivities(gait, tuple(VARIABLES[v] for v in self.vary))
         keep = [i for i, lam in enumerate(gait.floquet_nontrivial) if lam.imag >= 0]
-        keep.sort(key=lambda i: -moduli[i])  # the largest first: the pieces keep their places from design to design
+        keep = sorted(keep, key=lambda i: -moduli[i])[:FLOQUET_PIECES]  # the largest first, a fixed number: the
+        # pieces keep their places from design to design (a complex pair that turns into two reals adds one)
         return moduli[keep], np.array([[d[VARIABLES[v]][i] for v in self.vary] for i in keep]) * scale
 
     def _measured(self, gait, scale):
