@@ -172,6 +172,7 @@ def _run() -> float:
     got["gait_family"] = t_gf
     got["all"] = every_gait_at_a_point()
     got["curves"] = curves_against_bisection()
+    got["optimize"] = optimize_against_finite_differences()
     got["compile"] = first_use_compilation()
     goals(got)
     print(f"(whole benchmark: {time.perf_counter() - t0:.1f} s; first solve of each kind builds its CasADi "
@@ -262,6 +263,40 @@ def curves_against_bisection() -> float:
     return time.perf_counter() - t0
 
 
+def optimize_against_finite_differences() -> float:
+    """bounding optimize --objective max_floquet, case 2 at 300 J over k_t in [50, 1000] (its least is interior,
+    at 323.0), against the plain way: the same scan along the branch, then SciPy's minimize (SLSQP) from the
+    scan's best k_t with finite-difference gradients of the same objective, each evaluation a gait solved warm
+    from the last one (solve_gait), in the same process. Returns the toolkit's seconds."""
+    from scipy.optimize import minimize
+
+    import bounding as bd
+    from bounding.gait import gait_family, solve_gait
+
+    t0 = time.perf_counter()
+    design = bd.optimize(E0=300, xdot=0.5, thetadot=-0.2, vary="kt", bounds={"kt": (50, 1000)}, objective="max_floquet")
+    ours = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    fam = gait_family(300.0, 0.5, -0.2, kt_min=50.0, kt_max=1000.0, points=12, floquet_crossings=False)
+    found = [g for g in fam.members if g.success]
+    last = {"gait": min(found, key=lambda g: g.largest_floquet_modulus)}
+    evaluations = [0]
+
+    def f(y):
+        evaluations[0] += 1
+        last["gait"] = solve_gait(math.exp(y[0]), 300.0, 0.5, -0.2, guess=last["gait"], raise_on_failure=False)
+        return last["gait"].largest_floquet_modulus if last["gait"].success else 10.0
+
+    res = minimize(f, [math.log(last["gait"].kt)], method="SLSQP", bounds=[(math.log(50.0), math.log(found[-1].kt))],
+                   options={"ftol": 1e-12, "maxiter": 60})
+    base = time.perf_counter() - t0
+    row(f"optimize max_floquet, case 2, 300 J (k_t {design.x['kt']:.6g}; vs SciPy SLSQP, FD)", ours, "<= 10 s", base)
+    row(f"  SciPy SLSQP, finite differences: k_t {math.exp(res.x[0]):.6g}, {evaluations[0]} gait solves", base)
+    print(f"{'':<4}same optimum: |k_t - k_t_scipy| / k_t = {abs(math.exp(res.x[0]) - design.x['kt']) / design.x['kt']:.1e}, "
+          f"max_floquet {design.value:.8f} against {res.fun:.8f}; KKT residual {design.kkt_residual:.1e}")
+    return ours
+
+
 def first_use_compilation() -> float:
     """Seconds of `make compile` (bounding.cli.precompile: the 13 most used libraries) into an empty cache."""
     with tempfile.TemporaryDirectory() as cache:
@@ -344,6 +379,9 @@ def goals(got):
         ("Fig. B1's curves, the three cases over (k_t, E0)", f"{got['curves']:.0f} s", "<= 60 s",
          got["curves"] <= 60, "each curve point's corrector: the shooting and, for a Floquet curve, the defining "
          "row's forward-difference gradient (a Floquet matrix an unknown); the seed families' cold starts"),
+        ("optimize, one parameter (max_floquet, case 2, 300 J)", f"{got['optimize']:.1f} s", "<= 10 s",
+         got["optimize"] <= 10, "the scan along the branch (a gait family of 12 k_t), then each SLSQP step's gait "
+         "solve, its IFT tangent and the Poincare blocks either side of it"),
         ("first-use compilation, all models (make compile)", f"{got['compile']:.1f} s", "<= 30 s in all, then 0",
          got["compile"] <= 30, "13 libraries over the cores"),
         ("make paper", "not timed here", "<= 60 s", None,

@@ -126,6 +126,22 @@ def test_the_gait_curves_command_names_the_plane_its_flags_need(capsys):
     assert "the flexible body has no forward speed" in capsys.readouterr().err
 
 
+def test_the_rigid_bodys_k_t_families_seed_no_curve_and_it_says_why(capsys):
+    """--model rigid: the rigid body's gait at 400 J (case 2) is the same at every k_t of its family, so no
+    special point is located along it, no curve is seeded, and the command says so (exit 3, one line)."""
+    code = main(["curves", "--model", "rigid", "--kt", "50:1000", "--E0", "350:450", "--xdot", "0.5", "--thetadot",
+                 "-0.2", "--seeds", "1", "--json"])
+    out, err = capsys.readouterr()
+    assert code == 3 and json.loads(out)["curves"] == [] and json.loads(out)["seeds"] == []
+    lines = [ln for ln in err.splitlines() if "bounding: --kt has no effect" not in ln]
+    assert len(lines) == 1 and "its gaits do not depend on k_t" in lines[0], err
+    from bounding.gait import gait_family
+
+    fam = gait_family(400.0, 0.5, -0.2, kt_min=50.0, kt_max=1000.0, points=3, model="rigid")
+    assert all(g.success for g in fam.members) and not fam.special_points
+    assert np.ptp([g.period for g in fam.members]) < 1e-9 and np.ptp([g.w[1] for g in fam.members]) < 1e-9
+
+
 def test_a_curve_over_the_speed_meets_the_family_at_a_speed_it_was_not_seeded_at():
     """Over (k_t, xdot) at E0 = 300 J along thetadot1 / xdot = -0.4 rad/m: the Floquet -1 curve seeded at 0.55 m/s
     (the box's middle) passes, at 0.5 m/s, through case 2's crossing that the k_t family at 300 J locates

@@ -90,7 +90,12 @@ def curves(args, params, _print) -> int:
     for s in out["unfollowed"]:
         print(f"bounding: the {s['kind']} at k_t = {s['kt']:.6g}, {name} = {s[key]:.6g} {unit} was not continued: "
               f"{s['reason']}", file=sys.stderr)
-    if not out["curves"]:
+    if not out["curves"] and args.model == "rigid":
+        print(f"bounding: no special point in the rigid body's k_t families at the {args.seeds} seed values: its "
+              "gaits do not depend on k_t (no spine spring), so nothing along k_t folds, ends or crosses; its special "
+              f"points in this plane would be lines of constant {name}, which k_t families do not seed",
+              file=sys.stderr)
+    elif not out["curves"]:
         print(f"bounding: no special point of the kinds asked in the families at the {args.seeds} seed values "
               "inside the box", file=sys.stderr)
     return 0 if out["curves"] else 3
