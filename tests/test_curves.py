@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import bounding as bd
-from bounding.cli.main import main
+from bounding.cli.main import main, parser
 from bounding.flexible.family import family
 
 BOX = dict(kt="100:1000", E0="250:450")
@@ -114,6 +114,28 @@ def test_the_grazing_curve_bounds_where_the_seed_family_has_gaits_and_fig_b1_dra
     assert len([r for r in rows if r["what"] == "grazing"]) == len(case2_grazing[0].points)
     members = [r for r in rows if r["what"] == "family"]
     assert [r["found"] for r in members] == [str(g.success) for g in fam.members]
+
+
+def test_the_grazing_curve_bounds_the_atlas_cell_by_cell_at_an_energy_it_was_not_seeded_at(case2_grazing, tmp_path):
+    """The existence region against `bounding atlas --model gait` (case 2 at E0 = 306 J, which does not seed
+    the curve; 8 k_t from 400 to 800): every cell below the curve's k_t at that energy holds a gait of the
+    branch, none above it does."""
+    import xarray as xr
+
+    from bounding.studies import atlas as AT
+
+    store = str(tmp_path / "edge.zarr")
+    spec = AT.spec_from_args(parser().parse_args(["atlas", "--model", "gait", "--E0", "306", "--kt",
+                                                  "400:800:8", "--xdot", "0.5", "--thetadot", "-0.2", "--store",
+                                                  store]))
+    assert AT.build(spec, store, scheduler="synchronous")["failed"] == 0
+    ds = xr.open_zarr(store).load()
+    (c,) = case2_grazing
+    (E0,) = ds["E0"].values
+    (edge,) = c.at(float(E0))
+    found = list(ds["success"].values.ravel() == 1)
+    assert len(found) == 8 and found == [kt < edge for kt in ds["kt"].values], (E0, edge, found)
+    assert 0 < sum(found) < len(found)
 
 
 def test_the_gait_curves_command_names_the_plane_its_flags_need(capsys):
