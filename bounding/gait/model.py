@@ -19,6 +19,7 @@ import generated.bounding_gait as GF
 import generated.bounding_gait_asymmetric as GFA
 import generated.bounding_gait_rigid as GR
 import generated.bounding_gait_rigid_asymmetric as GRA
+from bounding.numerics import compiled as CC
 from bounding.numerics.budget import check
 from bounding.numerics.integrate import gbs_step
 from bounding.parameters import GAIT_INDEX, INDEX
@@ -71,10 +72,12 @@ class GaitModel:
         # (RATES: a guard whose rate turns inside a step may cross and cross back within it) after one step, in
         # one call (each call from Python costs a few us through its buffer, bounding.numerics.buffered).
         events = ca.vertcat(td, lengths - l, x[nq + 1], hips[1], hips[3], hip_vel[1], hip_vel[3], length_rates)
-        self.event_values = ca.Function("event_values", [X, p, gam], [events], ["X", "p", "gamma"], ["g"])
+        tag = f"{kind}{'_asymmetric' if asymmetric else ''}"
+        self._event_values = ca.Function(f"gait_event_values_{tag}", [X, p, gam], [events], ["X", "p", "gamma"], ["g"])
         Xn = gbs_step(lambda z: self.rhs(z, p, stance), X, h)
-        self.advance = ca.Function("advance", [X, h, p, stance, gam], [Xn, self.event_values(Xn, p, gam)],
-                                   ["X", "h", "p", "stance", "gamma"], ["X_next", "g"])
+        self._advance = ca.Function(f"gait_advance_{tag}", [X, h, p, stance, gam],
+                                    [Xn, self._event_values(Xn, p, gam)], ["X", "h", "p", "stance", "gamma"],
+                                    ["X_next", "g"])
         self.grf = ca.Function("grf", [X, p, stance], [F], ["X", "p", "stance"], ["F"])
         Fdot = ca.jacobian(F, X) @ rhs  # dF/dt along the phase: peaks of |F| are its roots
         self.grf_rate = ca.Function("grf_rate", [X, p, stance], [F, Fdot], ["X", "p", "stance"], ["F", "Fdot"])
@@ -88,6 +91,23 @@ class GaitModel:
         self.step_mx = ca.Function("step_mx", [Xm, hm, pm, sm], [gbs_step(lambda z: rhs1(z, pm, sm), Xm, hm)],
                                    {"max_num_dir": 1})
         self._loops = {}
+
+    @functools.cached_property
+    def _simulation(self):
+        """(advance, event_values) compiled to C in one library (bounding.numerics.compiled; built on first use):
+        on CasADi's virtual machine a step took 140 us, most of an event-located simulation's time."""
+        return CC.cached_many(f"gait_simulation_{self._advance.name()[len('gait_advance_'):]}",
+                              lambda: (self._advance, self._event_values))
+
+    @property
+    def advance(self):
+        """(X, h, p, stance, gamma) -> (X after one extrapolated step of h, the event values there)."""
+        return self._simulation[0]
+
+    @property
+    def event_values(self):
+        """(X, p, gamma) -> the guards, the hip heights and the guards' rates (the simulation's events)."""
+        return self._simulation[1]
 
     def vector(self, params, kt, *, domain=True):
         """The model's parameter vector p of these Parameters at k_t (domain: Parameters.vector)."""
