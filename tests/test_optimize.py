@@ -111,20 +111,22 @@ def test_several_minima_are_each_found_and_the_interior_one_agrees_with_a_dense_
 
 
 def test_the_command_prints_the_design_as_json(capsys):
+    """Case 3 given by its ratio thetadot1(0) / xdot_c(0) = -0.4 rad/m at 1 m/s (thetadot1(0) = -0.4 rad/s)."""
     code = main(["optimize", "--model", "gait", "--objective", "impulse", "--vary", "kt", "--bounds", "kt=240:260",
-                 "--E0", "300", "--xdot", "1.0", "--thetadot", "-0.4", "--scan-points", "3", "--json"])
+                 "--E0", "300", "--xdot", "1.0", "--thetadot-ratio", "-0.4", "--scan-points", "3", "--json"])
     out = json.loads(capsys.readouterr().out)
     assert code == 0, out["message"]
     assert {"success", "status", "message", "x", "value", "active", "kkt_residual", "iterations", "evaluations",
             "gait", "local_minima"} <= set(out)
     assert out["x"]["kt"] == pytest.approx(260, rel=1e-9) and out["active"] == ["kt at its upper bound 260"]
-    assert out["gait"]["success"]  # the impulse falls with k_t (Fig. 7): its least is at the upper bound
+    assert out["gait"]["success"] and out["gait"]["thetadot"] == -0.4  # the impulse falls with k_t (Fig. 7): its least is at the upper bound
 
 
 @pytest.mark.parametrize("argv,says", [
     (["--vary", "kt", "--bounds", "k_leg=1:2"], "--bounds names k_leg, which --vary does not"),
     (["--model", "rigid", "--vary", "kt"], "--vary kt: the rigid body has no spine spring"),
     (["--vary", "kt", "--bounds", "kt=50"], "--bounds takes NAME=LO:HI"),
+    (["--thetadot-ratio", "-0.4"], "give --thetadot or --thetadot-ratio (one of them)"),
     (["--constraint", "max_floqet<=2"], "--constraint takes max_floquet<=X with X in (0, inf), got 'max_floqet<=2'"),
     (["--constraint", "max_floquet<=-1"], "--constraint takes max_floquet<=X with X in (0, inf)"),
     (["--constraint", "max_floquet<=nan"], "--constraint takes max_floquet<=X with X in (0, inf)"),

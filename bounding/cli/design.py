@@ -22,7 +22,10 @@ def optimize(args, params, _print) -> int:
         raise ValueError(f"--bounds names {', '.join(sorted(set(bounds) - set(vary)))}, which --vary does not")
     if args.model == "rigid" and "kt" in vary:
         raise ValueError("--vary kt: the rigid body has no spine spring; vary k_leg")
-    design = optimize(E0=args.E0, xdot=args.xdot, thetadot=args.thetadot, vary=vary, bounds=bounds,
+    if (args.thetadot is None) == (args.thetadot_ratio is None):
+        raise ValueError("give --thetadot or --thetadot-ratio (one of them)")
+    thetadot = args.thetadot if args.thetadot is not None else args.thetadot_ratio * args.xdot
+    design = optimize(E0=args.E0, xdot=args.xdot, thetadot=thetadot, vary=vary, bounds=bounds,
                       objective=args.objective, params=params, model="rigid" if args.model == "rigid" else "flexible",
                       starts=args.starts, scan_points=args.scan_points,
                       max_floquet=None if args.constraint is None else parse_constraint(args.constraint))

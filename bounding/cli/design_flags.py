@@ -21,7 +21,9 @@ def add(sub, h):
                         "from half to twice --k-leg")
     h._num(p, "--E0", "(E0_floor(k_t), inf) J", "E_0 at the apex [J] (see gait)", required=True)
     h._num(p, "--xdot", "(-inf, inf) m/s, finite", "forward speed xdot_c(0) at the apex [m/s]", required=True)
-    h._num(p, "--thetadot", "(-inf, inf) rad/s, finite", "pitch rate thetadot1(0) at the apex [rad/s]", required=True)
+    h._num(p, "--thetadot", "(-inf, inf) rad/s, finite", "pitch rate thetadot1(0) at the apex [rad/s] (or "
+           "--thetadot-ratio)")
+    h._num(p, "--thetadot-ratio", "(-inf, inf) rad/m, finite", "thetadot1(0) / xdot_c(0) [rad/m], instead of --thetadot")
     p.add_argument("--starts", type=h._integer("--starts", 1, 20), default=3, metavar="N",
                    help="local searches, from the scan's local minima along the branch, the least first; in [1, 20]; "
                         "default 3")
