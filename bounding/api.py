@@ -96,21 +96,26 @@ def gait_family(E0, xdot, thetadot, *, kt_min, kt_max, points=10, model="flexibl
 def switch_branch(special_point, *, kt_min=None, kt_max=None, members=5, params=None, **values):
     """The branch born at a special point of a gait family (`gait-family --switch`; bounding.gait.switch): at a
     Floquet -1 crossing (special_point as in GaitFamily.special_points, or its JSON), the period-2 gaits at
-    its touchdown angles, traced over [kt_min, kt_max] (default: half to twice its k_t)."""
+    its touchdown angles, traced over [kt_min, kt_max] (default: half to twice its k_t); at a +1 crossing,
+    whether another branch passes at its touchdown angles (switch.branched), with the evidence."""
     import math
 
     from bounding.gait.shooting import shoot
-    from bounding.gait.switch import period_doubled
+    from bounding.gait.switch import branched, period_doubled
 
-    if special_point.get("test") != "floquet_-1":
-        raise ValueError("switch_branch starts the period-2 branch at a Floquet -1 crossing (test 'floquet_-1'), "
-                         f"got test {special_point.get('test')!r}; a +1 crossing's other branch is not started yet")
+    if special_point.get("test") not in ("floquet_-1", "floquet_+1"):
+        raise ValueError("switch_branch starts at a Floquet crossing (test 'floquet_-1': the period-2 branch; "
+                         f"'floquet_+1': whether another branch passes), got test {special_point.get('test')!r}")
     m = special_point["member"]
     keys, state = m["apex_state_keys"], m["apex_state"]
     theta1 = state[keys.index("theta1")] if "theta1" in keys else 0.0
     p = parameters(params, **values)
     gait = shoot(m["kt"], m["E0"], m["xdot"], m["thetadot"], params=p, model=m["model"],
                  guess=(theta1, *m["touchdown_angles"]))
+    if special_point["test"] == "floquet_+1":
+        if not gait.found:
+            raise ValueError(f"no gait at k_t = {m['kt']:.6g}: {gait.message}")
+        return branched(gait, at=special_point)
     if not gait.found or not any(abs(complex(v) + 1) < 1e-4 for v in gait.floquet):
         raise ValueError(f"no gait with a Floquet multiplier at -1 at k_t = {m['kt']:.6g}: {gait.message}")
     kt = gait.kt

@@ -1,10 +1,13 @@
-"""Branch switching at a period doubling (bounding.gait.switch, gait-family --switch, bd.switch_branch): the
-period-2 gaits born at case 2's Floquet -1 crossing (k_t 316.88 at 300 J, Fig. 7), checked by the
-event-located simulation from each member's apex, not by the shooting that found them."""
+"""Branch switching (bounding.gait.switch, gait-family --switch, bd.switch_branch): the period-2 gaits born at
+case 2's Floquet -1 crossing (k_t 316.88 at 300 J, Fig. 7), and what its +1 crossing at 400 J (k_t 62.16)
+has, each checked by the event-located simulation from the gaits' apexes, not by the shooting that found
+them."""
 import json
 
 import numpy as np
 import pytest
+
+import bounding as bd
 
 from bounding.cli.main import main
 from bounding.gait.simulate import simulate
@@ -55,3 +58,28 @@ def test_a_period_two_member_returns_after_two_strides_and_not_after_one(switche
         assert np.max(np.abs(one.X[-1][section] - x0[section])) > 1e-4  # not the period-1 gait run twice
         assert two.t[-1] == pytest.approx(m["period"], abs=1e-6)
         assert m["largest_floquet_modulus"] > 1.0 and m["stability"] == "unstable"
+
+
+def test_at_the_plus_one_crossing_no_other_branch_passes_at_its_touchdown_angles(capsys):
+    """Case 2 at 400 J, k_t 62.16 (Fig. 7): there a multiplier passes through +1. The gaits at the
+    crossing's touchdown angles form one curve through it (no second branch at those angles): its two
+    neighbours along the curve are gaits at exactly those angles, on either side of the crossing's k_t, and
+    each returns to its apex in the event-located simulation."""
+    code = main(["gait-family", "--E0", "400", "--xdot", "0.5", "--thetadot", "-0.2", "--kt-min", "58", "--kt-max",
+                 "66", "--points", "2", "--switch", "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert code == 0
+    (b,) = out["switched"]
+    assert b["kind"] == "branch" and not b["success"] and b["at"]["test"] == "floquet_+1"
+    assert b["at"]["kt"] == pytest.approx(62.1645, abs=1e-3) and b["message"].startswith("no other branch passes")
+    kts = sorted(e["kt"] for e in b["ends"])
+    assert len(kts) == 2 and kts[0] < b["at"]["kt"] < kts[1]
+    for e in b["ends"]:
+        m = e["member"]
+        assert e["success"] and np.allclose(m["touchdown_angles"], b["touchdown_angles"], rtol=0, atol=1e-9)
+        x0 = np.array(m["apex_state"])
+        run = simulate(x0, m["touchdown_angles"], m["kt"], PAPER, h=1e-3, t_max=1.0, strides=1)
+        assert run.status == "apex" and np.max(np.abs(run.X[-1][1:8] - x0[1:8])[[0, 1, 2, 3, 5, 6]]) < 1e-6
+    (sp,) = [s for s in out["special_points"] if s["test"] == "floquet_+1"]
+    again = bd.switch_branch(sp)  # the keyword API from the special point's JSON: the same answer
+    assert again.kind == "branch" and not again.success and again.message.startswith("no other branch passes")

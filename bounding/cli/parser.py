@@ -290,7 +290,9 @@ def build(description: str) -> argparse.ArgumentParser:
                         "liftoffs and branch ends located on the traced curve, Floquet crossings between members")
     p.add_argument("--switch", action="store_true",
                    help='also "switched": the period-2 gaits born at each Floquet -1 crossing (two strides, at the '
-                        "crossing's touchdown angles), traced over the k_t range; implies --special-points' JSON")
+                        "crossing's touchdown angles), traced over the k_t range, and at each +1 crossing (kind "
+                        "branch) whether another branch of gaits passes at its touchdown angles, with the evidence; "
+                        "implies --special-points' JSON")
     _gait_args(p)
     _add_params(p, leg=True)
 

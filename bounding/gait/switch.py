@@ -184,6 +184,74 @@ def period_doubled(gait: Gait, kt_lo: float, kt_hi: float, members: int = 5, at:
     return out
 
 
+FOLD_STEP = 2e-2  # v . (X - X*) of the two fixed-angle gaits either side of a +1 crossing along their curve
+
+
+def branched(gait: Gait, at: dict | None = None) -> SwitchedBranch:
+    """What is born where a Floquet multiplier of `gait` (found) crosses +1 along its k_t branch: the gaits at
+    its touchdown angles gamma* (period_doubled's unknowns and rows, one stride) solve a system whose
+    Jacobian at the crossing has a null space of dimension one or more. One: those gaits form one curve
+    through the crossing, and the multiplier at +1 is that curve's fold in k_t (its tangent's k_t component
+    vanishes there); no second family is born. The answer says so, with the evidence: the singular values, the
+    tangent's k_t component, and two gaits of the curve solved at v . (X - X*) = +-FOLD_STEP and confirmed
+    by the event-located simulation, both on the same side of k_t*. More than one: a branch point (or a
+    family at fixed angles, as the hop's); its other branch is not started here (the message says so)."""
+    angles = np.array(gait.w[1:3], float)
+    out = SwitchedBranch("branch", at or {"kind": "floquet_crossing", "kt": gait.kt, "test": "floquet_+1"},
+                         angles=tuple(float(a) for a in angles), gait=gait)
+    one = lifted(gait) if gait.model == "flexible" else gait
+    n = len(one.w)
+    system = _system(one, angles)
+    X0 = np.r_[one.w, gait.xdot, gait.thetadot, math.log(gait.kt)]
+    scale = np.r_[np.maximum(np.abs(X0[:-1]), 1e-2), 1.0]
+    _, J = system(X0, 0)
+    s, Vt = np.linalg.svd(J * scale)[1:]
+    s = np.r_[s, np.zeros(Vt.shape[0] - s.size)]
+    null = int(np.sum(s < RANK_DROP * s[0]))
+    values = ", ".join(f"{v / s[0]:.1e}" for v in s[-3:])
+    if null != 1:
+        out.message = (f"the one-stride system at the crossing's touchdown angles has a {null}-dimensional null space "
+                       f"at k_t = {gait.kt:.6g} (its smallest singular values {values} of the largest): a branch point "
+                       "or a family at fixed angles; its other branch is not started")
+        return out
+    v = Vt[-1]
+    tangent_kt = float(v[-1] / np.linalg.norm(v))
+
+    def on_curve(Y, step, level):
+        H, JY = system(Y, level)
+        return np.r_[H, v @ ((Y - X0) / scale) - step], np.vstack([JY, v / scale]), None
+
+    feasible = lambda Y: bool(np.all(np.abs(Y[1:3]) < math.pi / 2))  # noqa: E731
+    sides = []
+    for side in (+1, -1):
+        sol = solve(lambda Y: on_curve(Y, side * FOLD_STEP, 0), X0 + side * FOLD_STEP * v * scale, tol=TOLERANCE,
+                    max_iter=40, feasible=feasible)
+        g = _member(one, angles, sol.x, 0, n) if sol.converged else None
+        sides.append((sol, g))
+    found = [(sol, g) for sol, g in sides if g is not None and g.found]
+    kts = [g.kt for _, g in found]
+    same_side = len(kts) == 2 and (kts[0] - gait.kt) * (kts[1] - gait.kt) > 0
+    out.ends = [{"kt": g.kt, "side": side, "success": bool(g.success), "status": g.status.label,
+                 "member": g.as_dict()} for side, (_, g) in zip((+1, -1), sides) if g is not None]
+    if same_side:
+        out.message = (f"no branch is born at k_t = {gait.kt:.6g}: the gaits at its touchdown angles form one curve "
+                       f"there (the one-stride system's null space is one-dimensional, its smallest singular values "
+                       f"{values} of the largest), which folds in k_t (its tangent's k_t component {tangent_kt:.1e}; "
+                       f"its gaits either side along it, confirmed by the simulation, are both at k_t "
+                       f"{'above' if kts[0] > gait.kt else 'below'} it: {kts[0]:.8g} and {kts[1]:.8g})")
+    elif len(kts) == 2:
+        out.message = (f"no other branch passes through k_t = {gait.kt:.6g} at its touchdown angles: the gaits at "
+                       f"those angles form one curve there (the one-stride system's null space is one-dimensional, "
+                       f"its smallest singular values {values} of the largest), which crosses that k_t (its tangent's "
+                       f"k_t component {tangent_kt:.1e}; its gaits either side along it, confirmed by the "
+                       f"simulation, at k_t {min(kts):.8g} and {max(kts):.8g})")
+    else:
+        out.message = (f"the gaits at the touchdown angles of k_t = {gait.kt:.6g} form one curve there (the one-stride "
+                       f"system's null space is one-dimensional, its smallest singular values {values}), but "
+                       f"{2 - len(kts)} of its two neighbours along it was not solved and confirmed")
+    return out
+
+
 def _on(test, n):
     """A duration test of the branch (on X = [w, log k_t]) on the switched X = [w, xdot, thetadot, log k_t]."""
     from dataclasses import replace
@@ -192,12 +260,13 @@ def _on(test, n):
 
 def switched(fam, members: int = 5) -> list:
     """The branches born at a family's period doublings (its Floquet -1 crossings), each traced over the
-    family's k_t range; a +1 crossing's other branch is not started (not yet)."""
+    family's k_t range, and what is born at its +1 crossings (branched: a fold of the gaits at fixed angles,
+    said with its evidence, or a branch point whose other branch is not started)."""
     lo, hi = float(fam.kts[0]), float(fam.kts[-1])
     out = []
     for test, _, _, gait in fam.located:
-        if test == "floquet_-1":
+        if test in ("floquet_-1", "floquet_+1"):
             at = next((sp for sp in fam.special_points if sp.get("test") == test and abs(sp["kt"] - gait.kt) <= 1e-9
                        * gait.kt), {"kind": "floquet_crossing", "kt": gait.kt, "test": test})
-            out.append(period_doubled(gait, lo, hi, members, at=at))
+            out.append(period_doubled(gait, lo, hi, members, at=at) if test == "floquet_-1" else branched(gait, at))
     return out
