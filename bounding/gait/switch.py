@@ -115,6 +115,18 @@ def _member(two, angles, X, level, n):
     return shoot(kt, two.E0, xdot, thetadot, params=two.params, model=two.model, guess=guess)
 
 
+def _at_crossing(shot: Gait, gait: Gait, angles):
+    """(system, X*, the unknowns' scale, singular values, V^T) of `shot`'s system (_system, at the angles) at
+    the crossing gait: the singular values of its scaled Jacobian there, with the zeros of a system with
+    fewer rows than unknowns."""
+    system = _system(shot, angles)
+    X0 = np.r_[shot.w, gait.xdot, gait.thetadot, math.log(gait.kt)]
+    scale = np.r_[np.maximum(np.abs(X0[:-1]), 1e-2), 1.0]
+    _, J = system(X0, 0)
+    s, Vt = np.linalg.svd(J * scale)[1:]
+    return system, X0, scale, np.r_[s, np.zeros(Vt.shape[0] - s.size)], Vt
+
+
 def period_doubled(gait: Gait, kt_lo: float, kt_hi: float, members: int = 5, at: dict | None = None) -> SwitchedBranch:
     """The branch of period-2 gaits born where `gait` (found, with a Floquet multiplier at -1) period-doubles,
     at its touchdown angles, traced over [kt_lo, kt_hi] (module doc); `members` gaits along it, evenly by
@@ -126,12 +138,7 @@ def period_doubled(gait: Gait, kt_lo: float, kt_hi: float, members: int = 5, at:
     # R-symmetric apex a period-2 gait need not have (with them, and xdot, thetadot1, the whole energy level)
     two, K = doubled(lifted(gait) if gait.model == "flexible" else gait), len(gait.segments)
     n = len(two.w)
-    system = _system(two, angles)
-    X0 = np.r_[two.w, gait.xdot, gait.thetadot, math.log(gait.kt)]
-    scale = np.r_[np.maximum(np.abs(X0[:-1]), 1e-2), 1.0]
-    _, J = system(X0, 0)
-    s, Vt = np.linalg.svd(J * scale)[1:]
-    s = np.r_[s, np.zeros(Vt.shape[0] - s.size)]  # with the zeros of a system with fewer rows than unknowns
+    system, X0, scale, s, Vt = _at_crossing(two, gait, angles)
     if s[-2] > RANK_DROP * s[0]:
         out.message = (f"the two-stride system keeps its rank at k_t = {gait.kt:.6g} (its second-smallest singular "
                        f"value is {s[-2] / s[0]:.2e} of the largest): no period-2 branch is born here")
@@ -201,12 +208,7 @@ def branched(gait: Gait, at: dict | None = None) -> SwitchedBranch:
                          angles=tuple(float(a) for a in angles), gait=gait)
     one = lifted(gait) if gait.model == "flexible" else gait
     n = len(one.w)
-    system = _system(one, angles)
-    X0 = np.r_[one.w, gait.xdot, gait.thetadot, math.log(gait.kt)]
-    scale = np.r_[np.maximum(np.abs(X0[:-1]), 1e-2), 1.0]
-    _, J = system(X0, 0)
-    s, Vt = np.linalg.svd(J * scale)[1:]
-    s = np.r_[s, np.zeros(Vt.shape[0] - s.size)]
+    system, X0, scale, s, Vt = _at_crossing(one, gait, angles)
     null = int(np.sum(s < RANK_DROP * s[0]))
     values = ", ".join(f"{v / s[0]:.1e}" for v in s[-3:])
     if null != 1:
