@@ -118,7 +118,7 @@ def test_the_grazing_curve_bounds_where_the_seed_family_has_gaits_and_fig_b1_dra
 
 def test_the_grazing_curve_bounds_the_atlas_cell_by_cell_at_an_energy_it_was_not_seeded_at(case2_grazing, tmp_path):
     """The existence region against `bounding atlas --model gait` (case 2 at E0 = 306 J, which does not seed
-    the curve; 8 k_t from 400 to 800): every cell below the curve's k_t at that energy holds a gait of the
+    the curve; 8 k_t from 250 to 800): every cell below the curve's k_t at that energy holds a gait of the
     branch, none above it does."""
     import xarray as xr
 
@@ -126,7 +126,7 @@ def test_the_grazing_curve_bounds_the_atlas_cell_by_cell_at_an_energy_it_was_not
 
     store = str(tmp_path / "edge.zarr")
     spec = AT.spec_from_args(parser().parse_args(["atlas", "--model", "gait", "--E0", "306", "--kt",
-                                                  "400:800:8", "--xdot", "0.5", "--thetadot", "-0.2", "--store",
+                                                  "250:800:8", "--xdot", "0.5", "--thetadot", "-0.2", "--store",
                                                   store]))
     assert AT.build(spec, store, scheduler="synchronous")["failed"] == 0
     ds = xr.open_zarr(store).load()
