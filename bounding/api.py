@@ -164,8 +164,9 @@ def open_atlas(path):
 def optimize(*, E0, xdot, thetadot, vary="kt", bounds=None, objective="peak_grf", model="gait", starts=3,
              scan_points=12, constraint=None, params=None, **values):
     """The k_t (and k_leg) minimising a gait's peak GRF (magnitude or vertical), vertical impulse or largest
-    Floquet modulus (`bounding optimize`; bounding.studies.optimize.optimize): vary as 'kt' or 'kt,k_leg',
-    bounds as {'kt': (50, 1000)}, constraint as 'max_floquet<=1.5'."""
+    Floquet modulus (`bounding optimize`; bounding.studies.optimize.optimize): vary as 'kt', 'kt,k_leg' or
+    'kt,E0' (E0 with its bounds; the given E0 is where the search starts), bounds as {'kt': (50, 1000)},
+    constraint as 'max_floquet<=1.5'."""
     from bounding.studies.optimize import optimize as run
     from bounding.studies.optimize import parse_constraint
 

@@ -157,16 +157,16 @@ def test_generated_gait_functions_match_the_sympy_derivation():
 
 
 @pytest.mark.parametrize("name,key,x0", [("k_t", "kt", 250.0), ("k_leg", "k_leg", 8000.0), ("m", "m", 18.4),
-                                         ("J", "J", 0.18), ("L", "L", 0.19)])
+                                         ("J", "J", 0.18), ("L", "L", 0.19), ("E0", "E0", 300.0)])
 def test_gait_sensitivities_match_central_finite_differences(hop, name, key, x0):
     """Period, hind vertical impulse and hind peak GRF (magnitude and vertical) against central differences of
-    re-solved hops."""
+    re-solved hops, in the parameters and in E0."""
     S = GT.gait_sensitivities(hop)
 
     def solve(x):
         kt = x if key == "kt" else 250.0
-        prm = PAPER if key == "kt" else PAPER.replace(**{key: x})
-        return GT.solve_gait(kt, 300.0, 0.0, 0.0, params=prm, guess=hop)
+        prm = PAPER if key in ("kt", "E0") else PAPER.replace(**{key: x})
+        return GT.solve_gait(kt, x if key == "E0" else 300.0, 0.0, 0.0, params=prm, guess=hop)
 
     h = 1e-4 * x0  # central differences: truncation ~1e-8 relative, above the solver's 1e-9 residual noise
     a, b = solve(x0 + h), solve(x0 - h)

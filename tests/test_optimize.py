@@ -14,11 +14,11 @@ from bounding.studies.optimize import _Problem, gradient_check
 
 @pytest.mark.parametrize("objective", ["peak_grf", "peak_grf_vertical", "impulse", "max_floquet"])
 def test_the_gradients_are_the_central_differences(objective):
-    """d(objective)/d(log k_t, log k_leg) from the implicit function theorem against central differences of
-    converged gaits (h = 1e-4 in the logs), case 3 at k_t = 250, E0 = 300 J."""
+    """d(objective)/d(log k_t, log k_leg, log E0) from the implicit function theorem against central differences
+    of converged gaits (h = 1e-4 in the logs), case 3 at k_t = 250, E0 = 300 J."""
     gait = solve_gait(250.0, 300.0, 1.0, -0.4)
-    y = np.log([250.0, PAPER.k_leg])
-    problem = _Problem(300.0, 1.0, -0.4, ("kt", "k_leg"), objective, PAPER, "flexible", [(y, gait)])
+    y = np.log([250.0, PAPER.k_leg, 300.0])
+    problem = _Problem(300.0, 1.0, -0.4, ("kt", "k_leg", "E0"), objective, PAPER, "flexible", [(y, gait)])
     assert gradient_check(problem, y) < 1e-6
 
 
@@ -51,6 +51,21 @@ def test_the_hops_least_max_floquet_at_400_J_is_at_the_bound_and_says_so():
     assert design.value == pytest.approx(design.gait.largest_floquet_modulus, rel=1e-12)
     softer = solve_gait(990.0, 400.0, 0.0, 0.0, guess=design.gait)
     assert softer.largest_floquet_modulus > design.value > 1.0
+
+
+def test_two_variables_k_t_and_e0_the_least_max_floquet_is_a_minimum_in_k_t_on_the_energy_bound():
+    """Case 2 over k_t in [250, 400] and E0 in [290, 310] J: the largest Floquet modulus is least at E0's lower
+    bound (the design says so) and at an interior k_t there; gaits solved independently 0.1 % either side in
+    k_t, and 1 J above in E0, have larger ones."""
+    design = bd.optimize(E0=300, xdot=0.5, thetadot=-0.2, vary="kt,E0", bounds={"kt": (250, 400), "E0": (290, 310)},
+                         objective="max_floquet", scan_points=4)
+    assert design.success and design.kkt_residual < 1e-6, design.message
+    assert design.x["E0"] == pytest.approx(290.0, rel=1e-12) and "E0 at its lower bound 290" in design.active
+    kt = design.x["kt"]
+    assert 250 < kt < 400 and not any(a.startswith("kt at") for a in design.active)
+    for at in ((kt * 0.999, 290.0), (kt * 1.001, 290.0), (kt, 291.0)):
+        g = solve_gait(*at, 0.5, -0.2, guess=design.gait)
+        assert g.largest_floquet_modulus > design.value, at
 
 
 def test_a_binding_stability_constraint_is_active_at_the_optimum():
@@ -127,6 +142,8 @@ def test_the_command_prints_the_design_as_json(capsys):
     (["--model", "rigid", "--vary", "kt"], "--vary kt: the rigid body has no spine spring"),
     (["--vary", "kt", "--bounds", "kt=50"], "--bounds takes NAME=LO:HI"),
     (["--thetadot-ratio", "-0.4"], "give --thetadot or --thetadot-ratio (one of them)"),
+    (["--vary", "kt,E0"], "--vary E0 needs its bounds: --bounds E0=LO:HI"),
+    (["--vary", "E0", "--bounds", "E0=310:320"], "--E0 300 (the scan's energy, where the search starts) must lie in"),
     (["--constraint", "max_floqet<=2"], "--constraint takes max_floquet<=X with X in (0, inf), got 'max_floqet<=2'"),
     (["--constraint", "max_floquet<=-1"], "--constraint takes max_floquet<=X with X in (0, inf)"),
     (["--constraint", "max_floquet<=nan"], "--constraint takes max_floquet<=X with X in (0, inf)"),

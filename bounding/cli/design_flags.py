@@ -15,7 +15,8 @@ def add(sub, h):
     p.add_argument("--constraint", default=None, metavar="max_floquet<=X",
                    help="keep the largest Floquet modulus at most X, X in (0, inf) (the passive gaits are unstable: "
                         "X >= 1)")
-    p.add_argument("--vary", default="kt", help="the design variables, comma-separated: kt, k_leg; default kt")
+    p.add_argument("--vary", default="kt", help="the design variables, comma-separated: kt, k_leg, E0 (with --bounds "
+                   "E0=LO:HI; --E0 is then where the search starts); default kt")
     p.add_argument("--bounds", default="", metavar="NAME=LO:HI,...",
                    help="bounds of the variables, e.g. kt=50:1000,k_leg=4000:16000; default kt=50:1000 and k_leg "
                         "from half to twice --k-leg")

@@ -198,13 +198,14 @@ def kt_direction(model) -> np.ndarray:
 
 @functools.lru_cache(maxsize=None)
 def shooting_sensitivity(kind: str, segments: tuple, steps: int, asymmetric: bool = False) -> ca.Function:
-    """(G_w, G_p, I, I_w, I_p) of the full-cycle shooting, I the GRF quadratures: for
-    `gait_sensitivities` only, so built on first use (virtual machine)."""
+    """(G_w, G_p, I, I_w, I_p, G_cond, I_cond) of the full-cycle shooting, I the GRF quadratures, cond =
+    [E0, xdot_c(0), thetadot1(0)]: for `gait_sensitivities` only, so built on first use (virtual machine)."""
     w, cond, p, G, X, _ = _cycle(kind, segments, steps, False, asymmetric)
     quad = X[model_of(kind, asymmetric).nx + 2:]
     return ca.Function("gait_sensitivity", [w, cond, p], [ca.jacobian(G, w), ca.jacobian(G, p), quad,
-                                                          ca.jacobian(quad, w), ca.jacobian(quad, p)],
-                       ["w", "cond", "p"], ["G_w", "G_p", "I", "I_w", "I_p"])
+                                                          ca.jacobian(quad, w), ca.jacobian(quad, p),
+                                                          ca.jacobian(G, cond), ca.jacobian(quad, cond)],
+                       ["w", "cond", "p"], ["G_w", "G_p", "I", "I_w", "I_p", "G_cond", "I_cond"])
 
 
 @functools.lru_cache(maxsize=None)

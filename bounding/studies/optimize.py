@@ -34,7 +34,7 @@ EPIGRAPHS = PEAKS + ("max_floquet",)  # the objectives that are the largest of s
 UNITS = {"peak_grf": " N", "peak_grf_vertical": " N", "impulse": " N s", "max_floquet": ""}
 FLOQUET_PIECES = 2  # the largest moduli max_floquet is the epigraph of: where the two largest meet, it has a kink
 FEASIBLE = 1e-6  # relative: how far past the constraint max_floquet <= X an answer may lie
-VARIABLES = {"kt": "k_t", "k_leg": "k_leg"}  # flag name -> gait_sensitivities' name
+VARIABLES = {"kt": "k_t", "k_leg": "k_leg", "E0": "E0"}  # flag name -> gait_sensitivities' name
 SAME_PEAK = 1e-7  # relative: two legs' peaks this close are one (the symmetric model's R-symmetric gaits)
 WARM_STEP = 0.02  # log x: the largest step of the warm starts along the branch (2 % in k_t)
 MAX_ITERATIONS = 60  # SLSQP's, a local search
@@ -116,13 +116,13 @@ class _Problem:
             x = self.design(y0 + (y - y0) * s / steps)
             params = self.params.replace(k_leg=x.get("k_leg", self.params.k_leg))
             guess = gait
-            gait = solve_gait(x.get("kt", guess.kt), self.E0, self.xdot, self.thetadot, params=params,
+            gait = solve_gait(x.get("kt", guess.kt), x.get("E0", self.E0), self.xdot, self.thetadot, params=params,
                               model=self.model, guess=guess, raise_on_failure=False)
             self.evaluations += 1
             if (not gait.success or not gait.peaks) and s == steps:  # next to a branch's end a warm start can
                 # converge to unknowns the simulation rejects: the gait continued from the cold start instead
-                gait = solve_gait(x.get("kt", guess.kt), self.E0, self.xdot, self.thetadot, params=params,
-                                  model=self.model, raise_on_failure=False)
+                gait = solve_gait(x.get("kt", guess.kt), x.get("E0", self.E0), self.xdot, self.thetadot,
+                                  params=params, model=self.model, raise_on_failure=False)
                 self.evaluations += 1
             if not gait.success or not gait.peaks:
                 raise OffBranch(f"no confirmed gait of the branch at {x}: {gait.message}")
@@ -205,6 +205,11 @@ def _search(E0, xdot, thetadot, vary, bounds, objective, params, model, starts, 
     if not vary or set(vary) - set(VARIABLES) or len(set(vary)) != len(vary):
         raise ValueError(f"vary must name some of {', '.join(VARIABLES)}, each once, got {','.join(vary)}")
     bounds = {**{"kt": (50.0, 1000.0), "k_leg": (0.5 * params.k_leg, 2.0 * params.k_leg)}, **(bounds or {})}
+    if "E0" in vary and "E0" not in bounds:
+        raise ValueError("--vary E0 needs its bounds: --bounds E0=LO:HI (J, above the energy floor)")
+    if "E0" in vary and not bounds["E0"][0] <= E0 <= bounds["E0"][1]:
+        raise ValueError(f"--E0 {E0:g} (the scan's energy, where the search starts) must lie in --bounds "
+                         f"E0={bounds['E0'][0]:g}:{bounds['E0'][1]:g}")
     for name in vary:
         lo, hi = bounds[name]
         if not (0 < lo < hi and math.isfinite(hi)):
@@ -223,14 +228,14 @@ def _search(E0, xdot, thetadot, vary, bounds, objective, params, model, starts, 
     if not members:
         return Design(False, "no_start", f"no confirmed gait of the branch in the bounds at E0 = {E0}, xdot = "
                       f"{xdot}, thetadot = {thetadot}", objective=objective)
-    known = [(np.log([g.kt if v == "kt" else k_leg0 for v in vary]), g) for g in members]
+    known = [(np.log([g.kt if v == "kt" else k_leg0 if v == "k_leg" else E0 for v in vary]), g) for g in members]
 
     def value_of(g):
         if objective == "max_floquet":
             return g.largest_floquet_modulus
         return max(getattr(g, objective)) if objective in PEAKS else g.impulse["total_vertical"]
 
-    scan = [({"kt": g.kt, "k_leg": k_leg0}, value_of(g)) for g in members]
+    scan = [({"kt": g.kt, "k_leg": k_leg0, "E0": E0}, value_of(g)) for g in members]
     problem = _Problem(E0, xdot, thetadot, vary, objective, params, model, known, max_floquet)
     # the branch's own extent in k_t bounds the search: its located end (a grazing, a branch end) if it has
     # one inside the bounds, else its last member; past it the gait is another or none
