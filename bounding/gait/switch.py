@@ -198,11 +198,11 @@ def branched(gait: Gait, at: dict | None = None) -> SwitchedBranch:
     """What is born where a Floquet multiplier of `gait` (found) crosses +1 along its k_t branch: the gaits at
     its touchdown angles gamma* (period_doubled's unknowns and rows, one stride) solve a system whose
     Jacobian at the crossing has a null space of dimension one or more. One: those gaits form one curve
-    through the crossing, and the multiplier at +1 is that curve's fold in k_t (its tangent's k_t component
-    vanishes there); no second family is born. The answer says so, with the evidence: the singular values, the
-    tangent's k_t component, and two gaits of the curve solved at v . (X - X*) = +-FOLD_STEP and confirmed
-    by the event-located simulation, both on the same side of k_t*. More than one: a branch point (or a
-    family at fixed angles, as the hop's); its other branch is not started here (the message says so)."""
+    through the crossing, and no other branch passes there at those angles. Two gaits of the curve, solved at
+    v . (X - X*) = +-FOLD_STEP and confirmed by the event-located simulation, say whether it folds in k_t
+    there (both on one side of k_t*) or crosses that k_t; the answer gives them with the singular values and
+    the tangent's k_t component. More than one: a branch point (or a family at fixed angles, as the hop's);
+    its other branch is not started here (the message says so)."""
     angles = np.array(gait.w[1:3], float)
     out = SwitchedBranch("branch", at or {"kind": "floquet_crossing", "kt": gait.kt, "test": "floquet_+1"},
                          angles=tuple(float(a) for a in angles), gait=gait)
@@ -224,17 +224,15 @@ def branched(gait: Gait, at: dict | None = None) -> SwitchedBranch:
         return np.r_[H, v @ ((Y - X0) / scale) - step], np.vstack([JY, v / scale]), None
 
     feasible = lambda Y: bool(np.all(np.abs(Y[1:3]) < math.pi / 2))  # noqa: E731
-    sides = []
+    sides = []  # the gait solved and confirmed at each side's curve point, None where the point was not solved
     for side in (+1, -1):
         sol = solve(lambda Y: on_curve(Y, side * FOLD_STEP, 0), X0 + side * FOLD_STEP * v * scale, tol=TOLERANCE,
                     max_iter=40, feasible=feasible)
-        g = _member(one, angles, sol.x, 0, n) if sol.converged else None
-        sides.append((sol, g))
-    found = [(sol, g) for sol, g in sides if g is not None and g.found]
-    kts = [g.kt for _, g in found]
+        sides.append(_member(one, angles, sol.x, 0, n) if sol.converged else None)
+    kts = [g.kt for g in sides if g is not None and g.success]  # confirmed by the simulation
     same_side = len(kts) == 2 and (kts[0] - gait.kt) * (kts[1] - gait.kt) > 0
     out.ends = [{"kt": g.kt, "side": side, "success": bool(g.success), "status": g.status.label,
-                 "member": g.as_dict()} for side, (_, g) in zip((+1, -1), sides) if g is not None]
+                 "member": g.as_dict()} for side, g in zip((+1, -1), sides) if g is not None]
     if same_side:
         out.message = (f"no branch is born at k_t = {gait.kt:.6g}: the gaits at its touchdown angles form one curve "
                        f"there (the one-stride system's null space is one-dimensional, its smallest singular values "

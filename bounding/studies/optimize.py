@@ -310,21 +310,19 @@ def _search(E0, xdot, thetadot, vary, bounds, objective, params, model, starts, 
         v = float(np.max(values)) if objective in EPIGRAPHS else float(values[0])
         y = res.x[:n]
         active, kkt = _kkt(problem, y, lo, hi, objective, vary, v, ends_at if "kt" in vary else {})
-        excess = float(np.max(problem.floquet_pieces(y)[0])) - max_floquet if max_floquet is not None else 0.0
-        if excess > FEASIBLE * max_floquet if max_floquet is not None else False:
+        largest = float(np.max(problem.floquet_pieces(y)[0])) if max_floquet is not None else None
+        if largest is not None and largest > max_floquet * (1 + FEASIBLE):
             failures.append(f"a local search from {problem.design(y0)} ended at {problem.design(y)} with max_floquet "
-                            f"{excess + max_floquet:.6g} > {max_floquet:g}")
+                            f"{largest:.6g} > {max_floquet:g}")
             continue
         if not any(np.allclose(y, m[0], rtol=0, atol=1e-6) for m in local):
             local.append((y, v, active, kkt))
         if best is None or v < best[0]:
             best = (v, res, active, kkt)
-    if best is None:
-        infeasible = max_floquet is not None and failures and all("max_floquet" in f for f in failures)
-        return Design(False, "infeasible" if infeasible else "not_converged",
-                      ("no design on the branch in the bounds meets max_floquet <= "
-                       f"{max_floquet:g} (the scan's least is {min(g.largest_floquet_modulus for g in members):.6g}): "
-                       if infeasible else "every local search left the branch: ") + "; ".join(failures),
+    if best is None:  # not infeasible: with a constraint, a start met it (a scan gait, or the least max_floquet's)
+        return Design(False, "not_converged", ("every local search left the branch: " if max_floquet is None else
+                                               f"no local search ended on the branch with max_floquet <= "
+                                               f"{max_floquet:g}: ") + "; ".join(failures),
                       objective=objective, evaluations=problem.evaluations, scan=scan)
     v, res, active, kkt = best
     y = res.x[:len(vary)]
