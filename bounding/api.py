@@ -130,6 +130,14 @@ def plot_gait(gait, path, samples=400):
     return draw(gait, path, samples)
 
 
+def plot_orbit(orbit, path, samples=400):
+    """A flexible body orbit's own picture (PNG) with its trajectory as CSV beside it (`bounding plot orbit`;
+    bounding.studies.gait_plot.plot_orbit)."""
+    from bounding.studies.gait_plot import plot_orbit as draw
+
+    return draw(orbit, path, samples)
+
+
 def animate_gait(gait, path, strides=3, fps=30, speed=0.25):
     """A gait's animation as a GIF (Pillow) or MP4 (ffmpeg) (`bounding animate gait`;
     bounding.studies.animation.animate_gait): {path, frames, size, writer, data}."""

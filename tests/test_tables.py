@@ -2,6 +2,7 @@
 keys as columns, units in df.attrs), --csv writing the same table, the atlas as a labelled xarray Dataset,
 and every row of the human table with its unit."""
 import math
+import pathlib
 
 import pandas as pd
 import pytest
@@ -94,6 +95,13 @@ def test_a_gaits_trajectory_is_its_cycle_with_phases_and_grf(tmp_path, capsys):
         assert im.size[0] > 800 and im.size[1] > 800
     back = pd.read_csv(tmp_path / "gait.csv")
     assert list(back.columns) == list(df.columns) and len(back) == len(df)
+    own = tmp_path / "own" / "gait.png"  # the gait draws itself: the same picture and table as the command's
+    assert g.plot(own) == own and (own.parent / "gait.csv").read_bytes() == (tmp_path / "gait.csv").read_bytes()
+    with Image.open(own) as a, Image.open(png) as b:
+        assert a.size == b.size
+    shown = g.animate(tmp_path / "gait.gif", strides=1, fps=8)
+    with Image.open(shown["path"]) as im:  # str, as in the JSON
+        assert im.format == "GIF" and im.n_frames == shown["frames"] > 3
 
 
 def test_an_orbits_trajectory_is_its_flight_between_touchdowns_and_plot_orbit_draws_it(tmp_path, capsys):
@@ -115,3 +123,7 @@ def test_an_orbits_trajectory_is_its_flight_between_touchdowns_and_plot_orbit_dr
     back = pd.read_csv(tmp_path / "orbit.csv")
     assert list(back.columns) == list(df.columns) and np.allclose(back.to_numpy(), df.to_numpy(), rtol=1e-15, atol=0)
     assert png.stat().st_size > 20_000
+    own = tmp_path / "own" / "orbit.png"  # the orbit draws itself, as the command does
+    assert o.plot(own, samples=200) == own and pd.read_csv(own.parent / "orbit.csv").equals(back)
+    shown = o.animate(tmp_path / "orbit.gif", periods=1, fps=8)
+    assert shown["frames"] >= 3 and pathlib.Path(shown["path"]).stat().st_size > 0

@@ -166,6 +166,20 @@ class Orbit(Verdict):
         df.attrs["units"] = {"t": "s", "y": "m", "theta": "rad", "ydot": "m/s", "thetadot": "rad/s", "feet_height": "m"}
         return df
 
+    def plot(self, path, samples: int = 400):
+        """This orbit's own picture over one period as a PNG at path, its trajectory as CSV beside it
+        (bd.plot_orbit, `bounding plot orbit`). The path written."""
+        import bounding  # the drawing lives in the figures' layer; the package names it (bounding.api)
+
+        return bounding.plot_orbit(self, path, samples)
+
+    def animate(self, path, periods: int = 3, fps: int = 30, speed: float = 0.25) -> dict:
+        """This orbit as an animation at path: a GIF by Pillow, or MP4 where ffmpeg is present (bd.animate_orbit,
+        `bounding animate orbit`): {path, frames, size, writer, data}."""
+        import bounding
+
+        return bounding.animate_orbit(self, path, periods=periods, fps=fps, speed=speed)
+
     def as_dict(self) -> dict:
         """The JSON form of the CLI (`bounding orbit --json`); measured fields null unless found."""
         m = (lambda v: v) if self.found else (lambda v: None)  # noqa: E731

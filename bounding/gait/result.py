@@ -118,6 +118,21 @@ class Gait(Verdict):
         df.attrs["events"] = [(float(t), name) for t, name in sim.events]
         return df
 
+    def plot(self, path, samples: int = 400):
+        """This gait's own picture over one cycle as a PNG at path, its trajectory as CSV beside it (bd.plot_gait,
+        `bounding plot gait`): y_c, the pitches and the bend with the phases shaded, both legs' GRF with the
+        located peaks, the stick figure at the events. The path written."""
+        import bounding  # the drawing lives in the figures' layer; the package names it (bounding.api)
+
+        return bounding.plot_gait(self, path, samples)
+
+    def animate(self, path, strides: int = 3, fps: int = 30, speed: float = 0.25) -> dict:
+        """This gait as an animation at path: a GIF by Pillow, or MP4 where ffmpeg is present (bd.animate_gait,
+        `bounding animate gait`): {path, frames, size, writer, data}."""
+        import bounding
+
+        return bounding.animate_gait(self, path, strides=strides, fps=fps, speed=speed)
+
     def apex_state(self) -> np.ndarray:
         """The apex state of the gait (under (31) in the symmetric model), x = [q, qdot]."""
         return np.array(self.dynamics.apex_of(self.w, len(self.segments), [self.E0, self.xdot, self.thetadot],
