@@ -133,6 +133,21 @@ def test_the_gait_moves_smoothly_with_the_mass_split(bounding_case):
         assert abs(ift[f"peak_grf_{key}"]["split"] - fd) <= 1e-3 * abs(fd)
 
 
+def test_an_asymmetric_neighbour_at_other_parameters_is_continued_to_the_gait_a_cold_solve_finds(bounding_case):
+    """solve_gait from a gait of the asymmetric model 3 % away in k_t and 0.4 kg in m2: the homotopy in p from it
+    (k_t included) reaches the gait the cold solve (the paper's gait at the means, continued) finds. A Newton
+    solve from such a neighbour stalled at a residual of 2e-6 (60 iterations at each of three step levels:
+    the full-cycle system is overdetermined and ill-conditioned) and answered not_converged where a gait is."""
+    _, _, branch = bounding_case
+    g = branch.members[1]
+    target, kt = g.params.replace(m2=g.params.m2 - 0.4), g.kt * 1.03
+    warm = solve_gait(kt, g.E0, g.xdot, g.thetadot, params=target, guess=g)
+    cold = solve_gait(kt, g.E0, g.xdot, g.thetadot, params=target)
+    assert warm.success and cold.success and warm.asymmetric and warm.kt == kt
+    assert warm.segments == cold.segments and np.allclose(warm.w, cold.w, rtol=0, atol=1e-8)
+    assert np.array_equal(warm.p, cold.p) and "continued from the gait at k_t = " in warm.message
+
+
 def test_asymmetric_bounding_is_isolated_and_the_hop_keeps_its_family(bounding_case):
     _, _, branch = bounding_case
     report = rank_report(branch.members[-1])

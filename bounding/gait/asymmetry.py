@@ -192,11 +192,11 @@ def _separated(start: Gait, line: Homotopy) -> Gait:
 
 def _member(pieces, line, s) -> Gait:
     """The gait at s from the traced curves (interpolated, then solved and confirmed); not found beyond them."""
-    params = parameters_of(line.at(s))
+    params, kt = parameters_of(line.at(s)), float(line.at(s)[GAIT_INDEX["k_t"]])  # k_t moves with p where it differs
     for start, curve in pieces:
         found = on_curve(curve, s)
         if found is not None:
-            return shoot(start.kt, start.E0, start.xdot, start.thetadot, params=params, model=start.model,
+            return shoot(kt, start.E0, start.xdot, start.thetadot, params=params, model=start.model,
                          guess=as_guess(start, *found, params=params))
     start, curve = pieces[-1]
     reach = max(float(c.X[:, -1].max()) for _, c in pieces)
@@ -219,15 +219,21 @@ def _not_found(start, line, s, message):
                           message, status=Status.NO_START)
 
 
-def continued_to_asymmetric(sym: Gait, params: Parameters) -> Gait:
-    """The gait of the asymmetric model at PARAMS: SYM, the paper's gait at the pairs' means (a cold solve),
-    continued along the straight homotopy to the requested values. Never raises on a failed solve."""
-    if not sym.found:
-        return Gait.not_found(sym.kt, sym.E0, sym.xdot, sym.thetadot, sym.model, params, "no symmetric gait at the "
-                              f"mean parameters to continue from: {sym.message}", residual=sym.residual,
-                              status=sym.status)
-    line = Homotopy(params.mean().gait_vector(sym.kt), params.gait_vector(sym.kt))
-    gait = trace_homotopy(sym, line, [1.0]).members[0]
+def continued_to_asymmetric(start: Gait, params: Parameters, kt: float | None = None) -> Gait:
+    """The gait of the asymmetric model at PARAMS and k_t = kt (default start.kt): START, a found gait (the
+    paper's at the pairs' means, or one of the asymmetric model at other parameters), continued along the
+    straight homotopy in p (k_t included) to the requested values. A Newton solve from an asymmetric neighbour
+    1 % away in k_t or 0.1 kg in m2 can stall at a residual of 1e-6 (its full-cycle system is overdetermined and
+    ill-conditioned, smallest singular value 6e-4 of the largest 3e3); the homotopy's corrector steps are
+    short. Never raises on a failed solve."""
+    kt = start.kt if kt is None else float(kt)
+    if not start.found:
+        return Gait.not_found(kt, start.E0, start.xdot, start.thetadot, start.model, params, "no gait to continue "
+                              f"from: {start.message}", residual=start.residual, status=start.status)
+    p_a = np.asarray(start.p, float) if start.asymmetric else start.params.gait_vector(start.kt)
+    line = Homotopy(p_a, params.gait_vector(kt))
+    gait = trace_homotopy(start, line, [1.0]).members[0]
     if gait.found:
-        gait.message += " (continued from the symmetric gait at the mean fore/hind parameters, hips at L)"
+        gait.message += (" (continued from the symmetric gait at the mean fore/hind parameters, hips at L)"
+                         if not start.asymmetric else f" (continued from the gait at {_values(line, 0.0)})")
     return gait

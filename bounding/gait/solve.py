@@ -8,8 +8,11 @@ REFERENCE_KT instead.
 """
 from __future__ import annotations
 
+import numpy as np
+
 from bounding.gait.asymmetry import continued_to_asymmetric
 from bounding.gait.branch import member_at, trace_branch
+from bounding.gait.model import model as model_of
 from bounding.gait.result import Gait
 from bounding.gait.segments import STEPS
 from bounding.gait.shooting import shoot
@@ -42,8 +45,16 @@ def solve_gait(kt, E0, xdot, thetadot, *, params: Parameters = PAPER, model="fle
     solve whose start does not give a gait of the paper's branch is continued in k_t from the cold gait at
     REFERENCE_KT (Fig. 6's k_t) instead, and says so in its message. Fore/hind asymmetric parameters
     (Parameters.symmetric False): the gait at the pairs' means continued to them
-    (bounding.gait.asymmetry), unless the guess is a gait of the asymmetric model.
+    (bounding.gait.asymmetry), unless the guess is a gait of the asymmetric model; a guess of the asymmetric
+    model at other parameters (k_t among them) and the same (E0, xdot, thetadot) is continued to these along
+    the homotopy in p.
     """
+    if isinstance(guess, Gait) and guess.asymmetric and guess.found and (guess.E0, guess.xdot, guess.thetadot) == \
+            (E0, xdot, thetadot) and not np.array_equal(guess.p, model_of(model, True).vector(params, kt)):
+        gait = continued_to_asymmetric(guess, params, kt)  # an asymmetric neighbour at other parameters
+        if raise_on_failure and not gait.found:
+            raise GaitNotFound(gait)
+        return gait
     if not params.symmetric and not (isinstance(guess, Gait) and guess.asymmetric):
         sym = solve_gait(kt, E0, xdot, thetadot, params=params.mean(), model=model, raise_on_failure=False,
                          progress=progress)
