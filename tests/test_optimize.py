@@ -9,7 +9,7 @@ import bounding as bd
 from bounding.cli.main import main
 from bounding.gait import gait_family, solve_gait
 from bounding.parameters import PAPER
-from bounding.studies.optimize import _Problem, gradient_check
+from bounding.studies.design_problem import DesignProblem, gradient_check
 
 
 @pytest.mark.parametrize("objective", ["peak_grf", "peak_grf_vertical", "impulse", "max_floquet"])
@@ -18,8 +18,45 @@ def test_the_gradients_are_the_central_differences(objective):
     of converged gaits (h = 1e-4 in the logs), case 3 at k_t = 250, E0 = 300 J."""
     gait = solve_gait(250.0, 300.0, 1.0, -0.4)
     y = np.log([250.0, PAPER.k_leg, 300.0])
-    problem = _Problem(300.0, 1.0, -0.4, ("kt", "k_leg", "E0"), objective, PAPER, "flexible", [(y, gait)])
+    problem = DesignProblem(300.0, 1.0, -0.4, ("kt", "k_leg", "E0"), objective, PAPER, "flexible", [(y, gait)])
     assert gradient_check(problem, y) < 1e-6
+
+
+@pytest.mark.parametrize("objective,vary", [("peak_grf", ("m2", "D2")), ("max_floquet", ("k_leg2",))])
+def test_the_gradients_in_the_fore_and_hind_values_are_the_central_differences(objective, vary):
+    """The same in the fore/hind asymmetric model (case 2 at k_t = 250, E0 = 300 J, m2 = 18, k_leg2 = 8500, the
+    hips at D1 = D2 = L = 0.19 m, the paper's layout), each side of every central difference a gait continued
+    there along the homotopy in p. Extrapolated (Richardson, h = 1e-4 and 5e-5): the plain central difference's
+    O(h^2) error is 7e-5 relative in D2 at h = 1e-4, falling 100-fold at h = 1e-5, where the solves' noise is
+    1e-5 in k_t."""
+    params = PAPER.replace(m2=18.0, k_leg2=8500.0)
+    gait = solve_gait(250.0, 300.0, 0.5, -0.2, params=params)
+    assert gait.success and gait.asymmetric
+    y = np.log([{"m2": 18.0, "k_leg2": 8500.0, "D2": 0.19}[v] for v in vary])
+    problem = DesignProblem(300.0, 0.5, -0.2, vary, objective, params, "flexible", [(y, gait)])
+    assert gradient_check(problem, y, extrapolated=True) < 1e-5
+
+
+def test_the_fore_mass_that_makes_the_gait_least_unstable_and_where_its_branch_folds():
+    """Case 2 at k_t = 250, E0 = 300 J, the fore body's mass m2 in [14, 18.4] kg (the hind's 18.4, where the
+    search starts): the largest Floquet modulus is least inside, where a multiplier near -1.29 and one near +1.29
+    have equal moduli (a kink of max_floquet); gaits solved 0.02 kg either side (continued from it) are less
+    stable. Below, the branch along m2 folds near 16.06 kg: the search stays above it,
+    and the homotopy from the means finds no gait at 15.9 kg."""
+    design = bd.optimize(E0=300, xdot=0.5, thetadot=-0.2, vary="m2", bounds={"m2": (14.0, 18.4)},
+                         objective="max_floquet", scan_points=4)
+    assert design.success and design.kkt_residual < 1e-5, design.message
+    m2, value = design.x["m2"], design.value
+    assert 16.1 < m2 < 16.4 and 1.2 < value < 1.36 and len(design.active) == 2  # both moduli active: interior
+    moduli = sorted(abs(design.gait.floquet_nontrivial))
+    assert moduli[-1] == pytest.approx(moduli[-2], rel=1e-6) == pytest.approx(value, rel=1e-12)
+    assert all(s["value"] >= value for s in design.as_dict()["scan"])
+    for side in (-0.02, 0.02):
+        g = solve_gait(250.0, 300.0, 0.5, -0.2, params=PAPER.replace(m2=m2 + side), guess=design.gait)
+        assert g.success and g.largest_floquet_modulus > value
+    assert min(s["x"]["m2"] for s in design.as_dict()["scan"]) > 16.0  # the scan along m2 stops at the fold
+    beyond = solve_gait(250.0, 300.0, 0.5, -0.2, params=PAPER.replace(m2=15.9), raise_on_failure=False)
+    assert not beyond.found and "folds back" in beyond.message
 
 
 def test_a_stability_constraint_below_the_least_max_floquet_is_infeasible_and_says_where_the_least_is(capsys):
@@ -144,6 +181,10 @@ def test_the_command_prints_the_design_as_json(capsys):
     (["--thetadot-ratio", "-0.4"], "give --thetadot or --thetadot-ratio (one of them)"),
     (["--vary", "kt,E0"], "--vary E0 needs its bounds: --bounds E0=LO:HI"),
     (["--vary", "E0", "--bounds", "E0=310:320"], "--E0 300 (the scan's energy, where the search starts) must lie in"),
+    (["--vary", "m2"], "--vary m2 needs its bounds: --bounds m2=LO:HI"),
+    (["--vary", "m2,E0", "--bounds", "m2=15:19,E0=290:310"], "--vary E0 with fore/hind values: not offered"),
+    (["--vary", "k_leg,k_leg2", "--bounds", "k_leg2=4000:9000"], "--vary k_leg with k_leg1 or k_leg2"),
+    (["--vary", "m3"], "--vary must name some of kt, k_leg, E0, m1, m2"),
     (["--constraint", "max_floqet<=2"], "--constraint takes max_floquet<=X with X in (0, inf), got 'max_floqet<=2'"),
     (["--constraint", "max_floquet<=-1"], "--constraint takes max_floquet<=X with X in (0, inf)"),
     (["--constraint", "max_floquet<=nan"], "--constraint takes max_floquet<=X with X in (0, inf)"),

@@ -16,7 +16,9 @@ def add(sub, h):
                    help="keep the largest Floquet modulus at most X, X in (0, inf) (the passive gaits are unstable: "
                         "X >= 1)")
     p.add_argument("--vary", default="kt", help="the design variables, comma-separated: kt, k_leg, E0 (with --bounds "
-                   "E0=LO:HI; --E0 is then where the search starts); default kt")
+                   "E0=LO:HI; --E0 is then where the search starts), and the fore/hind values m1, m2, J1, J2, L1, L2, "
+                   "l1, l2, k_leg1, k_leg2, D1, D2 (the asymmetric model; each with --bounds NAME=LO:HI, its start "
+                   "its flag's value, e.g. --m2, where inside them; not with E0); default kt")
     p.add_argument("--bounds", default="", metavar="NAME=LO:HI,...",
                    help="bounds of the variables, e.g. kt=50:1000,k_leg=4000:16000; default kt=50:1000 and k_leg "
                         "from half to twice --k-leg")

@@ -120,7 +120,6 @@ class AsymmetryBranch:
     special_points: list = field(default_factory=list)  # dicts: kind, s, reason, test
     pieces: list = field(default_factory=list)  # (the gait whose segment list a curve has, the Curve)
 
-
 MAX_SWITCHES = 4  # event-order swaps followed along one homotopy
 
 
@@ -217,6 +216,30 @@ def _values(line: Homotopy, s: float) -> str:
 def _not_found(start, line, s, message):
     return Gait.not_found(start.kt, start.E0, start.xdot, start.thetadot, start.model, parameters_of(line.at(s)),
                           message, status=Status.NO_START)
+
+
+def branch_along(start: Gait, params: Parameters, points: int) -> tuple[list, float, dict | None]:
+    """(members, reach, end) of the branch of the asymmetric model's gaits from START (a found gait of either
+    model) along the homotopy in p to PARAMS at start's k_t: the confirmed members at `points` equal steps of
+    s in (0, 1] up to the reach, the s up to which the branch goes (its first fold, where it turns back; or
+    where it ends, a branch end or a grazing; or where its curve stops), and that special point (None where
+    there is none, as where the curve reaches s = 1)."""
+    p_a = np.asarray(start.p, float) if start.asymmetric else start.params.gait_vector(start.kt)
+    branch = trace_homotopy(start, Homotopy(p_a, params.gait_vector(start.kt)), np.linspace(0, 1, points + 1)[1:])
+    s_along = np.concatenate([curve.X[:, -1] for _, curve in branch.pieces])  # in the curves' order
+    back = np.flatnonzero(np.diff(s_along) < 0)
+    if back.size:  # it turns back: at its first fold, located between the last points before and after it
+        turn = float(s_along[back[0]])
+        folds = [sp for sp in branch.special_points if sp["kind"] == "fold" and turn <= sp["s"] <= turn + 0.05]
+        end = min(folds, key=lambda sp: sp["s"]) if folds else None
+        reach = end["s"] if end else turn
+    else:  # a terminal end is the curve's last point (its last step may pass s = 1)
+        reach = min(1.0, float(s_along[-1]))
+        ends = [sp for sp in branch.special_points if sp["kind"] in ("branch_end", "grazing")
+                and abs(sp["s"] - reach) <= 1e-9]
+        end = ends[0] if ends else None
+    found = [g for g, s in zip(branch.members, branch.s) if g.success and g.peaks and s <= reach]
+    return found, reach, end
 
 
 def continued_to_asymmetric(start: Gait, params: Parameters, kt: float | None = None) -> Gait:

@@ -91,11 +91,11 @@ def gait_sensitivities(gait, directions: dict | None = None) -> dict:
 FLOQUET_STEP = 1e-6  # relative: the central difference of DP along the implicit function theorem's tangent
 
 
-def floquet_sensitivities(gait, parameters=("k_t", "k_leg")) -> tuple[np.ndarray, dict]:
+def floquet_sensitivities(gait, parameters=("k_t", "k_leg"), directions: dict | None = None) -> tuple[np.ndarray, dict]:
     """(|lambda_i|, {name: d|lambda_i|/d name}) of the nontrivial Floquet multipliers of the apex return map
     at fixed touchdown angles (those of gait.floquet_nontrivial, in their order), at fixed E0, xdot_c(0),
     thetadot1(0) (and along E0, "E0" among `parameters`, at fixed p; its column of G by central differences of
-    the compiled residual). The tangent (dw, dp) of the gait along each parameter comes from the implicit function
+    the compiled residual; and along `directions`, name: a vector in the gait's p, as in gait_sensitivities). The tangent (dw, dp) of the gait along each parameter comes from the implicit function
     theorem on the shooting system; a simple multiplier moves by u^H dDP v / u^H v (v, u its right and left
     eigenvectors) and its modulus by Re(conj(lambda) dlambda) / |lambda|. dDP, the derivative of the return
     map's Jacobian along the tangent, is a central difference of the compiled Poincare blocks at
@@ -103,10 +103,20 @@ def floquet_sensitivities(gait, parameters=("k_t", "k_leg")) -> tuple[np.ndarray
     AD, on CasADi's virtual machine, took 2.9 s a direction against 20 ms."""
     if not gait.found or not gait.floquet_nontrivial.size:
         raise ValueError(f"no Floquet sensitivities of a gait that was not found and measured ({gait.message})")
-    names, D = _directions(gait, None)
+    names, D = _directions(gait, directions)
     newton, poincare, residual = (buffered(f) for f in full_shooting(gait.model, tuple(gait.segments), gait.steps,
                                                                      gait.asymmetric))
     cond, p, K = np.array([gait.E0, gait.xdot, gait.thetadot]), np.asarray(gait.p, float), len(gait.segments)
+    mdl = gait.dynamics
+
+    def DP(w, p, c):
+        x0 = np.array(mdl.apex_of(w, K, c, p)).ravel()
+        return return_map_jacobian(*poincare(x0, w[1:3], w[3:3 + K], p))
+
+    lam, V = np.linalg.eig(DP(np.asarray(gait.w, float), p, cond))
+    idx = [int(np.argmin(np.abs(lam - m))) for m in gait.floquet_nontrivial]
+    if not parameters:  # the moduli alone
+        return np.abs(lam[idx]), {}
     dirs, columns = [], []  # per parameter: (dp, dcond, h) and G's derivative along it
     Gw = None
     for name in parameters:
@@ -124,15 +134,7 @@ def floquet_sensitivities(gait, parameters=("k_t", "k_leg")) -> tuple[np.ndarray
     rows = extra_rows(gait)
     dw = -np.linalg.lstsq(np.vstack([Gw, rows]), np.vstack([np.column_stack(columns),
                                                            np.zeros((len(rows), len(columns)))]), rcond=None)[0]
-    mdl = gait.dynamics
-
-    def DP(w, p, c):
-        x0 = np.array(mdl.apex_of(w, K, c, p)).ravel()
-        return return_map_jacobian(*poincare(x0, w[1:3], w[3:3 + K], p))
-
-    lam, V = np.linalg.eig(DP(np.asarray(gait.w, float), p, cond))
     U = np.linalg.inv(V)  # rows: the left eigenvectors, scaled so that U V = I
-    idx = [int(np.argmin(np.abs(lam - m))) for m in gait.floquet_nontrivial]
     out = {}
     for j, (name, (dp, dc, h)) in enumerate(zip(parameters, dirs)):
         dDP = (DP(gait.w + h * dw[:, j], p + h * dp, cond + h * dc)

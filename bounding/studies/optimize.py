@@ -24,19 +24,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from bounding.gait import gait_family, gait_sensitivities, solve_gait
-from bounding.gait.sensitivity import floquet_sensitivities
+from bounding.gait import gait_family, solve_gait
+from bounding.gait.asymmetry import branch_along, lift
 from bounding.parameters import PAPER, Parameters
+from bounding.studies.design_problem import (EPIGRAPHS, FORE_HIND, OBJECTIVES, PEAKS, VARIABLES, DesignProblem,
+                                             OffBranch)
 
-OBJECTIVES = ("peak_grf", "peak_grf_vertical", "impulse", "max_floquet")
-PEAKS = ("peak_grf", "peak_grf_vertical")  # the objectives that are the larger of the two legs' peaks
-EPIGRAPHS = PEAKS + ("max_floquet",)  # the objectives that are the largest of several smooth pieces
 UNITS = {"peak_grf": " N", "peak_grf_vertical": " N", "impulse": " N s", "max_floquet": ""}
-FLOQUET_PIECES = 2  # the largest moduli max_floquet is the epigraph of: where the two largest meet, it has a kink
 FEASIBLE = 1e-6  # relative: how far past the constraint max_floquet <= X an answer may lie
-VARIABLES = {"kt": "k_t", "k_leg": "k_leg", "E0": "E0"}  # flag name -> gait_sensitivities' name
 SAME_PEAK = 1e-7  # relative: two legs' peaks this close are one (the symmetric model's R-symmetric gaits)
-WARM_STEP = 0.02  # log x: the largest step of the warm starts along the branch (2 % in k_t)
 MAX_ITERATIONS = 60  # SLSQP's, a local search
 END_MARGIN = 1e-6  # relative: how far inside a located branch end the search stays (the gait grazes there)
 KKT_TOLERANCE = 1e-5  # the KKT residual (_kkt), in log x and the objective relative to its value
@@ -52,10 +48,6 @@ def parse_constraint(text: str) -> float:
     if name != "max_floquet" or not sep or not 0 < x < math.inf:
         raise ValueError(f"--constraint takes max_floquet<=X with X in (0, inf), got {text!r}")
     return x
-
-
-class OffBranch(Exception):
-    """A trial design at which the gait of the branch was not found."""
 
 
 @dataclass
@@ -88,102 +80,6 @@ class Design:
                 "gait": self.gait.as_dict() if self.gait is not None else None}
 
 
-class _Problem:
-    """The gait, its objective pieces and their gradients at designs y = log x, each solve warm-started from
-    the nearest gait met so far."""
-
-    def __init__(self, E0, xdot, thetadot, vary, objective, params, model, known, max_floquet=None):
-        self.E0, self.xdot, self.thetadot, self.vary = E0, xdot, thetadot, vary
-        self.objective, self.params, self.model = objective, params, model
-        self.max_floquet = max_floquet  # the constraint's bound X, or None
-        self.known = list(known)  # (y, gait)
-        self.evaluations = 0
-        self._last = None
-        self._pieces = {}
-
-    def design(self, y) -> dict:
-        return {name: float(math.exp(v)) for name, v in zip(self.vary, y)}
-
-    def gait(self, y):
-        y = np.array(y, float)  # a copy: SLSQP changes its iterate in place, and the last design is kept
-        if self._last is not None and np.array_equal(self._last[0], y):
-            return self._last[1]
-        y0, gait = min(self.known, key=lambda k: float(np.linalg.norm(k[0] - y)))
-        # along the branch from the nearest gait met, in steps of at most WARM_STEP in log x: a solve from far
-        # can land on the other sheet next to a fold (the branch's end), which is no gait of the branch
-        steps = max(1, math.ceil(float(np.linalg.norm(y - y0)) / WARM_STEP))
-        for s in range(1, steps + 1):
-            x = self.design(y0 + (y - y0) * s / steps)
-            params = self.params.replace(k_leg=x.get("k_leg", self.params.k_leg))
-            guess = gait
-            gait = solve_gait(x.get("kt", guess.kt), x.get("E0", self.E0), self.xdot, self.thetadot, params=params,
-                              model=self.model, guess=guess, raise_on_failure=False)
-            self.evaluations += 1
-            if (not gait.success or not gait.peaks) and s == steps:  # next to a branch's end a warm start can
-                # converge to unknowns the simulation rejects: the gait continued from the cold start instead
-                gait = solve_gait(x.get("kt", guess.kt), x.get("E0", self.E0), self.xdot, self.thetadot,
-                                  params=params, model=self.model, raise_on_failure=False)
-                self.evaluations += 1
-            if not gait.success or not gait.peaks:
-                raise OffBranch(f"no confirmed gait of the branch at {x}: {gait.message}")
-        self.known.append((y, gait))
-        self._last = (y, gait)
-        return gait
-
-    def pieces(self, y):
-        """(values, gradients in y): the two legs' peaks (peak_grf, peak_grf_vertical), the total vertical
-        impulse, or the nontrivial Floquet multipliers' moduli (max_floquet)."""
-        return self._cached(y)[0]
-
-    def floquet_pieces(self, y):
-        """(|lambda_i|, their gradients in y): the FLOQUET_PIECES largest of the nontrivial multipliers' moduli
-        (one of each conjugate pair), the largest first."""
-        return self._cached(y)[1]
-
-    def _cached(self, y):
-        key = np.asarray(y, float).tobytes()
-        if key not in self._pieces:
-            gait = self.gait(y)
-            x = self.design(y)
-            scale = np.array([x[name] for name in self.vary])  # d/dlog x = x d/dx
-            wanted = self.objective == "max_floquet" or self.max_floquet is not None
-            floquet = self._floquet(gait, scale) if wanted else None
-            self._pieces[key] = (floquet if self.objective == "max_floquet" else self._measured(gait, scale), floquet)
-        return self._pieces[key]
-
-    def _floquet(self, gait, scale):
-        moduli, d = floquet_sensitivities(gait, tuple(VARIABLES[v] for v in self.vary))
-        keep = [i for i, lam in enumerate(gait.floquet_nontrivial) if lam.imag >= 0]
-        keep = sorted(keep, key=lambda i: -moduli[i])[:FLOQUET_PIECES]  # the largest first, a fixed number: the
-        # pieces keep their places from design to design (a complex pair that turns into two reals adds one)
-        return moduli[keep], np.array([[d[VARIABLES[v]][i] for v in self.vary] for i in keep]) * scale
-
-    def _measured(self, gait, scale):
-        sens = gait_sensitivities(gait)
-        if self.objective in PEAKS:
-            values = np.array(getattr(gait, self.objective), float)
-            grads = np.array([[sens[f"{self.objective}_{leg}"][VARIABLES[v]] for v in self.vary]
-                              for leg in ("hind", "fore")])
-        else:
-            values = np.array([gait.impulse["total_vertical"]])
-            grads = np.array([[sens["impulse_hind_vertical"][VARIABLES[v]] + sens["impulse_fore_vertical"][VARIABLES[v]]
-                               for v in self.vary]])
-        return values, grads * scale
-
-
-def gradient_check(problem: _Problem, y, h=1e-4) -> float:
-    """The largest relative difference between the IFT gradient and central differences at y (each side a
-    converged gait)."""
-    _, grads = problem.pieces(y)
-    worst = 0.0
-    for j in range(len(y)):
-        e = np.eye(len(y))[j] * h
-        fd = (problem.pieces(y + e)[0] - problem.pieces(y - e)[0]) / (2 * h)
-        worst = max(worst, float(np.max(np.abs(fd - grads[:, j]) / np.maximum(np.abs(fd), 1e-9))))
-        problem.pieces(y)  # back at y: the cache holds its gait
-    return worst
-
-
 def optimize(*, E0, xdot, thetadot, vary=("kt",), bounds=None, objective="peak_grf", params: Parameters = PAPER,
              model="flexible", starts=3, scan_points=12, max_floquet=None) -> Design:
     """The design in `vary` (kt, k_leg) within `bounds` (name: (lo, hi)) that minimises `objective` (module
@@ -202,8 +98,18 @@ def _search(E0, xdot, thetadot, vary, bounds, objective, params, model, starts, 
     if max_floquet is not None and not (0 < max_floquet < math.inf):
         raise ValueError(f"the constraint max_floquet<=X needs 0 < X < inf, got {max_floquet}")
     vary = tuple(vary)
-    if not vary or set(vary) - set(VARIABLES) or len(set(vary)) != len(vary):
-        raise ValueError(f"vary must name some of {', '.join(VARIABLES)}, each once, got {','.join(vary)}")
+    if not vary or set(vary) - set(VARIABLES) - set(FORE_HIND) or len(set(vary)) != len(vary):
+        raise ValueError(f"--vary must name some of {', '.join(VARIABLES)}, {', '.join(FORE_HIND)}, each once, got "
+                         f"{','.join(vary)}")
+    sides = tuple(v for v in vary if v in FORE_HIND)
+    if sides and "E0" in vary:
+        raise ValueError("--vary E0 with fore/hind values: not offered (the asymmetric gait is continued in the "
+                         "parameters, at fixed E0)")
+    if "k_leg" in vary and {"k_leg1", "k_leg2"} & set(vary):
+        raise ValueError("--vary k_leg with k_leg1 or k_leg2: vary both legs' own stiffnesses instead")
+    for name in sides:
+        if name not in (bounds or {}):
+            raise ValueError(f"--vary {name} needs its bounds: --bounds {name}=LO:HI")
     bounds = {**{"kt": (50.0, 1000.0), "k_leg": (0.5 * params.k_leg, 2.0 * params.k_leg)}, **(bounds or {})}
     if "E0" in vary and "E0" not in bounds:
         raise ValueError("--vary E0 needs its bounds: --bounds E0=LO:HI (J, above the energy floor)")
@@ -217,7 +123,12 @@ def _search(E0, xdot, thetadot, vary, bounds, objective, params, model, starts, 
     kt_lo, kt_hi = bounds["kt"] if "kt" in vary else (250.0, 250.0)
     # the scan along the branch in k_t at the bounds' middle k_leg: where the branch is, and the starts
     k_leg0 = math.sqrt(bounds["k_leg"][0] * bounds["k_leg"][1]) if "k_leg" in vary else params.k_leg
-    base = params.replace(k_leg=k_leg0)
+    # a fore/hind variable starts at its value in params where that is inside its bounds (the paper's gait at
+    # equal values), else at the bounds' geometric middle
+    now = {v: _value(params, v) for v in sides}
+    side0 = {v: now[v] if bounds[v][0] <= now[v] <= bounds[v][1] else math.sqrt(bounds[v][0] * bounds[v][1])
+             for v in sides}
+    base = params.replace(k_leg=k_leg0, **side0)
     if "kt" in vary:
         fam = gait_family(E0, xdot, thetadot, kt_min=kt_lo, kt_max=kt_hi, points=scan_points, params=base, model=model,
                           floquet_crossings=False)
@@ -225,28 +136,60 @@ def _search(E0, xdot, thetadot, vary, bounds, objective, params, model, starts, 
     else:
         g = solve_gait(params.k_t or 250.0, E0, xdot, thetadot, params=base, model=model, raise_on_failure=False)
         members = [g] if g.success and g.peaks else []
+    if sides:  # in the asymmetric model, whose p holds the fore/hind variables
+        members = [g if g.asymmetric else lift(g) for g in members]
+        members = [g for g in members if g.success and g.peaks]
+    kt_members = members  # the k_t scan's, in k_t
     if not members:
         return Design(False, "no_start", f"no confirmed gait of the branch in the bounds at E0 = {E0}, xdot = "
                       f"{xdot}, thetadot = {thetadot}", objective=objective)
-    known = [(np.log([g.kt if v == "kt" else k_leg0 if v == "k_leg" else E0 for v in vary]), g) for g in members]
+    start = {"k_leg": k_leg0, "E0": E0, **side0}
 
     def value_of(g):
         if objective == "max_floquet":
             return g.largest_floquet_modulus
         return max(getattr(g, objective)) if objective in PEAKS else g.impulse["total_vertical"]
 
-    scan = [({"kt": g.kt, "k_leg": k_leg0, "E0": E0}, value_of(g)) for g in members]
-    problem = _Problem(E0, xdot, thetadot, vary, objective, params, model, known, max_floquet)
+    def at(g):  # a gait's design: its k_t and fore/hind values, the others at the start's
+        return {"kt": g.kt, **start, **{v: _value(g.params, v) for v in sides}}
+
+    # the branch's extent along each fore/hind variable (from the scan's least gait, the others fixed) bounds
+    # the search as the k_t scan's does; with k_t fixed, the scan along the first of them gives the starts
+    extent, side_ends = {}, {}
+    for v in sides:
+        g0, along = min(members, key=value_of), []
+        for side, limit in ((0, bounds[v][0]), (1, bounds[v][1])):
+            if limit == side0[v]:  # the start on this bound: nothing to trace
+                extent[(v, side)], side_ends[(v, side)] = limit, None
+                continue
+            got, reach, end = branch_along(g0, g0.params.replace(**{v: limit}), max(2, scan_points // 2))
+            value = side0[v] + reach * (1 - END_MARGIN) * (limit - side0[v])
+            extent[(v, side)] = value
+            side_ends[(v, side)] = None if end is None and reach == 1 else (
+                f"the branch's end ({end['kind']} at {v} = {value:.6g})" if end else
+                f"the last {v} with a confirmed gait of the branch")
+            along += got
+        if "kt" not in vary and v == sides[0]:
+            members = sorted(members + along, key=lambda g: _value(g.params, v))
+        else:
+            members += along
+    known = [(np.log([at(g)[v] for v in vary]), g) for g in members]
+    scan = [(at(g), value_of(g)) for g in members]
+    problem = DesignProblem(E0, xdot, thetadot, vary, objective, params, model, known, max_floquet)
     # the branch's own extent in k_t bounds the search: its located end (a grazing, a branch end) if it has
     # one inside the bounds, else its last member; past it the gait is another or none
     ends = [s for s in (fam.special_points if "kt" in vary else []) if s["kind"] in ("grazing", "branch_end")
-            and s["kt"] >= members[-1].kt]
+            and s["kt"] >= kt_members[-1].kt]
     kt_top = min([bounds["kt"][1], *[s["kt"] * (1 - END_MARGIN) for s in ends]]) if ends else \
-        min(bounds["kt"][1], members[-1].kt)
+        min(bounds["kt"][1], kt_members[-1].kt)
     ends_at = {"kt": (f"the branch's end ({ends[0]['kind']} at k_t = {ends[0]['kt']:.6g})" if ends else
-                      "the last k_t of the scan with a gait of the branch" if kt_top < bounds["kt"][1] else None)}
-    lo = np.log([max(bounds["kt"][0], members[0].kt) if v == "kt" else bounds[v][0] for v in vary])
-    hi = np.log([kt_top if v == "kt" else bounds[v][1] for v in vary])
+                      "the last k_t of the scan with a gait of the branch" if kt_top < bounds["kt"][1] else None),
+               **{v: side_ends[(v, 1)] for v in sides}}
+    lower_ends = {v: side_ends[(v, 0)] for v in sides}
+    if "kt" in vary:  # the starts: the k_t scan's members (the others only warm-start the search)
+        members = kt_members
+    lo = np.log([max(bounds["kt"][0], kt_members[0].kt) if v == "kt" else extent.get((v, 0), bounds[v][0]) for v in vary])
+    hi = np.log([kt_top if v == "kt" else extent.get((v, 1), bounds[v][1]) for v in vary])
     vals = [value_of(g) for g in members]
     # starts: the scan's local minima along the branch (its ends included), the least first; a landscape with
     # several minima (Fig. 7 at 400 J is not monotone) gets a local search from each
@@ -282,16 +225,16 @@ def _search(E0, xdot, thetadot, vary, bounds, objective, params, model, starts, 
             objective in PEAKS and abs(values0[0] - values0[1]) > SAME_PEAK * scale
 
         def f(z):
-            return z[-1] if epigraph else problem.pieces(z[:n])[0][0] / scale
+            return z[-1] if epigraph else problem.values(z[:n])[0][0] / scale
 
         def df(z):
             return np.r_[np.zeros(n), 1.0] if epigraph else np.r_[problem.pieces(z[:n])[1][0] / scale, 0.0]
 
-        cons = [{"type": "ineq", "fun": lambda z, k=k: z[-1] - problem.pieces(z[:n])[0][k] / scale,
+        cons = [{"type": "ineq", "fun": lambda z, k=k: z[-1] - problem.values(z[:n])[0][k] / scale,
                  "jac": lambda z, k=k: np.r_[-problem.pieces(z[:n])[1][k] / scale, 1.0]}
                 for k in range(len(values0))] if epigraph else []
         if max_floquet is not None:  # X - |lambda_i| >= 0, relative to X
-            cons += [{"type": "ineq", "fun": lambda z, k=k: 1.0 - problem.floquet_pieces(z[:n])[0][k] / max_floquet,
+            cons += [{"type": "ineq", "fun": lambda z, k=k: 1.0 - problem.values(z[:n])[1][k] / max_floquet,
                       "jac": lambda z, k=k: np.r_[-problem.floquet_pieces(z[:n])[1][k] / max_floquet, 0.0]}
                      for k in range(len(problem.floquet_pieces(y0)[0]))]
         z0 = np.r_[y0, float(np.max(values0)) / scale]
@@ -309,7 +252,7 @@ def _search(E0, xdot, thetadot, vary, bounds, objective, params, model, starts, 
             continue
         v = float(np.max(values)) if objective in EPIGRAPHS else float(values[0])
         y = res.x[:n]
-        active, kkt = _kkt(problem, y, lo, hi, objective, vary, v, ends_at if "kt" in vary else {})
+        active, kkt = _kkt(problem, y, lo, hi, objective, vary, v, ends_at, lower_ends)
         largest = float(np.max(problem.floquet_pieces(y)[0])) if max_floquet is not None else None
         if largest is not None and largest > max_floquet * (1 + FEASIBLE):
             failures.append(f"a local search from {problem.design(y0)} ended at {problem.design(y)} with max_floquet "
@@ -342,7 +285,12 @@ def _search(E0, xdot, thetadot, vary, bounds, objective, params, model, starts, 
                    for m in sorted(local, key=lambda m: m[1])])
 
 
-def _kkt(problem, y, lo, hi, objective, vary, scale, upper_is=None):
+def _value(params: Parameters, name: str) -> float:
+    """A fore/hind value of params (D1, D2: the hip offsets, L1, L2 where unset)."""
+    return params.hip_offset(int(name[1])) if name in ("D1", "D2") else float(getattr(params, name))
+
+
+def _kkt(problem, y, lo, hi, objective, vary, scale, upper_is=None, lower_is=None):
     """(active bounds and constraints, KKT residual): the norm of the objective's gradient less the best
     non-negative combination of the active constraints' gradients (NNLS), in the variables log x and the
     objective divided by its value (dimensionless)."""
@@ -354,7 +302,8 @@ def _kkt(problem, y, lo, hi, objective, vary, scale, upper_is=None):
     active, normals = [], []
     for j in range(n):
         if y[j] <= lo[j] + 1e-9:
-            active.append(f"{vary[j]} at its lower bound {math.exp(lo[j]):.6g}")
+            what = (lower_is or {}).get(vary[j])
+            active.append(f"{vary[j]} at " + (what if what else f"its lower bound {math.exp(lo[j]):.6g}"))
             normals.append(np.eye(n + 1)[j])
         elif y[j] >= hi[j] - 1e-9:
             what = (upper_is or {}).get(vary[j])
