@@ -22,18 +22,18 @@ def test_the_gradients_are_the_central_differences(objective):
     assert gradient_check(problem, y) < 1e-6
 
 
-@pytest.mark.parametrize("objective,vary", [("peak_grf", ("m2", "D2")), ("max_floquet", ("k_leg2",))])
-def test_the_gradients_in_the_fore_and_hind_values_are_the_central_differences(objective, vary):
+def test_the_gradients_in_the_fore_and_hind_values_are_the_central_differences():
     """The same in the fore/hind asymmetric model (case 2 at k_t = 250, E0 = 300 J, m2 = 18, k_leg2 = 8500, the
-    hips at D1 = D2 = L = 0.19 m, the paper's layout), each side of every central difference a gait continued
-    there along the homotopy in p. Extrapolated (Richardson, h = 1e-4 and 5e-5): the plain central difference's
-    O(h^2) error is 7e-5 relative in D2 at h = 1e-4, falling 100-fold at h = 1e-5, where the solves' noise is
-    1e-5 in k_t."""
+    hips at D1 = D2 = L = 0.19 m, the paper's layout), in m2 and D2, of both legs' peaks and of the two largest
+    Floquet moduli, each side of every central difference a gait continued there along the homotopy in p.
+    Extrapolated (Richardson, h = 1e-4 and 5e-5): the plain central difference's O(h^2) error is 7e-5 relative
+    in D2 at h = 1e-4, falling 100-fold at h = 1e-5, where the solves' noise is 1e-5 in k_t."""
     params = PAPER.replace(m2=18.0, k_leg2=8500.0)
     gait = solve_gait(250.0, 300.0, 0.5, -0.2, params=params)
     assert gait.success and gait.asymmetric
-    y = np.log([{"m2": 18.0, "k_leg2": 8500.0, "D2": 0.19}[v] for v in vary])
-    problem = DesignProblem(300.0, 0.5, -0.2, vary, objective, params, "flexible", [(y, gait)])
+    y = np.log([18.0, 0.19])
+    problem = DesignProblem(300.0, 0.5, -0.2, ("m2", "D2"), "peak_grf", params, "flexible", [(y, gait)],
+                            max_floquet=10.0)
     assert gradient_check(problem, y, extrapolated=True) < 1e-5
 
 

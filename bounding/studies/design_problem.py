@@ -156,19 +156,22 @@ class DesignProblem:
 
 
 def gradient_check(problem: DesignProblem, y, h=1e-4, extrapolated=False) -> float:
-    """The largest relative difference between the IFT gradient and central differences at y (each side a
-    converged gait); extrapolated: Richardson's (4 D(h/2) - D(h)) / 3 of the central differences D, whose error
-    is O(h^4) (where the objective's curvature makes D(h)'s O(h^2) the larger, and a smaller h the noise of
-    the solves)."""
-    _, grads = problem.pieces(y)
+    """The largest relative difference between the IFT gradients and central differences at y (each side a
+    converged gait), of the objective's pieces and, with a max_floquet constraint, of the Floquet pieces too;
+    extrapolated: Richardson's (4 D(h/2) - D(h)) / 3 of the central differences D, whose error is O(h^4) (where
+    the objective's curvature makes D(h)'s O(h^2) the larger, and a smaller h the noise of the solves)."""
+    exact = [problem.pieces(y)[1]] + ([problem.floquet_pieces(y)[1]] if problem.max_floquet is not None else [])
     worst = 0.0
 
     def central(j, step):
         e = np.eye(len(y))[j] * step
-        return (problem.values(y + e)[0] - problem.values(y - e)[0]) / (2 * step)
+        up, down = problem.values(y + e), problem.values(y - e)
+        return [(up[k] - down[k]) / (2 * step) for k in range(len(exact))]
 
     for j in range(len(y)):
-        fd = (4 * central(j, h / 2) - central(j, h)) / 3 if extrapolated else central(j, h)
-        worst = max(worst, float(np.max(np.abs(fd - grads[:, j]) / np.maximum(np.abs(fd), 1e-9))))
+        coarse, fine = central(j, h), central(j, h / 2) if extrapolated else None
+        for k, grads in enumerate(exact):
+            fd = (4 * fine[k] - coarse[k]) / 3 if extrapolated else coarse[k]
+            worst = max(worst, float(np.max(np.abs(fd - grads[:, j]) / np.maximum(np.abs(fd), 1e-9))))
         problem.pieces(y)  # back at y: the cache holds its gait
     return worst
