@@ -11,7 +11,8 @@ F_iy), is not smooth where they are equal; it is minimised in epigraph form: min
 t >= peak_hind, t >= peak_fore; max_floquet likewise over the two largest of the nontrivial multipliers'
 moduli (one of each conjugate pair), whose gradients are bounding.gait.sensitivity.floquet_sensitivities', and the constraint
 max_floquet <= X is X - |lambda_i| >= 0 for each of them. Variables are
-log k_t and log k_leg, within the given bounds and within the gait branch: a dense scan along the branch
+log k_t, log k_leg, log E0 and the logs of fore/hind values (bounding.studies.design_problem), within the given
+bounds and within the gait branch: a dense scan along the branch
 (bounding.gait.family, warm started member to member) finds where it exists and gives the starts, its best
 points, for SciPy's SLSQP (a few variables and two smooth constraints: a dense SQP, no interior-point
 machinery needed). The KKT residual is measured at the answer from the gradients and the active
@@ -82,9 +83,9 @@ class Design:
 
 def optimize(*, E0, xdot, thetadot, vary=("kt",), bounds=None, objective="peak_grf", params: Parameters = PAPER,
              model="flexible", starts=3, scan_points=12, max_floquet=None) -> Design:
-    """The design in `vary` (kt, k_leg) within `bounds` (name: (lo, hi)) that minimises `objective` (module
-    doc), subject to max_floquet <= X where max_floquet = X is given. Never raises on a failed search: the
-    Design says what happened."""
+    """The design in `vary` (kt, k_leg, E0, fore/hind values) within `bounds` (name: (lo, hi)) that minimises
+    `objective` (module doc), subject to max_floquet <= X where max_floquet = X is given. Never raises on a
+    failed search: the Design says what happened."""
     design = _search(E0, xdot, thetadot, vary, bounds, objective, params, model, starts, scan_points, max_floquet)
     design.constraint = None if max_floquet is None else f"max_floquet<={max_floquet:g}"
     return design
@@ -188,7 +189,8 @@ def _search(E0, xdot, thetadot, vary, bounds, objective, params, model, starts, 
     lower_ends = {v: side_ends[(v, 0)] for v in sides}
     if "kt" in vary:  # the starts: the k_t scan's members (the others only warm-start the search)
         members = kt_members
-    lo = np.log([max(bounds["kt"][0], kt_members[0].kt) if v == "kt" else extent.get((v, 0), bounds[v][0]) for v in vary])
+    lo = np.log([max(bounds["kt"][0], kt_members[0].kt) if v == "kt" else extent.get((v, 0), bounds[v][0])
+                 for v in vary])
     hi = np.log([kt_top if v == "kt" else extent.get((v, 1), bounds[v][1]) for v in vary])
     vals = [value_of(g) for g in members]
     # starts: the scan's local minima along the branch (its ends included), the least first; a landscape with
