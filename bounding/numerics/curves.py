@@ -3,7 +3,7 @@
 A special point of a one-parameter family (a fold in k_t, a Floquet multiplier at +1 or -1, a grazing
 event, a phase of zero duration) is one equation g = 0 more than the family's system G = 0. With the
 second parameter free, X = [z, log k_t, u] (u the second parameter as the model maps it: log E, log E0,
-xdot) solves the augmented system [G; g](X) = 0, one equation fewer than unknowns: a curve, traced by the
+xdot) solves the augmented system [G(X); g(X)] = 0, one equation fewer than unknowns: a curve, traced by the
 pseudo-arclength continuation of bounding.numerics.continuation in u. A model supplies G with its
 Jacobian and g; dg/dX is taken by central differences here. On the way the codimension-two points are
 located: a turn of the curve in u (for fold curves a cusp, where two folds meet) and where it leaves the
