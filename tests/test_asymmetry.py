@@ -148,6 +148,18 @@ def test_an_asymmetric_neighbour_at_other_parameters_is_continued_to_the_gait_a_
     assert np.array_equal(warm.p, cold.p) and "continued from the gait at k_t = " in warm.message
 
 
+def test_a_users_own_start_is_used_with_fore_and_hind_values():
+    """A start (theta1(0), gamma1, gamma2) with asymmetric parameters is the start of the gait at the means,
+    which is then continued: one near the paper's gait gives it (the cold solve's, to 1e-8); one that does
+    not return to an apex is answered not found, with that reason (it was ignored: the cold gait came back)."""
+    params = PAPER.replace(m2=18.0)
+    cold = solve_gait(250.0, 300.0, 0.5, -0.2, params=params)
+    near = solve_gait(250.0, 300.0, 0.5, -0.2, params=params, guess=(-0.51, 0.6, -0.52))
+    assert near.success and np.allclose(near.w, cold.w, rtol=0, atol=1e-8)
+    bad = solve_gait(250.0, 300.0, 0.5, -0.2, params=params, guess=(1.2, -1.2, 1.2), raise_on_failure=False)
+    assert not bad.found and "the initial guess" in bad.message, bad.message
+
+
 def test_asymmetric_bounding_is_isolated_and_the_hop_keeps_its_family(bounding_case):
     _, _, branch = bounding_case
     report = rank_report(branch.members[-1])

@@ -44,8 +44,8 @@ def solve_gait(kt, E0, xdot, thetadot, *, params: Parameters = PAPER, model="fle
     by default `symmetric_start` (the paper's branch: the body joint oscillates once a cycle). A cold
     solve whose start does not give a gait of the paper's branch is continued in k_t from the cold gait at
     REFERENCE_KT (Fig. 6's k_t) instead, and says so in its message. Fore/hind asymmetric parameters
-    (Parameters.symmetric False): the gait at the pairs' means continued to them
-    (bounding.gait.asymmetry), unless the guess is a gait of the asymmetric model; a guess of the asymmetric
+    (Parameters.symmetric False): the gait at the pairs' means (from the guess, where one is given) continued
+    to them (bounding.gait.asymmetry), unless the guess is a gait of the asymmetric model; a guess of the asymmetric
     model at other parameters (k_t among them) and the same (E0, xdot, thetadot) is continued to these along
     the homotopy in p.
     """
@@ -56,8 +56,8 @@ def solve_gait(kt, E0, xdot, thetadot, *, params: Parameters = PAPER, model="fle
             raise GaitNotFound(gait)
         return gait
     if not params.symmetric and not (isinstance(guess, Gait) and guess.asymmetric):
-        sym = solve_gait(kt, E0, xdot, thetadot, params=params.mean(), model=model, raise_on_failure=False,
-                         progress=progress)
+        sym = solve_gait(kt, E0, xdot, thetadot, params=params.mean(), model=model, guess=guess,  # the user's start
+                         raise_on_failure=False, progress=progress)  # (or a symmetric neighbour) at the means
         gait = continued_to_asymmetric(sym, params)
         if raise_on_failure and not gait.found:
             raise GaitNotFound(gait)
