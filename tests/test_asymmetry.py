@@ -148,16 +148,23 @@ def test_an_asymmetric_neighbour_at_other_parameters_is_continued_to_the_gait_a_
     assert np.array_equal(warm.p, cold.p) and "continued from the gait at k_t = " in warm.message
 
 
-def test_a_users_own_start_is_used_with_fore_and_hind_values():
+def test_a_users_own_start_is_used_with_fore_and_hind_values(capsys):
     """A start (theta1(0), gamma1, gamma2) with asymmetric parameters is the start of the gait at the means,
     which is then continued: one near the paper's gait gives it (the cold solve's, to 1e-8); one that does
-    not return to an apex is answered not found, with that reason (it was ignored: the cold gait came back)."""
+    not return to an apex is answered not found, with that reason (it was ignored: the cold gait came back);
+    `bounding gait --guess` takes it so."""
     params = PAPER.replace(m2=18.0)
     cold = solve_gait(250.0, 300.0, 0.5, -0.2, params=params)
     near = solve_gait(250.0, 300.0, 0.5, -0.2, params=params, guess=(-0.51, 0.6, -0.52))
     assert near.success and np.allclose(near.w, cold.w, rtol=0, atol=1e-8)
     bad = solve_gait(250.0, 300.0, 0.5, -0.2, params=params, guess=(1.2, -1.2, 1.2), raise_on_failure=False)
     assert not bad.found and "the initial guess" in bad.message, bad.message
+    from bounding.cli.main import main  # the command's --guess: refused before ("need a start in the asymmetric model")
+
+    assert main(["gait", "--kt", "250", "--E0", "300", "--xdot", "0.5", "--thetadot", "-0.2", "--m2", "18",
+                 "--guess=-0.51,0.6,-0.52", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["success"] and "from the guess, the solution moved 0.023 rad" in out["message"]
 
 
 def test_asymmetric_bounding_is_isolated_and_the_hop_keeps_its_family(bounding_case):

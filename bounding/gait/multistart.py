@@ -167,14 +167,18 @@ def apex_condition(state, params: Parameters, model: str, kt: float):
 
 def refine_guess(kt, E0, xdot, thetadot, guess, *, params: Parameters = PAPER, model="flexible") -> Gait:
     """The gait from the user's own start guess = (theta1(0), gamma1, gamma2): its simulation gives the phase
-    sequence, the shooting refines it; the message says how far the solution moved from the guess."""
+    sequence, the shooting refines it (with fore/hind values: at their means, then continued to them); the
+    message says how far the solution moved from the guess."""
     guess = tuple(float(v) for v in guess)
     if len(guess) != 3 or not all(math.isfinite(v) for v in guess):
         raise ValueError(f"--guess takes 3 finite numbers THETA1,GAMMA1,GAMMA2, got {guess!r}")
     for i, v in enumerate(guess[1:]):
         if not abs(v) < math.pi / 2:
             raise ValueError(f"--guess: the touchdown angle gamma{i + 1} must be in (-pi/2, pi/2), got {v!r}")
-    gait = shoot(kt, E0, xdot, thetadot, params=params, model=model, guess=guess)
+    if params.symmetric:
+        gait = shoot(kt, E0, xdot, thetadot, params=params, model=model, guess=guess)
+    else:  # fore/hind values: the start of the gait at their means, which is then continued to them
+        gait = solve_gait(kt, E0, xdot, thetadot, params=params, model=model, guess=guess, raise_on_failure=False)
     if gait.found:
         moved = float(np.max(np.abs(np.asarray(gait.w[:3]) - guess)))
         gait.checks["guess_moved"] = moved
