@@ -120,6 +120,7 @@ class AsymmetryBranch:
     special_points: list = field(default_factory=list)  # dicts: kind, s, reason, test
     pieces: list = field(default_factory=list)  # (the gait whose segment list a curve has, the Curve)
 
+
 MAX_SWITCHES = 4  # event-order swaps followed along one homotopy
 
 
@@ -218,14 +219,19 @@ def _not_found(start, line, s, message):
                           message, status=Status.NO_START)
 
 
+def _asymmetric_p(gait: Gait) -> np.ndarray:
+    """A gait's parameter vector in the asymmetric model's layout (a symmetric gait's: each pair equal)."""
+    return np.asarray(gait.p, float) if gait.asymmetric else gait.params.gait_vector(gait.kt)
+
+
 def branch_along(start: Gait, params: Parameters, points: int) -> tuple[list, float, dict | None]:
     """(members, reach, end) of the branch of the asymmetric model's gaits from START (a found gait of either
     model) along the homotopy in p to PARAMS at start's k_t: the confirmed members at `points` equal steps of
     s in (0, 1] up to the reach, the s up to which the branch goes (its first fold, where it turns back; or
     where it ends, a branch end or a grazing; or where its curve stops), and that special point (None where
     there is none, as where the curve reaches s = 1)."""
-    p_a = np.asarray(start.p, float) if start.asymmetric else start.params.gait_vector(start.kt)
-    branch = trace_homotopy(start, Homotopy(p_a, params.gait_vector(start.kt)), np.linspace(0, 1, points + 1)[1:])
+    line = Homotopy(_asymmetric_p(start), params.gait_vector(start.kt))
+    branch = trace_homotopy(start, line, np.linspace(0, 1, points + 1)[1:])
     s_along = np.concatenate([curve.X[:, -1] for _, curve in branch.pieces])  # in the curves' order
     back = np.flatnonzero(np.diff(s_along) < 0)
     if back.size:  # it turns back: at its first fold, located between the last points before and after it
@@ -253,8 +259,7 @@ def continued_to_asymmetric(start: Gait, params: Parameters, kt: float | None = 
     if not start.found:
         return Gait.not_found(kt, start.E0, start.xdot, start.thetadot, start.model, params, "no gait to continue "
                               f"from: {start.message}", residual=start.residual, status=start.status)
-    p_a = np.asarray(start.p, float) if start.asymmetric else start.params.gait_vector(start.kt)
-    line = Homotopy(p_a, params.gait_vector(kt))
+    line = Homotopy(_asymmetric_p(start), params.gait_vector(kt))
     gait = trace_homotopy(start, line, [1.0]).members[0]
     if gait.found:
         gait.message += (" (continued from the symmetric gait at the mean fore/hind parameters, hips at L)"

@@ -175,10 +175,7 @@ def refine_guess(kt, E0, xdot, thetadot, guess, *, params: Parameters = PAPER, m
     for i, v in enumerate(guess[1:]):
         if not abs(v) < math.pi / 2:
             raise ValueError(f"--guess: the touchdown angle gamma{i + 1} must be in (-pi/2, pi/2), got {v!r}")
-    if params.symmetric:
-        gait = shoot(kt, E0, xdot, thetadot, params=params, model=model, guess=guess)
-    else:  # fore/hind values: the start of the gait at their means, which is then continued to them
-        gait = solve_gait(kt, E0, xdot, thetadot, params=params, model=model, guess=guess, raise_on_failure=False)
+    gait = solve_gait(kt, E0, xdot, thetadot, params=params, model=model, guess=guess, raise_on_failure=False)
     if gait.found:
         moved = float(np.max(np.abs(np.asarray(gait.w[:3]) - guess)))
         gait.checks["guess_moved"] = moved

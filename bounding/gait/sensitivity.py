@@ -91,12 +91,14 @@ def gait_sensitivities(gait, directions: dict | None = None) -> dict:
 FLOQUET_STEP = 1e-6  # relative: the central difference of DP along the implicit function theorem's tangent
 
 
-def floquet_sensitivities(gait, parameters=("k_t", "k_leg"), directions: dict | None = None) -> tuple[np.ndarray, dict]:
+def floquet_sensitivities(gait, parameters=("k_t", "k_leg"),
+                          directions: dict | None = None) -> tuple[np.ndarray, dict]:
     """(|lambda_i|, {name: d|lambda_i|/d name}) of the nontrivial Floquet multipliers of the apex return map
     at fixed touchdown angles (those of gait.floquet_nontrivial, in their order), at fixed E0, xdot_c(0),
     thetadot1(0) (and along E0, "E0" among `parameters`, at fixed p; its column of G by central differences of
-    the compiled residual; and along `directions`, name: a vector in the gait's p, as in gait_sensitivities). The tangent (dw, dp) of the gait along each parameter comes from the implicit function
-    theorem on the shooting system; a simple multiplier moves by u^H dDP v / u^H v (v, u its right and left
+    the compiled residual; and along `directions`, name: a vector in the gait's p, as in gait_sensitivities).
+    The tangent (dw, dp) of the gait along each parameter comes from the implicit function theorem on the
+    shooting system; a simple multiplier moves by u^H dDP v / u^H v (v, u its right and left
     eigenvectors) and its modulus by Re(conj(lambda) dlambda) / |lambda|. dDP, the derivative of the return
     map's Jacobian along the tangent, is a central difference of the compiled Poincare blocks at
     w +- h dw, p +- h dp (h = FLOQUET_STEP of the parameter; no gait is re-solved): their own derivative by
