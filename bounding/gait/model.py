@@ -67,7 +67,8 @@ class GaitModel:
         td, td_feet = mod.touchdown(x, p, gam)
         self.guard = ca.Function("guards", [X, p, gam], [ca.vertcat(td, lengths - l, x[nq + 1]), td_feet, hips,
                                                          hip_vel, length_rates],
-                                 ["X", "p", "gamma"], ["g", "feet", "hips", "hip_velocities", "length_rates"])
+                                 ["X", "p", "gamma"], ["g", "feet", "hips", "hip_velocities", "length_rates"],
+                                 {"max_num_dir": 1})
         # For the event-located simulation: the guards, the hip heights (its stop rule) and the guards' rates
         # (RATES: a guard whose rate turns inside a step may cross and cross back within it) after one step, in
         # one call (each call from Python costs a few us through its buffer, bounding.numerics.buffered).
