@@ -79,16 +79,27 @@ def _defining(seed, evaluate, cond_of):
             p = gait.dynamics.vector(gait.params, math.exp(X[-2]), domain=False)
             return float(np.ravel(buffered(residual)(X[:-2], cond_of(X[-1]), p)[1])[j])
         return rate
-    K, sign = len(gait.segments), 1.0 if seed.kind == "floquet_+1" else -1.0
+    return floquet_test(gait, seed.kind, cond_of, located_poincare)
+
+
+def floquet_test(gait, kind, cond_of, poincare_of):
+    """q(X, level) of a Floquet curve (module doc), the apex map's Jacobian from poincare_of(model, segments,
+    steps, asymmetric): located_poincare (multipliers to about 1e-12) for the residual, or the shooting's own
+    Poincare pieces at half its steps (segments.full_shooting, 1e-8, half the time) for the differenced row."""
+    K, sign = len(gait.segments), 1.0 if kind == "floquet_+1" else -1.0
 
     def q(X, level):
         w = X[:-2]
-        poincare = located_poincare(gait.model, tuple(gait.segments), gait.steps * 2**level, gait.asymmetric)
+        poincare = poincare_of(gait.model, tuple(gait.segments), gait.steps * 2**level, gait.asymmetric)
         p = gait.dynamics.vector(gait.params, math.exp(X[-2]), domain=False)
         x0 = np.array(gait.dynamics.apex_of(w, K, cond_of(X[-1]), p)).ravel()
         c = np.poly(return_map_jacobian(*buffered(poincare)(x0, w[1:3], w[3:3 + K], p))).real
         return float(np.polyval(np.polyder(c), 1.0)) if sign > 0 else float(-np.polyval(c, -1.0) / 2)
     return q
+
+
+def _coarse_poincare(model, segments, steps, asymmetric):
+    return full_shooting(model, segments, steps, asymmetric)[1]
 
 
 def _member(gait, cond_of):
@@ -146,8 +157,10 @@ def gait_curves(*, kt, over="E0", span, E0=None, xdot=None, thetadot=None, theta
     def problem(seed):
         cond_of = _conditions(seed.context, over, ratio)
         evaluate = _shooting(seed.context, cond_of)
-        reuse = REUSE if seed.kind.startswith("floquet") else 0.0  # a Floquet matrix an unknown: the dear row
-        return augmented(evaluate, _defining(seed, evaluate, cond_of), reuse), _member(seed.context, cond_of)
+        floquet = seed.kind.startswith("floquet")  # a Floquet matrix an unknown: the dear row
+        coarse = floquet_test(seed.context, seed.kind, cond_of, _coarse_poincare) if floquet else None
+        return (augmented(evaluate, _defining(seed, evaluate, cond_of), REUSE if floquet else 0.0, coarse),
+                _member(seed.context, cond_of))
     out = trace_seeds(found, problem, plane)
     out.families = families
     return out

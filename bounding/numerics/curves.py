@@ -5,7 +5,7 @@ event, a phase of zero duration) is one equation g = 0 more than the family's sy
 second parameter free, X = [z, log k_t, u] (u the second parameter as the model maps it: log E, log E0,
 xdot) solves the augmented system [G(X); g(X)] = 0, one equation fewer than unknowns: a curve, traced by the
 pseudo-arclength continuation of bounding.numerics.continuation in u. A model supplies G with its
-Jacobian and g; dg/dX is taken by central differences here. On the way the codimension-two points are
+Jacobian and g; dg/dX is taken by forward differences here. On the way the codimension-two points are
 located: a turn of the curve in u (for fold curves a cusp, where two folds meet) and where it leaves the
 box in k_t or u. Seeds that lie on a curve already traced are not traced again."""
 from __future__ import annotations
@@ -112,15 +112,17 @@ class SpecialCurves(list):
                              for p in c["points"]])
 
 
-def augmented(evaluate, g, reuse: float = 0.0):
+def augmented(evaluate, g, reuse: float = 0.0, g_row=None):
     """(X, level) -> ([G; g], [J; dg/dX]) with dg/dX by forward differences (h = 1e-7 relative: the row's error,
     about 1e-7 of it, slows the corrector's Newton steps only to a contraction of that size, and it halves
     the evaluations of g, each a Floquet matrix or a bordered solve: 80 % of a Floquet curve's time with
     central differences); NaN where G or g cannot be evaluated (a corrector's trial far from the curve: the
-    solver then shortens its step). reuse: see REUSE (0: a fresh row at every evaluation)."""
-    def safe(X, level):
+    solver then shortens its step). reuse: see REUSE (0: a fresh row at every evaluation). g_row: g on a
+    coarser discretization, whose differences make the row (its error, far below the row's own, slows the
+    corrector no more; the residual is g's)."""
+    def safe(X, level, fn=g):
         try:
-            return g(X, level)
+            return fn(X, level)
         except (np.linalg.LinAlgError, ValueError, ArithmeticError):
             return math.nan
 
@@ -141,7 +143,8 @@ def augmented(evaluate, g, reuse: float = 0.0):
                 np.max(np.abs(X - ref[1]) / np.maximum(np.abs(ref[1]), 1.0)) < reuse:
             return np.r_[G, g0], np.vstack([J, ref[2]])  # a corrector's later iterations: the chord's row
         h = 1e-7 * np.maximum(np.abs(X), 1.0)
-        grad = np.array([(safe(X + hi * e, level) - g0) / hi for hi, e in zip(h, np.eye(X.size))])
+        row, base = (g_row, safe(X, level, g_row)) if g_row is not None else (g, g0)
+        grad = np.array([(safe(X + hi * e, level, row) - base) / hi for hi, e in zip(h, np.eye(X.size))])
         if np.all(np.isfinite(grad)):
             last["at"] = (level, X.copy(), grad)
         return np.r_[G, g0], np.vstack([J, grad])

@@ -24,11 +24,15 @@ def implicit_derivatives(G_z, G_theta, Y_z, Y_theta) -> np.ndarray:
 
 
 def return_map_jacobian(S_s, S_t, C_s, C_t) -> np.ndarray:
-    """DP = S_s - S_t C_t^+ C_s: the Jacobian of s -> S(s, t(s)) with C(s, t(s)) = 0."""
+    """DP = S_s - S_t C_t^+ C_s: the Jacobian of s -> S(s, t(s)) with C(s, t(s)) = 0; NaN throughout where a
+    block is not finite (a trial state off the model's domain: LAPACK's least squares would complain on stderr)."""
+    S_s, C_s = np.asarray(S_s, float), np.atleast_2d(np.asarray(C_s, float))
     S_t, C_t = np.atleast_2d(np.asarray(S_t, float)), np.atleast_2d(np.asarray(C_t, float))
     if S_t.shape[0] != np.shape(S_s)[0]:
         S_t = S_t.T
-    return np.asarray(S_s, float) - S_t @ np.linalg.lstsq(C_t, np.atleast_2d(np.asarray(C_s, float)), rcond=None)[0]
+    if not all(np.all(np.isfinite(b)) for b in (S_s, S_t, C_s, C_t)):
+        return np.full(S_s.shape, np.nan)
+    return S_s - S_t @ np.linalg.lstsq(C_t, C_s, rcond=None)[0]
 
 
 @dataclass
