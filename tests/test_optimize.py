@@ -133,6 +133,41 @@ def test_an_optimum_at_the_branchs_end_is_the_scans_least_and_says_so():
     assert design.gait.success and max(design.gait.peak_grf) == pytest.approx(design.value, rel=1e-12)
 
 
+def test_with_k_leg_free_the_least_peak_lies_on_the_end_that_k_leg_moves():
+    """Case 2 at 300 J, k_t in [50, 1000] and k_leg in [4000, 16000]: the branch's end (the hind liftoff's
+    grazing, at k_t = 598.84 for the paper's k_leg) moves with k_leg, and the least peak GRF lies on it at the
+    softest legs. Checked against a family we did not steer: the k_t branch at that k_leg (gait_family, its end
+    located by the family's own grazing test) ends at the optimum's k_t to 1e-5, and every member of it loads
+    the feet more. The derivative along the end (its curve's tangent, the implicit function theorem on the
+    augmented system) against central differences of gaits solved on it."""
+    import math
+
+    from bounding.gait.segments import full_shooting
+    from bounding.numerics.buffered import buffered
+    from bounding.studies.branch_end import EndCurve
+
+    design = bd.optimize(E0=300, xdot=0.5, thetadot=-0.2, vary="kt,k_leg", bounds={"k_leg": (4000, 16000)})
+    assert design.success and design.gait.success, design.message
+    assert design.x["k_leg"] == pytest.approx(4000.0, rel=1e-9)
+    assert design.active[0].startswith("kt at the branch's end (the hind liftoff grazes")
+    assert "k_leg at its lower bound 4000" in design.active
+    fam = gait_family(300.0, 0.5, -0.2, kt_min=50.0, kt_max=1000.0, points=6, params=PAPER.replace(k_leg=4000.0),
+                      floquet_crossings=False)
+    (end,) = [s for s in fam.special_points if s["kind"] == "grazing"]
+    assert design.x["kt"] == pytest.approx(end["kt"], rel=1e-5)
+    assert all(max(g.peak_grf) > design.value for g in fam.members if g.success)
+    gait = design.gait
+    rates = np.ravel(buffered(full_shooting(gait.model, tuple(gait.segments), gait.steps)[2])(
+        gait.w, np.array([gait.E0, gait.xdot, gait.thetadot]), gait.p)[1])
+    tau = float(rates[-1])
+    assert 0 < tau < 1e-2  # the end's event is the cycle's last liftoff, crossed slowly there
+    curve = EndCurve(gait, end["test"].split(",")[0], tau, "peak_grf")
+    u, h = math.log(4400.0), 1e-4
+    fd = (curve.value(u + h) - curve.value(u - h)) / (2 * h)
+    assert curve.gradient(u) == pytest.approx(fd, rel=1e-6)
+    assert fd > 0  # softer legs, lower peaks along the end: the bound is the optimum
+
+
 def test_several_minima_are_each_found_and_the_interior_one_agrees_with_a_dense_scan_refined():
     """Case 3 at 400 J (Fig. 7's non-monotone line): the peak GRF has an interior local minimum near k_t = 81.5
     (KKT residual below 1e-6) and its least at the branch's end, k_t = 432.60; a local search from each of

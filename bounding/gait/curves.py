@@ -1,11 +1,12 @@
 """Codimension-one curves of the bounding gait model (Sec. IV-C; the rigid body of Sec. IV-B too) over
-(k_t, E0) at fixed xdot_c(0) and thetadot1(0) / xdot_c(0), or over (k_t, xdot_c(0)) at fixed E0 and that
-ratio: where its k_t branches fold, end (a phase's duration through zero), graze (a touchdown or liftoff
+(k_t, E0) at fixed xdot_c(0) and thetadot1(0) / xdot_c(0), over (k_t, xdot_c(0)) at fixed E0 and that
+ratio, or over (k_t, k_leg) at fixed E0, xdot_c(0) and thetadot1(0) (a design plane: spine and legs): where
+its k_t branches fold, end (a phase's duration through zero), graze (a touchdown or liftoff
 whose crossing rate falls to zero) or have a Floquet multiplier at +1 or -1, each continued in the second
 parameter (bounding.numerics.curves) from the special points of gait families at a few of its values.
 
-X = [w, log k_t, u] with u = log E0 or xdot_c(0); the system is the gait's full-cycle shooting with its
-well-posedness rows (as along a branch), its u column by central differences of the compiled residual.
+X = [w, log k_t, u] with u = log E0, xdot_c(0) or log k_leg; the system is the gait's full-cycle shooting with
+its well-posedness rows (as along a branch), its u column by central differences of the compiled residual.
 The defining functions: the bordered fold function; the duration w[3 + k]; the crossing rate T_j of the
 event (segments.transversality); for Floquet crossings q(+1) and q(-1) of the apex return map's
 characteristic polynomial p(l) = (l - 1) q(l) (the trivial 1 of energy divided out: q(+1) = p'(1),
@@ -20,14 +21,14 @@ from bounding.gait.branch import MAX_LEVEL, as_guess
 from bounding.gait.family import gait_family
 from bounding.gait.model import EVENTS, validate
 from bounding.gait.segments import full_shooting, kt_direction, located_poincare, transversal_events
-from bounding.gait.shooting import bordered, extra_rows, residual_slope, shoot
+from bounding.gait.shooting import bordered, extra_rows, shoot
 from bounding.numerics.buffered import buffered
 from bounding.numerics.curves import REUSE, Plane, Seed, SpecialCurves, augmented, bordered_fold, trace_seeds
 from bounding.numerics.sensitivity import return_map_jacobian
 from bounding.parameters import DOMAIN, PAPER, Parameters
 
 KINDS = ("fold", "branch_end", "grazing", "floquet_+1", "floquet_-1")
-AXES = ("E0", "xdot")
+AXES = ("E0", "xdot", "k_leg")
 
 
 def _kind(test: str) -> str | None:
@@ -40,29 +41,44 @@ def _kind(test: str) -> str | None:
     return None
 
 
-def _conditions(gait, axis, ratio):
-    """u -> [E0, xdot_c(0), thetadot1(0)] of the plane's second parameter u."""
-    if axis == "E0":
-        return lambda u: np.array([math.exp(u), gait.xdot, gait.thetadot])
-    return lambda u: np.array([gait.E0, u, ratio * u])
+class Axis:
+    """The plane's second parameter u as the gait sees it: conditions(u) = [E0, xdot_c(0), thetadot1(0)] and
+    p(X), the model's parameter vector at X = [w, log k_t, u] (k_leg = exp(u) on the design plane)."""
+
+    def __init__(self, gait, axis, ratio=0.0):
+        self.gait, self.axis, self.ratio = gait, axis, ratio
+
+    def conditions(self, u):
+        g = self.gait
+        if self.axis == "E0":
+            return np.array([math.exp(u), g.xdot, g.thetadot])
+        if self.axis == "xdot":
+            return np.array([g.E0, u, self.ratio * u])
+        return np.array([g.E0, g.xdot, g.thetadot])
+
+    def params(self, u) -> Parameters:
+        return self.gait.params.replace(k_leg=math.exp(u)) if self.axis == "k_leg" else self.gait.params
+
+    def p(self, X):
+        return self.gait.dynamics.vector(self.params(X[-1]), math.exp(X[-2]), domain=False)
 
 
-def _shooting(gait, cond_of):
+def _shooting(gait, axis: Axis):
     """(X, level) -> ([G; rows w], [[G_w, G_log kt, G_u]; [rows, 0, 0]]) at X = [w, log k_t, u]."""
     rows, e_kt = extra_rows(gait), kt_direction(gait.dynamics)
 
     def evaluate(X, level):
         w, kt, u = X[:-2], math.exp(X[-2]), X[-1]
         newton, _, residual = full_shooting(gait.model, tuple(gait.segments), gait.steps * 2**level, gait.asymmetric)
-        p = gait.dynamics.vector(gait.params, kt, domain=False)
-        G, Gw, Gkt, _ = buffered(newton)(w, cond_of(u), p, e_kt)
-        Gu = residual_slope(residual, w, cond_of, u, p, 1e-6 * max(1.0, abs(u)))
+        G, Gw, Gkt, _ = buffered(newton)(w, axis.conditions(u), axis.p(X), e_kt)
+        h, e = 1e-6 * max(1.0, abs(u)), np.eye(X.size)[-1]  # G_u: central differences of the compiled residual
+        side = [np.ravel(buffered(residual)(w, axis.conditions(Y[-1]), axis.p(Y))[0]) for Y in (X + h * e, X - h * e)]
         H, J = bordered(G, Gw, Gkt * kt, rows, w)
-        return H, np.column_stack([J, np.r_[Gu, np.zeros(len(rows))]])
+        return H, np.column_stack([J, np.r_[(side[0] - side[1]) / (2 * h), np.zeros(len(rows))]])
     return evaluate
 
 
-def _defining(seed, evaluate, cond_of):
+def _defining(seed, evaluate, axis: Axis):
     """g(X, level) of the seed's kind and test (module doc)."""
     gait = seed.context
     if seed.kind == "fold":
@@ -76,13 +92,12 @@ def _defining(seed, evaluate, cond_of):
 
         def rate(X, level):
             residual = full_shooting(gait.model, tuple(gait.segments), gait.steps * 2**level, gait.asymmetric)[2]
-            p = gait.dynamics.vector(gait.params, math.exp(X[-2]), domain=False)
-            return float(np.ravel(buffered(residual)(X[:-2], cond_of(X[-1]), p)[1])[j])
+            return float(np.ravel(buffered(residual)(X[:-2], axis.conditions(X[-1]), axis.p(X))[1])[j])
         return rate
-    return floquet_test(gait, seed.kind, cond_of, located_poincare)
+    return floquet_test(gait, seed.kind, axis, located_poincare)
 
 
-def floquet_test(gait, kind, cond_of, poincare_of):
+def floquet_test(gait, kind, axis: Axis, poincare_of):
     """q(X, level) of a Floquet curve (module doc), the apex map's Jacobian from poincare_of(model, segments,
     steps, asymmetric): located_poincare (multipliers to about 1e-12) for the residual, or the shooting's own
     Poincare pieces at half its steps (segments.full_shooting, 1e-8, half the time) for the differenced row."""
@@ -91,8 +106,8 @@ def floquet_test(gait, kind, cond_of, poincare_of):
     def q(X, level):
         w = X[:-2]
         poincare = poincare_of(gait.model, tuple(gait.segments), gait.steps * 2**level, gait.asymmetric)
-        p = gait.dynamics.vector(gait.params, math.exp(X[-2]), domain=False)
-        x0 = np.array(gait.dynamics.apex_of(w, K, cond_of(X[-1]), p)).ravel()
+        p = axis.p(X)
+        x0 = np.array(gait.dynamics.apex_of(w, K, axis.conditions(X[-1]), p)).ravel()
         c = np.poly(return_map_jacobian(*buffered(poincare)(x0, w[1:3], w[3:3 + K], p))).real
         return float(np.polyval(np.polyder(c), 1.0)) if sign > 0 else float(-np.polyval(c, -1.0) / 2)
     return q
@@ -102,11 +117,11 @@ def _coarse_poincare(model, segments, steps, asymmetric):
     return full_shooting(model, segments, steps, asymmetric)[1]
 
 
-def _member(gait, cond_of):
+def _member(gait, axis: Axis):
     def member(X, level):
-        E0, xdot, thetadot = (float(v) for v in cond_of(X[-1]))
+        E0, xdot, thetadot = (float(v) for v in axis.conditions(X[-1]))
         guess = as_guess(gait, X[:-2], level)
-        return shoot(math.exp(X[-2]), E0, xdot, thetadot, params=gait.params, model=gait.model, guess=guess)
+        return shoot(math.exp(X[-2]), E0, xdot, thetadot, params=axis.params(X[-1]), model=gait.model, guess=guess)
     return member
 
 
@@ -114,21 +129,23 @@ def gait_curves(*, kt, over="E0", span, E0=None, xdot=None, thetadot=None, theta
                 kinds=KINDS, seeds=3, params: Parameters = PAPER, model="flexible") -> SpecialCurves:
     """The curves of special points of the gait model's k_t branches over kt = (lo, hi) N m/rad and the
     second parameter `over` ("E0": span in J, at fixed xdot and thetadot (or thetadot_ratio * xdot);
-    "xdot": span in m/s, at fixed E0 and thetadot1(0) = thetadot_ratio * xdot), seeded from gait families at
-    `seeds` values evenly across the span (module doc)."""
+    "xdot": span in m/s, at fixed E0 and thetadot1(0) = thetadot_ratio * xdot; "k_leg": span in N/m, at fixed
+    E0, xdot and thetadot), seeded from gait families at `seeds` values evenly across the span (module doc)."""
     if over not in AXES:
-        raise ValueError(f"over must be kt,E0 or kt,xdot, got kt,{over}")
+        raise ValueError(f"over must be kt,E0, kt,xdot or kt,k_leg, got kt,{over}")
+    if over == "k_leg" and not params.k_leg1 == params.k_leg2 == params.k_leg:
+        raise ValueError("over kt,k_leg takes one leg stiffness for both legs: k_leg1 and k_leg2 equal to k_leg")
     lower, upper, unit = DOMAIN["k_t"]
     kt_lo, kt_hi = (float(v) for v in kt)
     if not (lower <= kt_lo < kt_hi <= upper):
         raise ValueError(f"k_t must be a range A:B with {lower:g} <= A < B <= {upper:g} {unit}, got {kt_lo:g}:{kt_hi:g}")
     lo, hi = (float(v) for v in span)
     if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi and (over == "xdot" or lo > 0)):
-        raise ValueError(f"{over} must be a range A:B with {'0 < ' if over == 'E0' else ''}A < B, got {lo:g}:{hi:g}")
+        raise ValueError(f"{over} must be a range A:B with {'' if over == 'xdot' else '0 < '}A < B, got {lo:g}:{hi:g}")
     unknown = set(kinds) - set(KINDS)
     if unknown:
         raise ValueError(f"kinds must be among {', '.join(KINDS)}, got {', '.join(sorted(unknown))}")
-    if over == "E0":
+    if over in ("E0", "k_leg"):
         if thetadot is None:
             thetadot = (thetadot_ratio or 0.0) * xdot
         ratio = thetadot / xdot if xdot else 0.0
@@ -136,10 +153,13 @@ def gait_curves(*, kt, over="E0", span, E0=None, xdot=None, thetadot=None, theta
         ratio = float(thetadot_ratio or 0.0)
     values = np.linspace(lo, hi, seeds + 2)[1:-1] if seeds > 1 else [0.5 * (lo + hi)]
     found, families = [], []
+    logged = over in ("E0", "k_leg")  # u = log of the value
     for v in values:
-        E0_v, xdot_v, thetadot_v = (v, xdot, thetadot) if over == "E0" else (E0, v, ratio * v)
-        validate(kt_lo, E0_v, xdot_v, thetadot_v, params, model)
-        fam = gait_family(E0_v, xdot_v, thetadot_v, kt_min=kt_lo, kt_max=kt_hi, points=8, params=params,
+        E0_v, xdot_v, thetadot_v = {"E0": (v, xdot, thetadot), "xdot": (E0, v, ratio * v),
+                                    "k_leg": (E0, xdot, thetadot)}[over]
+        at = params.replace(k_leg=float(v)) if over == "k_leg" else params
+        validate(kt_lo, E0_v, xdot_v, thetadot_v, at, model)
+        fam = gait_family(E0_v, xdot_v, thetadot_v, kt_min=kt_lo, kt_max=kt_hi, points=8, params=at,
                           model=model, floquet_crossings=bool({"floquet_+1", "floquet_-1"} & set(kinds)))
         families.append((float(v), fam))
         ends = [X[-1] for test, X, _, _ in fam.located if _kind(test) in ("grazing", "branch_end")]
@@ -148,19 +168,22 @@ def gait_curves(*, kt, over="E0", span, E0=None, xdot=None, thetadot=None, theta
             if kind == "fold" and any(abs(X[-1] - e) < 1e-6 for e in ends):
                 continue  # the fold a grazing or an end makes of the curve (branch.grazing_tests): that one's curve
             if kind in kinds:
-                u = math.log(v) if over == "E0" else float(v)
+                u = math.log(v) if logged else float(v)
                 found.append(Seed(kind, np.r_[X, u], level, test, gait))
-    plane = Plane(over, (kt_lo, kt_hi), (lo, hi), unit="J" if over == "E0" else "m/s",
-                  to_u=math.log if over == "E0" else float, from_u=math.exp if over == "E0" else float,
+    plane = Plane(over, (kt_lo, kt_hi), (lo, hi), unit={"E0": "J", "xdot": "m/s", "k_leg": "N/m"}[over],
+                  to_u=math.log if logged else float, from_u=math.exp if logged else float,
                   feasible=lambda X: bool(np.all(np.abs(X[1:3]) < math.pi / 2)), max_level=MAX_LEVEL)
-
-    def problem(seed):
-        cond_of = _conditions(seed.context, over, ratio)
-        evaluate = _shooting(seed.context, cond_of)
-        floquet = seed.kind.startswith("floquet")  # a Floquet matrix an unknown: the dear row
-        coarse = floquet_test(seed.context, seed.kind, cond_of, _coarse_poincare) if floquet else None
-        return (augmented(evaluate, _defining(seed, evaluate, cond_of), REUSE if floquet else 0.0, coarse),
-                _member(seed.context, cond_of))
-    out = trace_seeds(found, problem, plane)
+    out = trace_seeds(found, lambda seed: curve_problem(seed, over, ratio), plane)
     out.families = families
     return out
+
+
+def curve_problem(seed: Seed, over: str, ratio: float = 0.0):
+    """(the augmented system (X, level) -> ([G; g], J), member(X, level) -> the gait there) of the seed's
+    curve on the plane (k_t, `over`), X = [w, log k_t, u] (module doc)."""
+    axis = Axis(seed.context, over, ratio)
+    evaluate = _shooting(seed.context, axis)
+    floquet = seed.kind.startswith("floquet")  # a Floquet matrix an unknown: the dear row
+    coarse = floquet_test(seed.context, seed.kind, axis, _coarse_poincare) if floquet else None
+    return (augmented(evaluate, _defining(seed, evaluate, axis), REUSE if floquet else 0.0, coarse),
+            _member(seed.context, axis))

@@ -29,7 +29,11 @@ WARM_STEP = 0.02  # log x: the largest step of the warm starts along the branch 
 
 
 class OffBranch(Exception):
-    """A trial design at which the gait of the branch was not found."""
+    """A trial design at which the gait of the branch was not found (y: that design, log x)."""
+
+    def __init__(self, message, y=None):
+        super().__init__(message)
+        self.y = y
 
 
 class DesignProblem:
@@ -84,7 +88,7 @@ class DesignProblem:
                 if self.sides and gait.found and not gait.asymmetric:  # equal fore and hind values: the paper's
                     gait = lift(gait)  # gait, solved again in the asymmetric model, whose p has the variables
             if not gait.success or not gait.peaks:
-                raise OffBranch(f"no confirmed gait of the branch at {x}: {gait.message}")
+                raise OffBranch(f"no confirmed gait of the branch at {x}: {gait.message}", y0 + (y - y0) * s / steps)
         self.known.append((y, gait))
         self._last = (y, gait)
         return gait

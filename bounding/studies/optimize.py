@@ -16,7 +16,9 @@ bounds and within the gait branch: a dense scan along the branch
 (bounding.gait.family, warm started member to member) finds where it exists and gives the starts, its best
 points, for SciPy's SLSQP (a few variables and two smooth constraints: a dense SQP, no interior-point
 machinery needed). The KKT residual is measured at the answer from the gradients and the active
-constraints' non-negative multipliers (NNLS).
+constraints' non-negative multipliers (NNLS). With k_t and k_leg free the branch's end moves with k_leg: the
+least along a grazing end is sought on the end's own curve, and a search that steps past an end in k_leg or
+E0 is kept on the branch by a box shrunk towards the gaits, the end then bracketed (bounding.studies.branch_end).
 """
 from __future__ import annotations
 
@@ -28,6 +30,7 @@ import numpy as np
 from bounding.gait import gait_family, solve_gait
 from bounding.gait.asymmetry import branch_along, lift
 from bounding.parameters import PAPER, Parameters
+from bounding.studies import branch_end as BE
 from bounding.studies.design_problem import (EPIGRAPHS, FORE_HIND, OBJECTIVES, PEAKS, VARIABLES, DesignProblem,
                                              OffBranch)
 
@@ -198,7 +201,13 @@ def _search(E0, xdot, thetadot, vary, bounds, objective, params, model, starts, 
     minima = [i for i in range(len(vals)) if (i == 0 or vals[i] <= vals[i - 1]) and
               (i == len(vals) - 1 or vals[i] <= vals[i + 1])]
     over = [max(0.0, g.largest_floquet_modulus - max_floquet) if max_floquet is not None else 0.0 for g in members]
-    chosen = [known[i][0] for i in sorted(minima, key=lambda i: (over[i], vals[i]))[:starts]]  # feasible first
+    # with k_t and k_leg free and the branch ending where an event grazes, the least along that end is sought
+    # on its own (BE.along_end): no local search in (k_t, k_leg) from the scan's end, which the end's move
+    # steps past
+    along_end = set(vary) == {"kt", "k_leg"} and bool(ends) and ends[0]["kind"] == "grazing" and \
+        objective != "max_floquet" and max_floquet is None
+    chosen = [known[i][0] for i in sorted(minima, key=lambda i: (over[i], vals[i]))
+              if not (along_end and i == len(vals) - 1)][:starts]  # feasible first
     if max_floquet is not None and min(over) > 0:
         # no gait of the scan meets the constraint: first the least max_floquet on the branch (a search of its
         # own); where even that exceeds X, no design does, and the answer says where the least is
@@ -216,7 +225,9 @@ def _search(E0, xdot, thetadot, vary, bounds, objective, params, model, starts, 
         y_least = np.log([least.x[v] for v in vary])
         problem.known.append((y_least, least.gait))
         chosen = [y_least] + chosen[:max(0, starts - 1)]
-    best, iterations, failures, local = None, 0, [], []
+    past = {}  # (variable, side) -> log x of the nearest trial past the branch's end there (BE.shrink)
+    best, iterations, failures, local = None, 0, [], []  # best: (value, y, SLSQP's success and message, active,
+    # KKT residual, the gait where it is not problem.gait(y)'s)
     for y0 in chosen:
         values0, _ = problem.pieces(y0)
         scale = float(np.max(values0))
@@ -240,11 +251,20 @@ def _search(E0, xdot, thetadot, vary, bounds, objective, params, model, starts, 
                       "jac": lambda z, k=k: np.r_[-problem.floquet_pieces(z[:n])[1][k] / max_floquet, 0.0]}
                      for k in range(len(problem.floquet_pieces(y0)[0]))]
         z0 = np.r_[y0, float(np.max(values0)) / scale]
-        try:
-            res = minimize(f, z0, jac=df, method="SLSQP", constraints=cons,
-                           bounds=[*zip(lo, hi), (0.0, 10.0)], options={"ftol": 1e-12, "maxiter": MAX_ITERATIONS})
-        except OffBranch as exc:
-            failures.append(str(exc))
+        for _ in range(BE.MAX_SHRINKS + 1):
+            try:
+                res = minimize(f, z0, jac=df, method="SLSQP", constraints=cons, bounds=[*zip(lo, hi), (0.0, 10.0)],
+                               options={"ftol": 1e-12, "maxiter": MAX_ITERATIONS})
+            except OffBranch as exc:  # past the branch's end in k_leg or E0: the box shrinks towards the gaits
+                res = exc
+                if not BE.shrink(exc, problem, vary, lo, hi, lower_ends, ends_at, past):
+                    break
+                continue
+            if not BE.located_end(res.x[:len(vary)], problem, vary, lo, hi, past, lower_ends, ends_at):
+                break  # else: on a shrunk bound, moved out to the end located between it and the failure
+            z0 = res.x
+        if isinstance(res, OffBranch):
+            failures.append(str(res))
             continue
         iterations += int(res.nit)
         try:
@@ -263,20 +283,31 @@ def _search(E0, xdot, thetadot, vary, bounds, objective, params, model, starts, 
         if not any(np.allclose(y, m[0], rtol=0, atol=1e-6) for m in local):
             local.append((y, v, active, kkt))
         if best is None or v < best[0]:
-            best = (v, res, active, kkt)
+            best = (v, y, bool(res.success), f"SLSQP: {res.message}", active, kkt, None)
+    if along_end:  # the end moves with k_leg: the least along it (bounding.studies.branch_end)
+        end = BE.along_end(ends[0], problem, vary, kt_top, k_leg0, bounds["k_leg"], objective, bounds["kt"])
+        iterations += end.get("iterations", 0)
+        problem.evaluations += end.get("evaluations", 0)
+        if "failure" in end:
+            failures.append(end["failure"])
+        else:
+            y = np.log([end[v] for v in vary])
+            local.append((y, end["value"], end["active"], end["kkt"]))
+            if best is None or end["value"] < best[0]:
+                best = (end["value"], y, end["success"], f"along the branch's end: SLSQP: {end['slsqp']}",
+                        end["active"], end["kkt"], end["gait"])
     if best is None:  # not infeasible: with a constraint, a start met it (a scan gait, or the least max_floquet's)
         return Design(False, "not_converged", ("every local search left the branch: " if max_floquet is None else
                                                f"no local search ended on the branch with max_floquet <= "
                                                f"{max_floquet:g}: ") + "; ".join(failures),
                       objective=objective, evaluations=problem.evaluations, scan=scan)
-    v, res, active, kkt = best
-    y = res.x[:len(vary)]
-    gait = problem.gait(y)
-    ok = bool(res.success) and kkt <= KKT_TOLERANCE
+    v, y, converged, solver, active, kkt, gait = best
+    gait = gait if gait is not None else problem.gait(y)
+    ok = converged and kkt <= KKT_TOLERANCE
     message = (f"minimum of {objective} = {v:.6g}{UNITS[objective]} at "
                + ", ".join(f"{k} = {x:.6g}" for k, x in problem.design(y).items())
                + (f"; active: {', '.join(active)}" if active else "; interior")
-               + f"; KKT residual {kkt:.2e}; SLSQP: {res.message}")
+               + f"; KKT residual {kkt:.2e}; {solver}")
     others = sorted((m for m in local if not np.allclose(m[0], y, rtol=0, atol=1e-6)), key=lambda m: m[1])
     if others:
         message += "; other local minima: " + "; ".join(

@@ -1,0 +1,230 @@
+"""Branch ends that move with the design (bounding.studies.optimize): the least objective along the end of the
+k_t branch as k_leg moves it (along_end), and the ends in k_leg or E0 a local search steps past (shrink,
+located_end: the box shrunk towards the confirmed gaits, then the end bracketed by bisection).
+
+Where the peak GRF falls with k_t all the way to the end of the bounding branch (Fig. 7: the hind liftoff
+grazes there), the end moves with k_leg, and the search in (k_t, k_leg) steps past it. There the least value
+lies on the end's curve, on which the gait is a function of k_leg alone: X = [w, log k_t, log k_leg] solves
+the augmented system [G; rows; T_j - tau] = 0 of bounding.gait.curves on the (k_t, k_leg) plane, T_j the
+grazing event's crossing rate held at tau, its value at the k_t search's end (END_MARGIN inside the end), so
+that every gait on it is a gait of the branch, confirmed by the event-located simulation. The derivative of
+the objective along that curve comes from its tangent dX/du (the null vector of the augmented Jacobian,
+the implicit function theorem on that system) and the objective's partial derivatives in w and p (the
+located peak's, bounding.gait.sensitivity.grf_at; the impulse's quadratures): with them SciPy's SLSQP
+minimises over log k_leg within its bounds.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from bounding.gait.curves import curve_problem
+from bounding.gait.model import EVENTS
+from bounding.gait.segments import full_shooting, kt_direction, shooting_sensitivity, transversal_events
+from bounding.gait.sensitivity import grf_at
+from bounding.numerics.continuation import tangent
+from bounding.numerics.buffered import buffered
+from bounding.numerics.curves import Seed, on_level
+from bounding.parameters import INDEX
+from bounding.studies.design_problem import OffBranch
+
+STEP = 0.05  # log k_leg: the largest step of the warm starts along the end's curve
+KKT_TOLERANCE = 1e-5  # |dF/dlog k_leg| / F at an interior answer; the wrong-way part of it at a bound
+END_GAP = 1e-3  # log x: how closely located_end brackets a branch's end in k_leg or E0
+MAX_SHRINKS = 8  # a local search's restarts with its box shrunk past a branch's end in k_leg or E0 (shrink)
+
+
+class EndCurve:
+    """The gait on a branch's end at each log k_leg u, its objective and that objective's derivative in u."""
+
+    def __init__(self, top, test: str, tau: float, objective: str):
+        """top: the confirmed gait of the branch next to its end, whose crossing rate of the grazing event
+        (the transversality test `test`) is tau."""
+        self.objective, self.level, self.tau = objective, 0, tau
+        X = np.r_[top.w, math.log(top.kt), math.log(top.params.k_leg)]
+        system, self.member = curve_problem(Seed("grazing", X, 0, test, top), "k_leg")
+
+        def shifted(Y, lev):  # the crossing rate held at tau instead of zero
+            H, J = system(Y, lev)
+            return np.r_[H[:-1], H[-1] - tau], J
+        self.system = shifted
+        self.known = [(X, top)]  # (X, gait) on the curve
+        self.evaluations = 0
+
+    def _add(self, X):
+        gait = self.member(X, self.level)
+        self.evaluations += 1
+        if not gait.success or not gait.peaks:
+            raise ArithmeticError(f"the gait on the branch's end at k_leg = {math.exp(X[-1]):.6g} N/m, k_t = "
+                                  f"{math.exp(X[-2]):.6g} was not confirmed: {gait.message}")
+        self.known.append((X, gait))
+        return X, gait
+
+    def at(self, u: float):
+        """(X, gait) on the curve at u = log k_leg: marched from the nearest known point along the tangent."""
+        X, gait = min(self.known, key=lambda k: abs(k[0][-1] - u))
+        if X[-1] == u:
+            return X, gait
+        steps = max(1, math.ceil(abs(u - X[-1]) / STEP))
+        for s in range(1, steps + 1):
+            target = X[-1] + (u - X[-1]) / (steps - s + 1)
+            dX = self._tangent(X)
+            Y = on_level(self.system, X, X + dX * (target - X[-1]), target, self.level)
+            if Y is None:
+                raise ArithmeticError(f"the branch's end was lost between k_leg = {math.exp(X[-1]):.6g} and "
+                                      f"{math.exp(target):.6g} N/m")
+            X, gait = self._add(Y)
+        return X, gait
+
+    def _tangent(self, X):
+        """dX/du along the curve: the augmented Jacobian's null vector, scaled to du = 1."""
+        t = tangent(self.system(X, self.level)[1])
+        return t / t[-1]
+
+    def value(self, u: float) -> float:
+        return _value(self.at(u)[1], self.objective)
+
+    def gradient(self, u: float) -> float:
+        """dF/du along the curve: F_w dw/du + F_log kt dlog kt/du + F_u."""
+        X, gait = self.at(u)
+        dX = self._tangent(X)
+        kt, k_leg = math.exp(X[-2]), math.exp(X[-1])
+        e_kt, e_kleg = kt_direction(gait.dynamics), np.eye(gait.dynamics.np)[INDEX["k_leg"]]
+        cond = np.array([gait.E0, gait.xdot, gait.thetadot])
+        pieces = []
+        for Fw, Fp in _partials(gait, self.objective, cond):
+            pieces.append(float(Fw @ dX[:-2] + (Fp @ e_kt) * kt * dX[-2] + (Fp @ e_kleg) * k_leg))
+        values = _pieces(gait, self.objective)
+        return pieces[int(np.argmax(values))]
+
+
+def _pieces(gait, objective):
+    if objective == "impulse":
+        return [gait.impulse["total_vertical"]]
+    return list(getattr(gait, objective))
+
+
+def _value(gait, objective):
+    return float(max(_pieces(gait, objective)))
+
+
+def _partials(gait, objective, cond):
+    """(F_w, F_p) of each piece of the objective at the gait (the located peaks of both legs; the impulse)."""
+    if objective == "impulse":
+        sens = shooting_sensitivity(gait.model, tuple(gait.segments), gait.steps, gait.asymmetric)
+        _, _, _, Iw, Ip, _, _ = (np.array(v) for v in sens(gait.w, cond, gait.p))
+        rows = [1, 3]  # hind and fore vertical impulses (IMPULSE_NAMES)
+        return [(Iw[rows].sum(axis=0), Ip[rows].sum(axis=0))]
+    peaks = gait.peaks if objective == "peak_grf" else gait.vertical_peaks
+    out = []
+    for leg, (_, k, frac) in enumerate(peaks):
+        fn = grf_at(gait.model, tuple(gait.segments), gait.steps, k, leg, gait.asymmetric,
+                    vertical=objective == "peak_grf_vertical")
+        _, Fw, Fp, _ = (np.array(v) for v in fn(gait.w, frac, cond, gait.p))
+        out.append((Fw.ravel(), Fp.ravel()))
+    return out
+
+
+def minimise_along_end(top, test, tau, objective, bounds_kleg):
+    """The least objective on the branch's end over log k_leg in log(bounds_kleg), from the gait `top` next to
+    it (EndCurve): a dict of the design, value, gait, active bounds, KKT residual, iterations and gait
+    solves; raises ArithmeticError where the end's curve is lost."""
+    from scipy.optimize import minimize
+
+    curve = EndCurve(top, test, tau, objective)
+    log_kleg0 = math.log(top.params.k_leg)
+    lo, hi = (math.log(b) for b in bounds_kleg)
+    scale = curve.value(log_kleg0)
+    res = minimize(lambda z: curve.value(float(z[0])) / scale, np.array([log_kleg0]), method="SLSQP",
+                   jac=lambda z: np.array([curve.gradient(float(z[0])) / scale]), bounds=[(lo, hi)],
+                   options={"ftol": 1e-12, "maxiter": 60})
+    u = float(res.x[0])
+    X, gait = curve.at(u)
+    slope = curve.gradient(u) / scale
+    active = []
+    if u <= lo + 1e-9:
+        active.append(f"k_leg at its lower bound {math.exp(lo):.6g}")
+        kkt = max(0.0, -slope)
+    elif u >= hi - 1e-9:
+        active.append(f"k_leg at its upper bound {math.exp(hi):.6g}")
+        kkt = max(0.0, slope)
+    else:
+        kkt = abs(slope)
+    return {"kt": math.exp(X[-2]), "k_leg": math.exp(u), "value": _value(gait, objective), "gait": gait,
+            "active": active, "kkt": float(kkt), "iterations": int(res.nit), "evaluations": curve.evaluations,
+            "success": bool(res.success) and kkt <= KKT_TOLERANCE, "slsqp": str(res.message)}
+
+
+def located_end(y, problem, vary, lo, hi, past, lower_ends, upper_ends) -> bool:
+    """Where the answer y sits on a bound that shrink moved, bisect between it and the nearest trial past the
+    branch's end (at the other variables' values of y) to END_GAP in log x, and move the bound out to the last
+    confirmed gait: True if a bound moved (the search runs again from there)."""
+    moved = False
+    for j, v in enumerate(vary):
+        for side, bound in ((0, lo), (1, hi)):
+            if (v, side) not in past or abs(y[j] - bound[j]) > 1e-9:
+                continue
+            good, bad = float(y[j]), past[(v, side)]
+            while abs(bad - good) > END_GAP:
+                trial = np.array(y, float)
+                trial[j] = 0.5 * (good + bad)
+                try:
+                    problem.gait(trial)
+                    good = trial[j]
+                except OffBranch:
+                    bad = trial[j]
+            past[(v, side)] = bad
+            (lower_ends if side == 0 else upper_ends)[v] = _end_text(v, side, bad)
+            if good != bound[j]:
+                bound[j], moved = good, True
+    return moved
+
+
+def _end_text(v, side, bad) -> str:
+    return f"the branch's end in {v} (no confirmed gait {('below', 'above')[side]} it: at {math.exp(bad):.6g})"
+
+
+def shrink(exc, problem, vary, lo, hi, lower_ends, upper_ends, past) -> bool:
+    """Where a local search stepped past the branch's end in k_leg or E0 (exc.y, no confirmed gait there), move
+    that bound (lo, hi in log x, in place) halfway to the nearest confirmed gait's value, naming it as the
+    branch's end; False where no such variable moved (the search cannot be kept on the branch this way)."""
+    if exc.y is None:
+        return False
+    near = min(problem.known, key=lambda k: float(np.linalg.norm(k[0] - exc.y)))[0]
+    moved = False
+    for j, v in enumerate(vary):
+        if v not in ("k_leg", "E0") or abs(exc.y[j] - near[j]) < 1e-9:
+            continue
+        mid = 0.5 * (exc.y[j] + near[j])
+        side = 0 if exc.y[j] < near[j] else 1
+        if (mid > lo[j]) if side == 0 else (mid < hi[j]):
+            (lo if side == 0 else hi)[j], moved = mid, True
+            (lower_ends if side == 0 else upper_ends)[v] = _end_text(v, side, exc.y[j])
+            past[(v, side)] = exc.y[j] if (v, side) not in past else (
+                max(past[(v, side)], exc.y[j]) if side == 0 else min(past[(v, side)], exc.y[j]))
+    return moved
+
+
+def along_end(end, problem, vary, kt_top, k_leg0, bounds_kleg, objective, kt_bounds) -> dict:
+    """The least objective along the branch's end (`end`, the grazing the k_t scan located at k_leg0) as k_leg
+    moves it, the crossing rate held at its value at kt_top (the k_t search's END_MARGIN inside); {"failure":
+    why} where the end's curve was lost or its least leaves the k_t bounds."""
+    test = end["test"].split(",")[0].strip()
+    try:
+        top = problem.gait(np.log([kt_top if v == "kt" else k_leg0 for v in vary]))
+        names = [f"transversality_{k + 1}_{EVENTS[e]}" for k, e in transversal_events(top.segments)]
+        if test not in names:
+            return {"failure": f"the gait next to the end at k_t = {end['kt']:.6g} has no event {test}"}
+        residual = full_shooting(top.model, tuple(top.segments), top.steps, top.asymmetric)[2]
+        rates = np.ravel(buffered(residual)(top.w, np.array([top.E0, top.xdot, top.thetadot]), top.p)[1])
+        out = minimise_along_end(top, test, float(rates[names.index(test)]), objective, bounds_kleg)
+    except (OffBranch, ArithmeticError) as exc:
+        return {"failure": f"along the branch's end: {exc}"}
+    if not kt_bounds[0] <= out["kt"] <= kt_bounds[1]:
+        return {"failure": f"along the branch's end: its least at k_leg = {out['k_leg']:.6g} lies at k_t = "
+                           f"{out['kt']:.6g}, outside the bounds of k_t", "iterations": out["iterations"]}
+    event = test.split("_", 2)[2].replace("_", " ")
+    out["active"] = [f"kt at the branch's end (the {event} grazes; there at k_leg = {out['k_leg']:.6g}: k_t = "
+                     f"{out['kt']:.6g})", *out["active"]]
+    return out
