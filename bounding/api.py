@@ -189,7 +189,8 @@ def special_curves(*, model="flexible", kt, E0=None, energy=None, xdot=None, the
     """Curves of special points (`bounding curves`): of the flexible body's k_t families over (k_t, E)
     (bounding.flexible.curves; kt and E0, or energy, as 'A:B' or (A, B)), or of the gait model's k_t
     branches (model "gait" or "rigid"; bounding.gait.curves) over (k_t, E0) at fixed xdot and thetadot (or
-    thetadot_ratio), or with over="xdot" over (k_t, xdot) at fixed E0 and thetadot_ratio (xdot 'A:B')."""
+    thetadot_ratio), with over="xdot" over (k_t, xdot) at fixed E0 and thetadot_ratio (xdot 'A:B'), or with
+    over="k_leg" over (k_t, k_leg) at fixed E0, xdot and thetadot (k_leg 'A:B', N/m: the design plane)."""
     def span(s):
         return tuple(float(v) for v in (s.split(":") if isinstance(s, str) else s))
 
@@ -206,6 +207,12 @@ def special_curves(*, model="flexible", kt, E0=None, energy=None, xdot=None, the
         raise ValueError(f"special_curves: model must be 'flexible', 'gait' or 'rigid', got {model!r}")
     from bounding.gait.curves import KINDS, gait_curves
 
+    if over == "k_leg":
+        if "k_leg" not in values:
+            raise TypeError("special_curves over='k_leg' takes k_leg='A:B' (N/m), the span of the leg stiffness")
+        return gait_curves(kt=span(kt), over=over, span=span(values.pop("k_leg")), E0=float(E), xdot=float(xdot),
+                           thetadot=thetadot, thetadot_ratio=thetadot_ratio, kinds=tuple(kinds or KINDS), seeds=seeds,
+                           params=parameters(params, **values), model="rigid" if model == "rigid" else "flexible")
     fixed = {"xdot": float(xdot)} if over == "E0" else {"E0": float(E)}
     return gait_curves(kt=span(kt), over=over, span=span(E if over == "E0" else xdot), thetadot=thetadot,
                        thetadot_ratio=thetadot_ratio, kinds=tuple(kinds or KINDS), seeds=seeds,

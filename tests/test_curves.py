@@ -227,3 +227,17 @@ def test_the_atlas_curves_pass_through_every_floquet_crossing_its_lines_locate_a
     lines = [(c.kind, [p["kt"] for p in c.points], [p["energy"] for p in c.points]) for c in curves]
     (png,) = plot_store(store, str(tmp_path), name="small", curves=lines)
     assert pathlib.Path(png).stat().st_size > 10_000
+
+
+def test_the_grazing_curve_over_the_leg_stiffness_meets_fig7s_end_at_the_papers_k_leg():
+    """The design plane (k_t, k_leg) of case 3 at 300 J: the hind liftoff's grazing curve, seeded at k_leg =
+    9000 N/m, passes at the paper's k_leg = 8000 through the end Fig. 7's family locates there (k_t = 426.38),
+    and the end moves to a stiffer spine with stiffer legs."""
+    curves = bd.special_curves(model="gait", kt="50:1000", E0=300, xdot=1.0, thetadot=-0.4, over="k_leg",
+                               k_leg="6000:12000", kinds=["grazing"], seeds=1)
+    (curve,) = curves
+    assert all(p["residual"] < 1e-8 and abs(p["defining"]) < 1e-8 for p in curve.points)
+    (kt,) = curve.at(8000.0)
+    assert kt == pytest.approx(426.38, abs=0.01)
+    kts = [p["kt"] for p in sorted(curve.points, key=lambda p: p["k_leg"])]
+    assert all(a < b for a, b in zip(kts, kts[1:]))
