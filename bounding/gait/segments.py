@@ -199,13 +199,21 @@ def kt_direction(model) -> np.ndarray:
 @functools.lru_cache(maxsize=None)
 def shooting_sensitivity(kind: str, segments: tuple, steps: int, asymmetric: bool = False) -> ca.Function:
     """(G_w, G_p, I, I_w, I_p, G_cond, I_cond) of the full-cycle shooting, I the GRF quadratures, cond =
-    [E0, xdot_c(0), thetadot1(0)]: for `gait_sensitivities` only, so built on first use (virtual machine)."""
-    w, cond, p, G, X, _ = _cycle(kind, segments, steps, False, asymmetric)
-    quad = X[model_of(kind, asymmetric).nx + 2:]
-    return ca.Function("gait_sensitivity", [w, cond, p], [ca.jacobian(G, w), ca.jacobian(G, p), quad,
-                                                          ca.jacobian(quad, w), ca.jacobian(quad, p),
-                                                          ca.jacobian(G, cond), ca.jacobian(quad, cond)],
-                       ["w", "cond", "p"], ["G_w", "G_p", "I", "I_w", "I_p", "G_cond", "I_cond"])
+    [E0, xdot_c(0), thetadot1(0)]: for `gait_sensitivities` (the design searches' gradients), its own compiled
+    library built on first use. One forward sweep for [G; I] in [w, p, cond] together: 32 ms a case-2 gait
+    (377 ms on CasADi's virtual machine; 65 ms with a sweep for each Jacobian), the same numbers to the bit."""
+    tag = _tag(kind, segments, steps, asymmetric)
+
+    def build():
+        w, cond, p, G, X, _ = _cycle(kind, segments, steps, CC.active(), asymmetric)
+        quad = X[model_of(kind, asymmetric).nx + 2:]
+        nG, nw, n_p = G.shape[0], w.shape[0], p.shape[0]
+        J = ca.jacobian(ca.vertcat(G, quad), ca.vertcat(w, p, cond))
+        return ca.Function(f"gait_sensitivity_{tag}", [w, cond, p],
+                           [J[:nG, :nw], J[:nG, nw:nw + n_p], quad, J[nG:, :nw], J[nG:, nw:nw + n_p],
+                            J[:nG, nw + n_p:], J[nG:, nw + n_p:]],
+                           ["w", "cond", "p"], ["G_w", "G_p", "I", "I_w", "I_p", "G_cond", "I_cond"])
+    return CC.cached(f"gait_sensitivity_{tag}", build)
 
 
 @functools.lru_cache(maxsize=None)

@@ -29,7 +29,7 @@ from bounding.numerics.curves import Seed, on_level
 from bounding.parameters import INDEX
 from bounding.studies.design_problem import OffBranch
 
-STEP = 0.05  # log k_leg: the largest step of the warm starts along the end's curve
+STEP = 0.15  # log k_leg: the largest step along the end's curve (a tangent predictor, then Newton at that k_leg)
 KKT_TOLERANCE = 1e-5  # |dF/dlog k_leg| / F at an interior answer; the wrong-way part of it at a bound
 END_GAP = 1e-3  # log x: how closely located_end brackets a branch's end in k_leg or E0
 MAX_SHRINKS = 8  # a local search's restarts with its box shrunk past a branch's end in k_leg or E0 (shrink)
@@ -50,6 +50,7 @@ class EndCurve:
             return np.r_[H[:-1], H[-1] - tau], J
         self.system = shifted
         self.known = [(X, top)]  # (X, gait) on the curve
+        self.path = []  # the points marched through, without their gaits
         self.evaluations = 0
 
     def _add(self, X):
@@ -62,10 +63,12 @@ class EndCurve:
         return X, gait
 
     def at(self, u: float):
-        """(X, gait) on the curve at u = log k_leg: marched from the nearest known point along the tangent."""
-        X, gait = min(self.known, key=lambda k: abs(k[0][-1] - u))
-        if X[-1] == u:
-            return X, gait
+        """(X, gait) on the curve at u = log k_leg: marched from the nearest point met along the tangent, in
+        steps of at most STEP, the gait solved and confirmed at u alone."""
+        for X, gait in self.known:
+            if X[-1] == u:
+                return X, gait
+        X = min([k[0] for k in self.known] + self.path, key=lambda Y: abs(Y[-1] - u))
         steps = max(1, math.ceil(abs(u - X[-1]) / STEP))
         for s in range(1, steps + 1):
             target = X[-1] + (u - X[-1]) / (steps - s + 1)
@@ -74,8 +77,9 @@ class EndCurve:
             if Y is None:
                 raise ArithmeticError(f"the branch's end was lost between k_leg = {math.exp(X[-1]):.6g} and "
                                       f"{math.exp(target):.6g} N/m")
-            X, gait = self._add(Y)
-        return X, gait
+            X = Y
+            self.path.append(X)
+        return self._add(X)
 
     def _tangent(self, X):
         """dX/du along the curve: the augmented Jacobian's null vector, scaled to du = 1."""
