@@ -228,3 +228,38 @@ def test_bad_designs_are_refused_in_one_line(capsys, argv, says):
     code = main(["optimize", *argv, "--E0", "300", "--xdot", "1", "--thetadot", "-0.4"])
     err = capsys.readouterr().err
     assert code == 2 and len(err.strip().splitlines()) == 1 and says in err, err
+
+
+def test_a_search_past_an_end_in_k_leg_is_kept_on_the_branch_and_the_end_bracketed():
+    """bounding.studies.branch_end.shrink and located_end on a branch that has gaits for k_leg >= 4345 only (a
+    stand-in problem whose gait() refuses below it, as the hop's at k_t = 1000, 300 J does): a trial at 4000
+    moves the lower bound halfway to the nearest gait met, and an answer on that bound is moved out to the end,
+    bracketed to END_GAP in log k_leg, the bound named as the end with the nearest value refused."""
+    import math
+
+    from bounding.studies import branch_end as BE
+    from bounding.studies.design_problem import OffBranch
+
+    end = math.log(4345.0)
+
+    class Branch:
+        known = [(np.log([1000.0, 6000.0]), None)]
+
+        def gait(self, y):
+            if y[1] < end:
+                raise OffBranch(f"no confirmed gait at k_leg = {math.exp(y[1]):.6g}", np.array(y, float))
+            return object()
+
+    problem, vary = Branch(), ("kt", "k_leg")
+    lo, hi, lower, upper, past = np.log([50.0, 4000.0]), np.log([1000.0, 16000.0]), {}, {}, {}
+    try:
+        problem.gait(np.log([1000.0, 4000.0]))
+    except OffBranch as exc:
+        assert BE.shrink(exc, problem, vary, lo, hi, lower, upper, past)
+    assert lo[1] == pytest.approx(0.5 * (math.log(4000.0) + math.log(6000.0)))
+    assert lo[0] == pytest.approx(math.log(50.0)) and hi[1] == pytest.approx(math.log(16000.0))  # the others kept
+    y = np.array([math.log(1000.0), lo[1]])  # the search's answer on the moved bound
+    assert BE.located_end(y, problem, vary, lo, hi, past, lower, upper)
+    assert end <= lo[1] < end + BE.END_GAP and end - BE.END_GAP < past[("k_leg", 0)] < end
+    assert lower["k_leg"].startswith("the branch's end in k_leg (no confirmed gait below it: at 434")
+    assert not BE.located_end(np.array([math.log(1000.0), lo[1]]), problem, vary, lo, hi, past, lower, upper)
