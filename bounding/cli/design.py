@@ -35,7 +35,8 @@ def optimize(args, params, _print) -> int:
     else:
         print(design.message)
         print(f"{design.iterations} SLSQP iterations, {design.evaluations} gait solves with their gradients, from "
-              + "; ".join(", ".join(f"{k} = {v:.6g}" for k, v in s.items()) for s in design.starts))
+              + "; ".join(", ".join(f"{k} = {v:.6g}" for k, v in s.items()) for s in design.starts)
+              + (" (the last along the branch's end)" if design.along_end else ""))
     if not design.success:
         print(f"bounding: {design.status}: {design.message}", file=sys.stderr)
     return 0 if design.success else 3

@@ -74,6 +74,7 @@ class Design:
     local_minima: list = field(default_factory=list)  # every local search's answer, the least first
     constraint: str | None = None  # "max_floquet<=X", where one was given
     evidence: dict = field(default_factory=dict)  # an infeasible constraint's: where the least max_floquet is
+    along_end: bool = False  # the last start followed the branch's end as k_leg moves it (branch_end.along_end)
 
     def as_dict(self) -> dict:
         return {"success": self.success, "status": self.status, "message": self.message, "x": self.x,
@@ -312,10 +313,11 @@ def _search(E0, xdot, thetadot, vary, bounds, objective, params, model, starts, 
     if others:
         message += "; other local minima: " + "; ".join(
             f"{m[1]:.6g} at " + ", ".join(f"{k} = {x:.6g}" for k, x in problem.design(m[0]).items()) for m in others)
+    starts_met = [problem.design(c) for c in chosen] + ([{"kt": kt_top, "k_leg": k_leg0}] if along_end else [])
     return Design(ok, "success" if ok else "not_converged", message, problem.design(y), objective, v, gait, active,
-                  kkt, iterations, problem.evaluations, [problem.design(c) for c in chosen], scan,
+                  kkt, iterations, problem.evaluations, starts_met, scan,
                   [{"x": problem.design(m[0]), "value": m[1], "active": m[2], "kkt_residual": m[3]}
-                   for m in sorted(local, key=lambda m: m[1])])
+                   for m in sorted(local, key=lambda m: m[1])], along_end=along_end)
 
 
 def _value(params: Parameters, name: str) -> float:
