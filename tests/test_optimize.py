@@ -166,6 +166,9 @@ def test_with_k_leg_free_the_least_peak_lies_on_the_end_that_k_leg_moves():
     fd = (curve.value(u + h) - curve.value(u - h)) / (2 * h)
     assert curve.gradient(u) == pytest.approx(fd, rel=1e-6)
     assert fd > 0  # softer legs, lower peaks along the end: the bound is the optimum
+    impulse = EndCurve(gait, end["test"].split(",")[0], tau, "impulse")  # the quadratures' derivatives too
+    fd = (impulse.value(u + h) - impulse.value(u - h)) / (2 * h)
+    assert impulse.gradient(u) == pytest.approx(fd, rel=1e-6)
 
 
 def test_several_minima_are_each_found_and_the_interior_one_agrees_with_a_dense_scan_refined():

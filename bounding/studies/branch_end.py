@@ -26,7 +26,7 @@ from bounding.gait.sensitivity import grf_at
 from bounding.numerics.continuation import tangent
 from bounding.numerics.buffered import buffered
 from bounding.numerics.curves import Seed, on_level
-from bounding.parameters import INDEX
+from bounding.parameters import GAIT_INDEX, INDEX
 from bounding.studies.design_problem import OffBranch
 
 STEP = 0.15  # log k_leg: the largest step along the end's curve (a tangent predictor, then Newton at that k_leg)
@@ -94,7 +94,9 @@ class EndCurve:
         X, gait = self.at(u)
         dX = self._tangent(X)
         kt, k_leg = math.exp(X[-2]), math.exp(X[-1])
-        e_kt, e_kleg = kt_direction(gait.dynamics), np.eye(gait.dynamics.np)[INDEX["k_leg"]]
+        e_kt, e_kleg = kt_direction(gait.dynamics), np.zeros(gait.dynamics.np)
+        for key in ("k_leg1", "k_leg2") if gait.asymmetric else ("k_leg",):  # both legs' in the asymmetric p
+            e_kleg[(GAIT_INDEX if gait.asymmetric else INDEX)[key]] = 1.0
         cond = np.array([gait.E0, gait.xdot, gait.thetadot])
         pieces = []
         for Fw, Fp in _partials(gait, self.objective, cond):
