@@ -30,6 +30,7 @@ from bounding.parameters import GAIT_INDEX, INDEX
 from bounding.studies.design_problem import OffBranch
 
 STEP = 0.15  # log k_leg: the largest step along the end's curve (a tangent predictor, then Newton at that k_leg)
+MIN_STEP = 0.01  # log k_leg: the shortest step before the end's curve is declared lost
 KKT_TOLERANCE = 1e-5  # |dF/dlog k_leg| / F at an interior answer; the wrong-way part of it at a bound
 END_GAP = 1e-3  # log x: how closely located_end brackets a branch's end in k_leg or E0
 MAX_SHRINKS = 8  # a local search's restarts with its box shrunk past a branch's end in k_leg or E0 (shrink)
@@ -69,15 +70,18 @@ class EndCurve:
             if X[-1] == u:
                 return X, gait
         X = min([k[0] for k in self.known] + self.path, key=lambda Y: abs(Y[-1] - u))
-        steps = max(1, math.ceil(abs(u - X[-1]) / STEP))
-        for s in range(1, steps + 1):
-            target = X[-1] + (u - X[-1]) / (steps - s + 1)
-            dX = self._tangent(X)
-            Y = on_level(self.system, X, X + dX * (target - X[-1]), target, self.level)
-            if Y is None:
-                raise ArithmeticError(f"the branch's end was lost between k_leg = {math.exp(X[-1]):.6g} and "
-                                      f"{math.exp(target):.6g} N/m")
+        step = STEP
+        while X[-1] != u:
+            target = u if abs(u - X[-1]) <= step else X[-1] + math.copysign(step, u - X[-1])
+            Y = on_level(self.system, X, X + self._tangent(X) * (target - X[-1]), target, self.level)
+            if Y is None:  # a shorter step, down to MIN_STEP
+                if step < MIN_STEP:
+                    raise ArithmeticError(f"the branch's end was lost between k_leg = {math.exp(X[-1]):.6g} and "
+                                          f"{math.exp(target):.6g} N/m")
+                step /= 2
+                continue
             X = Y
+            X[-1] = target  # on_level holds u = target to round-off
             self.path.append(X)
         return self._add(X)
 

@@ -39,6 +39,9 @@ FEASIBLE = 1e-6  # relative: how far past the constraint max_floquet <= X an ans
 SAME_PEAK = 1e-7  # relative: two legs' peaks this close are one (the symmetric model's R-symmetric gaits)
 MAX_ITERATIONS = 60  # SLSQP's, a local search
 END_MARGIN = 1e-6  # relative: how far inside a located branch end the search stays (the gait grazes there)
+END_MARGIN_ASYMMETRIC = 1e-4  # the same in the fore/hind asymmetric model, whose full-cycle Newton (overdetermined,
+# smallest singular value 6e-4 of 3e3) stalls at 1e-7 within 1e-6 of the end's fold (case 2, m2 = 18 kg: 56 s, then
+# not converged; at 1e-4: the end's gait in 19 s)
 KKT_TOLERANCE = 1e-5  # the KKT residual (_kkt), in log x and the objective relative to its value
 
 
@@ -185,7 +188,8 @@ def _search(E0, xdot, thetadot, vary, bounds, objective, params, model, starts, 
     # one inside the bounds, else its last member; past it the gait is another or none
     ends = [s for s in (fam.special_points if "kt" in vary else []) if s["kind"] in ("grazing", "branch_end")
             and s["kt"] >= kt_members[-1].kt]
-    kt_top = min([bounds["kt"][1], *[s["kt"] * (1 - END_MARGIN) for s in ends]]) if ends else \
+    margin = END_MARGIN_ASYMMETRIC if kt_members[-1].asymmetric else END_MARGIN
+    kt_top = min([bounds["kt"][1], *[s["kt"] * (1 - margin) for s in ends]]) if ends else \
         min(bounds["kt"][1], kt_members[-1].kt)
     ends_at = {"kt": (f"the branch's end ({ends[0]['kind']} at k_t = {ends[0]['kt']:.6g})" if ends else
                       "the last k_t of the scan with a gait of the branch" if kt_top < bounds["kt"][1] else None),
