@@ -87,6 +87,15 @@ def test_invalid_input_exits_2_with_one_line(capsys, argv, name):
     # the flag the user typed, not one the work derived from it
     (["family", "--n", "1", "--energy", "300", "--kt-max", "1000", "--points", "5", "--kt-min", "1e-308"],
      "--kt-min must be in [0.001, 100000) N m/rad, got 1e-308"),
+    # the design plane's box in k_leg (bounding curves --over kt,k_leg)
+    (["curves", "--model", "gait", "--over", "kt,k_leg", "--kt", "50:1000", "--k-leg", "0.5:9000", "--E0", "300",
+      "--xdot", "1", "--thetadot", "-0.4"], "--k-leg must be a range A:B with 1 <= A < B <= 1e+07 N/m, got 0.5:9000"),
+    (["curves", "--model", "gait", "--over", "kt,k_leg", "--kt", "50:1000", "--E0", "300", "--xdot", "1"],
+     "--over kt,k_leg needs the box in the leg stiffness: --k-leg A:B (N/m)"),
+    (["curves", "--model", "gait", "--kt", "50:1000", "--k-leg", "6000:9000", "--E0", "250:450", "--xdot", "1"],
+     "--k-leg is the box A:B with --over kt,k_leg, and one number otherwise"),
+    (["curves", "--model", "flexible", "--over", "kt,k_leg", "--kt", "50:1000", "--k-leg", "6000:9000", "--E0",
+      "300"], "the flexible body has no legs"),
 ])
 def test_argparse_refusals_exit_2_and_state_the_range(capsys, argv, says):
     code, out, err = run(capsys, *argv)

@@ -229,15 +229,18 @@ def test_the_atlas_curves_pass_through_every_floquet_crossing_its_lines_locate_a
     assert pathlib.Path(png).stat().st_size > 10_000
 
 
-def test_the_grazing_curve_over_the_leg_stiffness_meets_fig7s_end_at_the_papers_k_leg():
-    """The design plane (k_t, k_leg) of case 3 at 300 J: the hind liftoff's grazing curve, seeded at k_leg =
-    9000 N/m, passes at the paper's k_leg = 8000 through the end Fig. 7's family locates there (k_t = 426.38),
-    and the end moves to a stiffer spine with stiffer legs."""
-    curves = bd.special_curves(model="gait", kt="50:1000", E0=300, xdot=1.0, thetadot=-0.4, over="k_leg",
-                               k_leg="6000:12000", kinds=["grazing"], seeds=1)
-    (curve,) = curves
-    assert all(p["residual"] < 1e-8 and abs(p["defining"]) < 1e-8 for p in curve.points)
-    (kt,) = curve.at(8000.0)
-    assert kt == pytest.approx(426.38, abs=0.01)
-    kts = [p["kt"] for p in sorted(curve.points, key=lambda p: p["k_leg"])]
+def test_the_grazing_curve_over_the_leg_stiffness_meets_fig7s_end_at_the_papers_k_leg(capsys):
+    """The design plane (k_t, k_leg) of case 3 at 300 J (`bounding curves --over kt,k_leg`): the hind liftoff's
+    grazing curve, seeded at k_leg = 7000 N/m, leaves the box at the paper's k_leg = 8000 through the end Fig. 7's
+    family locates there (k_t = 426.38), and the end moves to a stiffer spine with stiffer legs."""
+    code = main(["curves", "--model", "gait", "--over", "kt,k_leg", "--kt", "50:1000", "--k-leg", "6000:8000",
+                 "--E0", "300", "--xdot", "1.0", "--thetadot", "-0.4", "--kinds", "grazing", "--seeds", "1", "--json"])
+    assert code == 0
+    (curve,) = json.loads(capsys.readouterr().out)["curves"]
+    assert all(p["residual"] < 1e-8 and abs(p["defining"]) < 1e-8 for p in curve["points"])
+    (end,) = [e for e in curve["ends"] if e["reason"] == "the curve leaves the box in k_leg at 8000 N/m"]
+    assert end["k_leg"] == pytest.approx(8000.0, rel=1e-12) and end["kt"] == pytest.approx(426.38, abs=0.01)
+    kts = [p["kt"] for p in sorted(curve["points"], key=lambda p: p["k_leg"])]
     assert all(a < b for a, b in zip(kts, kts[1:]))
+    with pytest.raises(TypeError, match="k_leg='A:B'"):
+        bd.special_curves(model="gait", kt="50:1000", E0=300, xdot=1.0, thetadot=-0.4, over="k_leg")

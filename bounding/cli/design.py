@@ -46,18 +46,23 @@ def _curves_of(args, params):
     """(SpecialCurves, the second parameter's key, its unit) of `bounding curves`' model and plane."""
     over = args.over.split(",")[1]
     kinds = tuple(k.strip() for k in args.kinds.split(",")) if args.kinds else None
+    if isinstance(args.k_leg, tuple) != (over == "k_leg"):
+        raise ValueError("--k-leg is the box A:B with --over kt,k_leg, and one number otherwise" if over != "k_leg"
+                         else "--over kt,k_leg needs the box in the leg stiffness: --k-leg A:B (N/m)")
     if args.model == "flexible":
         from bounding.flexible.curves import KINDS, special_curves
 
-        if over == "xdot":
-            raise ValueError("--over kt,xdot is for the gait models (--model gait or rigid): the flexible body "
-                             "has no forward speed")
+        if over in ("xdot", "k_leg"):
+            raise ValueError(f"--over kt,{over} is for the gait models (--model gait or rigid): the flexible body "
+                             f"has no {'forward speed' if over == 'xdot' else 'legs'}")
         if not isinstance(args.E0, tuple):
             raise ValueError(f"--E0 must be a range A:B with --over {args.over}, got {args.E0:g}")
         return special_curves(args.n, kt=args.kt, energy=args.E0, kinds=kinds or KINDS, seeds=args.seeds,
                               impact=args.impact, params=params), "energy", "J"
     from bounding.gait.curves import KINDS, gait_curves
 
+    if over == "k_leg":
+        return _design_plane(args, params, kinds or KINDS), "k_leg", "N/m"
     plane = "E0" if over in ("E0", "energy") else "xdot"
     span_flag, fixed_flag = ("--E0", "--xdot") if plane == "E0" else ("--xdot", "--E0")
     span, fixed = (args.E0, args.xdot) if plane == "E0" else (args.xdot, args.E0)
@@ -78,11 +83,31 @@ def _curves_of(args, params):
     return curves, plane, "J" if plane == "E0" else "m/s"
 
 
+def _design_plane(args, params, kinds):
+    """`bounding curves --over kt,k_leg`: the gait model's curves over (k_t, k_leg) at one E0, xdot and thetadot."""
+    from bounding.gait.curves import gait_curves
+    from bounding.parameters import DOMAIN
+
+    lo, hi = args.k_leg
+    lower, upper, _ = DOMAIN["k_leg"]
+    if not lower <= lo < hi <= upper:
+        raise ValueError(f"--k-leg must be a range A:B with {lower:g} <= A < B <= {upper:g} N/m, got {lo:g}:{hi:g}")
+    for flag, value in (("--E0", args.E0), ("--xdot", args.xdot)):
+        if value is None or isinstance(value, tuple):
+            raise ValueError(f"{flag} must be one number with --over kt,k_leg"
+                             + ("" if value is None else f", got {value[0]:g}:{value[1]:g}"))
+    if args.thetadot is not None and args.thetadot_ratio is not None:
+        raise ValueError("give --thetadot or --thetadot-ratio, not both")
+    return gait_curves(kt=args.kt, over="k_leg", span=(lo, hi), E0=args.E0, xdot=args.xdot, thetadot=args.thetadot,
+                       thetadot_ratio=args.thetadot_ratio, kinds=kinds, seeds=args.seeds, params=params,
+                       model="rigid" if args.model == "rigid" else "flexible")
+
+
 def curves(args, params, _print) -> int:
     """`bounding curves`; _print(obj, as_json) is the command line's printer."""
     curves, key, unit = _curves_of(args, params)
     out = curves.as_dict()
-    name = {"energy": "E", "E0": "E0", "xdot": "xdot"}[key]
+    name = {"energy": "E", "E0": "E0", "xdot": "xdot", "k_leg": "k_leg"}[key]
     if args.json:
         _print(out, True)
     else:

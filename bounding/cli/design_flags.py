@@ -63,12 +63,14 @@ def add(sub, h):
         h._num(q, "--speed", "[0.01, 10]", "playback speed against real time", default=0.25)
         h._add_params(q, leg=(name == "gait"))
 
-    p = h._sub(sub, "curves", "curves of special points over (k_t, E0) or (k_t, xdot): folds, ends, grazing, +-1")
+    p = h._sub(sub, "curves", "curves of special points over (k_t, E0), (k_t, xdot) or (k_t, k_leg): folds, ends, "
+                              "grazing, +-1")
     p.add_argument("--model", choices=("flexible", "gait", "rigid"), required=True,
                    help="flexible: the flexible body's k_t families at fixed energy (Fig. 4); gait / rigid: the "
                         "bounding gait model's k_t branches (Fig. 7), flexible or rigid body")
-    p.add_argument("--over", choices=("kt,E0", "kt,energy", "kt,xdot"), default="kt,E0",
-                   help="k_t and the energy (E0 and energy: one axis), or (gait models) k_t and xdot_c(0)")
+    p.add_argument("--over", choices=("kt,E0", "kt,energy", "kt,xdot", "kt,k_leg"), default="kt,E0",
+                   help="k_t and the energy (E0 and energy: one axis), or (gait models) k_t and xdot_c(0), or k_t and "
+                        "the leg stiffness (the design plane, the box given by --k-leg A:B)")
     p.add_argument("--kt", type=h._span("--kt", h._range("k_t")), required=True, metavar="A:B",
                    help=f"the box in k_t [N m/rad]; in {h._range('k_t')}")
     p.add_argument("--E0", "--energy", type=h._span_or_number("--E0", "(E_floor, inf) J"), required=True, dest="E0",
@@ -86,7 +88,7 @@ def add(sub, h):
                    help="values of the second parameter (evenly inside the box) whose k_t families seed the "
                         "curves; in [1, 20]; default 3")
     h._impact(p)
-    h._add_params(p, leg=True)
+    h._add_params(p, leg=True, leg_span=True)
 
 
 def _subjects(sub, h, command, summary, what):

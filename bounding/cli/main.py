@@ -23,7 +23,9 @@ def parser():
 def _params(args) -> Parameters:
     if args.command in ("atlas", "atlas-plot", "export-c"):
         return Parameters()  # the atlas reads its parameter axes itself; the C export takes p as an argument
-    return Parameters().replace(m=args.m, J=args.J, L=args.L, l=args.l, g=args.g, k_leg=getattr(args, "k_leg", None),
+    k_leg = getattr(args, "k_leg", None)  # a range A:B only for bounding curves --over kt,k_leg (its box)
+    return Parameters().replace(m=args.m, J=args.J, L=args.L, l=args.l, g=args.g,
+                                k_leg=None if isinstance(k_leg, tuple) else k_leg,
                                 **{side: getattr(args, side, None) for side in SIDES + ("D", "D1", "D2")})
 
 

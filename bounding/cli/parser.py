@@ -87,7 +87,7 @@ MAX_POINTS = {"family": 10_000, "gait-family": 1_000}
 KT = "the torsional spring k_t [N m/rad]"
 
 
-def _add_params(p, leg=False):
+def _add_params(p, leg=False, leg_span=False):
     g = p.add_argument_group("model parameters (default: the paper's, Sec. II-A)")
     from generated.parameters import DEFAULTS
 
@@ -99,8 +99,10 @@ def _add_params(p, leg=False):
         g.add_argument(f"--{name}", type=_number(f"--{name}", valid), default=None,
                        metavar=name.upper() if name != "l" else "LEG", help=text)
     if leg:
-        g.add_argument("--k-leg", type=_number("--k-leg", _range("k_leg")), default=None, dest="k_leg",
-                       metavar="K_LEG", help=f"leg spring stiffness; in {_range('k_leg')}; default {DEFAULTS['k_leg']:g}")
+        g.add_argument("--k-leg", type=(_span_or_number if leg_span else _number)("--k-leg", _range("k_leg")),
+                       default=None, dest="k_leg", metavar="K_LEG",
+                       help=f"leg spring stiffness; in {_range('k_leg')}; default {DEFAULTS['k_leg']:g}"
+                            + ("; with --over kt,k_leg: the box A:B" if leg_span else ""))
         g.add_argument("--D", type=_number("--D", _range("D")), default=None, dest="D", metavar="D",
                        help=f"hip offset: distance from each body's COM to its hip along the body, the joint staying "
                             f"at L (a common robot layout has D < L); in {_range('D')}; default L (the paper's "
