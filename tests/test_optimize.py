@@ -161,12 +161,13 @@ def test_with_k_leg_free_the_least_peak_lies_on_the_end_that_k_leg_moves():
         gait.w, np.array([gait.E0, gait.xdot, gait.thetadot]), gait.p)[1])
     tau = float(rates[-1])
     assert 0 < tau < 1e-2  # the end's event is the cycle's last liftoff, crossed slowly there
-    curve = EndCurve(gait, end["test"].split(",")[0], tau, "peak_grf")
+    curve = EndCurve(gait, end["test"].split(",")[0], "peak_grf")
+    assert curve.tau == pytest.approx(tau, rel=1e-9)  # the curve's level: that event's rate at the optimum
     u, h = math.log(4400.0), 1e-4
     fd = (curve.value(u + h) - curve.value(u - h)) / (2 * h)
     assert curve.gradient(u) == pytest.approx(fd, rel=1e-6)
     assert fd > 0  # softer legs, lower peaks along the end: the bound is the optimum
-    impulse = EndCurve(gait, end["test"].split(",")[0], tau, "impulse")  # the quadratures' derivatives too
+    impulse = EndCurve(gait, end["test"].split(",")[0], "impulse")  # the quadratures' derivatives too
     fd = (impulse.value(u + h) - impulse.value(u - h)) / (2 * h)
     assert impulse.gradient(u) == pytest.approx(fd, rel=1e-6)
 

@@ -88,6 +88,8 @@ def _defining(seed, evaluate, axis: Axis):
         return lambda X, level: float(X[3 + k])
     if seed.kind == "grazing":
         names = [f"transversality_{k + 1}_{EVENTS[e]}" for k, e in transversal_events(gait.segments)]
+        if seed.test not in names:
+            raise ValueError(f"the gait at k_t = {gait.kt:.6g} has no event {seed.test} in its phase sequence")
         j = names.index(seed.test)
 
         def rate(X, level):

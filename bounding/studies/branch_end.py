@@ -20,11 +20,9 @@ import math
 import numpy as np
 
 from bounding.gait.curves import curve_problem
-from bounding.gait.model import EVENTS
-from bounding.gait.segments import full_shooting, kt_direction, shooting_sensitivity, transversal_events
+from bounding.gait.segments import kt_direction, shooting_sensitivity
 from bounding.gait.sensitivity import grf_at
 from bounding.numerics.continuation import tangent
-from bounding.numerics.buffered import buffered
 from bounding.numerics.curves import Seed, on_level
 from bounding.parameters import GAIT_INDEX, INDEX
 from bounding.studies.design_problem import OffBranch
@@ -39,12 +37,13 @@ MAX_SHRINKS = 8  # a local search's restarts with its box shrunk past a branch's
 class EndCurve:
     """The gait on a branch's end at each log k_leg u, its objective and that objective's derivative in u."""
 
-    def __init__(self, top, test: str, tau: float, objective: str):
-        """top: the confirmed gait of the branch next to its end, whose crossing rate of the grazing event
-        (the transversality test `test`) is tau."""
-        self.objective, self.level, self.tau = objective, 0, tau
+    def __init__(self, top, test: str, objective: str):
+        """top: the confirmed gait of the branch next to its end; tau, the crossing rate of its grazing event (the
+        transversality test `test`) there, is the curve's level."""
+        self.objective, self.level = objective, 0
         X = np.r_[top.w, math.log(top.kt), math.log(top.params.k_leg)]
         system, self.member = curve_problem(Seed("grazing", X, 0, test, top), "k_leg")
+        self.tau = tau = float(system(X, 0)[0][-1])  # the defining row: T_j at top
 
         def shifted(Y, lev):  # the crossing rate held at tau instead of zero
             H, J = system(Y, lev)
@@ -136,13 +135,13 @@ def _partials(gait, objective, cond):
     return out
 
 
-def minimise_along_end(top, test, tau, objective, bounds_kleg):
+def minimise_along_end(top, test, objective, bounds_kleg):
     """The least objective on the branch's end over log k_leg in log(bounds_kleg), from the gait `top` next to
     it (EndCurve): a dict of the design, value, gait, active bounds, KKT residual, iterations and gait
     solves; raises ArithmeticError where the end's curve is lost."""
     from scipy.optimize import minimize
 
-    curve = EndCurve(top, test, tau, objective)
+    curve = EndCurve(top, test, objective)
     log_kleg0 = math.log(top.params.k_leg)
     lo, hi = (math.log(b) for b in bounds_kleg)
     scale = curve.value(log_kleg0)
@@ -223,13 +222,8 @@ def along_end(end, problem, vary, kt_top, k_leg0, bounds_kleg, objective, kt_bou
     test = end["test"].split(",")[0].strip()
     try:
         top = problem.gait(np.log([kt_top if v == "kt" else k_leg0 for v in vary]))
-        names = [f"transversality_{k + 1}_{EVENTS[e]}" for k, e in transversal_events(top.segments)]
-        if test not in names:
-            return {"failure": f"the gait next to the end at k_t = {end['kt']:.6g} has no event {test}"}
-        residual = full_shooting(top.model, tuple(top.segments), top.steps, top.asymmetric)[2]
-        rates = np.ravel(buffered(residual)(top.w, np.array([top.E0, top.xdot, top.thetadot]), top.p)[1])
-        out = minimise_along_end(top, test, float(rates[names.index(test)]), objective, bounds_kleg)
-    except (OffBranch, ArithmeticError) as exc:
+        out = minimise_along_end(top, test, objective, bounds_kleg)
+    except (OffBranch, ArithmeticError, ValueError) as exc:  # ValueError: top's sequence lacks the event
         return {"failure": f"along the branch's end: {exc}"}
     if not kt_bounds[0] <= out["kt"] <= kt_bounds[1]:
         return {"failure": f"along the branch's end: its least at k_leg = {out['k_leg']:.6g} lies at k_t = "
