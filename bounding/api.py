@@ -207,14 +207,13 @@ def special_curves(*, model="flexible", kt, E0=None, energy=None, xdot=None, the
         raise ValueError(f"special_curves: model must be 'flexible', 'gait' or 'rigid', got {model!r}")
     from bounding.gait.curves import KINDS, gait_curves
 
-    if over == "k_leg":
+    if over == "k_leg":  # the box in k_leg, not the model's value; E0 and xdot fixed
         if "k_leg" not in values:
             raise TypeError("special_curves over='k_leg' takes k_leg='A:B' (N/m), the span of the leg stiffness")
-        return gait_curves(kt=span(kt), over=over, span=span(values.pop("k_leg")), E0=float(E), xdot=float(xdot),
-                           thetadot=thetadot, thetadot_ratio=thetadot_ratio, kinds=tuple(kinds or KINDS), seeds=seeds,
-                           params=parameters(params, **values), model="rigid" if model == "rigid" else "flexible")
-    fixed = {"xdot": float(xdot)} if over == "E0" else {"E0": float(E)}
-    return gait_curves(kt=span(kt), over=over, span=span(E if over == "E0" else xdot), thetadot=thetadot,
+        box, fixed = values.pop("k_leg"), {"E0": float(E), "xdot": float(xdot)}
+    else:
+        box, fixed = (E, {"xdot": float(xdot)}) if over == "E0" else (xdot, {"E0": float(E)})
+    return gait_curves(kt=span(kt), over=over, span=span(box), thetadot=thetadot,
                        thetadot_ratio=thetadot_ratio, kinds=tuple(kinds or KINDS), seeds=seeds,
                        params=parameters(params, **values), model="rigid" if model == "rigid" else "flexible",
                        **fixed)

@@ -61,17 +61,23 @@ def _curves_of(args, params):
                               impact=args.impact, params=params), "energy", "J"
     from bounding.gait.curves import KINDS, gait_curves
 
-    if over == "k_leg":
-        return _design_plane(args, params, kinds or KINDS), "k_leg", "N/m"
-    plane = "E0" if over in ("E0", "energy") else "xdot"
-    span_flag, fixed_flag = ("--E0", "--xdot") if plane == "E0" else ("--xdot", "--E0")
-    span, fixed = (args.E0, args.xdot) if plane == "E0" else (args.xdot, args.E0)
+    plane = "E0" if over == "energy" else over  # the second parameter; the others it holds fixed
+    span_flag, span = {"E0": ("--E0", args.E0), "xdot": ("--xdot", args.xdot), "k_leg": ("--k-leg", args.k_leg)}[plane]
+    fixed = {"E0": {"xdot": args.xdot}, "xdot": {"E0": args.E0}, "k_leg": {"E0": args.E0, "xdot": args.xdot}}[plane]
     if not isinstance(span, tuple):
         raise ValueError(f"{span_flag} must be a range A:B with --over {args.over}, got "
                          f"{'nothing' if span is None else format(span, 'g')}")
-    if fixed is None or isinstance(fixed, tuple):
-        raise ValueError(f"{fixed_flag} must be one number with --over {args.over}"
-                         + ("" if fixed is None else f", got {fixed[0]:g}:{fixed[1]:g}"))
+    if plane == "k_leg":
+        from bounding.parameters import DOMAIN
+
+        lower, upper, _ = DOMAIN["k_leg"]
+        if not lower <= span[0] < span[1] <= upper:
+            raise ValueError(f"--k-leg must be a range A:B with {lower:g} <= A < B <= {upper:g} N/m, got "
+                             f"{span[0]:g}:{span[1]:g}")
+    for name, value in fixed.items():
+        if value is None or isinstance(value, tuple):
+            raise ValueError(f"--{name} must be one number with --over {args.over}"
+                             + ("" if value is None else f", got {value[0]:g}:{value[1]:g}"))
     if args.thetadot is not None and args.thetadot_ratio is not None:
         raise ValueError("give --thetadot or --thetadot-ratio, not both")
     if plane == "xdot" and args.thetadot is not None:
@@ -79,28 +85,7 @@ def _curves_of(args, params):
     common = dict(kt=args.kt, over=plane, span=span, thetadot=args.thetadot, thetadot_ratio=args.thetadot_ratio,
                   kinds=kinds or KINDS, seeds=args.seeds, params=params,
                   model="rigid" if args.model == "rigid" else "flexible")
-    curves = gait_curves(**common, **({"xdot": fixed} if plane == "E0" else {"E0": fixed}))
-    return curves, plane, "J" if plane == "E0" else "m/s"
-
-
-def _design_plane(args, params, kinds):
-    """`bounding curves --over kt,k_leg`: the gait model's curves over (k_t, k_leg) at one E0, xdot and thetadot."""
-    from bounding.gait.curves import gait_curves
-    from bounding.parameters import DOMAIN
-
-    lo, hi = args.k_leg
-    lower, upper, _ = DOMAIN["k_leg"]
-    if not lower <= lo < hi <= upper:
-        raise ValueError(f"--k-leg must be a range A:B with {lower:g} <= A < B <= {upper:g} N/m, got {lo:g}:{hi:g}")
-    for flag, value in (("--E0", args.E0), ("--xdot", args.xdot)):
-        if value is None or isinstance(value, tuple):
-            raise ValueError(f"{flag} must be one number with --over kt,k_leg"
-                             + ("" if value is None else f", got {value[0]:g}:{value[1]:g}"))
-    if args.thetadot is not None and args.thetadot_ratio is not None:
-        raise ValueError("give --thetadot or --thetadot-ratio, not both")
-    return gait_curves(kt=args.kt, over="k_leg", span=(lo, hi), E0=args.E0, xdot=args.xdot, thetadot=args.thetadot,
-                       thetadot_ratio=args.thetadot_ratio, kinds=kinds, seeds=args.seeds, params=params,
-                       model="rigid" if args.model == "rigid" else "flexible")
+    return gait_curves(**common, **fixed), plane, {"E0": "J", "xdot": "m/s", "k_leg": "N/m"}[plane]
 
 
 def curves(args, params, _print) -> int:
