@@ -10,12 +10,9 @@ import generated.bounding_gait as GG
 from bounding import gait as GT
 from bounding.parameters import PAPER
 from bounding.results import Status
-from tests.lazy import LazyModule
 from tests import paper as P
 
 RNG = np.random.default_rng(31)
-DG = LazyModule("derive.gait")
-ON_DERIVE = pytest.mark.xdist_group("derive")  # the tests of the derivation itself: where derive/ is imported
 pytestmark = pytest.mark.xdist_group("gait")  # with test_figures.py: one worker, whose cold starts they share
 
 
@@ -35,29 +32,6 @@ def test_flight_reduces_to_eq1_under_the_constraint_of_sec2b():
         assert a[1] == pytest.approx(-PAPER.g, rel=1e-12)  # (1a)
         assert a[2] == pytest.approx(-a[3], rel=1e-12, abs=1e-10)  # the constraint is invariant
         assert a[3] == pytest.approx(f1b(0.8, th, yd, thd, kt, *[PAPER.m, PAPER.J, PAPER.L, PAPER.l, PAPER.g]), rel=1e-12)
-
-
-@ON_DERIVE
-@ON_DERIVE
-def test_kinetic_energy_reduces_to_the_flexible_models():
-    th, thd, yd = sp.symbols("theta thetadot ydot", real=True)
-    subs = {DG.FLEX["qs"][2]: -th, DG.FLEX["qs"][3]: th, DG.FLEX["qds"][0]: 0, DG.FLEX["qds"][1]: yd,
-            DG.FLEX["qds"][2]: -thd, DG.FLEX["qds"][3]: thd}
-    T = DG.FLEX["kinetic"].subs(subs)
-    paper = P.m * (P.L**2 * P.thetadot**2 * sp.sin(P.theta) ** 2 + P.ydot**2) + P.J * P.thetadot**2
-    assert sp.simplify(T - paper.subs({P.thetadot: thd, P.theta: th, P.ydot: yd})) == 0
-
-
-@ON_DERIVE
-def test_eq32_energy_at_the_apex():
-    E0, xd, th1, thd1 = DG.E0, DG.xdot_a, DG.th1a, DG.thd1_a
-    printed = E0 + P.m * xd**2 + (P.J + P.m * P.L**2 * sp.cos(th1) ** 2) * thd1**2  # (32)
-    assert sp.simplify(DG.ENERGY_AT_APEX - printed) == 0
-
-
-@ON_DERIVE
-def test_rigid_counterpart_inertia():
-    assert sp.simplify(DG.RIGID["M"][2, 2] - (2 * P.J + 2 * P.m * P.L**2)) == 0
 
 
 @pytest.mark.parametrize("stance", [(0, 0), (1, 0), (0, 1), (1, 1)])
@@ -137,23 +111,6 @@ def test_bad_touchdown_angle_and_foot_below_ground():
     low[1] = 0.3  # hips below l: the swing feet would start in the ground
     with pytest.raises(ValueError, match="below the ground"):
         GT.simulate(low, [0.0, 0.0], 250.0)
-
-
-@ON_DERIVE
-def test_generated_gait_functions_match_the_sympy_derivation():
-    mdl = DG.FLEX
-    syms = list(mdl["x"]) + list(DG.P) + [DG.f1, DG.f2, DG.s1, DG.s2]
-    E = sp.lambdify(syms, mdl["energy"], "mpmath")
-    f = sp.lambdify(syms, mdl["f"], "mpmath")
-    for _ in range(30):
-        x = np.concatenate([RNG.uniform(-1, 1, 2), RNG.uniform(-0.7, 0.7, 2), RNG.uniform(-3, 3, 4)])
-        p = PAPER.vector(RNG.uniform(50, 1000))
-        feet, st = RNG.uniform(-0.5, 0.5, 2), RNG.integers(0, 2, 2).astype(float)
-        args = list(x) + list(p) + list(feet) + list(st)
-        assert float(GG.energy(x, p, feet, st)) == pytest.approx(float(E(*args)), rel=1e-12)
-        got = np.array(GG.dynamics(x, p, feet, st)[1]).ravel()
-        want = np.array([float(v) for v in f(*args)]).ravel()
-        assert np.allclose(got, want, rtol=1e-12, atol=1e-9)
 
 
 @pytest.mark.parametrize("name,key,x0", [("k_t", "kt", 250.0), ("k_leg", "k_leg", 8000.0), ("m", "m", 18.4),

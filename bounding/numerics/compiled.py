@@ -27,7 +27,10 @@ import casadi as ca
 
 from bounding.numerics.budget import check, remaining
 
-FLAGS = ("-O1", "-fPIC", "-shared")  # -O1: as fast as -O2 on these loops (measured), half the compile time
+# -Og: -O1 without its costliest passes: a third to a half less compile time than -O1 (a case-2 gait's libraries
+# 10.8 -> 7.2 s of gcc), 0-8 % slower calls (its Newton step 18-19 ms either way; a family 4 % slower), the same
+# numbers to the bit (no FMA contraction at either level); -O1 was as fast as -O2 and faster than -O3 (measured)
+FLAGS = ("-Og", "-fPIC", "-shared")
 _warned: set = set()
 _loaded: dict = {}
 
