@@ -81,6 +81,9 @@ def lift(gait: Gait) -> Gait:
     return shoot(gait.kt, gait.E0, gait.xdot, gait.thetadot, params=gait.params, model=gait.model, guess=start)
 
 
+NEAR_CHANGE = 0.04  # a homotopy's largest relative parameter change below which its steps lengthen (Homotopy.steps)
+
+
 @dataclass
 class Homotopy:
     """The straight line p(s) = (1 - s) p_a + s p_b between two parameter vectors of the asymmetric model."""
@@ -94,6 +97,15 @@ class Homotopy:
     @property
     def direction(self) -> np.ndarray:
         return self.p_b - self.p_a
+
+    def steps(self) -> tuple:
+        """(first, longest) continuation step along s: 0.1 and 0.25, or longer where no parameter moves by more
+        than NEAR_CHANGE relative (up to one step to s = 1 where the largest moves NEAR_CHANGE / 4: the design
+        searches' neighbours, 0.83 -> 0.39 s for m2 + 0.1 kg, the same gait to 1e-11)."""
+        size = np.maximum(np.maximum(np.abs(self.p_a), np.abs(self.p_b)), 1e-300)
+        change = float(np.max(np.abs(self.direction) / size))
+        longest = min(1.0, max(0.25, 0.25 * NEAR_CHANGE / max(change, 1e-300)))
+        return (0.1, 0.25) if longest == 0.25 else (longest, longest)
 
 
 def _system(gait, line: Homotopy, once=False):
@@ -139,7 +151,8 @@ def trace_homotopy(start: Gait, line: Homotopy, s_values) -> AsymmetryBranch:
     X0, pieces, specials = np.r_[gait.w, 0.0], [], []
     while True:
         tests = duration_tests(gait) + grazing_tests(gait, line.at)  # a phase or a crossing rate through zero
-        curve = trace(_system(gait, line), X0, lo=-1e-9, hi=hi, tests=tests, tol=TOLERANCE, ds=0.1, ds_max=0.25,
+        ds, ds_max = line.steps()
+        curve = trace(_system(gait, line), X0, lo=-1e-9, hi=hi, tests=tests, tol=TOLERANCE, ds=ds, ds_max=ds_max,
                       feasible=_angles_in_range, max_level=1, show=lambda u: f"s = {u:.6g}")
         pieces.append((gait, curve))
         terminal = [sp for sp in curve.specials if sp.kind in ("branch_end", "grazing")]
