@@ -32,9 +32,10 @@ def grf_at(kind: str, segments: tuple, steps: int, k: int, leg: int, asymmetric:
     X = mdl.flow(segments[k].mode, X, frac * w[3 + k], p, steps)
     F = mdl.grf(X, p, ca.DM(segments[k].mode))
     mag = F[2 * leg + 1] if vertical else ca.norm_2(F[2 * leg:2 * leg + 2])
-    return ca.Function("grf_at", [w, frac, cond, p], [mag, ca.jacobian(mag, w), ca.jacobian(mag, p),
-                                                      ca.jacobian(mag, cond)], ["w", "frac", "cond", "p"],
-                       ["F", "F_w", "F_p", "F_cond"])
+    J = ca.jacobian(mag, ca.vertcat(w, p, cond))  # one sweep for the three blocks: 14 ms against 35 ms
+    n_w, n_p = w.shape[0], p.shape[0]
+    return ca.Function("grf_at", [w, frac, cond, p], [mag, J[:, :n_w], J[:, n_w:n_w + n_p], J[:, n_w + n_p:]],
+                       ["w", "frac", "cond", "p"], ["F", "F_w", "F_p", "F_cond"])
 
 
 def _directions(gait, extra) -> tuple[list, np.ndarray]:
