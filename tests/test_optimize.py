@@ -267,3 +267,24 @@ def test_a_search_past_an_end_in_k_leg_is_kept_on_the_branch_and_the_end_bracket
     assert end <= lo[1] < end + BE.END_GAP and end - BE.END_GAP < past[("k_leg", 0)] < end
     assert lower["k_leg"].startswith("the branch's end in k_leg (no confirmed gait below it: at 434")
     assert not BE.located_end(np.array([math.log(1000.0), lo[1]]), problem, vary, lo, hi, past, lower, upper)
+
+
+def test_the_hops_branch_in_k_leg_ends_where_its_touchdowns_graze_at_the_apex():
+    """The 300 J hop at k_t = 1000 (the k_leg-free search's answer sits there): as k_leg falls the flight before
+    touchdown shrinks, and the branch ends where the touchdowns' descent rate is zero, the apex at touchdown
+    height. located_graze finds that k_leg by Newton on the curve's augmented system (k_t held); the
+    shooting from the neighbouring gait brackets it independently: it converges at 4341 and not at 4340 (the
+    branch folds there: no solution beyond it to simulate). Next to the end the simulation confirms some of the
+    converged gaits and rejects others (a swing foot, snapped to its touchdown angle at liftoff, starts below
+    the ground and touches down at once): the search's answer is its last confirmed gait, 4344.8."""
+    from bounding.studies.branch_end import located_graze
+
+    far = solve_gait(1000.0, 300.0, 0.0, 0.0, params=PAPER.replace(k_leg=4400.0))
+    near = solve_gait(1000.0, 300.0, 0.0, 0.0, params=PAPER.replace(k_leg=4341.0), guess=far)
+    below = solve_gait(1000.0, 300.0, 0.0, 0.0, params=PAPER.replace(k_leg=4340.0), guess=near,
+                       raise_on_failure=False)
+    assert near.found and not below.found and "did not converge" in below.message
+    value, reason = located_graze(far, "k_leg", np.log(4000.0), np.log(4400.0))
+    assert 4340.0 < value < 4341.0 and "touchdown" in reason and "grazes" in reason
+    assert near.durations[0] < 1e-4 < far.durations[0]  # the flight before touchdown: 0.08 ms, against 1.6 ms
+    assert located_graze(far, "k_leg", np.log(4350.0), np.log(4400.0)) is None  # none inside a range without it

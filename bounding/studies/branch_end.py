@@ -19,11 +19,13 @@ import math
 
 import numpy as np
 
+from bounding.gait.branch import grazing_tests
 from bounding.gait.curves import curve_problem
 from bounding.gait.segments import kt_direction, shooting_sensitivity
 from bounding.gait.sensitivity import grf_at
 from bounding.numerics.continuation import tangent
 from bounding.numerics.curves import Seed, on_level
+from bounding.numerics.newton import solve
 from bounding.parameters import GAIT_INDEX, INDEX
 from bounding.studies.design_problem import OffBranch
 
@@ -184,14 +186,44 @@ def located_end(y, problem, vary, lo, hi, past, lower_ends, upper_ends) -> bool:
                 except OffBranch:
                     bad = trial[j]
             past[(v, side)] = bad
-            (lower_ends if side == 0 else upper_ends)[v] = _end_text(v, side, bad)
+            trial = np.array(y, float)
+            trial[j] = good
+            graze = located_graze(problem.gait(trial), v, min(good, bad) - END_GAP, max(good, bad) + END_GAP)
+            (lower_ends if side == 0 else upper_ends)[v] = _end_text(v, side, bad, graze)
             if good != bound[j]:
                 bound[j], moved = good, True
     return moved
 
 
-def _end_text(v, side, bad) -> str:
-    return f"the branch's end in {v} (no confirmed gait {('below', 'above')[side]} it: at {math.exp(bad):.6g})"
+def _end_text(v, side, bad, graze=None) -> str:
+    where = f"no confirmed gait {('below', 'above')[side]} it: at {math.exp(bad):.6g}"
+    if graze is not None:
+        where = f"{graze[1]} at {v} = {graze[0]:.6g}; {where}"
+    return f"the branch's end in {v} ({where})"
+
+
+def located_graze(gait, v, lo_u, hi_u):
+    """(the value of v, k_leg or E0, the event's reason) where one of the gait's touchdowns or liftoffs grazes
+    its guard (its crossing rate zero) at the gait's k_t, with log v in [lo_u, hi_u]: Newton on the curve's
+    augmented system of bounding.gait.curves on the plane (k_t, v), k_t held; None where no rate's zero is there
+    (the end is another: a fold, a phase of zero duration)."""
+    if not getattr(gait, "found", False):
+        return None
+    kt = math.log(gait.kt)
+    X0 = np.r_[gait.w, kt, math.log(gait.E0 if v == "E0" else gait.params.k_leg)]
+    for test in grazing_tests(gait):
+        system, _ = curve_problem(Seed("grazing", X0, 0, test.name, gait), v)
+
+        def evaluate(X, system=system):
+            H, J = system(X, 0)
+            return np.r_[H, X[-2] - kt], np.vstack([J, np.eye(X.size)[-2]]), None
+        try:
+            sol = solve(evaluate, X0, tol=1e-10, max_iter=20)
+        except (ArithmeticError, ValueError):
+            continue
+        if sol.converged and lo_u <= sol.x[-1] <= hi_u:
+            return math.exp(sol.x[-1]), test.reason.rsplit(": the phase sequence", 1)[0]
+    return None
 
 
 def shrink(exc, problem, vary, lo, hi, lower_ends, upper_ends, past) -> bool:
