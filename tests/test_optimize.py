@@ -249,7 +249,7 @@ def test_a_search_past_an_end_in_k_leg_is_kept_on_the_branch_and_the_end_bracket
     class Branch:
         known = [(np.log([1000.0, 6000.0]), None)]
 
-        def gait(self, y):
+        def gait(self, y, cold=True):
             if y[1] < end:
                 raise OffBranch(f"no confirmed gait at k_leg = {math.exp(y[1]):.6g}", np.array(y, float))
             return object()
@@ -285,6 +285,6 @@ def test_the_hops_branch_in_k_leg_ends_where_its_touchdowns_graze_at_the_apex():
                        raise_on_failure=False)
     assert near.found and not below.found and "did not converge" in below.message
     value, reason = located_graze(far, "k_leg", np.log(4000.0), np.log(4400.0))
-    assert 4340.0 < value < 4341.0 and "touchdown" in reason and "grazes" in reason
+    assert 4340.0 < value < 4341.0 and "grazes" in reason  # the hop's four events graze at once: one is named
     assert near.durations[0] < 1e-4 < far.durations[0]  # the flight before touchdown: 0.08 ms, against 1.6 ms
     assert located_graze(far, "k_leg", np.log(4350.0), np.log(4400.0)) is None  # none inside a range without it

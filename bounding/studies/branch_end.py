@@ -21,7 +21,7 @@ import numpy as np
 
 from bounding.gait.branch import grazing_tests
 from bounding.gait.curves import curve_problem
-from bounding.gait.segments import kt_direction, shooting_sensitivity
+from bounding.gait.segments import full_shooting, kt_direction, shooting_sensitivity
 from bounding.gait.sensitivity import grf_at
 from bounding.numerics.continuation import tangent
 from bounding.numerics.curves import Seed, on_level
@@ -33,6 +33,9 @@ STEP = 0.15  # log k_leg: the largest step along the end's curve (a tangent pred
 MIN_STEP = 0.01  # log k_leg: the shortest step before the end's curve is declared lost
 KKT_TOLERANCE = 1e-5  # |dF/dlog k_leg| / F at an interior answer; the wrong-way part of it at a bound
 END_GAP = 1e-3  # log x: how closely located_end brackets a branch's end in k_leg or E0
+GRAZE_CANDIDATES = 2.0  # located_graze tries the events whose crossing rates are within this factor of the least
+GRAZE_ITERATIONS = 8  # ... each by Newton from the gait next to the end, given up after this many iterations, or
+# after two where the rate has not fallen a hundredfold (an event that does not graze there: 0.15 s an iteration)
 MAX_SHRINKS = 8  # a local search's restarts with its box shrunk past a branch's end in k_leg or E0 (shrink)
 
 
@@ -181,7 +184,7 @@ def located_end(y, problem, vary, lo, hi, past, lower_ends, upper_ends) -> bool:
                 trial = np.array(y, float)
                 trial[j] = 0.5 * (good + bad)
                 try:
-                    problem.gait(trial)
+                    problem.gait(trial, cold=False)
                     good = trial[j]
                 except OffBranch:
                     bad = trial[j]
@@ -206,19 +209,27 @@ def located_graze(gait, v, lo_u, hi_u):
     """(the value of v, k_leg or E0, the event's reason) where one of the gait's touchdowns or liftoffs grazes
     its guard (its crossing rate zero) at the gait's k_t, with log v in [lo_u, hi_u]: Newton on the curve's
     augmented system of bounding.gait.curves on the plane (k_t, v), k_t held; None where no rate's zero is there
-    (the end is another: a fold, a phase of zero duration)."""
+    (the end is another: a fold, a phase of zero duration). Only the events whose rates at the gait are within
+    GRAZE_CANDIDATES of the least are tried (where one grazes, its rate is the one falling to zero; events that
+    the symmetry makes simultaneous graze together), each Newton given up as GRAZE_ITERATIONS says."""
     if not getattr(gait, "found", False):
         return None
     kt = math.log(gait.kt)
     X0 = np.r_[gait.w, kt, math.log(gait.E0 if v == "E0" else gait.params.k_leg)]
-    for test in grazing_tests(gait):
+    tests = grazing_tests(gait)
+    residual = full_shooting(gait.model, tuple(gait.segments), gait.steps, gait.asymmetric)[2]
+    rates = np.ravel(np.array(residual(gait.w, np.array([gait.E0, gait.xdot, gait.thetadot]), gait.p)[1]))
+    for k in np.argsort(rates, kind="stable"):
+        if not 0 < rates[k] <= GRAZE_CANDIDATES * rates.min():
+            break
+        test = tests[k]
         system, _ = curve_problem(Seed("grazing", X0, 0, test.name, gait), v)
 
         def evaluate(X, system=system):
             H, J = system(X, 0)
             return np.r_[H, X[-2] - kt], np.vstack([J, np.eye(X.size)[-2]]), None
         try:
-            sol = solve(evaluate, X0, tol=1e-10, max_iter=20)
+            sol = solve(evaluate, X0, tol=1e-10, max_iter=GRAZE_ITERATIONS, give_up=(2, 1e-2 * rates[k]))
         except (ArithmeticError, ValueError):
             continue
         if sol.converged and lo_u <= sol.x[-1] <= hi_u:

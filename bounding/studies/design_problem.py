@@ -64,7 +64,10 @@ class DesignProblem:
         """{name: its unit vector in the asymmetric gait's p} of the fore/hind variables."""
         return {v: np.eye(gait.dynamics.np)[GAIT_INDEX[v]] for v in self.sides}
 
-    def gait(self, y):
+    def gait(self, y, cold=True):
+        """The confirmed gait of the branch at y (OffBranch where there is none); cold=False: from the warm
+        starts only, without the cold solve that a failed last step otherwise falls back on (a bisection next to
+        a branch's end, whose trials past it would each cost a cold solve and a continuation in k_t)."""
         y = np.array(y, float)  # a copy: SLSQP changes its iterate in place, and the last design is kept
         if self._last is not None and np.array_equal(self._last[0], y):
             return self._last[1]
@@ -80,7 +83,7 @@ class DesignProblem:
             gait = solve_gait(x.get("kt", guess.kt), x.get("E0", self.E0), self.xdot, self.thetadot, params=params,
                               model=self.model, guess=guess, raise_on_failure=False)
             self.evaluations += 1
-            if (not gait.success or not gait.peaks) and s == steps:  # next to a branch's end a warm start can
+            if (not gait.success or not gait.peaks) and s == steps and cold:  # next to a branch's end a warm start can
                 # converge to unknowns the simulation rejects: the gait continued from the cold start instead
                 gait = solve_gait(x.get("kt", guess.kt), x.get("E0", self.E0), self.xdot, self.thetadot,
                                   params=params, model=self.model, raise_on_failure=False)
