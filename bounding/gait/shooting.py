@@ -107,13 +107,15 @@ def _start(kt, E0, xdot, thetadot, params, model, guess, steps, cond, p, progres
 
 
 def shoot(kt, E0, xdot, thetadot, *, params, model, guess=None, steps=STEPS, progress=False, max_iter=60,
-          give_up=None) -> Gait:
+          give_up=None, confirm=True) -> Gait:
     """The gait from a start: a neighbouring Gait (its segment list; its half cycle first), a guess
     (theta1(0), gamma1, gamma2) whose simulation gives the segment list, or None (`symmetric_start`);
     max_iter: the shooting's Levenberg-Marquardt iterations at each step level; give_up = (k, level): stop
     where after k of them max |G| is still above level (bounding.numerics.newton.solve).
     A neighbour in the fore/hind asymmetric model (Gait.asymmetric) is solved in that model, by the full
-    cycle only. Never raises on a failed solve: the Gait says what happened."""
+    cycle only. confirm=False: the converged unknowns alone, neither simulated nor measured (status
+    not_converged: no gait yet; a warm start's intermediate step). Never raises on a failed solve: the Gait
+    says what happened."""
     kt, E0, xdot, thetadot = validate(kt, E0, xdot, thetadot, params, model)
     asymmetric = isinstance(guess, Gait) and guess.asymmetric
     if not (asymmetric or params.symmetric):
@@ -138,6 +140,9 @@ def shoot(kt, E0, xdot, thetadot, *, params, model, guess=None, steps=STEPS, pro
         gait.message = f"gait at k_t = {kt} did not converge: residual {sol.residual:.3e} > {TOLERANCE:g} after " \
                        f"{sol.iterations} iterations"
         gait.w = None
+        return gait
+    if not confirm:
+        gait.message = "converged, not confirmed by the simulation (a warm start's step)"
         return gait
     confirm_and_measure(gait, poincare)
     return gait

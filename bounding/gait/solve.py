@@ -36,7 +36,7 @@ def on_paper_branch(gait: Gait) -> bool:
 
 
 def solve_gait(kt, E0, xdot, thetadot, *, params: Parameters = PAPER, model="flexible", guess=None,
-               steps=STEPS, raise_on_failure=True, progress=False) -> Gait:
+               steps=STEPS, raise_on_failure=True, progress=False, give_up=None) -> Gait:
     """The periodic gait at (k_t, E0, xdot_c(0), thetadot1(0)), converged to a periodicity residual <=
     TOLERANCE and confirmed by the event-located simulation.
 
@@ -47,7 +47,8 @@ def solve_gait(kt, E0, xdot, thetadot, *, params: Parameters = PAPER, model="fle
     (Parameters.symmetric False): the gait at the pairs' means (from the guess, where one is given) continued
     to them (bounding.gait.asymmetry), unless the guess is a gait of the asymmetric model; a guess of the asymmetric
     model at other parameters (k_t among them) and the same (E0, xdot, thetadot) is continued to these along
-    the homotopy in p.
+    the homotopy in p. give_up = (k, level): the shooting stops where after k iterations its residual is still
+    above level (bounding.numerics.newton; a warm start that will not converge, said sooner).
     """
     if isinstance(guess, Gait) and guess.asymmetric and guess.found and (guess.E0, guess.xdot, guess.thetadot) == \
             (E0, xdot, thetadot) and not np.array_equal(guess.p, model_of(model, True).vector(params, kt)):
@@ -62,7 +63,8 @@ def solve_gait(kt, E0, xdot, thetadot, *, params: Parameters = PAPER, model="fle
         if raise_on_failure and not gait.found:
             raise GaitNotFound(gait)
         return gait
-    gait = shoot(kt, E0, xdot, thetadot, params=params, model=model, guess=guess, steps=steps, progress=progress)
+    gait = shoot(kt, E0, xdot, thetadot, params=params, model=model, guess=guess, steps=steps, progress=progress,
+                 give_up=give_up)
     if guess is None and not on_paper_branch(gait) and kt != REFERENCE_KT:
         ref = shoot(REFERENCE_KT, E0, xdot, thetadot, params=params, model=model, progress=progress)
         if on_paper_branch(ref):

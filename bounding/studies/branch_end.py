@@ -35,7 +35,7 @@ KKT_TOLERANCE = 1e-5  # |dF/dlog k_leg| / F at an interior answer; the wrong-way
 END_GAP = 1e-3  # log x: how closely located_end brackets a branch's end in k_leg or E0
 GRAZE_CANDIDATES = 2.0  # located_graze tries the events whose crossing rates are within this factor of the least
 GRAZE_ITERATIONS = 8  # ... each by Newton from the gait next to the end, given up after this many iterations, or
-# after two where the rate has not fallen a hundredfold (an event that does not graze there: 0.15 s an iteration)
+# after two full Newton steps that have not cut the rate a hundredfold (an event that does not graze there)
 MAX_SHRINKS = 8  # a local search's restarts with its box shrunk past a branch's end in k_leg or E0 (shrink)
 
 
@@ -229,7 +229,7 @@ def located_graze(gait, v, lo_u, hi_u):
             H, J = system(X, 0)
             return np.r_[H, X[-2] - kt], np.vstack([J, np.eye(X.size)[-2]]), None
         try:
-            sol = solve(evaluate, X0, tol=1e-10, max_iter=GRAZE_ITERATIONS, give_up=(2, 1e-2 * rates[k]))
+            sol = solve(evaluate, X0, tol=1e-10, max_iter=GRAZE_ITERATIONS, give_up=(2, 1e-2 * rates[k]), backtrack=False)
         except (ArithmeticError, ValueError):
             continue
         if sol.converged and lo_u <= sol.x[-1] <= hi_u:

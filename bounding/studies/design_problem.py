@@ -15,7 +15,10 @@ import numpy as np
 
 from bounding.gait import gait_sensitivities, solve_gait
 from bounding.gait.asymmetry import lift
+from bounding.gait.segments import durations, full_shooting
 from bounding.gait.sensitivity import floquet_sensitivities
+from bounding.gait.shooting import shoot
+from bounding.numerics.buffered import buffered
 from bounding.parameters import GAIT_INDEX, SIDES, Parameters
 
 OBJECTIVES = ("peak_grf", "peak_grf_vertical", "impulse", "max_floquet")
@@ -26,6 +29,18 @@ VARIABLES = {"kt": "k_t", "k_leg": "k_leg", "E0": "E0"}  # flag name -> gait_sen
 FORE_HIND = SIDES + ("D1", "D2")  # the fore/hind asymmetric model's own values (m2, k_leg1, ..., the hip offsets):
 # design variables solved in that model, each a direction of its p (gait_sensitivities' `directions`)
 WARM_STEP = 0.02  # log x: the largest step of the warm starts along the branch (2 % in k_t)
+WARM_GIVE_UP = (6, 1e-5)  # a warm step's shooting still above 1e-5 after 6 iterations stops (newton's give_up): of
+# 129 warm steps of three k_leg-free searches those that converged took 0-1 iterations, those that did not 31-39
+
+
+def inside_ends(gait) -> bool:
+    """Converged unknowns (shoot's, not confirmed) inside the branch's ends: every phase of positive duration and
+    every touchdown and liftoff crossing its guard (the rates the branch's tests watch, bounding.gait.branch)."""
+    if not gait.converged:
+        return False
+    residual = full_shooting(gait.model, tuple(gait.segments), gait.steps, gait.asymmetric)[2]
+    rates = np.ravel(buffered(residual)(gait.w, np.array([gait.E0, gait.xdot, gait.thetadot]), gait.p)[1])
+    return bool(np.all(durations(gait.w, gait.segments) > 0) and np.all(rates > 0))
 
 
 class OffBranch(Exception):
@@ -80,8 +95,16 @@ class DesignProblem:
             x = self.design(y0 + (y - y0) * s / steps)
             params = self.params_at(x)
             guess = gait
-            gait = solve_gait(x.get("kt", guess.kt), x.get("E0", self.E0), self.xdot, self.thetadot, params=params,
-                              model=self.model, guess=guess, raise_on_failure=False)
+            kt, E0 = x.get("kt", guess.kt), x.get("E0", self.E0)
+            if s < steps and not self.sides:  # a step on the way: the shooting alone, kept inside the branch's ends
+                step = shoot(kt, E0, self.xdot, self.thetadot, params=params, model=self.model, guess=guess,
+                             give_up=WARM_GIVE_UP, confirm=False)
+                self.evaluations += 1
+                if inside_ends(step):
+                    gait = step
+                    continue
+            gait = solve_gait(kt, E0, self.xdot, self.thetadot, params=params, model=self.model, guess=guess,
+                              raise_on_failure=False, give_up=WARM_GIVE_UP)
             self.evaluations += 1
             if (not gait.success or not gait.peaks) and s == steps and cold:  # next to a branch's end a warm start can
                 # converge to unknowns the simulation rejects: the gait continued from the cold start instead
