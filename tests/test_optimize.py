@@ -269,6 +269,38 @@ def test_a_search_past_an_end_in_k_leg_is_kept_on_the_branch_and_the_end_bracket
     assert not BE.located_end(np.array([math.log(1000.0), lo[1]]), problem, vary, lo, hi, past, lower, upper)
 
 
+def test_an_end_met_at_another_k_t_is_not_claimed_where_the_search_ends():
+    """The branch's end in k_leg moves with k_t (here: gaits for k_leg >= 4345 at k_t >= 500 only, all k_leg below):
+    a trial refused at k_t 1000 shrinks the box, but where the search then ends at k_t 100 on the moved bound,
+    the refused k_leg is tried there first: a gait, so no end is claimed there and the box is the one before
+    the shrink again (the 400 J bounding case with k_leg free had claimed one at k_t 81.5, k_leg 7843, where
+    gaits are confirmed down to 7500 N/m)."""
+    import math
+
+    from bounding.studies import branch_end as BE
+    from bounding.studies.design_problem import OffBranch
+
+    class Branch:
+        known = [(np.log([1000.0, 6000.0]), None)]
+
+        def gait(self, y, cold=True):
+            if y[0] >= math.log(500.0) and y[1] < math.log(4345.0):
+                raise OffBranch(f"no confirmed gait at k_leg = {math.exp(y[1]):.6g}", np.array(y, float))
+            return object()
+
+    problem, vary = Branch(), ("kt", "k_leg")
+    lo, hi, lower, upper, past = np.log([50.0, 4000.0]), np.log([1000.0, 16000.0]), {}, {}, {}
+    box = (lo.copy(), hi.copy(), dict(lower), dict(upper))
+    try:
+        problem.gait(np.log([1000.0, 4000.0]))
+    except OffBranch as exc:
+        assert BE.shrink(exc, problem, vary, lo, hi, lower, upper, past)
+    assert lo[1] > math.log(4000.0) and "k_leg" in lower
+    y = np.array([math.log(100.0), lo[1]])  # the search's answer on the moved bound, at another k_t
+    assert BE.located_end(y, problem, vary, lo, hi, past, lower, upper, box)  # the box restored: search again
+    assert lo[1] == pytest.approx(math.log(4000.0)) and ("k_leg", 0) not in past and lower.get("k_leg") is None
+
+
 def test_the_hops_branch_in_k_leg_ends_where_its_touchdowns_graze_at_the_apex():
     """The 300 J hop at k_t = 1000 (the k_leg-free search's answer sits there): as k_leg falls the flight before
     touchdown shrinks, and the branch ends where the touchdowns' descent rate is zero, the apex at touchdown

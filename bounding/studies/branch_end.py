@@ -170,16 +170,32 @@ def minimise_along_end(top, test, objective, bounds_kleg):
             "success": bool(res.success) and kkt <= KKT_TOLERANCE, "slsqp": str(res.message)}
 
 
-def located_end(y, problem, vary, lo, hi, past, lower_ends, upper_ends) -> bool:
+def located_end(y, problem, vary, lo, hi, past, lower_ends, upper_ends, box=None) -> bool:
     """Where the answer y sits on a bound that shrink moved, bisect between it and the nearest trial past the
     branch's end (at the other variables' values of y) to END_GAP in log x, and move the bound out to the last
-    confirmed gait: True if a bound moved (the search runs again from there)."""
+    confirmed gait: True if a bound moved (the search runs again from there). That trial's value is tried first
+    at y's other values: where a gait is confirmed there, the end shrink met lies elsewhere (an end in k_t that
+    moved with k_leg, say), and the bound goes back to the box's (box = (lo, hi) before any shrink; its
+    ends' names with it)."""
     moved = False
     for j, v in enumerate(vary):
         for side, bound in ((0, lo), (1, hi)):
             if (v, side) not in past or abs(y[j] - bound[j]) > 1e-9:
                 continue
             good, bad = float(y[j]), past[(v, side)]
+            trial = np.array(y, float)
+            trial[j] = bad
+            try:
+                problem.gait(trial, cold=False)
+            except OffBranch:
+                pass
+            else:  # a gait past the recorded end, here: no end between them
+                del past[(v, side)]
+                if box is not None:
+                    bound[j] = box[side][j]
+                    (lower_ends if side == 0 else upper_ends)[v] = box[2 + side].get(v)
+                    moved = True
+                continue
             while abs(bad - good) > END_GAP:
                 trial = np.array(y, float)
                 trial[j] = 0.5 * (good + bad)

@@ -231,6 +231,7 @@ def _search(E0, xdot, thetadot, vary, bounds, objective, params, model, starts, 
         problem.known.append((y_least, least.gait))
         chosen = [y_least] + chosen[:max(0, starts - 1)]
     past = {}  # (variable, side) -> log x of the nearest trial past the branch's end there (BE.shrink)
+    box = (lo.copy(), hi.copy(), dict(lower_ends), dict(ends_at))  # before any shrink (BE.located_end)
     best, iterations, failures, local = None, 0, [], []  # best: (value, y, SLSQP's success and message, active,
     # KKT residual, the gait where it is not problem.gait(y)'s)
     for y0 in chosen:
@@ -256,16 +257,19 @@ def _search(E0, xdot, thetadot, vary, bounds, objective, params, model, starts, 
                       "jac": lambda z, k=k: np.r_[-problem.floquet_pieces(z[:n])[1][k] / max_floquet, 0.0]}
                      for k in range(len(problem.floquet_pieces(y0)[0]))]
         z0 = np.r_[y0, float(np.max(values0)) / scale]
+        missed = []  # the trials past the branch's end met by this start's searches
         for _ in range(BE.MAX_SHRINKS + 1):
             try:
                 res = minimize(f, z0, jac=df, method="SLSQP", constraints=cons, bounds=[*zip(lo, hi), (0.0, 10.0)],
                                options={"ftol": 1e-12, "maxiter": MAX_ITERATIONS})
             except OffBranch as exc:  # past the branch's end in k_leg or E0: the box shrinks towards the gaits
                 res = exc
-                if not BE.shrink(exc, problem, vary, lo, hi, lower_ends, ends_at, past):
-                    break
+                again = exc.y is not None and any(np.allclose(exc.y, m, rtol=0, atol=1e-9) for m in missed)
+                missed.append(exc.y)
+                if again or not BE.shrink(exc, problem, vary, lo, hi, lower_ends, ends_at, past):
+                    break  # the same trial again (its end lies elsewhere: located_end restored the box)
                 continue
-            if not BE.located_end(res.x[:len(vary)], problem, vary, lo, hi, past, lower_ends, ends_at):
+            if not BE.located_end(res.x[:len(vary)], problem, vary, lo, hi, past, lower_ends, ends_at, box):
                 break  # else: on a shrunk bound, moved out to the end located between it and the failure
             z0 = res.x
         if isinstance(res, OffBranch):
