@@ -136,12 +136,13 @@ class AsymmetryBranch:
 MAX_SWITCHES = 4  # event-order swaps followed along one homotopy
 
 
-def trace_homotopy(start: Gait, line: Homotopy, s_values) -> AsymmetryBranch:
+def trace_homotopy(start: Gait, line: Homotopy, s_values, max_folds: int = 12) -> AsymmetryBranch:
     """The branch of the asymmetric model's gaits through `start` (a found gait at p_a, either model), traced
     from s = 0 to max(s_values), and its members at s_values (solved from the curve and confirmed; at s = 0,
     start itself: the asymmetric model there is the paper's, to 1e-12). Where a
     phase between two events of different legs shrinks to nothing, the two events swap order and the
-    branch goes on in the new phase sequence (`swap`), up to MAX_SWITCHES times."""
+    branch goes on in the new phase sequence (`swap`), up to MAX_SWITCHES times. max_folds: the folds a curve is
+    followed through (continuation.trace's; 0: it stops at its first)."""
     s_values = np.asarray(s_values, float)
     if not start.found:
         return AsymmetryBranch(line, s_values, [_not_found(start, line, s, f"no start: {start.message}")
@@ -153,7 +154,7 @@ def trace_homotopy(start: Gait, line: Homotopy, s_values) -> AsymmetryBranch:
         tests = duration_tests(gait) + grazing_tests(gait, line.at)  # a phase or a crossing rate through zero
         ds, ds_max = line.steps()
         curve = trace(_system(gait, line), X0, lo=-1e-9, hi=hi, tests=tests, tol=TOLERANCE, ds=ds, ds_max=ds_max,
-                      feasible=_angles_in_range, max_level=1, show=lambda u: f"s = {u:.6g}")
+                      feasible=_angles_in_range, max_level=1, show=lambda u: f"s = {u:.6g}", max_folds=max_folds)
         pieces.append((gait, curve))
         terminal = [sp for sp in curve.specials if sp.kind in ("branch_end", "grazing")]
         if terminal:  # the located end belongs to the curve: members up to it are interpolated from it
@@ -244,12 +245,14 @@ def branch_along(start: Gait, params: Parameters, points: int) -> tuple[list, fl
     where it ends, a branch end or a grazing; or where its curve stops), and that special point (None where
     there is none, as where the curve reaches s = 1)."""
     line = Homotopy(_asymmetric_p(start), params.gait_vector(start.kt))
-    branch = trace_homotopy(start, line, np.linspace(0, 1, points + 1)[1:])
+    branch = trace_homotopy(start, line, np.linspace(0, 1, points + 1)[1:], max_folds=0)  # no further than a fold
     s_along = np.concatenate([curve.X[:, -1] for _, curve in branch.pieces])  # in the curves' order
     back = np.flatnonzero(np.diff(s_along) < 0)
-    if back.size:  # it turns back: at its first fold, located between the last points before and after it
-        turn = float(s_along[back[0]])
-        folds = [sp for sp in branch.special_points if sp["kind"] == "fold" and turn <= sp["s"] <= turn + 0.05]
+    folds = [sp for sp in branch.special_points if sp["kind"] == "fold"]
+    if back.size or folds:  # it turns back at its first fold (where the trace stops: the step past it may still
+        # end at a larger s than the point before it), located between the last points before and after it
+        turn = float(s_along[back[0]]) if back.size else None
+        folds = [sp for sp in folds if turn is None or turn <= sp["s"] <= turn + 0.05]
         end = min(folds, key=lambda sp: sp["s"]) if folds else None
         reach = end["s"] if end else turn
     else:  # a terminal end is the curve's last point (its last step may pass s = 1)
