@@ -46,6 +46,13 @@ GRAZES = {0: "the hind hip's descent at its touchdown stops: the hind foot only 
           3: "the fore leg's length rate at its liftoff falls to zero: the leg only grazes its natural length"}
 
 
+def crossing_rates(gait) -> np.ndarray:
+    """The crossing rates of a gait's touchdowns and liftoffs (segments.transversality, in the order of
+    transversal_events, as grazing_tests): positive where each event crosses its guard as it must."""
+    residual = full_shooting(gait.model, tuple(gait.segments), gait.steps, gait.asymmetric)[2]
+    return np.ravel(buffered(residual)(gait.w, np.array([gait.E0, gait.xdot, gait.thetadot]), gait.p)[1])
+
+
 def grazing_tests(gait, p_of=None):
     """The crossing rate of every touchdown and liftoff (segments.transversality: positive where the event
     crosses its guard as it must), as terminal test functions on the curve: where one falls to zero the

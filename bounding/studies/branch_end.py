@@ -19,9 +19,9 @@ import math
 
 import numpy as np
 
-from bounding.gait.branch import grazing_tests
+from bounding.gait.branch import crossing_rates, grazing_tests
 from bounding.gait.curves import curve_problem
-from bounding.gait.segments import full_shooting, kt_direction, shooting_sensitivity
+from bounding.gait.segments import kt_direction, shooting_sensitivity
 from bounding.gait.sensitivity import grf_at
 from bounding.numerics.continuation import tangent
 from bounding.numerics.curves import Seed, on_level
@@ -206,7 +206,7 @@ def located_end(y, problem, vary, lo, hi, past, lower_ends, upper_ends, box=None
                     bad = trial[j]
             past[(v, side)] = bad
             trial = np.array(y, float)
-            trial[j] = good
+            trial[j] = good  # the last confirmed trial: problem.gait's last gait, not solved again
             graze = located_graze(problem.gait(trial), v, min(good, bad) - END_GAP, max(good, bad) + END_GAP)
             (lower_ends if side == 0 else upper_ends)[v] = _end_text(v, side, bad, graze)
             if good != bound[j]:
@@ -232,9 +232,7 @@ def located_graze(gait, v, lo_u, hi_u):
         return None
     kt = math.log(gait.kt)
     X0 = np.r_[gait.w, kt, math.log(gait.E0 if v == "E0" else gait.params.k_leg)]
-    tests = grazing_tests(gait)
-    residual = full_shooting(gait.model, tuple(gait.segments), gait.steps, gait.asymmetric)[2]
-    rates = np.ravel(np.array(residual(gait.w, np.array([gait.E0, gait.xdot, gait.thetadot]), gait.p)[1]))
+    tests, rates = grazing_tests(gait), crossing_rates(gait)
     for k in np.argsort(rates, kind="stable"):
         if not 0 < rates[k] <= GRAZE_CANDIDATES * rates.min():
             break
@@ -245,7 +243,8 @@ def located_graze(gait, v, lo_u, hi_u):
             H, J = system(X, 0)
             return np.r_[H, X[-2] - kt], np.vstack([J, np.eye(X.size)[-2]]), None
         try:
-            sol = solve(evaluate, X0, tol=1e-10, max_iter=GRAZE_ITERATIONS, give_up=(2, 1e-2 * rates[k]), backtrack=False)
+            sol = solve(evaluate, X0, tol=1e-10, max_iter=GRAZE_ITERATIONS, give_up=(2, 1e-2 * rates[k]),
+                        backtrack=False)
         except (ArithmeticError, ValueError):
             continue
         if sol.converged and lo_u <= sol.x[-1] <= hi_u:

@@ -15,10 +15,10 @@ import numpy as np
 
 from bounding.gait import gait_sensitivities, solve_gait
 from bounding.gait.asymmetry import lift
-from bounding.gait.segments import durations, full_shooting
+from bounding.gait.branch import crossing_rates
+from bounding.gait.segments import durations
 from bounding.gait.sensitivity import floquet_sensitivities
 from bounding.gait.shooting import shoot
-from bounding.numerics.buffered import buffered
 from bounding.parameters import GAIT_INDEX, SIDES, Parameters
 
 OBJECTIVES = ("peak_grf", "peak_grf_vertical", "impulse", "max_floquet")
@@ -36,11 +36,7 @@ WARM_GIVE_UP = (6, 1e-5)  # a warm step's shooting still above 1e-5 after 6 iter
 def inside_ends(gait) -> bool:
     """Converged unknowns (shoot's, not confirmed) inside the branch's ends: every phase of positive duration and
     every touchdown and liftoff crossing its guard (the rates the branch's tests watch, bounding.gait.branch)."""
-    if not gait.converged:
-        return False
-    residual = full_shooting(gait.model, tuple(gait.segments), gait.steps, gait.asymmetric)[2]
-    rates = np.ravel(buffered(residual)(gait.w, np.array([gait.E0, gait.xdot, gait.thetadot]), gait.p)[1])
-    return bool(np.all(durations(gait.w, gait.segments) > 0) and np.all(rates > 0))
+    return gait.converged and bool(np.all(durations(gait.w, gait.segments) > 0) and np.all(crossing_rates(gait) > 0))
 
 
 class OffBranch(Exception):
@@ -108,8 +104,8 @@ class DesignProblem:
             self.evaluations += 1
             if (not gait.success or not gait.peaks) and s == steps and cold:  # next to a branch's end a warm start can
                 # converge to unknowns the simulation rejects: the gait continued from the cold start instead
-                gait = solve_gait(x.get("kt", guess.kt), x.get("E0", self.E0), self.xdot, self.thetadot,
-                                  params=params, model=self.model, raise_on_failure=False)
+                gait = solve_gait(kt, E0, self.xdot, self.thetadot, params=params, model=self.model,
+                                  raise_on_failure=False)
                 self.evaluations += 1
                 if self.sides and gait.found and not gait.asymmetric:  # equal fore and hind values: the paper's
                     gait = lift(gait)  # gait, solved again in the asymmetric model, whose p has the variables
