@@ -40,11 +40,12 @@ def inside_ends(gait) -> bool:
 
 
 class OffBranch(Exception):
-    """A trial design at which the gait of the branch was not found (y: that design, log x)."""
+    """A trial design at which the gait of the branch was not found (y: that design, log x; trial: the design
+    asked for, whose warm start failed at y on its way there)."""
 
-    def __init__(self, message, y=None):
+    def __init__(self, message, y=None, trial=None):
         super().__init__(message)
-        self.y = y
+        self.y, self.trial = y, trial
 
 
 class DesignProblem:
@@ -110,7 +111,7 @@ class DesignProblem:
                 if self.sides and gait.found and not gait.asymmetric:  # equal fore and hind values: the paper's
                     gait = lift(gait)  # gait, solved again in the asymmetric model, whose p has the variables
             if not gait.success or not gait.peaks:
-                raise OffBranch(f"no confirmed gait of the branch at {x}: {gait.message}", y0 + (y - y0) * s / steps)
+                raise OffBranch(f"no confirmed gait of the branch at {x}: {gait.message}", y0 + (y - y0) * s / steps, y)
         self.known.append((y, gait))
         self._last = (y, gait)
         return gait

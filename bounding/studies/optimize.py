@@ -231,6 +231,7 @@ def _search(E0, xdot, thetadot, vary, bounds, objective, params, model, starts, 
         problem.known.append((y_least, least.gait))
         chosen = [y_least] + chosen[:max(0, starts - 1)]
     past = {}  # (variable, side) -> log x of the nearest trial past the branch's end there (BE.shrink)
+    kt_j = vary.index("kt") if "kt" in vary else None
     box = (lo.copy(), hi.copy(), dict(lower_ends), dict(ends_at))  # before any shrink (BE.located_end)
     best, iterations, failures, local = None, 0, [], []  # best: (value, y, SLSQP's success and message, active,
     # KKT residual, the gait where it is not problem.gait(y)'s)
@@ -266,6 +267,8 @@ def _search(E0, xdot, thetadot, vary, bounds, objective, params, model, starts, 
                 res = exc
                 again = exc.y is not None and any(np.allclose(exc.y, m, rtol=0, atol=1e-9) for m in missed)
                 missed.append(exc.y)
+                if along_end and exc.trial is not None and exc.trial[kt_j] >= hi[kt_j] - 1e-12:
+                    break  # a trial on the box's k_t edge, past the end that moves with k_leg: along_end's
                 if again or not BE.shrink(exc, problem, vary, lo, hi, lower_ends, ends_at, past):
                     break  # the same trial again (its end lies elsewhere: located_end restored the box)
                 continue
