@@ -173,6 +173,7 @@ def _run() -> float:
     got["all"] = every_gait_at_a_point()
     got["curves"] = curves_against_bisection()
     got["optimize"] = optimize_against_finite_differences()
+    got["optimize_more"] = optimize_designs()
     got["compile"] = first_use_compilation()
     goals(got)
     print(f"(whole benchmark: {time.perf_counter() - t0:.1f} s; first solve of each kind builds its CasADi "
@@ -297,6 +298,30 @@ def optimize_against_finite_differences() -> float:
     return ours
 
 
+def optimize_designs() -> float:
+    """The optimiser's slowest problems of the README's table and docs/models.md: the fore mass m2 in [14, 18.4]
+    kg that minimises max_floquet (case 2, k_t 250, 300 J), and k_t, k_leg free for the least peak GRF (case 2,
+    400 J; its least lies on the branch's end that k_leg moves). No plain baseline: SciPy's SLSQP with
+    finite-difference gradients from the same start, each evaluation a gait solved warm from the last, steps past
+    the branch's ends, where the solves fail or the homotopy in p stalls (it ran over 10 minutes on the first
+    problem without finishing). Returns the slower of the two times."""
+    import bounding as bd
+
+    problems = (("m2 (max_floquet, case 2, k_t 250, 300 J)", dict(E0=300, xdot=0.5, thetadot=-0.2, vary="m2",
+                 bounds={"m2": (14.0, 18.4)}, objective="max_floquet")),
+                ("k_t, k_leg (peak GRF, case 2, 400 J)", dict(E0=400, xdot=0.5, thetadot=-0.2, vary=("kt", "k_leg"))))
+    worst = 0.0
+    for name, kw in problems:
+        t0 = time.perf_counter()
+        design = bd.optimize(**kw)
+        ours = time.perf_counter() - t0
+        worst = max(worst, ours)
+        row(f"optimize {name}", ours, "<= 10 s")
+        print(f"{'':<4}" + ", ".join(f"{k} {x:.6g}" for k, x in design.x.items())
+              + f": {design.value:.6g} ({design.evaluations} gait solves; {design.status})")
+    return worst
+
+
 def first_use_compilation() -> float:
     """Seconds of `make compile` (bounding.cli.precompile: the 13 most used libraries) into an empty cache."""
     with tempfile.TemporaryDirectory() as cache:
@@ -382,6 +407,11 @@ def goals(got):
         ("optimize, one parameter (max_floquet, case 2, 300 J)", f"{got['optimize']:.1f} s", "<= 10 s",
          got["optimize"] <= 10, "the scan along the branch (a gait family of 12 k_t), then each SLSQP step's gait "
          "solve, its IFT tangent and the Poincare blocks either side of it"),
+        ("optimize, the slowest (m2; k_t and k_leg at 400 J)", f"{got['optimize_more']:.1f} s", "<= 10 s",
+         got["optimize_more"] <= 10, "m2: the branch along m2 to its fold (pseudo-arclength steps that shorten "
+         "in s as the branch turns), then SLSQP's trials at the max_floquet kink, each a homotopy in p; k_t, k_leg: "
+         "the scan in k_t (its cold start 2 s), the local search from the scan's interior minimum to the end, and "
+         "the march along the end"),
         ("first-use compilation, all models (make compile)", f"{got['compile']:.1f} s", "<= 30 s in all, then 0",
          got["compile"] <= 30, "13 libraries over the cores"),
         ("make paper", "not timed here", "<= 60 s", None,
