@@ -13,7 +13,7 @@ export PYTHONPYCACHEPREFIX := $(CURDIR)/$(VENV)/pycache
 
 all: test
 
-$(STAMP): pyproject.toml
+$(STAMP): pyproject.toml Makefile  # an existing environment is brought up to the install steps below
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet uv==0.9.5  # uv installs the packages in half pip's time (17 against 37 s)
 	$(BIN)/uv pip install --quiet --python $(BIN)/python pip==25.3 -e '.[dev]'  # no .pyc: each on first import
