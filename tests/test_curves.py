@@ -80,6 +80,7 @@ def case2_grazing():
                              kinds=["grazing"], seeds=1)
 
 
+@pytest.mark.xdist_group("curves_case2_grazing")  # one worker: the grazing curve computed once
 def test_a_gait_curve_holds_its_condition_and_meets_the_families_grazing_at_other_energies(case2_grazing):
     from bounding.gait.family import gait_family
 
@@ -95,6 +96,7 @@ def test_a_gait_curve_holds_its_condition_and_meets_the_families_grazing_at_othe
         assert abs(kt - sp["kt"]) <= 1e-6 * sp["kt"], (E0, kt, sp["kt"])
 
 
+@pytest.mark.xdist_group("curves_case2_grazing")
 def test_the_grazing_curve_bounds_where_the_seed_family_has_gaits_and_fig_b1_draws_both(case2_grazing, tmp_path):
     """Fig. B1's panel from the same curves: the seed family (300 J, 8 k_t from 400 to 800) has a gait at
     exactly the grid points below the grazing curve's k_t there (598.84, the branch's end), and the figure's
@@ -116,6 +118,7 @@ def test_the_grazing_curve_bounds_where_the_seed_family_has_gaits_and_fig_b1_dra
     assert [r["found"] for r in members] == [str(g.success) for g in fam.members]
 
 
+@pytest.mark.xdist_group("curves_case2_grazing")
 def test_the_grazing_curve_bounds_the_atlas_cell_by_cell_at_an_energy_it_was_not_seeded_at(case2_grazing, tmp_path):
     """The existence region against `bounding atlas --model gait` (case 2 at E0 = 306 J, which does not seed
     the curve; 8 k_t from 250 to 800): every cell below the curve's k_t at that energy holds a gait of the
