@@ -82,6 +82,7 @@ def lift(gait: Gait) -> Gait:
 
 
 NEAR_CHANGE = 0.04  # a homotopy's largest relative parameter change below which its steps lengthen (Homotopy.steps)
+ONE_STEP = 1.25  # the longest step (arclength, of unit tangent): past s = 1 at once where the tangent is mostly along s
 
 
 @dataclass
@@ -104,7 +105,7 @@ class Homotopy:
         searches' neighbours, 0.83 -> 0.39 s for m2 + 0.1 kg, the same gait to 1e-11)."""
         size = np.maximum(np.maximum(np.abs(self.p_a), np.abs(self.p_b)), 1e-300)
         change = float(np.max(np.abs(self.direction) / size))
-        longest = min(1.0, max(0.25, 0.25 * NEAR_CHANGE / max(change, 1e-300)))
+        longest = min(ONE_STEP, max(0.25, 0.25 * NEAR_CHANGE / max(change, 1e-300)))
         return (0.1, 0.25) if longest == 0.25 else (longest, longest)
 
 
