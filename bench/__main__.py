@@ -300,8 +300,8 @@ def optimize_against_finite_differences() -> float:
 
 def optimize_designs() -> float:
     """The optimiser's slowest problems of the README's table and docs/models.md: the fore mass m2 in [14, 18.4]
-    kg that minimises max_floquet (case 2, k_t 250, 300 J), and k_t, k_leg free for the least peak GRF (case 2,
-    400 J; its least lies on the branch's end that k_leg moves). No plain baseline: SciPy's SLSQP with
+    kg that minimises max_floquet (case 2, k_t 250, 300 J), and k_t, k_leg free for the least peak GRF (cases 2
+    and 3, 400 J; each least lies on the branch's end that k_leg moves). No plain baseline: SciPy's SLSQP with
     finite-difference gradients from the same start, each evaluation a gait solved warm from the last, steps past
     the branch's ends, where the solves fail or the homotopy in p stalls (it ran over 10 minutes on the first
     problem without finishing). Returns the slower of the two times."""
@@ -309,7 +309,8 @@ def optimize_designs() -> float:
 
     problems = (("m2 (max_floquet, case 2, k_t 250, 300 J)", dict(E0=300, xdot=0.5, thetadot=-0.2, vary="m2",
                  bounds={"m2": (14.0, 18.4)}, objective="max_floquet")),
-                ("k_t, k_leg (peak GRF, case 2, 400 J)", dict(E0=400, xdot=0.5, thetadot=-0.2, vary=("kt", "k_leg"))))
+                ("k_t, k_leg (peak GRF, case 2, 400 J)", dict(E0=400, xdot=0.5, thetadot=-0.2, vary=("kt", "k_leg"))),
+                ("k_t, k_leg (peak GRF, case 3, 400 J)", dict(E0=400, xdot=1.0, thetadot=-0.4, vary=("kt", "k_leg"))))
     worst = 0.0
     for name, kw in problems:
         t0 = time.perf_counter()
@@ -407,11 +408,11 @@ def goals(got):
         ("optimize, one parameter (max_floquet, case 2, 300 J)", f"{got['optimize']:.1f} s", "<= 10 s",
          got["optimize"] <= 10, "the scan along the branch (a gait family of 12 k_t), then each SLSQP step's gait "
          "solve, its IFT tangent and the Poincare blocks either side of it"),
-        ("optimize, the slowest (m2; k_t and k_leg at 400 J)", f"{got['optimize_more']:.1f} s", "<= 10 s",
+        ("optimize, the slowest (m2; k_t and k_leg, 400 J)", f"{got['optimize_more']:.1f} s", "<= 10 s",
          got["optimize_more"] <= 10, "m2: the branch along m2 to its fold (pseudo-arclength steps that shorten "
          "in s as the branch turns), then SLSQP's trials at the max_floquet kink, each a homotopy in p; k_t, k_leg: "
-         "the scan in k_t (its cold start 2 s), the local search from the scan's interior minimum to the end, and "
-         "the march along the end"),
+         "the scan in k_t (its cold start 2 s), the local searches from the scan's interior minima to the end, "
+         "and the march along the end (case 3: 120 gait solves)"),
         ("first-use compilation, all models (make compile)", f"{got['compile']:.1f} s", "<= 30 s in all, then 0",
          got["compile"] <= 30, "13 libraries over the cores"),
         ("make paper", "not timed here", "<= 60 s", None,
