@@ -304,7 +304,7 @@ def optimize_designs() -> float:
     and 3, 400 J; each least lies on the branch's end that k_leg moves). No plain baseline: SciPy's SLSQP with
     finite-difference gradients from the same start, each evaluation a gait solved warm from the last, steps past
     the branch's ends, where the solves fail or the homotopy in p stalls (it ran over 10 minutes on the first
-    problem without finishing). Returns the slower of the two times."""
+    problem without finishing). Returns the slowest of their times."""
     import bounding as bd
 
     problems = (("m2 (max_floquet, case 2, k_t 250, 300 J)", dict(E0=300, xdot=0.5, thetadot=-0.2, vary="m2",

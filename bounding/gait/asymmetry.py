@@ -102,8 +102,8 @@ class Homotopy:
     def steps(self) -> tuple:
         """(first, longest) continuation step along s: 0.1 and 0.25, or longer where no parameter moves by more
         than NEAR_CHANGE relative (up to one step of ONE_STEP, past s = 1, where the largest moves NEAR_CHANGE / 4:
-        the design searches' neighbours, 0.83 -> 0.39 s for m2 + 0.1 kg, the same gait to 1e-11; a step of 1.0
-        stopped short of s = 1 and took a second corrector)."""
+        the design searches' neighbours; a step of 1.0 stopped short of s = 1 and took a second corrector). From
+        an asymmetric gait to m2 - 0.1 kg: 0.50 s against 1.11 s in steps of 0.25, the same gait to 4e-11."""
         size = np.maximum(np.maximum(np.abs(self.p_a), np.abs(self.p_b)), 1e-300)
         change = float(np.max(np.abs(self.direction) / size))
         longest = min(ONE_STEP, max(0.25, 0.25 * NEAR_CHANGE / max(change, 1e-300)))
