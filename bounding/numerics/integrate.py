@@ -14,11 +14,13 @@ LEVELS = (2, 4, 6, 8, 10, 12)
 
 
 def gbs_step(rhs, x, h, levels=LEVELS):
-    """One extrapolated midpoint step of size h for x' = rhs(x)."""
+    """One extrapolated midpoint step of size h for x' = rhs(x). rhs(x) is evaluated once for every level's
+    first substep (37 evaluations a step instead of 42 with LEVELS; the same numbers to the bit)."""
     table = []
+    f0 = rhs(x)
     for j, nj in enumerate(levels):
         hj = h / nj
-        z0, z1 = x, x + hj * rhs(x)
+        z0, z1 = x, x + hj * f0
         for _ in range(nj - 1):
             z0, z1 = z1, z0 + 2 * hj * rhs(z1)
         row = [z1]
