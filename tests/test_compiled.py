@@ -101,6 +101,36 @@ def test_a_cached_recipe_loads_its_library_without_building_the_function_again(t
     assert len(built) == 2
 
 
+def test_a_library_that_loops_over_a_kernel_links_against_it_and_gives_the_same_numbers(tmp_path, monkeypatch):
+    """A loop over a kernel (CC.kernel: a function and its forward derivative in a library of their own) with
+    the loop's Jacobian, compiled: the numbers of the same loop over the plain function on CasADi's virtual
+    machine, to the bit; the loop's library needs the kernel's (by its path) and holds none of its code."""
+    if not CC.active():
+        pytest.skip("no C compiler on this machine, or BOUNDING_COMPILE=0")
+    import casadi as ca
+
+    monkeypatch.setenv("BOUNDING_CACHE", str(tmp_path))
+    x, h = ca.SX.sym("x", 2), ca.SX.sym("h")
+    step = ca.Function("probe_step", [x, h], [x + h * ca.vertcat(x[1], -ca.sin(x[0]) * x[1] ** 2)])
+
+    def loop(f):
+        X0, H = ca.MX.sym("X0", 2), ca.MX.sym("H")
+        X = f.fold(10)(X0, ca.repmat(H, 1, 10))
+        return ca.Function("probe_loop", [X0, H], [X, ca.jacobian(X, X0)])
+
+    compiled = CC.compiled(loop(CC.kernel("probe_step", step)))
+    assert "External" in compiled.class_name()  # not the virtual machine's fallback
+    for args in (([0.3, 0.1], 0.05), ([-1.2, 2.0], 0.1)):
+        for got, want in zip(compiled(*args), loop(step)(*args)):
+            assert np.array_equal(np.array(got), np.array(want)) and np.any(np.array(want) != 0)
+    (lib,), (kernel,) = tmp_path.glob("probe_loop-*.so"), tmp_path.glob("probe_step_*.so")
+    needed = subprocess.run(["readelf", "-d", str(lib)], capture_output=True, text=True, check=True).stdout
+    assert f"[{kernel}]" in needed
+    symbols = subprocess.run(["nm", "-D", "--defined-only", str(lib)], capture_output=True, text=True,
+                             check=True).stdout
+    assert "fwd1_probe_step" not in symbols  # the kernel's derivative is called, not compiled again
+
+
 def test_without_a_compiler_the_flexible_body_shooting_gives_the_same_numbers(tmp_path):
     """The flexible body's shooting residual and Jacobians (one library for every impact and anchor, the
     selector picking them; the continuation's dG/dk_t too) on CasADi's virtual machine, in a process

@@ -85,12 +85,7 @@ class GaitModel:
         self.energy = ca.Function("energy", [X, p, stance], [mod.energy(x, p, feet, stance)])
         self.apex = mod.apex_state
         self.coms = mod.coms
-        # The same step as an MX function calling the right-hand side (one AD direction at a time): looped
-        # over a phase with `fold`, it generates compact C (bounding.numerics.compiled) instead of an expanded graph.
-        rhs1 = ca.Function("rhs1", [X, p, stance], [rhs], {"max_num_dir": 1})
-        Xm, hm, pm, sm = ca.MX.sym("X", X.shape[0]), ca.MX.sym("h"), ca.MX.sym("p", npar), ca.MX.sym("stance", 2)
-        self.step_mx = ca.Function("step_mx", [Xm, hm, pm, sm], [gbs_step(lambda z: rhs1(z, pm, sm), Xm, hm)],
-                                   {"max_num_dir": 1})
+        self._tag = tag
         self._loops = {}
 
     @functools.cached_property
@@ -133,12 +128,35 @@ class GaitModel:
             X = self.step(X, h, p, st)
         return X
 
+    def step_kernel(self) -> ca.Function:
+        """The step the compiled shooting systems loop over. For the paper's two models, `step` and its forward
+        derivative (one AD direction at a time) compiled into a library of their own (bounding.numerics.
+        compiled.kernel), which every system of the model links against: straight-line C for the step, built
+        once per model (12 s of gcc for the flexible body, 2 s for the rigid one), instead of a step in
+        CasADi's MX in each system's library (the case-2 gait's Newton function 100M -> 54M instructions a
+        call, 14 -> 9 ms; its Poincare map 68M -> 32M; the same numbers to the bit). The fore/hind asymmetric
+        models keep the MX step: their kernels took 48 s (flexible) and 13 s (rigid) of gcc."""
+        if self.asymmetric:
+            return self._step_mx
+        return CC.kernel(f"gait_step_{self._tag}", self.step)
+
+    @functools.cached_property
+    def _step_mx(self) -> ca.Function:
+        """`step` as an MX function calling the right-hand side (one AD direction at a time): looped over a
+        phase with `fold`, it generates compact C instead of an expanded graph."""
+        X, p, stance = self.rhs.mx_in()
+        rhs1 = ca.Function("rhs1", self.rhs.sx_in(), self.rhs.call(self.rhs.sx_in()), {"max_num_dir": 1})
+        h = ca.MX.sym("h")
+        return ca.Function("step_mx", [X, h, p, stance], [gbs_step(lambda z: rhs1(z, p, stance), X, h)],
+                           {"max_num_dir": 1})
+
     def flow_looped(self, mode, X, tau, p, steps):
-        """flow as one CasADi loop (fold) over step_mx: the form compiled to C."""
-        if steps not in self._loops:
-            self._loops[steps] = self.step_mx.fold(steps)
-        return self._loops[steps](X, ca.repmat(tau / steps, 1, steps), ca.repmat(p, 1, steps),
-                                  ca.repmat(ca.DM(mode), 1, steps))
+        """flow as one CasADi loop (fold) over step_kernel: the form compiled to C."""
+        step = self.step_kernel()
+        if (steps, step.name()) not in self._loops:
+            self._loops[(steps, step.name())] = step.fold(steps)
+        return self._loops[(steps, step.name())](X, ca.repmat(tau / steps, 1, steps), ca.repmat(p, 1, steps),
+                                                 ca.repmat(ca.DM(mode), 1, steps))
 
     def guards(self, X, p, gamma):
         g = self.guard(X, p, gamma)[0]

@@ -1,6 +1,7 @@
 """Generated C, compiled once and cached: a CasADi Function emitted as C by CasADi's code generator,
 compiled with the system C compiler into a shared library and loaded back with the same signature
-(`ca.external`).
+(`ca.external`). A kernel (a function that many libraries call, such as a model's integration step) has a
+library of its own, which theirs link against by its path.
 
 The cache lives in $BOUNDING_CACHE (default: $XDG_CACHE_HOME/bounding or ~/.cache/bounding), one
 library per hash of its C source, the compiler flags and the CasADi version, so a second process
@@ -33,6 +34,8 @@ from bounding.numerics.budget import check, remaining
 FLAGS = ("-Og", "-fPIC", "-shared")
 _warned: set = set()
 _loaded: dict = {}
+_kernels: dict = {}  # a kernel's function name -> its library (kernel), for the libraries that call it (_build)
+_kernel_names: dict = {}  # (kernel's name, cache folder) -> (its function's name, its library)
 
 
 def cache_dir() -> pathlib.Path:
@@ -86,6 +89,32 @@ def compiled(fn: ca.Function) -> ca.Function:
     return fn if path is None else _load(fn.name(), path)
 
 
+def kernel(name: str, fn: ca.Function) -> ca.Function:
+    """fn (an SX function) and its forward derivative in one direction in a library of their own, loaded back
+    as an External named name_<hash of their C source>: a library whose graph calls it (a loop over fn) links
+    against this one (_build) instead of holding fn's code, so the shooting systems of one model compile
+    fn once between them. fn itself where compilation is off or fails."""
+    if not active():
+        return fn
+    known = _kernel_names.get((name, str(cache_dir())))
+    if known and known[1].is_file():
+        return _load(*known)
+
+    def named(label):
+        sx = fn.sx_in()
+        return ca.Function(label, sx, fn.call(sx), fn.name_in(), fn.name_out(), {"max_num_dir": 1})
+
+    probe = named(name)
+    key = hashlib.sha256(_source([probe, probe.forward(1)]).encode()).hexdigest()[:10]
+    final = named(f"{name}_{key}")
+    path = _library([final, final.forward(1)], final.name())
+    if path is None:
+        return fn
+    _kernels[final.name()] = path
+    _kernel_names[(name, str(cache_dir()))] = (final.name(), path)
+    return _load(final.name(), path)
+
+
 def cached(name: str, build: Callable[[], ca.Function]) -> ca.Function:
     """compiled(build()), where build() makes the function `name`; when this toolkit's code (bounding/,
     generated/), CasADi and the flags are those that built its library before, the library is loaded
@@ -115,7 +144,7 @@ def _from_recipe(name: str, recipe: pathlib.Path, build: Callable[[], tuple]) ->
         path = cache_dir() / lib
         if path.is_file() and names:
             return tuple(_load(n, path) for n in names)
-    except (OSError, ValueError):
+    except (OSError, ValueError, RuntimeError):  # RuntimeError: a library whose kernel is gone does not load
         pass
     fns = tuple(build())
     path = _library(fns, name)
@@ -180,11 +209,13 @@ def _wait_for(lock):
 
 def _build(source: str, path: pathlib.Path):
     """Compile source into the library at path, under a temporary name in its folder, renamed into place."""
+    # the kernels the source calls (declared in it, defined in their own libraries), linked by their paths
+    kernels = [str(p) for n, p in _kernels.items() if p != path and f"int {n}(const casadi_real** arg" in source]
     with tempfile.TemporaryDirectory(dir=path.parent, prefix=".build-") as tmp:
         src, lib = pathlib.Path(tmp, "f.c"), pathlib.Path(tmp, "f.so")
         src.write_text(source)
         try:  # within the command's time budget (bounding.numerics.budget): the compiler is killed at the deadline
-            subprocess.run([compiler(), *FLAGS, str(src), "-o", str(lib), "-lm"], check=True,
+            subprocess.run([compiler(), *FLAGS, str(src), "-o", str(lib), *kernels, "-lm"], check=True,
                            capture_output=True, timeout=max(0.01, min(600.0, remaining())))
         except subprocess.TimeoutExpired:
             check()  # the budget ran out: BudgetExceeded, and the half-built library goes with tmp
