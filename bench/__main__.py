@@ -324,7 +324,7 @@ def optimize_designs() -> float:
 
 
 def first_use_compilation() -> float:
-    """Seconds of `make compile` (bounding.cli.precompile: the 13 most used libraries) into an empty cache."""
+    """Seconds of `make compile` (bounding.cli.precompile: the 15 most used libraries) into an empty cache."""
     with tempfile.TemporaryDirectory() as cache:
         t0 = time.perf_counter()
         subprocess.run([sys.executable, "-m", "bounding.cli.precompile"], env=os.environ | {"BOUNDING_CACHE": cache},
@@ -382,7 +382,7 @@ def goals(got):
         ("one orbit, Python API, warm process", f"{t_orbit * 1e3:.2f} ms, {r_orbit:.0f}x",
          "<= 0.3 ms, >= 200x", t_orbit <= 3e-4 and r_orbit >= 200,
          where_time_goes(lambda: solve_orbit(o.kt, o.n, phi=o.anchor_value), repeat=50)
-         + " (shooting: 16 order-12 steps, 672 right-hand sides with 3 AD directions an evaluation)"),
+         + " (shooting: 16 order-12 steps, 592 right-hand sides with 3 AD directions an evaluation)"),
         ("Fig. 4 family, 200 orbits", f"{got['family']:.3f} s", "<= 0.08 s", got["family"] <= 0.08,
          where_time_goes(lambda: family(1, energy=300.0, kt_min=50.0, kt_max=1000.0, points=200))
          + " (continuation_*: the correctors and special points; newton_*, check_*, steps and local: each "
@@ -414,7 +414,7 @@ def goals(got):
          "the scan in k_t (its cold start 2 s), the local searches from the scan's interior minima to the end, "
          "and the march along the end (case 3: 120 gait solves)"),
         ("first-use compilation, all models (make compile)", f"{got['compile']:.1f} s", "<= 30 s in all, then 0",
-         got["compile"] <= 30, "13 libraries over the cores"),
+         got["compile"] <= 30, "15 libraries over the cores"),
         ("make paper", "not timed here", "<= 60 s", None,
          "it prints its own total"),
     ]

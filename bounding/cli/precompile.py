@@ -1,7 +1,7 @@
-"""`make compile`: build the 13 most used compiled libraries (bounding.numerics.compiled), over all cores: the
-flexible body's shooting at 16-128 macro steps (n = 1 at step levels 0-3, n = 2 at 0-1) and its event
-step, and the gaits' by solving them once (the hop and both bounding cases at k_t = 250 N m/rad,
-E0 = 300 J, flexible and rigid). Later processes load them from the cache without calling the compiler;
+"""`make compile`: build the 15 most used compiled libraries (bounding.numerics.compiled), over all cores: the
+gait models' step kernels, the flexible body's shooting at 16-128 macro steps (n = 1 at step levels 0-3,
+n = 2 at 0-1) and its event step, and the gaits' by solving them once (the hop and both bounding cases at
+k_t = 250 N m/rad, E0 = 300 J, flexible and rigid). Later processes load them from the cache without calling the compiler;
 two processes that need one library build it once (bounding.numerics.compiled's locks)."""
 from __future__ import annotations
 
@@ -12,14 +12,20 @@ from concurrent.futures import ProcessPoolExecutor
 from bounding.numerics import compiled as CC
 
 CASES = ((0.0, 0.0), (0.5, -0.2), (1.0, -0.4))
-TASKS = [("flexible_shooting", steps) for steps in (16, 32, 64, 128)] + [
-    ("gait", (model, *case)) for model in ("flexible", "rigid") for case in CASES]
+# the gait models' step kernels first (the flexible body's takes 12 s), built while the flexible body's
+# libraries are: every gait's libraries link against its model's kernel
+TASKS = [("kernel", "flexible")] + [("flexible_shooting", steps) for steps in (16, 32, 64, 128)] + [
+    ("kernel", "rigid")] + [("gait", (model, *case)) for model in ("flexible", "rigid") for case in CASES]
 
 
 def build(task) -> str:
     """One task of TASKS: a flexible body shooting library (and the event step), or a gait solved once
     (its libraries built)."""
     kind, arg = task
+    if kind == "kernel":
+        from bounding.gait.model import model
+
+        return f"{arg} gait model's step kernel {model(arg).step_kernel().name()}"
     if kind == "flexible_shooting":
         from bounding.flexible import shooting
 
