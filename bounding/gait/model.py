@@ -140,6 +140,12 @@ class GaitModel:
             return self._step_mx
         return CC.kernel(f"gait_step_{self._tag}", self.step)
 
+    def numeric_step(self) -> ca.Function:
+        """One order-12 step for numbers (a simulation's offsets from its samples): the compiled step kernel
+        where the model has one (bounding.numerics.compiled; 75 -> 10 us a call), else `step` on CasADi's
+        virtual machine; the same numbers to the bit either way."""
+        return self.step if self.asymmetric else self.step_kernel()
+
     @functools.cached_property
     def _step_mx(self) -> ca.Function:
         """`step` as an MX function calling the right-hand side (one AD direction at a time): looped over a
