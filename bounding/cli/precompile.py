@@ -1,8 +1,8 @@
 """`make compile`: build the 15 most used compiled libraries (bounding.numerics.compiled), over all cores: the
 gait models' step kernels, the flexible body's shooting at 16-128 macro steps (n = 1 at step levels 0-3,
 n = 2 at 0-1) and its event step, and the gaits' by solving them once (the hop and both bounding cases at
-k_t = 250 N m/rad, E0 = 300 J, flexible and rigid). Later processes load them from the cache without calling the compiler;
-two processes that need one library build it once (bounding.numerics.compiled's locks)."""
+k_t = 250 N m/rad, E0 = 300 J, flexible and rigid). Later processes load them from the cache without calling
+the compiler; two processes that need one library build it once (bounding.numerics.compiled's locks)."""
 from __future__ import annotations
 
 import os

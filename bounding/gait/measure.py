@@ -140,7 +140,7 @@ def _bracket(sim, i):
 
 def _from_sample(mdl, sim, i, p, s):
     """The state s seconds after (or before) sample i, by one order-12 step in its phase."""
-    return buffered(mdl.numeric_step())(sim.X[i], s, p, sim.stance[i])[0] if s else sim.X[i]
+    return buffered(mdl.numeric_step)(sim.X[i], s, p, sim.stance[i])[0] if s else sim.X[i]
 
 
 def lowest_com(mdl, sim, p) -> float:

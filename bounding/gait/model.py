@@ -140,10 +140,11 @@ class GaitModel:
             return self._step_mx
         return CC.kernel(f"gait_step_{self._tag}", self.step)
 
+    @functools.cached_property
     def numeric_step(self) -> ca.Function:
         """One order-12 step for numbers (a simulation's offsets from its samples): the compiled step kernel
         where the model has one (bounding.numerics.compiled; 75 -> 10 us a call), else `step` on CasADi's
-        virtual machine; the same numbers to the bit either way."""
+        virtual machine; the same numbers to the bit either way. Kept: a loaded kernel stays valid."""
         return self.step if self.asymmetric else self.step_kernel()
 
     @functools.cached_property

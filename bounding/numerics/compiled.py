@@ -34,8 +34,7 @@ from bounding.numerics.budget import check, remaining
 FLAGS = ("-Og", "-fPIC", "-shared")
 _warned: set = set()
 _loaded: dict = {}
-_kernels: dict = {}  # a kernel's function name -> its library (kernel), for the libraries that call it (_build)
-_kernel_names: dict = {}  # (kernel's name, cache folder) -> (its function's name, its library)
+_kernels: dict = {}  # (kernel's name, cache folder) -> (its function's name, its library): kernel, _build
 
 
 def cache_dir() -> pathlib.Path:
@@ -96,7 +95,7 @@ def kernel(name: str, fn: ca.Function) -> ca.Function:
     fn once between them. fn itself where compilation is off or fails."""
     if not active():
         return fn
-    known = _kernel_names.get((name, str(cache_dir())))
+    known = _kernels.get((name, str(cache_dir())))
     if known and known[1].is_file():
         return _load(*known)
 
@@ -110,8 +109,7 @@ def kernel(name: str, fn: ca.Function) -> ca.Function:
     path = _library([final, final.forward(1)], final.name())
     if path is None:
         return fn
-    _kernels[final.name()] = path
-    _kernel_names[(name, str(cache_dir()))] = (final.name(), path)
+    _kernels[(name, str(cache_dir()))] = (final.name(), path)
     return _load(final.name(), path)
 
 
@@ -210,7 +208,7 @@ def _wait_for(lock):
 def _build(source: str, path: pathlib.Path):
     """Compile source into the library at path, under a temporary name in its folder, renamed into place."""
     # the kernels the source calls (declared in it, defined in their own libraries), linked by their paths
-    kernels = [str(p) for n, p in _kernels.items() if p != path and f"int {n}(const casadi_real** arg" in source]
+    kernels = [str(p) for n, p in _kernels.values() if p != path and f"int {n}(const casadi_real** arg" in source]
     with tempfile.TemporaryDirectory(dir=path.parent, prefix=".build-") as tmp:
         src, lib = pathlib.Path(tmp, "f.c"), pathlib.Path(tmp, "f.so")
         src.write_text(source)
