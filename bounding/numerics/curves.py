@@ -148,6 +148,10 @@ def augmented(evaluate, g, reuse: float = 0.0, g_row=None):
         if np.all(np.isfinite(grad)):
             last["at"] = (level, X.copy(), grad)
         return np.r_[G, g0], np.vstack([J, grad])
+
+    def values(X, level):  # [G; g] alone, where no Newton step follows (a traced point's report): no row
+        return np.r_[evaluate(X, level)[0], safe(X, level)]
+    system.values = values
     return system
 
 
@@ -233,7 +237,7 @@ def traced(kind, system, member, X0, level, plane: Plane) -> SpecialCurve:
         rows.append((X[::-1], lev[::-1]) if k == 0 else (X[1:], lev[1:]))
         levels.append(lev)
     for x, lev in zip([*rows[0][0], *rows[1][0]], [*rows[0][1], *rows[1][1]]):
-        H = system(x, lev)[0]
+        H = system.values(x, lev)
         curve.points.append(plane.at(x) | {"residual": float(np.max(np.abs(H[:-1]))), "defining": float(H[-1]),
                                            "member": member(x, lev)})
     curve.X, curve.levels = np.array([*rows[0][0], *rows[1][0]]), [*rows[0][1], *rows[1][1]]
