@@ -83,3 +83,27 @@ def test_at_the_plus_one_crossing_no_other_branch_passes_at_its_touchdown_angles
     (sp,) = [s for s in out["special_points"] if s["test"] == "floquet_+1"]
     again = bd.switch_branch(sp)  # the keyword API from the special point's JSON: the same answer
     assert again.kind == "branch" and not again.success and again.message.startswith("no other branch passes")
+
+
+def test_at_the_hops_plus_one_crossing_the_gaits_at_its_angles_are_the_hops(capsys):
+    """The hop at 400 J, k_t 70.2206: a multiplier passes through +1. At its touchdown angles (legs vertical) the
+    one-stride system, its columns of unit length, has a one-dimensional null space (the next singular values
+    2e-3 of the largest, the same at k_t 70.72: nothing vanishes at the crossing; with the unknowns' scale
+    alone, whose floor of 1e-2 shortens the hop's zero speed and pitch-rate columns, they were 1e-6 and read as
+    a three-dimensional one): the curve through it is the hop family, both neighbours hops (zero speed and
+    pitch rate, to 1e-7: case 2 has 0.5 m/s and -0.2 rad/s), each returning to its apex in the simulation."""
+    code = main(["gait-family", "--E0", "400", "--xdot", "0", "--thetadot", "0", "--kt-min", "65", "--kt-max", "75",
+                 "--points", "2", "--switch", "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert code == 0
+    (b,) = out["switched"]
+    assert b["kind"] == "branch" and not b["success"] and b["at"]["kt"] == pytest.approx(70.2206, abs=1e-3)
+    assert b["message"].startswith("no other branch passes"), b["message"]
+    kts = sorted(e["kt"] for e in b["ends"])
+    assert len(kts) == 2 and kts[0] < b["at"]["kt"] < kts[1]
+    for e in b["ends"]:
+        m = e["member"]
+        assert e["success"] and abs(m["xdot"]) < 1e-7 and abs(m["thetadot"]) < 1e-7  # zero to the solve's tolerance
+        x0 = np.array(m["apex_state"])
+        run = simulate(x0, m["touchdown_angles"], m["kt"], PAPER, h=1e-3, t_max=1.0, strides=1)
+        assert run.status == "apex" and np.max(np.abs(run.X[-1][1:8] - x0[1:8])[[0, 1, 2, 3, 5, 6]]) < 1e-6

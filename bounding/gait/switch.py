@@ -115,15 +115,20 @@ def _member(two, angles, X, level, n):
     return shoot(kt, two.E0, xdot, thetadot, params=two.params, model=two.model, guess=guess)
 
 
-def _at_crossing(shot: Gait, gait: Gait, angles):
+def _at_crossing(shot: Gait, gait: Gait, angles, equilibrated=False):
     """(system, X*, the unknowns' scale, singular values, V^T) of `shot`'s system (_system, at the angles) at
     the crossing gait: the singular values of its scaled Jacobian there, with the zeros of a system with
-    fewer rows than unknowns."""
+    fewer rows than unknowns. equilibrated: the singular values of the Jacobian with its columns scaled to
+    unit length instead (V^T still the scaled Jacobian's): a rank that does not hang on the unknowns' scale,
+    whose floor of 1e-2 makes an unknown that is zero at the crossing (the hop's speed and pitch rates) a
+    column 100 times too short."""
     system = _system(shot, angles)
     X0 = np.r_[shot.w, gait.xdot, gait.thetadot, math.log(gait.kt)]
     scale = np.r_[np.maximum(np.abs(X0[:-1]), 1e-2), 1.0]
     _, J = system(X0, 0)
     s, Vt = np.linalg.svd(J * scale)[1:]
+    if equilibrated:
+        s = np.linalg.svd(J / np.linalg.norm(J, axis=0), compute_uv=False)
     return system, X0, scale, np.r_[s, np.zeros(Vt.shape[0] - s.size)], Vt
 
 
@@ -201,20 +206,20 @@ def branched(gait: Gait, at: dict | None = None) -> SwitchedBranch:
     through the crossing, and no other branch passes there at those angles. Two gaits of the curve, solved at
     v . (X - X*) = +-FOLD_STEP and confirmed by the event-located simulation, say whether it folds in k_t
     there (both on one side of k_t*) or crosses that k_t; the answer gives them with the singular values and
-    the tangent's k_t component. More than one: a branch point (or a family at fixed angles, as the hop's);
-    its other branch is not started here (the message says so)."""
+    the tangent's k_t component. More than one: a branch point; its other branch is not started here (the
+    message says so). The rank is taken from the Jacobian with unit columns (_at_crossing)."""
     angles = np.array(gait.w[1:3], float)
     out = SwitchedBranch("branch", at or {"kind": "floquet_crossing", "kt": gait.kt, "test": "floquet_+1"},
                          angles=tuple(float(a) for a in angles), gait=gait)
     one = lifted(gait) if gait.model == "flexible" else gait
     n = len(one.w)
-    system, X0, scale, s, Vt = _at_crossing(one, gait, angles)
+    system, X0, scale, s, Vt = _at_crossing(one, gait, angles, equilibrated=True)
     null = int(np.sum(s < RANK_DROP * s[0]))
-    values = ", ".join(f"{v / s[0]:.1e}" for v in s[-3:])
+    values = ", ".join(f"{v / s[0]:.1e}" for v in s[-3:]) + " of the largest, its columns of unit length"
     if null != 1:
         out.message = (f"the one-stride system at the crossing's touchdown angles has a {null}-dimensional null space "
-                       f"at k_t = {gait.kt:.6g} (its smallest singular values {values} of the largest): a branch point "
-                       "or a family at fixed angles; its other branch is not started")
+                       f"at k_t = {gait.kt:.6g} (its smallest singular values {values}): a branch point; "
+                       "its other branch is not started")
         return out
     v = Vt[-1]
     tangent_kt = float(v[-1] / np.linalg.norm(v))
@@ -236,13 +241,13 @@ def branched(gait: Gait, at: dict | None = None) -> SwitchedBranch:
     if same_side:
         out.message = (f"no branch is born at k_t = {gait.kt:.6g}: the gaits at its touchdown angles form one curve "
                        f"there (the one-stride system's null space is one-dimensional, its smallest singular values "
-                       f"{values} of the largest), which folds in k_t (its tangent's k_t component {tangent_kt:.1e}; "
+                       f"{values}), which folds in k_t (its tangent's k_t component {tangent_kt:.1e}; "
                        f"its gaits either side along it, confirmed by the simulation, are both at k_t "
                        f"{'above' if kts[0] > gait.kt else 'below'} it: {kts[0]:.8g} and {kts[1]:.8g})")
     elif len(kts) == 2:
         out.message = (f"no other branch passes through k_t = {gait.kt:.6g} at its touchdown angles: the gaits at "
                        f"those angles form one curve there (the one-stride system's null space is one-dimensional, "
-                       f"its smallest singular values {values} of the largest), which crosses that k_t (its tangent's "
+                       f"its smallest singular values {values}), which crosses that k_t (its tangent's "
                        f"k_t component {tangent_kt:.1e}; its gaits either side along it, confirmed by the "
                        f"simulation, at k_t {min(kts):.8g} and {max(kts):.8g})")
     else:
