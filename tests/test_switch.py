@@ -107,3 +107,40 @@ def test_at_the_hops_plus_one_crossing_the_gaits_at_its_angles_are_the_hops(caps
         x0 = np.array(m["apex_state"])
         run = simulate(x0, m["touchdown_angles"], m["kt"], PAPER, h=1e-3, t_max=1.0, strides=1)
         assert run.status == "apex" and np.max(np.abs(run.X[-1][1:8] - x0[1:8])[[0, 1, 2, 3, 5, 6]]) < 1e-6
+
+
+def test_at_the_hops_minus_one_pair_no_period_two_gait_is_born_in_its_phase_sequence(capsys):
+    """The hop at 300 J, k_t 396.80 (Fig. 7): a pair of multipliers meets at -1 and leaves onto the unit circle.
+    At its touchdown angles the two-stride system keeps its rank there (its second-smallest singular value,
+    columns of unit length, 1.45e-4 of the largest, as at k_t 394 and 380): no period-2 gait of the hop's
+    phase sequence is born, said at once. The pair's eigenvector (the whole body's pitch rate) parts the
+    hop's simultaneous touchdowns: from the apex moved along it the event-located simulation's stride has
+    another phase sequence, which a period-2 gait born along it would have."""
+    from bounding.gait import solve_gait
+    from bounding.gait.model import section_indices
+    from bounding.gait.segments import located_poincare
+    from bounding.numerics.buffered import buffered
+    from bounding.numerics.sensitivity import return_map_jacobian
+
+    code = main(["gait-family", "--E0", "300", "--xdot", "0", "--thetadot", "0", "--kt-min", "390", "--kt-max",
+                 "400", "--points", "2", "--switch", "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert code == 0
+    (b,) = out["switched"]
+    assert b["kind"] == "period_doubled" and not b["success"] and not b["members"]
+    assert b["at"]["kt"] == pytest.approx(396.801, abs=1e-3) and "keeps its rank" in b["message"], b["message"]
+    g = solve_gait(b["at"]["kt"], 300.0, 0.0, 0.0)
+    K, mdl, on = len(g.segments), g.dynamics, section_indices(g.dynamics.nq)
+    cond, p = np.array([g.E0, 0.0, 0.0]), mdl.vector(g.params, g.kt)
+    x0 = np.array(mdl.apex_of(g.w, K, cond, p)).ravel()
+    DP = return_map_jacobian(*buffered(located_poincare(g.model, tuple(g.segments), g.steps))(x0, g.w[1:3],
+                                                                                             g.w[3:3 + K], p))
+    values, vectors = np.linalg.eig(DP)
+    pair = np.argsort(np.abs(values + 1))[:2]
+    assert np.all(np.abs(values[pair] + 1) < 2e-3)  # the pair at -1
+    v = vectors[:, pair[0]].real
+    assert abs(v[4]) > 0.7 and abs(v[5]) > 0.7 and v[4] * v[5] > 0  # thetadot1 = thetadot2: the body's pitch rate
+    x = x0.copy()
+    x[on] += 1e-2 * v
+    run = simulate(x, list(g.w[1:3]), g.kt, PAPER, h=1e-3, t_max=1.0, strides=1)
+    assert run.status == "apex" and len(run.segments) > K  # the touchdowns parted: more phases than the hop's

@@ -143,10 +143,11 @@ def period_doubled(gait: Gait, kt_lo: float, kt_hi: float, members: int = 5, at:
     # R-symmetric apex a period-2 gait need not have (with them, and xdot, thetadot1, the whole energy level)
     two, K = doubled(lifted(gait) if gait.model == "flexible" else gait), len(gait.segments)
     n = len(two.w)
-    system, X0, scale, s, Vt = _at_crossing(two, gait, angles)
+    system, X0, scale, s, Vt = _at_crossing(two, gait, angles, equilibrated=True)
     if s[-2] > RANK_DROP * s[0]:
         out.message = (f"the two-stride system keeps its rank at k_t = {gait.kt:.6g} (its second-smallest singular "
-                       f"value is {s[-2] / s[0]:.2e} of the largest): no period-2 branch is born here")
+                       f"value is {s[-2] / s[0]:.2e} of the largest, its columns of unit length): no period-2 branch "
+                       "is born here at its touchdown angles in its phase sequence")
         return out
     null = Vt[-2:].T  # the period-1 family's tangent and the period-2 branch's direction, mixed
     # the period-1 family keeps its two strides' durations equal: the combination of the two that does is its
