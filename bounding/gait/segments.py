@@ -191,6 +191,13 @@ def shooting_once(kind: str, segments: tuple, steps: int, asymmetric: bool = Fal
     return _newton(_cycle(kind, segments, steps, False, asymmetric), "gait_shooting_once")
 
 
+@functools.lru_cache(maxsize=None)
+def residual_once(kind: str, segments: tuple, steps: int, asymmetric: bool = False) -> ca.Function:
+    """full_shooting's residual (G, T) on CasADi's virtual machine, built but never compiled: for a segment list
+    evaluated a few times (a period-2 gait's first stride, bounding.gait.switch)."""
+    return _residual(_cycle(kind, segments, steps, False, asymmetric), "gait_residual_once")
+
+
 def kt_direction(model) -> np.ndarray:
     """d = e_kt: the direction of p along which full_shooting's G_d is dG/dk_t (k_t is first in every p)."""
     return np.eye(model.np)[0]

@@ -25,7 +25,7 @@ from bounding.gait.asymmetry import lifted
 from bounding.gait.branch import duration_tests
 from bounding.gait.result import Gait
 from bounding.gait.model import section_indices
-from bounding.gait.segments import full_shooting, kt_direction
+from bounding.gait.segments import full_shooting, kt_direction, residual_once
 from bounding.gait.shooting import TOLERANCE, residual_slope, shoot
 from bounding.numerics.buffered import buffered
 from bounding.numerics.continuation import trace
@@ -33,7 +33,9 @@ from bounding.numerics.newton import solve
 
 STEPS = (1e-2, 2e-2, 5e-3)  # v . (X - X*) of the first period-2 point (X scaled as the continuation scales it)
 RANK_DROP = 1e-5  # the two-stride Jacobian's second-smallest singular value, relative, at a period doubling
-DISTINCT = 1e-6  # s: a period-2 gait's two strides differ in some phase's duration by more than this
+CLOSES = 1e-7  # max |G| of the one-stride shooting at a two-stride gait's first stride: at most this, the
+# period-1 gait run twice (solved to 1e-10); a period-2 gait 0.01 from its crossing leaves 1e-4 to 3e-4 (its
+# durations may differ by less than 1e-6: the hop's mirrored strides at 400 J, k_t 88.09, by 8.7e-7)
 
 
 @dataclass
@@ -80,6 +82,28 @@ def doubled(gait: Gait) -> Gait:
     w = np.r_[gait.w[:3], gait.w[3:3 + K], gait.w[3:3 + K], gait.w[3 + K:]]
     return Gait(gait.kt, gait.E0, gait.xdot, gait.thetadot, gait.model, gait.params, w, tuple(gait.segments) * 2,
                 0.0, 0, True, steps=gait.steps, asymmetric=gait.asymmetric)
+
+
+def _arclength_scale(X1, X0, n, one: Gait):
+    """The continuation's scale of the unknowns at X1 (its default) but for the apex rates (xdot_c, thetadot1 and,
+    lifted, thetadot2) that are zero at the crossing X0, as the hop's are: their unit (1 m/s, 1 rad/s), not
+    the default's floor of 1e-2, which held the hop's period-2 branch at 400 J to steps of 0.01 rad/s in its
+    pitch rates while they grow to 3.8 rad/s over 7 N m/rad of k_t (1108 corrector solves, 200 s)."""
+    scale = np.r_[np.maximum(np.abs(X1[:-1]), 1e-2), 1.0]
+    rates = [n, n + 1] + ([n - 1] if one.asymmetric and one.model == "flexible" else [])
+    scale[[i for i in rates if abs(X0[i]) < 1e-2]] = 1.0
+    return scale
+
+
+def _period_two(one: Gait, w, conditions, kt) -> bool:
+    """Is the two-stride gait with unknowns w (doubled's layout), apex speed and pitch rate `conditions`, at kt
+    of period 2: does its first stride leave the one-stride shooting of `one` a residual above CLOSES (its
+    apex after one stride is not its start)? One evaluation on CasADi's virtual machine, nothing compiled."""
+    K = len(one.segments)
+    w1 = np.r_[w[:3 + K], w[3 + 2 * K:]]
+    residual = residual_once(one.model, tuple(one.segments), one.steps, one.asymmetric)
+    p = one.dynamics.vector(one.params, kt, domain=False)
+    return float(np.max(np.abs(np.asarray(residual(w1, np.r_[one.E0, conditions], p)[0])))) > CLOSES
 
 
 def _system(two: Gait, angles):
@@ -141,7 +165,8 @@ def period_doubled(gait: Gait, kt_lo: float, kt_hi: float, members: int = 5, at:
                          angles=tuple(float(a) for a in angles), gait=gait)
     # the flexible body's apex in the asymmetric model's unknowns: theta2(0), thetadot2(0) free of (31), whose
     # R-symmetric apex a period-2 gait need not have (with them, and xdot, thetadot1, the whole energy level)
-    two, K = doubled(lifted(gait) if gait.model == "flexible" else gait), len(gait.segments)
+    one, K = lifted(gait) if gait.model == "flexible" else gait, len(gait.segments)
+    two = doubled(one)
     n = len(two.w)
     system, X0, scale, s, Vt = _at_crossing(two, gait, angles, equilibrated=True)
     if s[-2] > RANK_DROP * s[0]:
@@ -175,14 +200,14 @@ def period_doubled(gait: Gait, kt_lo: float, kt_hi: float, members: int = 5, at:
                             f"{sol.residual:.2e})")
             continue
         X1 = sol.x
-        if float(np.max(np.abs(X1[3:3 + K] - X1[3 + K:3 + 2 * K]))) <= DISTINCT:
+        if not _period_two(one, X1[:n], X1[n:n + 2], math.exp(X1[-1])):
             messages.append(f"the gait solved beside k_t = {gait.kt:.6g} is the period-1 gait run twice")
             continue
         t = np.linalg.svd(system(X1, level)[1] * scale)[2][-1]
         direction = 1 if (t if t @ (side * v) >= 0 else -t)[-1] >= 0 else -1  # away from the crossing
         curve = trace(system, X1, lo=math.log(kt_lo) - 1e-9, hi=math.log(kt_hi) + 1e-9, direction=direction,
                       tol=TOLERANCE, ds=0.2, ds_max=1.0, tests=[_on(test, n) for test in duration_tests(two)],
-                      level=level, feasible=feasible, max_level=2)
+                      level=level, feasible=feasible, max_level=2, scale=_arclength_scale(X1, X0, n, one))
         shift = 0
         if not np.allclose(curve.X[0], X1):
             curve.X, curve.levels, shift = np.vstack([X1, curve.X]), [level] + list(curve.levels), 1
@@ -190,7 +215,7 @@ def period_doubled(gait: Gait, kt_lo: float, kt_hi: float, members: int = 5, at:
         out.ends.append(_end(curve, lambda i, c=curve, k=shift: _member(two, angles, c.X[i + k], c.levels[i + k], n)))
         for i in np.unique(np.linspace(0, len(curve.X) - 1, min(members, len(curve.X))).round().astype(int)):
             g = _member(two, angles, curve.X[i], curve.levels[i], n)
-            if g.found and float(np.max(np.abs(g.durations[:K] - g.durations[K:]))) > DISTINCT:
+            if g.found and _period_two(one, g.w, (g.xdot, g.thetadot), g.kt):
                 out.members.append(g)
     out.members.sort(key=lambda g: g.kt)
     out.message = "; ".join(messages)

@@ -144,7 +144,7 @@ class _OffCurve(Exception):
 
 
 def trace(system, X0, *, lo, hi, direction=+1, tests=(), tol=1e-10, ds=0.05, ds_max=0.2, ds_min=1e-6,
-          max_steps=2000, level=0, max_level=0, feasible=None, max_folds=12, show=None) -> Curve:
+          max_steps=2000, level=0, max_level=0, feasible=None, max_folds=12, show=None, scale=None) -> Curve:
     """Pseudo-arclength continuation from X0 until u = X[-1] leaves [lo, hi].
 
     system(X, level) -> (G, J = [G_z, G_u]). Where the corrector stalls close to the curve (its residual
@@ -155,10 +155,11 @@ def trace(system, X0, *, lo, hi, direction=+1, tests=(), tol=1e-10, ds=0.05, ds_
     max_folds: a curve that folds back more often than this inside the range (it zigzags, as the flexible
     body's families do near the energy floor) is traced no further: the branch ends there, with that reason.
     show: u as the user reads it, in messages (default k_t = exp(u)).
+    scale: the unknowns' scale in the arclength (default |X0|, at least 1e-2, and 1 for u).
     """
     show = show or (lambda u: f"{math.exp(u):.6g}")
     tests = (FOLD,) + tuple(tests)
-    scale = np.concatenate([np.maximum(np.abs(X0[:-1]), 1e-2), [1.0]])
+    scale = np.concatenate([np.maximum(np.abs(X0[:-1]), 1e-2), [1.0]]) if scale is None else np.asarray(scale, float)
     feasible = feasible or (lambda X: True)
     X = np.array(X0, float)
     _, J = system(X, level)
