@@ -33,6 +33,8 @@ from bounding.numerics.newton import solve
 
 STEPS = (1e-2, 2e-2, 5e-3)  # v . (X - X*) of the first period-2 point (X scaled as the continuation scales it)
 RANK_DROP = 1e-5  # the two-stride Jacobian's second-smallest singular value, relative, at a period doubling
+GIVE_UP = (8, 1e-6)  # a first point beside a crossing whose Newton iteration is still above 1e-6 after 8 steps is
+# not there (bounding.numerics.newton: give_up): each step is a two-stride Jacobian, 0.1-0.2 s
 CLOSES = 1e-7  # max |G| of the one-stride shooting at a two-stride gait's first stride: at most this, the
 # period-1 gait run twice (solved to 1e-10); a period-2 gait 0.01 from its crossing leaves 1e-4 to 3e-4 (its
 # durations may differ by less than 1e-6: the hop's mirrored strides at 400 J, k_t 88.09, by 8.7e-7)
@@ -192,7 +194,8 @@ def period_doubled(gait: Gait, kt_lo: float, kt_hi: float, members: int = 5, at:
         # the flow's steps doubled where it leaves a residual floor above the tolerance
         for level, step in ((0, STEPS[0]), (1, STEPS[0]), (0, STEPS[1]), (1, STEPS[1]), (1, STEPS[2])):
             sol = solve(lambda Y: on_branch(Y, side * step, level), X0 + side * step * v * scale, tol=TOLERANCE,
-                        max_iter=40, feasible=feasible)  # Gauss-Newton: three steps where it converges
+                        max_iter=40, feasible=feasible, give_up=GIVE_UP)  # Gauss-Newton: two or three steps where
+            # it converges (case 2's: two)
             if sol.converged:
                 break
         if not sol.converged:
@@ -258,7 +261,7 @@ def branched(gait: Gait, at: dict | None = None) -> SwitchedBranch:
     sides = []  # the gait solved and confirmed at each side's curve point, None where the point was not solved
     for side in (+1, -1):
         sol = solve(lambda Y: on_curve(Y, side * FOLD_STEP, 0), X0 + side * FOLD_STEP * v * scale, tol=TOLERANCE,
-                    max_iter=40, feasible=feasible)
+                    max_iter=40, feasible=feasible, give_up=GIVE_UP)
         sides.append(_member(one, angles, sol.x, 0, n) if sol.converged else None)
     kts = [g.kt for g in sides if g is not None and g.success]  # confirmed by the simulation
     same_side = len(kts) == 2 and (kts[0] - gait.kt) * (kts[1] - gait.kt) > 0
