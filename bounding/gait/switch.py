@@ -89,8 +89,8 @@ def doubled(gait: Gait) -> Gait:
 def _arclength_scale(X1, X0, n, one: Gait):
     """The continuation's scale of the unknowns at X1 (its default) but for the apex rates (xdot_c, thetadot1 and,
     lifted, thetadot2) that are zero at the crossing X0, as the hop's are: their unit (1 m/s, 1 rad/s), not
-    the default's floor of 1e-2, which held the hop's period-2 branch at 400 J to steps of 0.01 rad/s in its
-    pitch rates while they grow to 3.8 rad/s over 7 N m/rad of k_t (1108 corrector solves, 200 s)."""
+    the default's floor of 1e-2, which held the hop's period-2 branch at 400 J to steps of 0.01 rad/s in its apex
+    rates while they grow to 4 rad/s over 8 N m/rad of k_t (1108 corrector solves, 200 s)."""
     scale = np.r_[np.maximum(np.abs(X1[:-1]), 1e-2), 1.0]
     rates = [n, n + 1] + ([n - 1] if one.asymmetric and one.model == "flexible" else [])
     scale[[i for i in rates if abs(X0[i]) < 1e-2]] = 1.0
