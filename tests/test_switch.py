@@ -144,3 +144,33 @@ def test_at_the_hops_minus_one_pair_no_period_two_gait_is_born_in_its_phase_sequ
     x[on] += 1e-2 * v
     run = simulate(x, list(g.w[1:3]), g.kt, PAPER, h=1e-3, t_max=1.0, strides=1)
     assert run.status == "apex" and len(run.segments) > K  # the touchdowns parted: more phases than the hop's
+
+
+def test_the_hops_period_two_point_at_400_j_is_told_from_the_period_one_by_its_first_strides_closure():
+    """The hop at 400 J, k_t 88.0850 (a Floquet -1 crossing): the two-stride system drops rank (its second-smallest
+    singular value with unit columns 1e-10 of the largest). The first point 0.01 along the period-2 direction (16
+    steps a phase: Newton to its floor, 1.5e-9) has strides whose durations differ by less than 1e-6 s (mirror
+    images: the spine bends one way, then the other), which a test on durations had taken for the period-1 gait
+    run twice; its first stride leaves the one-stride shooting 2.8e-4 (the crossing's period-1 gait: 1e-10).
+    The branch from it, traced at 32 steps and confirmed member by member, is in docs/models.md (41 s of gcc)."""
+    import math
+
+    from bounding.gait import solve_gait
+    from bounding.gait.switch import _period_two, period_two_direction
+    from bounding.numerics.newton import solve
+
+    g = solve_gait(88.0850444140726, 400.0, 0.0, 0.0)
+    one, two, system, X0, scale, s, v = period_two_direction(g)
+    assert v is not None and s[-2] < 1e-8 * s[0]
+    K, n = len(g.segments), len(two.w)
+
+    def on_branch(Y):
+        H, JY = system(Y, 0)
+        return np.r_[H, v @ ((Y - X0) / scale) - 1e-2], np.vstack([JY, v / scale]), None
+
+    sol = solve(on_branch, X0 + 1e-2 * v * scale, tol=1e-9, max_iter=12)
+    X = sol.x
+    assert sol.residual < 1e-8 and abs(X[n + 1]) > 1e-5 and X[n + 1] == pytest.approx(-X[n - 1], rel=1e-6)
+    assert np.max(np.abs(X[3:3 + K] - X[3 + K:3 + 2 * K])) < 1e-6  # durations alike
+    assert _period_two(one, X[:n], X[n:n + 2], math.exp(X[-1]))  # yet the first stride does not close
+    assert not _period_two(one, two.w, (0.0, 0.0), g.kt)  # the period-1 gait run twice closes

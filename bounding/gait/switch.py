@@ -158,6 +158,26 @@ def _at_crossing(shot: Gait, gait: Gait, angles, equilibrated=False):
     return system, X0, scale, np.r_[s, np.zeros(Vt.shape[0] - s.size)], Vt
 
 
+def period_two_direction(gait: Gait):
+    """(the gait in the two-stride system's model, its two-stride form, the system (_system), X*, the unknowns'
+    scale, the singular values (unit columns), v) at `gait`'s -1 crossing: v the period-2 branch's direction in
+    the scaled unknowns, None where the system keeps its rank (second-smallest singular value above
+    RANK_DROP)."""
+    # the flexible body's apex in the asymmetric model's unknowns: theta2(0), thetadot2(0) free of (31), whose
+    # R-symmetric apex a period-2 gait need not have (with them, and xdot, thetadot1, the whole energy level)
+    one, K = lifted(gait) if gait.model == "flexible" else gait, len(gait.segments)
+    two = doubled(one)
+    system, X0, scale, s, Vt = _at_crossing(two, gait, np.array(gait.w[1:3], float), equilibrated=True)
+    if s[-2] > RANK_DROP * s[0]:
+        return one, two, system, X0, scale, s, None
+    null = Vt[-2:].T  # the period-1 family's tangent and the period-2 branch's direction, mixed
+    # the period-1 family keeps its two strides' durations equal: the combination of the two that does is its
+    # tangent, the one orthogonal to it (the basis is orthonormal in the scaled unknowns) the period-2 branch's
+    split = (null * scale[:, None])[3:3 + K] - (null * scale[:, None])[3 + K:3 + 2 * K]
+    c = np.linalg.svd(split)[2][-1]
+    return one, two, system, X0, scale, s, null @ np.array([-c[1], c[0]])
+
+
 def period_doubled(gait: Gait, kt_lo: float, kt_hi: float, members: int = 5, at: dict | None = None) -> SwitchedBranch:
     """The branch of period-2 gaits born where `gait` (found, with a Floquet multiplier at -1) period-doubles,
     at its touchdown angles, traced over [kt_lo, kt_hi] (module doc); `members` gaits along it, evenly by
@@ -165,23 +185,13 @@ def period_doubled(gait: Gait, kt_lo: float, kt_hi: float, members: int = 5, at:
     angles = np.array(gait.w[1:3], float)
     out = SwitchedBranch("period_doubled", at or {"kind": "floquet_crossing", "kt": gait.kt, "test": "floquet_-1"},
                          angles=tuple(float(a) for a in angles), gait=gait)
-    # the flexible body's apex in the asymmetric model's unknowns: theta2(0), thetadot2(0) free of (31), whose
-    # R-symmetric apex a period-2 gait need not have (with them, and xdot, thetadot1, the whole energy level)
-    one, K = lifted(gait) if gait.model == "flexible" else gait, len(gait.segments)
-    two = doubled(one)
-    n = len(two.w)
-    system, X0, scale, s, Vt = _at_crossing(two, gait, angles, equilibrated=True)
-    if s[-2] > RANK_DROP * s[0]:
+    one, two, system, X0, scale, s, v = period_two_direction(gait)
+    K, n = len(gait.segments), len(two.w)
+    if v is None:
         out.message = (f"the two-stride system keeps its rank at k_t = {gait.kt:.6g} (its second-smallest singular "
                        f"value is {s[-2] / s[0]:.2e} of the largest, its columns of unit length): no period-2 branch "
                        "is born here at its touchdown angles in its phase sequence")
         return out
-    null = Vt[-2:].T  # the period-1 family's tangent and the period-2 branch's direction, mixed
-    # the period-1 family keeps its two strides' durations equal: the combination of the two that does is its
-    # tangent, the one orthogonal to it (the basis is orthonormal in the scaled unknowns) the period-2 branch's
-    split = (null * scale[:, None])[3:3 + K] - (null * scale[:, None])[3 + K:3 + 2 * K]
-    c = np.linalg.svd(split)[2][-1]
-    v = null @ np.array([-c[1], c[0]])
 
     def on_branch(Y, step, level):
         H, JY = system(Y, level)
