@@ -140,7 +140,7 @@ def run(args) -> int:
         if args.switch:
             from bounding.gait.switch import switched
 
-            out["switched"] = [b.as_dict() for b in switched(fam)]
+            out["switched"] = [b.as_dict() for b in switched(fam, progress=True)]
             for b in (b for b in out["switched"] if not b["success"]):
                 print(f"bounding: no branch started at k_t = {b['at']['kt']:.6g}: {b['message']}", file=sys.stderr)
         _print(out if args.special_points or args.switch else rows, args.json, table.GAIT_COLUMNS)

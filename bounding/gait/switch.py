@@ -30,6 +30,7 @@ from bounding.gait.shooting import TOLERANCE, residual_slope, shoot
 from bounding.numerics.buffered import buffered
 from bounding.numerics.continuation import trace
 from bounding.numerics.newton import solve
+from bounding.numerics.progress import progress as progress_bar
 
 STEPS = (1e-2, 2e-2, 5e-3)  # v . (X - X*) of the first period-2 point (X scaled as the continuation scales it)
 RANK_DROP = 1e-5  # the two-stride Jacobian's second-smallest singular value, relative, at a period doubling
@@ -302,15 +303,23 @@ def _on(test, n):
 
     return replace(test, fn=lambda X, level, t, f=test.fn: f(np.r_[X[:n], X[-1]], level, t))
 
-def switched(fam, members: int = 5) -> list:
+def switched(fam, members: int = 5, progress: bool = False) -> list:
     """The branches born at a family's period doublings (its Floquet -1 crossings), each traced over the
     family's k_t range, and what is born at its +1 crossings (branched: a fold of the gaits at fixed angles,
-    said with its evidence, or a branch point whose other branch is not started)."""
+    said with its evidence, or a branch point whose other branch is not started). progress: a bar of the
+    crossings on a terminal, naming the one being switched at."""
     lo, hi = float(fam.kts[0]), float(fam.kts[-1])
+    crossings = [(test, gait) for test, _, _, gait in fam.located if test in ("floquet_-1", "floquet_+1")]
+    bar = progress_bar(len(crossings), "branch switching") if progress and crossings else None
     out = []
-    for test, _, _, gait in fam.located:
-        if test in ("floquet_-1", "floquet_+1"):
-            at = next((sp for sp in fam.special_points if sp.get("test") == test and abs(sp["kt"] - gait.kt) <= 1e-9
-                       * gait.kt), {"kind": "floquet_crossing", "kt": gait.kt, "test": test})
-            out.append(period_doubled(gait, lo, hi, members, at=at) if test == "floquet_-1" else branched(gait, at))
+    for test, gait in crossings:
+        if bar is not None:
+            bar.set_postfix_str(f"{test} at k_t {gait.kt:.6g}")
+        at = next((sp for sp in fam.special_points if sp.get("test") == test and abs(sp["kt"] - gait.kt) <= 1e-9
+                   * gait.kt), {"kind": "floquet_crossing", "kt": gait.kt, "test": test})
+        out.append(period_doubled(gait, lo, hi, members, at=at) if test == "floquet_-1" else branched(gait, at))
+        if bar is not None:
+            bar.update(1)
+    if bar is not None:
+        bar.close()
     return out

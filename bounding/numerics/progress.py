@@ -11,6 +11,9 @@ class _NoBar:
     def close(self):
         pass
 
+    def set_postfix_str(self, s):
+        pass
+
 
 def progress(total: int, desc: str):
     """A bar of `total` steps on stderr, shown only when stderr is a terminal."""
