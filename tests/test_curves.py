@@ -184,6 +184,27 @@ def test_a_curve_over_the_speed_meets_the_family_at_a_speed_it_was_not_seeded_at
     assert abs(kt - sp["kt"]) <= 1e-6 * sp["kt"] and kt == pytest.approx(316.88, abs=0.005)
 
 
+def test_a_floquet_curve_ends_where_its_points_stop_being_gaits():
+    """Over (k_t, xdot) at E0 = 300 J along thetadot1 / xdot = -0.4 rad/m, the -1 curve seeded at 1.25 m/s turns
+    back at xdot 1.3226 (k_t 365.02: two -1 crossings of the k_t family meet). Past the turn its points still
+    solve [G; g] = 0, but from xdot 1.25 down they are not gaits (the event-located simulation does not
+    reproduce their event sequence; at 0.823 m/s such a point lay at k_t 370.32, where the family's gait is
+    confirmed and its one -1 crossing over 300-420 is at 324.885):
+    the curve ends at its last confirmed point, saying which point is not one, and every point it keeps has a
+    confirmed gait. Before, it ran on to 0.25 m/s with ten rejected points."""
+    (c,) = bd.special_curves(model="gait", over="xdot", kt="300:420", E0=300.0, xdot="1.1:1.4",
+                             thetadot_ratio=-0.4, kinds=["floquet_-1"], seeds=1)
+    assert all(p["member"].success and abs(p["defining"]) <= 1e-8 for p in c.points)
+    box, edge = sorted(c.ends, key=lambda e: e["kt"])
+    assert box["reason"] == "the curve leaves the box in xdot at 1.1 m/s"
+    assert edge["reason"].startswith("its points stop being confirmed gaits: the next, at kt 379")
+    assert "the event-located simulation rejects it" in edge["reason"]
+    assert 1.25 < edge["xdot"] < 1.31 and edge["kt"] > 365.1  # past the turn, on its way back
+    (turn,) = c.codim2
+    assert turn["kind"] == "turn" and turn["xdot"] == pytest.approx(1.32265, abs=1e-4)
+    assert turn["kt"] == pytest.approx(365.02, abs=0.01)
+
+
 def test_the_hops_period_doubling_curve_has_a_multiplier_at_minus_one_and_meets_the_family_elsewhere():
     """The hop's Floquet -1 crossing (k_t 396.8 at 300 J, Fig. 7) continued over E0 in [298, 302] J: each
     member's own multipliers (from its confirmation) hold -1, and the curve meets the crossing the family

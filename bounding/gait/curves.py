@@ -174,7 +174,8 @@ def gait_curves(*, kt, over="E0", span, E0=None, xdot=None, thetadot=None, theta
                 found.append(Seed(kind, np.r_[X, u], level, test, gait))
     plane = Plane(over, (kt_lo, kt_hi), (lo, hi), unit={"E0": "J", "xdot": "m/s", "k_leg": "N/m"}[over],
                   to_u=math.log if logged else float, from_u=math.exp if logged else float,
-                  feasible=lambda X: bool(np.all(np.abs(X[1:3]) < math.pi / 2)), max_level=MAX_LEVEL)
+                  feasible=lambda X: bool(np.all(np.abs(X[1:3]) < math.pi / 2)), max_level=MAX_LEVEL,
+                  confirmed=("fold", "floquet_+1", "floquet_-1"))
     out = trace_seeds(found, lambda seed: curve_problem(seed, over, ratio), plane)
     out.families = families
     return out

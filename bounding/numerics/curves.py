@@ -39,6 +39,9 @@ class Plane:
     from_u: Callable = math.exp
     feasible: Callable = lambda X: True  # noqa: E731 - where the model's unknowns mean something
     max_level: int = 0  # the model's finest discretization level
+    confirmed: tuple = ()  # kinds whose curves hold confirmed members only: each half ends before its first
+    # point whose member (the model's answer there, with .success) is not one (not those of an existence edge,
+    # a grazing or a phase's end, whose members lie on the edge itself)
     unit: str = ""
     label: str = ""  # the second parameter in messages (default: axis)
 
@@ -229,17 +232,28 @@ def traced(kind, system, member, X0, level, plane: Plane) -> SpecialCurve:
                               | plane.at(X[-1]))
         else:
             curve.ends.append({"reason": half.end} | plane.at(X[-1]))
-        for sp in half.specials:
+        found = [member(x, lv) for x, lv in zip(X, lev)] if kind in plane.confirmed else [None] * len(X)
+        first = next((i for i, m in enumerate(found) if i > 0 and m is not None and not m.success), None)
+        if first is not None:  # past here its points solve [G; g] = 0 but are not gaits
+            where = ", ".join(f"{name} {v:.6g}" for name, v in plane.at(X[first]).items())
+            why = found[first].message
+            X, lev, found = X[:first], lev[:first], found[:first]
+            curve.ends[-1] = {"reason": f"its points stop being confirmed gaits: the next, at {where}, is not: "
+                                        f"{why}"} | plane.at(X[-1])
+            specials = [sp for sp in half.specials if sp.after is not None and sp.after < first - 1]
+        else:
+            specials = half.specials
+        for sp in specials:
             if sp.kind == "fold":  # the curve turns back in u
                 curve.codim2.append(({"kind": "cusp", "reason": "two folds of the k_t family meet and vanish"}
                                      if kind == "fold" else {"kind": "turn", "reason": "two special points of "
                                                              "the k_t family meet and vanish"}) | plane.at(sp.X))
-        rows.append((X[::-1], lev[::-1]) if k == 0 else (X[1:], lev[1:]))
+        rows.append((X[::-1], lev[::-1], found[::-1]) if k == 0 else (X[1:], lev[1:], found[1:]))
         levels.append(lev)
-    for x, lev in zip([*rows[0][0], *rows[1][0]], [*rows[0][1], *rows[1][1]]):
+    for x, lev, m in zip(*(rows[0][j] + rows[1][j] for j in range(3))):
         H = system.values(x, lev)
         curve.points.append(plane.at(x) | {"residual": float(np.max(np.abs(H[:-1]))), "defining": float(H[-1]),
-                                           "member": member(x, lev)})
+                                           "member": member(x, lev) if m is None else m})
     curve.X, curve.levels = np.array([*rows[0][0], *rows[1][0]]), [*rows[0][1], *rows[1][1]]
     return curve
 
