@@ -205,6 +205,29 @@ def test_a_floquet_curve_ends_where_its_points_stop_being_gaits():
     assert turn["kt"] == pytest.approx(365.02, abs=0.01)
 
 
+def test_a_curve_ends_before_its_first_point_whose_member_is_not_confirmed():
+    """numerics.curves.traced on a toy curve (z = u, log k_t = 5 + u / 2, u in [-1, 1]) whose members are not
+    confirmed from u = 0.3 on: the half that rises ends at its last point below 0.3, naming the next one and
+    why; the other half leaves the box at u = -1."""
+    from types import SimpleNamespace
+
+    from bounding.numerics.curves import Plane, augmented, traced
+
+    def evaluate(X, level):
+        return np.array([X[0] - X[2]]), np.array([[1.0, 0.0, -1.0]])
+
+    system = augmented(evaluate, lambda X, level: X[1] - 5.0 - 0.5 * X[2])
+    member = lambda X, level: SimpleNamespace(success=bool(X[2] < 0.3), message=f"rejected at u = {X[2]:.3g}",  # noqa
+                                              as_dict=dict)
+    plane = Plane("u", (math.exp(3.0), math.exp(7.0)), (-1.0, 1.0), to_u=float, from_u=float, confirmed=("toy",))
+    c = traced("toy", system, member, np.array([0.0, 5.0, 0.0]), 0, plane)
+    us = [p["u"] for p in c.points]
+    assert all(p["member"].success for p in c.points) and max(us) < 0.3 and min(us) == pytest.approx(-1.0)
+    up = max(c.ends, key=lambda e: e["u"])
+    assert up["reason"].startswith("its points stop being confirmed gaits: the next, at kt ")
+    assert "is not: rejected at u = " in up["reason"] and up["u"] == pytest.approx(max(us))
+
+
 def test_the_hops_period_doubling_curve_has_a_multiplier_at_minus_one_and_meets_the_family_elsewhere():
     """The hop's Floquet -1 crossing (k_t 396.8 at 300 J, Fig. 7) continued over E0 in [298, 302] J: each
     member's own multipliers (from its confirmation) hold -1, and the curve meets the crossing the family
