@@ -28,7 +28,7 @@ from bounding.gait.model import section_indices
 from bounding.gait.segments import full_shooting, kt_direction, residual_once
 from bounding.gait.shooting import TOLERANCE, residual_slope, shoot
 from bounding.numerics.buffered import buffered
-from bounding.numerics.continuation import trace
+from bounding.numerics.continuation import arclength_scale, trace
 from bounding.numerics.newton import solve
 from bounding.numerics.progress import progress as progress_bar
 
@@ -92,7 +92,7 @@ def _arclength_scale(X1, X0, n, one: Gait):
     lifted, thetadot2) that are zero at the crossing X0, as the hop's are: their unit (1 m/s, 1 rad/s), not
     the default's floor of 1e-2, which held the hop's period-2 branch at 400 J to steps of 0.01 rad/s in its apex
     rates while they grow to 4 rad/s over 8 N m/rad of k_t (1108 corrector solves, 200 s)."""
-    scale = np.r_[np.maximum(np.abs(X1[:-1]), 1e-2), 1.0]
+    scale = arclength_scale(X1)
     rates = [n, n + 1] + ([n - 1] if one.asymmetric and one.model == "flexible" else [])
     scale[[i for i in rates if abs(X0[i]) < 1e-2]] = 1.0
     return scale
@@ -142,20 +142,18 @@ def _member(two, angles, X, level, n):
     return shoot(kt, two.E0, xdot, thetadot, params=two.params, model=two.model, guess=guess)
 
 
-def _at_crossing(shot: Gait, gait: Gait, angles, equilibrated=False):
+def _at_crossing(shot: Gait, gait: Gait, angles):
     """(system, X*, the unknowns' scale, singular values, V^T) of `shot`'s system (_system, at the angles) at
-    the crossing gait: the singular values of its scaled Jacobian there, with the zeros of a system with
-    fewer rows than unknowns. equilibrated: the singular values of the Jacobian with its columns scaled to
-    unit length instead (V^T still the scaled Jacobian's): a rank that does not hang on the unknowns' scale,
-    whose floor of 1e-2 makes an unknown that is zero at the crossing (the hop's speed and pitch rates) a
-    column 100 times too short."""
+    the crossing gait: V^T that of its Jacobian in the continuation's scaled unknowns, the singular values
+    those of the Jacobian with its columns of unit length (a rank that does not hang on the unknowns' scale,
+    whose floor of 1e-2 makes an unknown that is zero at the crossing, the hop's speed and pitch rates, a
+    column 100 times too short), with the zeros of a system with fewer rows than unknowns."""
     system = _system(shot, angles)
     X0 = np.r_[shot.w, gait.xdot, gait.thetadot, math.log(gait.kt)]
-    scale = np.r_[np.maximum(np.abs(X0[:-1]), 1e-2), 1.0]
+    scale = arclength_scale(X0)
     _, J = system(X0, 0)
-    s, Vt = np.linalg.svd(J * scale)[1:]
-    if equilibrated:
-        s = np.linalg.svd(J / np.linalg.norm(J, axis=0), compute_uv=False)
+    Vt = np.linalg.svd(J * scale)[2]
+    s = np.linalg.svd(J / np.linalg.norm(J, axis=0), compute_uv=False)
     return system, X0, scale, np.r_[s, np.zeros(Vt.shape[0] - s.size)], Vt
 
 
@@ -168,7 +166,7 @@ def period_two_direction(gait: Gait):
     # R-symmetric apex a period-2 gait need not have (with them, and xdot, thetadot1, the whole energy level)
     one, K = lifted(gait) if gait.model == "flexible" else gait, len(gait.segments)
     two = doubled(one)
-    system, X0, scale, s, Vt = _at_crossing(two, gait, np.array(gait.w[1:3], float), equilibrated=True)
+    system, X0, scale, s, Vt = _at_crossing(two, gait, np.array(gait.w[1:3], float))
     if s[-2] > RANK_DROP * s[0]:
         return one, two, system, X0, scale, s, None
     null = Vt[-2:].T  # the period-1 family's tangent and the period-2 branch's direction, mixed
@@ -247,13 +245,13 @@ def branched(gait: Gait, at: dict | None = None) -> SwitchedBranch:
     v . (X - X*) = +-FOLD_STEP and confirmed by the event-located simulation, say whether it folds in k_t
     there (both on one side of k_t*) or crosses that k_t; the answer gives them with the singular values and
     the tangent's k_t component. More than one: a branch point; its other branch is not started here (the
-    message says so). The rank is taken from the Jacobian with unit columns (_at_crossing)."""
+    message says so). The rank is that of the Jacobian with unit columns (_at_crossing)."""
     angles = np.array(gait.w[1:3], float)
     out = SwitchedBranch("branch", at or {"kind": "floquet_crossing", "kt": gait.kt, "test": "floquet_+1"},
                          angles=tuple(float(a) for a in angles), gait=gait)
     one = lifted(gait) if gait.model == "flexible" else gait
     n = len(one.w)
-    system, X0, scale, s, Vt = _at_crossing(one, gait, angles, equilibrated=True)
+    system, X0, scale, s, Vt = _at_crossing(one, gait, angles)
     null = int(np.sum(s < RANK_DROP * s[0]))
     values = ", ".join(f"{v / s[0]:.1e}" for v in s[-3:]) + " of the largest, its columns of unit length"
     if null != 1:

@@ -143,6 +143,11 @@ class _OffCurve(Exception):
     pass
 
 
+def arclength_scale(X) -> np.ndarray:
+    """The unknowns' scale in the pseudo-arclength: |X|, at least 1e-2, and 1 for the parameter u = X[-1]."""
+    return np.concatenate([np.maximum(np.abs(np.asarray(X, float)[:-1]), 1e-2), [1.0]])
+
+
 def trace(system, X0, *, lo, hi, direction=+1, tests=(), tol=1e-10, ds=0.05, ds_max=0.2, ds_min=1e-6,
           max_steps=2000, level=0, max_level=0, feasible=None, max_folds=12, show=None, scale=None) -> Curve:
     """Pseudo-arclength continuation from X0 until u = X[-1] leaves [lo, hi].
@@ -155,11 +160,11 @@ def trace(system, X0, *, lo, hi, direction=+1, tests=(), tol=1e-10, ds=0.05, ds_
     max_folds: a curve that folds back more often than this inside the range (it zigzags, as the flexible
     body's families do near the energy floor) is traced no further: the branch ends there, with that reason.
     show: u as the user reads it, in messages (default k_t = exp(u)).
-    scale: the unknowns' scale in the arclength (default |X0|, at least 1e-2, and 1 for u).
+    scale: the unknowns' scale in the arclength (default arclength_scale(X0)).
     """
     show = show or (lambda u: f"{math.exp(u):.6g}")
     tests = (FOLD,) + tuple(tests)
-    scale = np.concatenate([np.maximum(np.abs(X0[:-1]), 1e-2), [1.0]]) if scale is None else np.asarray(scale, float)
+    scale = arclength_scale(X0) if scale is None else np.asarray(scale, float)
     feasible = feasible or (lambda X: True)
     X = np.array(X0, float)
     _, J = system(X, level)

@@ -232,8 +232,13 @@ def traced(kind, system, member, X0, level, plane: Plane) -> SpecialCurve:
                               | plane.at(X[-1]))
         else:
             curve.ends.append({"reason": half.end} | plane.at(X[-1]))
-        found = [member(x, lv) for x, lv in zip(X, lev)] if kind in plane.confirmed else [None] * len(X)
-        first = next((i for i, m in enumerate(found) if i > 0 and m is not None and not m.success), None)
+        found, first = [None] * len(X), None
+        if kind in plane.confirmed:  # the members from the seed out, up to the first that is not confirmed
+            for i, (x, lv) in enumerate(zip(X, lev)):
+                found[i] = member(x, lv)
+                if i > 0 and not found[i].success:
+                    first = i
+                    break
         if first is not None:  # past here its points solve [G; g] = 0 but are not gaits
             where = ", ".join(f"{name} {v:.6g}" for name, v in plane.at(X[first]).items())
             why = found[first].message
