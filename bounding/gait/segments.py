@@ -24,6 +24,7 @@ from bounding.numerics import compiled as CC
 
 from bounding.gait.model import NQUAD, Looped, section_indices
 from bounding.gait.model import model as model_of
+from bounding.numerics.budget import check
 from bounding.numerics.hybrid import Segment, compose
 
 STEPS = 16  # order-12 steps per phase: the period agrees with 64 steps to 1e-13 s on the paper's gaits
@@ -142,10 +143,12 @@ def full_shooting(kind: str, segments: tuple, steps: int, asymmetric: bool = Fal
 
     def build():  # the newton and residual functions from one symbolic cycle; the Poincare map at its own steps
         cycle, at = _cycle(kind, segments, steps, looped, asymmetric), poincare_steps(steps)
-        return (_newton(cycle, f"gait_shooting_{tag}"),
-                _poincare(kind, segments, at, looped, f"gait_poincare_{_tag(kind, segments, at, asymmetric)}",
-                          asymmetric),
-                _residual(cycle, f"gait_residual_{tag}"))
+        newton = _newton(cycle, f"gait_shooting_{tag}")
+        check()  # each piece's Jacobian is an uninterruptible tenth of a second or more: the budget between them
+        poincare = _poincare(kind, segments, at, looped, f"gait_poincare_{_tag(kind, segments, at, asymmetric)}",
+                             asymmetric)
+        check()
+        return newton, poincare, _residual(cycle, f"gait_residual_{tag}")
 
     return CC.cached_many(f"gait_{tag}", build)
 

@@ -80,6 +80,7 @@ def solve(evaluate: Callable, x0, *, tol: float, max_iter: int = 40, free=None, 
         res = _max_abs(np.asarray(residual(x), float).ravel())
         if res <= tol:
             return Solution(x, res, 0, True, None, None, f"converged: residual {res:.2e} <= {tol:g} at the start")
+        check()
     G, Gx, extra = _evaluated(evaluate, x)
     res = _max_abs(G)
     history, it, mu, why, did_stall, stale = [res], 0, 1e-6, "", False, False
@@ -143,6 +144,7 @@ def _backtracking_trial(evaluate, line, x, G, J, free, feasible, res, mu, root_b
     dx = np.linalg.lstsq(J, -G, rcond=None)[0]
     step = 1.0
     while step >= 1e-4:
+        check()  # each trial is an evaluation: the time budget holds between them
         xn = x.copy()
         xn[free] += step * dx
         if feasible(xn):
@@ -172,13 +174,20 @@ def _full_step(evaluate, line, x, G, J, free, feasible, res, mu, root_below=None
 
 
 def _damped_trial(evaluate, line, x, G, J, free, feasible, res, mu, root_below=None, chord_below=None):
-    """A Levenberg-Marquardt step on the sum of squares; mu grows until the step is accepted."""
+    """A Levenberg-Marquardt step on the sum of squares; mu grows until the step is accepted. A trial is judged
+    by the line-search residual where there is one (the Jacobian only at the accepted step)."""
     A, b, cost = J.T @ J, J.T @ G, float(G @ G)
     for _ in range(30):
+        check()  # up to 30 trials, each an evaluation: the time budget holds between them
         dx = np.linalg.solve(A + mu * np.diag(np.diag(A) + 1e-12), -b)
         xn = x.copy()
         xn[free] += dx
         if feasible(xn):
+            if line is not None:
+                Gl = np.asarray(line(xn), float).ravel()
+                if not (math.isfinite(float(Gl @ Gl)) and float(Gl @ Gl) < cost):
+                    mu *= 4
+                    continue
             Gn, Gxn, extra = evaluate(xn)
             Gn = np.asarray(Gn, float).ravel()
             cn = float(Gn @ Gn)
