@@ -8,7 +8,7 @@ import math
 import os
 import time
 
-from hypothesis import given, settings
+from hypothesis import Phase, given, settings
 from hypothesis import strategies as st
 
 from bounding.cli.main import main
@@ -70,7 +70,8 @@ def _mostly(plausible):
     return st.integers(0, 7).flatmap(lambda i: WILD if i == 0 else plausible)  # one in eight hostile
 
 
-@settings(max_examples=8, deadline=None)
+@settings(max_examples=8, deadline=None, phases=[Phase.explicit, Phase.reuse, Phase.generate])  # a failure as found:
+# shrinking examples of a second or more each ran past five minutes
 @given(kt=_mostly(PLAUSIBLE), E0=_mostly(st.floats(min_value=150.0, max_value=600.0)),
        xdot=_mostly(st.floats(-3, 3)), thetadot=_mostly(st.floats(-3, 3)),
        k_leg=_mostly(st.floats(min_value=1e3, max_value=5e4)), family=st.booleans(),

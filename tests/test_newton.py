@@ -73,3 +73,26 @@ def test_chord_steps_solve_for_the_free_unknowns_only_and_say_when_the_kept_jaco
     assert not short.converged and short.jacobian is None and short.extra is None  # ended on a chord step
     with pytest.raises(ValueError, match="chord_below must be in"):
         solve(evaluate, [1.3, 1.0], tol=1e-13, residual=lambda x: evaluate(x)[0], chord_below=1.0)
+
+
+@pytest.mark.parametrize("damped", [True, False])
+def test_the_time_budget_holds_between_the_trials_of_one_step(damped):
+    """A step whose trials all fail (the residual only rises away from a minimum of x^2 + 1): Levenberg-Marquardt
+    tries up to 30 damping levels, the line search up to 14 halvings, each an evaluation of 20 ms; a budget of
+    70 ms ends the solve within a few of them, not after all of a step's."""
+    import time
+
+    from bounding.numerics.budget import BudgetExceeded, time_limit
+    calls = {"n": 0}
+
+    def G(x):
+        calls["n"] += 1
+        time.sleep(0.02)
+        return np.array([x[0] ** 2 + 1.0])
+
+    def evaluate(x):  # a wrong Jacobian, so that no trial along its step lowers the residual
+        return G(x), np.array([[-1.0]]), None
+    t0 = time.perf_counter()
+    with pytest.raises(BudgetExceeded), time_limit(0.07):
+        solve(evaluate, [1.0], tol=1e-12, residual=G, damped=damped, max_iter=1)
+    assert time.perf_counter() - t0 < 1.0 and calls["n"] <= 6
