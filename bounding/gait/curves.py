@@ -24,6 +24,7 @@ from bounding.gait.segments import full_shooting, kt_direction, located_poincare
 from bounding.gait.shooting import bordered, extra_rows, shoot
 from bounding.numerics.buffered import buffered
 from bounding.numerics.curves import REUSE, Plane, Seed, SpecialCurves, augmented, bordered_fold, trace_seeds
+from bounding.numerics.pool import parallel_map
 from bounding.numerics.sensitivity import return_map_jacobian
 from bounding.parameters import DOMAIN, PAPER, Parameters
 
@@ -154,15 +155,16 @@ def gait_curves(*, kt, over="E0", span, E0=None, xdot=None, thetadot=None, theta
     else:
         ratio = float(thetadot_ratio or 0.0)
     values = np.linspace(lo, hi, seeds + 2)[1:-1] if seeds > 1 else [0.5 * (lo + hi)]
-    found, families = [], []
+    found, families, rows = [], [], []
     logged = over in ("E0", "k_leg")  # u = log of the value
     for v in values:
         E0_v, xdot_v, thetadot_v = {"E0": (v, xdot, thetadot), "xdot": (E0, v, ratio * v),
                                     "k_leg": (E0, xdot, thetadot)}[over]
         at = params.replace(k_leg=float(v)) if over == "k_leg" else params
         validate(kt_lo, E0_v, xdot_v, thetadot_v, at, model)
-        fam = gait_family(E0_v, xdot_v, thetadot_v, kt_min=kt_lo, kt_max=kt_hi, points=8, params=at,
-                          model=model, floquet_crossings=bool({"floquet_+1", "floquet_-1"} & set(kinds)))
+        rows.append((E0_v, xdot_v, thetadot_v, kt_lo, kt_hi, at, model,
+                     bool({"floquet_+1", "floquet_-1"} & set(kinds))))
+    for v, fam in zip(values, parallel_map(_seed_family, rows)):  # side by side over the cores
         families.append((float(v), fam))
         ends = [X[-1] for test, X, _, _ in fam.located if _kind(test) in ("grazing", "branch_end")]
         for test, X, level, gait in fam.located:
@@ -179,6 +181,13 @@ def gait_curves(*, kt, over="E0", span, E0=None, xdot=None, thetadot=None, theta
     out = trace_seeds(found, lambda seed: curve_problem(seed, over, ratio), plane)
     out.families = families
     return out
+
+
+def _seed_family(row):
+    """The k_t family a plane's seeds come from, at one value of its second parameter (gait_curves)."""
+    E0, xdot, thetadot, kt_lo, kt_hi, params, model, floquet = row
+    return gait_family(E0, xdot, thetadot, kt_min=kt_lo, kt_max=kt_hi, points=8, params=params, model=model,
+                       floquet_crossings=floquet)
 
 
 def curve_problem(seed: Seed, over: str, ratio: float = 0.0):

@@ -48,6 +48,9 @@ class BudgetExceeded(BaseException):
         super().__init__(f"the time budget of {seconds:g} s ran out")
         self.seconds = seconds
 
+    def __reduce__(self):  # from a pool's worker to its parent (bounding.numerics.pool) as it was raised
+        return BudgetExceeded, (self.seconds,)
+
 
 @contextlib.contextmanager
 def time_limit(seconds: float):

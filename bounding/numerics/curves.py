@@ -18,6 +18,7 @@ import numpy as np
 
 from bounding.numerics.continuation import Test, trace
 from bounding.numerics.newton import solve
+from bounding.numerics.pool import parallel_map
 
 CURVE_TOLERANCE = 1e-9  # max |[G; g]| at every curve point
 REUSE = 1e-4  # augmented(reuse=REUSE): the defining row is differenced again once X has moved this far (relative);
@@ -266,18 +267,53 @@ def traced(kind, system, member, X0, level, plane: Plane) -> SpecialCurve:
 def trace_seeds(seeds, problem_for, plane: Plane) -> SpecialCurves:
     """The curves through the seeds (Seed); problem_for(seed) -> (the augmented system, member(X, level)).
     A seed on a curve of its kind and test already traced is skipped; one whose curve could not leave it is
-    kept in `unfollowed`, with the reason."""
+    kept in `unfollowed`, with the reason. Seeds of one kind and test are traced in order (the skip), those of
+    different ones side by side over the cores (bounding.numerics.pool; the same curves, in seed order)."""
     out = SpecialCurves(seeds=[{"kind": s.kind, "test": s.test or s.kind} | plane.at(s.X) for s in seeds])
-    done = []  # ((kind, test), curve)
-    for seed in seeds:
-        key = (seed.kind, seed.test)
-        if any(k == key and passes(seed.X, seed.level, c.X, c.system) for k, c in done):
-            continue
-        system, member = problem_for(seed)
-        curve = traced(seed.kind, system, member, seed.X, seed.level, plane)
-        done.append((key, curve))
+    groups = {}  # (kind, test) -> the indices of its seeds
+    for i, seed in enumerate(seeds):
+        groups.setdefault((seed.kind, seed.test), []).append(i)
+    global _job
+    _job = seeds, problem_for, plane  # the workers are forked with it: closures need no pickling
+    try:
+        results = parallel_map(_trace_group, list(groups.values()))
+    finally:
+        _job = None
+    for i, curve in sorted((r for group in results for r in group), key=lambda r: r[0]):
         if len(curve.points) > 1:
+            curve.plane, curve.system = plane, _Lazy(problem_for, seeds[i])
             out.append(curve)
         else:
-            out.unfollowed.append({"kind": seed.kind} | plane.at(seed.X) | {"reason": curve.ends[0]["reason"]})
+            out.unfollowed.append({"kind": seeds[i].kind} | plane.at(seeds[i].X) | {"reason": curve.ends[0]["reason"]})
     return out
+
+
+_job = None  # (seeds, problem_for, plane) of the trace_seeds running
+
+
+def _trace_group(indices) -> list:
+    """[(seed index, its curve)] of one kind and test's seeds, each skipped that lies on a curve traced before
+    it; the curves without their system and plane (closures: trace_seeds gives them back)."""
+    seeds, problem_for, plane = _job
+    done = []
+    for i in indices:
+        seed = seeds[i]
+        if any(passes(seed.X, seed.level, c.X, c.system) for _, c in done):
+            continue
+        system, member = problem_for(seed)
+        done.append((i, traced(seed.kind, system, member, seed.X, seed.level, plane)))
+    for _, curve in done:
+        curve.system = curve.plane = None
+    return done
+
+
+class _Lazy:
+    """A traced curve's augmented system, set up again on first use (SpecialCurve.at) in the process that asks."""
+
+    def __init__(self, problem_for, seed):
+        self.problem_for, self.seed, self._system = problem_for, seed, None
+
+    def __call__(self, X, level):
+        if self._system is None:
+            self._system = self.problem_for(self.seed)[0]
+        return self._system(X, level)

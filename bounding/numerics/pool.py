@@ -20,11 +20,15 @@ def cores() -> int:
         return os.cpu_count() or 1
 
 
+_in_worker = False  # set in the pool's workers: a parallel_map inside one runs in that worker
+
+
 def parallel_map(fn, items, workers=None, bar=None) -> list:
-    """[fn(item) for item in items] over `workers` processes (default: every core; 1, or one item: in this
-    process); bar.update(1) after each result."""
+    """[fn(item) for item in items] over `workers` processes (default: every core; 1, one item, or a call from
+    inside a pool's worker, whose siblings already hold the cores: in this process); bar.update(1) after each
+    result."""
     items = list(items)
-    workers = min(workers or cores(), len(items))
+    workers = 1 if _in_worker else min(workers or cores(), len(items))
     results = [None] * len(items)
     if workers <= 1:
         for i, item in enumerate(items):
@@ -67,6 +71,8 @@ def _worker_signals():
     """Workers leave interrupts to the parent (which terminates them), die quietly on SIGTERM, and are sent
     SIGTERM when the parent dies, however it dies (Linux's PR_SET_PDEATHSIG): none is left computing for
     no one."""
+    global _in_worker
+    _in_worker = True
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
     parent = os.getppid()
