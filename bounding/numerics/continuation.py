@@ -66,6 +66,8 @@ class Test:
     terminal: bool = False
     same_as: tuple = ()  # tests whose located zero, where they change sign in the same step and this test
     # nearly vanishes there (SHARED_ZERO), is taken as this test's: for a test with a kink there
+    row: Callable | None = None  # (Xa, Xb) -> (i, value) for a test that is X[i] - value where it changes sign
+    # (a box's edge): its zero is one Newton solve with that row appended, not a bracketed search
 
 
 def tangent(J, prev=None):
@@ -208,7 +210,8 @@ def trace(system, X0, *, lo, hi, direction=+1, tests=(), tol=1e-10, ds=0.05, ds_
                 sp = SpecialPoint(f.kind, f.name, (X if abs(fa) < abs(fb) else Y).copy(), level, f.reason,
                                   0.0 if abs(fa) < abs(fb) else 1.0)
             else:
-                sp = _locate(system, X, Y, t, scale, level, tol, f, fa, fb) or \
+                sp = (f.row and _on_row(system, X, Y, level, tol, f, *f.row(X, Y))) or \
+                    _locate(system, X, Y, t, scale, level, tol, f, fa, fb) or \
                     _locate_on_step(system, X, Y, ds, t, scale, level, tol, f, fa, fb)
             if sp is None and ds > LOCATE_DS_MIN:  # not located in this step: a shorter step, rather than a
                 unlocated = True  # sign change passed over unreported
@@ -245,6 +248,19 @@ def trace(system, X0, *, lo, hi, direction=+1, tests=(), tol=1e-10, ds=0.05, ds_
     curve.X, curve.levels, curve.end = np.array(points), levels, end
     curve.specials.sort(key=lambda s: s.X[-1])
     return curve
+
+
+def _on_row(system, Xa, Xb, level, tol, test, i, value):
+    """The zero of a test that is X[i] - value (Test.row) between two accepted points: Newton on the system with
+    that row appended, from the chord's crossing; None where it does not converge."""
+    theta = (value - Xa[i]) / (Xb[i] - Xa[i])
+    row = np.eye(Xa.size)[i]
+
+    def evaluate(Z):
+        G, J = system(Z, level)
+        return np.r_[G, Z[i] - value], np.vstack([J, row]), None
+    sol = solve(evaluate, Xa + theta * (Xb - Xa), tol=tol, max_iter=20)
+    return SpecialPoint(test.kind, test.name, sol.x, level, test.reason, theta) if sol.converged else None
 
 
 def _locate_on_step(system, Xa, Xb, ds, t, scale, level, tol, test, fa, fb):

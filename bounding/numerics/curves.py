@@ -208,7 +208,8 @@ def traced(kind, system, member, X0, level, plane: Plane) -> SpecialCurve:
     X0 = X0 if seed is None else seed
     k_lo, k_hi = math.log(plane.kt[0]), math.log(plane.kt[1])
     box = Test("box", "leaves_box", lambda X, lev, t: min(X[-2] - k_lo, k_hi - X[-2]),
-               "the curve leaves the box in k_t", terminal=True)
+               "the curve leaves the box in k_t", terminal=True,
+               row=lambda Xa, Xb: (Xa.size - 2, k_lo if Xb[-2] < k_lo else k_hi))
     u_lo, u_hi = sorted((plane.to_u(plane.span[0]), plane.to_u(plane.span[1])))
     label = plane.label or plane.axis
     show = lambda u: f"{label} = {plane.from_u(u):.6g}{(' ' + plane.unit) if plane.unit else ''}"  # noqa: E731
