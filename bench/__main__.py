@@ -230,8 +230,8 @@ def curves_against_bisection() -> float:
     in k_t on `success` between its last gait and the next grid point, each trial one warm shooting from the
     last gait (shoot: no cold restart where it fails), to the curve's 1e-6,
     at three of the curve's energies (the baseline's time scaled to all of them); (b) the three cases'
-    Fig. B1 curves over (k_t, E0) as `make paper` computes them (existence_figure.curves_task), in one
-    process. Returns (b)'s seconds."""
+    Fig. B1 curves over (k_t, E0) as `bounding curves` computes them (existence_figure.curves_task): each
+    panel in this process and its pool's workers over the cores. Returns (b)'s seconds."""
     from bounding.gait import gait_family
     from bounding.gait.curves import gait_curves
     from bounding.gait.shooting import shoot
@@ -403,8 +403,10 @@ def goals(got):
          got["all"] <= 2.0, "the grid's 75 event-located simulations (about 12 ms each) and the shots from the "
          "closest returns (warm full-cycle shooting, 0.1-0.9 s where a start converges slowly or not at all)"),
         ("Fig. B1's curves, the three cases over (k_t, E0)", f"{got['curves']:.0f} s", "<= 60 s",
-         got["curves"] <= 60, "each curve point's corrector: the shooting and, for a Floquet curve, the defining "
-         "row's forward-difference gradient (a Floquet matrix an unknown); the seed families' cold starts"),
+         got["curves"] <= 60, "over both cores: the three seed families side by side, then the curves of different "
+         "kinds; each curve point's corrector (the shooting and, for a Floquet curve, the defining row's "
+         "forward-difference gradient, a Floquet matrix an unknown) and its member confirmed; the longest "
+         "chain a panel's -1 curves, traced one after the other"),
         ("optimize, one parameter (max_floquet, case 2, 300 J)", f"{got['optimize']:.1f} s", "<= 10 s",
          got["optimize"] <= 10, "the scan along the branch (a gait family of 12 k_t), then each SLSQP step's gait "
          "solve, its IFT tangent and the Poincare blocks either side of it"),

@@ -174,16 +174,17 @@ def _full_step(evaluate, line, x, G, J, free, feasible, res, mu, root_below=None
 
 
 def _damped_trial(evaluate, line, x, G, J, free, feasible, res, mu, root_below=None, chord_below=None):
-    """A Levenberg-Marquardt step on the sum of squares; mu grows until the step is accepted. A trial is judged
-    by the line-search residual where there is one (the Jacobian only at the accepted step)."""
+    """A Levenberg-Marquardt step on the sum of squares; mu grows until the step is accepted. After a rejected
+    trial, the next are judged by the line-search residual where there is one (the Jacobian only at the
+    accepted step; the first trial, accepted on most steps, is evaluated whole at once)."""
     A, b, cost = J.T @ J, J.T @ G, float(G @ G)
-    for _ in range(30):
+    for trial in range(30):
         check()  # up to 30 trials, each an evaluation: the time budget holds between them
         dx = np.linalg.solve(A + mu * np.diag(np.diag(A) + 1e-12), -b)
         xn = x.copy()
         xn[free] += dx
         if feasible(xn):
-            if line is not None:
+            if line is not None and trial > 0:
                 Gl = np.asarray(line(xn), float).ravel()
                 if not (math.isfinite(float(Gl @ Gl)) and float(Gl @ Gl) < cost):
                     mu *= 4
