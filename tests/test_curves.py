@@ -5,6 +5,7 @@ where two folds of the families meet."""
 import json
 import math
 import pathlib
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -226,6 +227,34 @@ def test_a_curve_ends_before_its_first_point_whose_member_is_not_confirmed():
     up = max(c.ends, key=lambda e: e["u"])
     assert up["reason"].startswith("its points stop being confirmed gaits: the next, at kt ")
     assert "is not: rejected at u = " in up["reason"] and up["u"] == pytest.approx(max(us))
+
+
+def test_seeds_of_different_kinds_are_traced_side_by_side_and_give_the_curves_of_one_process(monkeypatch):
+    """numerics.curves.trace_seeds over the cores (toy lines log k_t = 5 + c u of two kinds, their closures
+    never pickled): the curves, their points and order are those of one process; a second seed of one kind on
+    its curve is skipped, a seed of the other kind where the lines cross is not."""
+    from bounding.numerics import pool
+    from bounding.numerics.curves import Plane, Seed, augmented, trace_seeds
+
+    def problem_for(seed):
+        c = 0.5 if seed.kind == "a" else -0.25
+
+        def evaluate(X, level):
+            return np.array([X[0] - X[2]]), np.array([[1.0, 0.0, -1.0]])
+        member = lambda X, level: SimpleNamespace(success=True, as_dict=dict)  # noqa: E731
+        return augmented(evaluate, lambda X, level: X[1] - 5.0 - c * X[2]), member
+
+    plane = Plane("u", (math.exp(3.0), math.exp(7.0)), (-1.0, 1.0), to_u=float, from_u=float)
+    seeds = [Seed("a", np.array([0.0, 5.0, 0.0]), 0, "a"), Seed("b", np.array([0.0, 5.0, 0.0]), 0, "b"),
+             Seed("a", np.array([0.4, 5.2, 0.4]), 0, "a"), Seed("b", np.array([0.2, 4.95, 0.2]), 0, "b")]
+    parallel = trace_seeds(seeds, problem_for, plane)
+    monkeypatch.setattr(pool, "cores", lambda: 1)
+    serial = trace_seeds(seeds, problem_for, plane)
+    assert [c.kind for c in parallel] == ["a", "b"] and len(parallel) == len(serial) == 2
+    for p, s in zip(parallel, serial):
+        assert np.array_equal(p.X, s.X) and p.ends == s.ends
+        assert [q["kt"] for q in p.points] == [q["kt"] for q in s.points]
+    assert parallel[1].at(0.5) == pytest.approx([math.exp(5.0 - 0.125)], rel=1e-9)  # its system set up again
 
 
 def test_the_hops_period_doubling_curve_has_a_multiplier_at_minus_one_and_meets_the_family_elsewhere():

@@ -10,6 +10,7 @@ located: a turn of the curve in u (for fold curves a cusp, where two folds meet)
 box in k_t or u. Seeds that lie on a curve already traced are not traced again."""
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass, field
 from typing import Callable, NamedTuple
@@ -274,12 +275,12 @@ def trace_seeds(seeds, problem_for, plane: Plane) -> SpecialCurves:
     groups = {}  # (kind, test) -> the indices of its seeds
     for i, seed in enumerate(seeds):
         groups.setdefault((seed.kind, seed.test), []).append(i)
-    global _job
-    _job = seeds, problem_for, plane  # the workers are forked with it: closures need no pickling
+    job = next(_ids)
+    _jobs[job] = seeds, problem_for, plane  # the workers are forked with it: closures need no pickling
     try:
-        results = parallel_map(_trace_group, list(groups.values()))
+        results = parallel_map(_trace_group, [(job, indices) for indices in groups.values()])
     finally:
-        _job = None
+        del _jobs[job]
     for i, curve in sorted((r for group in results for r in group), key=lambda r: r[0]):
         if len(curve.points) > 1:
             curve.plane, curve.system = plane, _Lazy(problem_for, seeds[i])
@@ -289,13 +290,15 @@ def trace_seeds(seeds, problem_for, plane: Plane) -> SpecialCurves:
     return out
 
 
-_job = None  # (seeds, problem_for, plane) of the trace_seeds running
+_jobs = {}  # job number -> (seeds, problem_for, plane) of each trace_seeds running (in any thread)
+_ids = itertools.count()
 
 
-def _trace_group(indices) -> list:
+def _trace_group(item) -> list:
     """[(seed index, its curve)] of one kind and test's seeds, each skipped that lies on a curve traced before
     it; the curves without their system and plane (closures: trace_seeds gives them back)."""
-    seeds, problem_for, plane = _job
+    job, indices = item
+    seeds, problem_for, plane = _jobs[job]
     done = []
     for i in indices:
         seed = seeds[i]
