@@ -102,8 +102,8 @@ def _defining(seed, evaluate, axis: Axis):
 
 def floquet_test(gait, kind, axis: Axis, poincare_of):
     """q(X, level) of a Floquet curve (module doc), the apex map's Jacobian from poincare_of(model, segments,
-    steps, asymmetric): located_poincare (multipliers to about 1e-12) for the residual, or the shooting's own
-    Poincare pieces at half its steps (segments.full_shooting, 1e-8, half the time) for the differenced row."""
+    steps, asymmetric): located_poincare (multipliers to about 1e-12) for the residual, or _coarse_poincare's
+    for the differenced row."""
     K, sign = len(gait.segments), 1.0 if kind == "floquet_+1" else -1.0
 
     def q(X, level):
@@ -117,7 +117,10 @@ def floquet_test(gait, kind, axis: Axis, poincare_of):
 
 
 def _coarse_poincare(model, segments, steps, asymmetric):
-    return full_shooting(model, segments, steps, asymmetric)[1]
+    """The Poincare pieces of the 16-step shooting (8 steps a phase; segments.full_shooting, multipliers to 1e-8)
+    for a Floquet curve's differenced row at any of its steps: the row's error slows the corrector only (case 2's
+    low-k_t -1 curve at 32 steps: 45 -> 57 corrector iterations at 127 instead of 218 ms, 10.5 -> 8.0 s)."""
+    return full_shooting(model, segments, min(steps, 16), asymmetric)[1]
 
 
 def _member(gait, axis: Axis):
