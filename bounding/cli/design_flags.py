@@ -64,7 +64,7 @@ def add(sub, h):
         h._add_params(q, leg=(name == "gait"))
 
     p = h._sub(sub, "curves", "curves of special points over (k_t, E0), (k_t, xdot) or (k_t, k_leg): folds, ends, "
-                              "grazing, +-1")
+                              "grazing, +-1 (the gait models' seed families and curves over every core)")
     p.add_argument("--model", choices=("flexible", "gait", "rigid"), required=True,
                    help="flexible: the flexible body's k_t families at fixed energy (Fig. 4); gait / rigid: the "
                         "bounding gait model's k_t branches (Fig. 7), flexible or rigid body")
