@@ -210,7 +210,7 @@ def trace(system, X0, *, lo, hi, direction=+1, tests=(), tol=1e-10, ds=0.05, ds_
                 sp = SpecialPoint(f.kind, f.name, (X if abs(fa) < abs(fb) else Y).copy(), level, f.reason,
                                   0.0 if abs(fa) < abs(fb) else 1.0)
             else:
-                sp = (f.row and _on_row(system, X, Y, level, tol, f, *f.row(X, Y))) or \
+                sp = (f.row and _row_point(system, X, Y, level, tol, f)) or \
                     _locate(system, X, Y, t, scale, level, tol, f, fa, fb) or \
                     _locate_on_step(system, X, Y, ds, t, scale, level, tol, f, fa, fb)
             if sp is None and ds > LOCATE_DS_MIN:  # not located in this step: a shorter step, rather than a
@@ -250,17 +250,25 @@ def trace(system, X0, *, lo, hi, direction=+1, tests=(), tol=1e-10, ds=0.05, ds_
     return curve
 
 
-def _on_row(system, Xa, Xb, level, tol, test, i, value):
-    """The zero of a test that is X[i] - value (Test.row) between two accepted points: Newton on the system with
-    that row appended, from the chord's crossing; None where it does not converge."""
-    theta = (value - Xa[i]) / (Xb[i] - Xa[i])
+def on_row(system, Xa, Xb, i, value, level, tol):
+    """The curve's point where X[i] = value, between Xa and Xb (from Xa where X[i] is the same at both): Newton on
+    the system with that row appended, from the chord's crossing; None where it does not converge."""
+    theta = (value - Xa[i]) / (Xb[i] - Xa[i]) if Xb[i] != Xa[i] else 0.0
     row = np.eye(Xa.size)[i]
 
     def evaluate(Z):
         G, J = system(Z, level)
         return np.r_[G, Z[i] - value], np.vstack([J, row]), None
     sol = solve(evaluate, Xa + theta * (Xb - Xa), tol=tol, max_iter=20)
-    return SpecialPoint(test.kind, test.name, sol.x, level, test.reason, theta) if sol.converged else None
+    return sol.x if sol.converged else None
+
+
+def _row_point(system, Xa, Xb, level, tol, test):
+    """The zero of a test that is X[i] - value (Test.row) between two accepted points (on_row), or None."""
+    i, value = test.row(Xa, Xb)
+    Z = on_row(system, Xa, Xb, i, value, level, tol)
+    return None if Z is None else SpecialPoint(test.kind, test.name, Z, level, test.reason,
+                                               (value - Xa[i]) / (Xb[i] - Xa[i]))
 
 
 def _locate_on_step(system, Xa, Xb, ds, t, scale, level, tol, test, fa, fb):

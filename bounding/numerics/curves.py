@@ -17,8 +17,7 @@ from typing import Callable, NamedTuple
 
 import numpy as np
 
-from bounding.numerics.continuation import Test, trace
-from bounding.numerics.newton import solve
+from bounding.numerics.continuation import Test, on_row, trace
 from bounding.numerics.pool import parallel_map
 
 CURVE_TOLERANCE = 1e-9  # max |[G; g]| at every curve point
@@ -178,17 +177,9 @@ def bordered_fold(evaluate, X0, level):
 
 
 def on_level(system, Xa, Xb, u, level):
-    """The curve's point where X[-1] = u, between Xa and Xb (Xb = Xa: at Xa's own u): Newton on the
-    augmented system with that row appended, from the chord's crossing; None where it does not converge."""
-    theta = (u - Xa[-1]) / (Xb[-1] - Xa[-1]) if Xb[-1] != Xa[-1] else 0.0
-    row = np.eye(Xa.size)[-1]
-
-    def evaluate(X):
-        H, J = system(X, level)
-        return np.r_[H, X[-1] - u], np.vstack([J, row]), None
-
-    sol = solve(evaluate, Xa + theta * (Xb - Xa), tol=CURVE_TOLERANCE, max_iter=20)
-    return sol.x if sol.converged else None
+    """The curve's point where X[-1] = u, between Xa and Xb (Xb = Xa: at Xa's own u): continuation.on_row to
+    CURVE_TOLERANCE; None where it does not converge."""
+    return on_row(system, Xa, Xb, Xa.size - 1, u, level, CURVE_TOLERANCE)
 
 
 def passes(X, level, rows, system) -> bool:

@@ -186,7 +186,8 @@ def _damped_trial(evaluate, line, x, G, J, free, feasible, res, mu, root_below=N
         if feasible(xn):
             if line is not None and trial > 0:
                 Gl = np.asarray(line(xn), float).ravel()
-                if not (math.isfinite(float(Gl @ Gl)) and float(Gl @ Gl) < cost):
+                cl = float(Gl @ Gl)
+                if not (math.isfinite(cl) and cl < cost):
                     mu *= 4
                     continue
             Gn, Gxn, extra = evaluate(xn)
