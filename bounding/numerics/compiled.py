@@ -32,6 +32,11 @@ from bounding.numerics.budget import check, remaining
 # 10.8 -> 7.2 s of gcc), 0-8 % slower calls (its Newton step 18-19 ms either way; a family 4 % slower), the same
 # numbers to the bit (no FMA contraction at either level); -O1 was as fast as -O2 and faster than -O3 (measured)
 FLAGS = ("-Og", "-fPIC", "-shared")
+# A library that calls a kernel (its arithmetic in the kernel's library, linked) is glue: loops, impact maps,
+# guards and the AD sweeps' bookkeeping, compiled at -O0 in a third less time (a case-2 gait's shooting
+# library 2.1 -> 1.4 s of gcc; its half cycles 1.0 -> 0.6 s) and as fast to call (a case-2 family 2.17 s either
+# way; its Newton solve 13-19 ms either way: the step kernel is the time), the same numbers to the bit
+GLUE_FLAGS = ("-O0", "-fPIC", "-shared")
 _warned: set = set()
 _loaded: dict = {}
 _kernels: dict = {}  # (kernel's name, cache folder) -> (its function's name, its library): kernel, _build
@@ -161,7 +166,7 @@ def _from_recipe(name: str, recipe: pathlib.Path, build: Callable[[], tuple]) ->
 def _code_key() -> str:
     """A hash of every source file of the runtime and of generated/, CasADi's version and the flags."""
     root = pathlib.Path(__file__).resolve().parents[1]  # bounding/
-    h = hashlib.sha256(" ".join([ca.__version__, *FLAGS]).encode())
+    h = hashlib.sha256(" ".join([ca.__version__, *FLAGS, *GLUE_FLAGS]).encode())
     for folder in (root, root.parent / "generated"):
         for f in sorted(folder.rglob("*.py")):
             h.update(f.name.encode() + f.read_bytes())
@@ -179,7 +184,8 @@ def _library(fns, name: str) -> pathlib.Path | None:
     built if missing; None where compiling fails (said once on stderr)."""
     try:
         source = _source(fns)
-        key = hashlib.sha256("\n".join([source, " ".join(FLAGS), ca.__version__]).encode()).hexdigest()[:20]
+        flags = " ".join(_flags(source))
+        key = hashlib.sha256("\n".join([source, flags, ca.__version__]).encode()).hexdigest()[:20]
         path = cache_dir() / f"{name}-{key}.so"
         if not path.exists():
             path.parent.mkdir(parents=True, exist_ok=True)
@@ -205,15 +211,25 @@ def _wait_for(lock):
             time.sleep(0.05)
 
 
+def _linked(source: str) -> list:
+    """The libraries of the kernels the source calls (declared in it, defined in their own libraries)."""
+    return [str(p) for n, p in _kernels.values()
+            if f"int {n}(const casadi_real** arg" in source and f"CASADI_SYMBOL_EXPORT int {n}(" not in source]
+
+
+def _flags(source: str) -> tuple:
+    """GLUE_FLAGS for a library that calls a kernel, else FLAGS."""
+    return GLUE_FLAGS if _linked(source) else FLAGS
+
+
 def _build(source: str, path: pathlib.Path):
     """Compile source into the library at path, under a temporary name in its folder, renamed into place."""
-    # the kernels the source calls (declared in it, defined in their own libraries), linked by their paths
-    kernels = [str(p) for n, p in _kernels.values() if p != path and f"int {n}(const casadi_real** arg" in source]
+    kernels = _linked(source)  # linked by their paths
     with tempfile.TemporaryDirectory(dir=path.parent, prefix=".build-") as tmp:
         src, lib = pathlib.Path(tmp, "f.c"), pathlib.Path(tmp, "f.so")
         src.write_text(source)
         try:  # within the command's time budget (bounding.numerics.budget): the compiler is killed at the deadline
-            subprocess.run([compiler(), *FLAGS, str(src), "-o", str(lib), *kernels, "-lm"], check=True,
+            subprocess.run([compiler(), *_flags(source), str(src), "-o", str(lib), *kernels, "-lm"], check=True,
                            capture_output=True, timeout=max(0.01, min(600.0, remaining())))
         except subprocess.TimeoutExpired:
             check()  # the budget ran out: BudgetExceeded, and the half-built library goes with tmp
