@@ -273,6 +273,24 @@ def test_the_hops_period_doubling_curve_has_a_multiplier_at_minus_one_and_meets_
     assert abs(kt - sp["kt"]) <= 1e-6 * sp["kt"]
 
 
+def test_the_hops_minus_one_curve_goes_on_through_where_another_minus_one_curve_crosses_it():
+    """The hop's -1 curve that leaves the k_t box at 337 J, seeded at 350 J, crosses another -1 curve (two
+    multipliers at -1 there: the 415 J family's crossings below k_t 125 are 101.36 and 106.43, the 435 J
+    family's 113.11 and 115.20, the lower one the other curve's first). It goes on through the crossing to the
+    450 J family's lower crossing (117.66); a tangent predictor had turned it onto the other curve there, to
+    the upper one (123.93), so Fig. B1 had two curves ending at 123.93 and none at 117.66 (docs/validation.md, errata 11)."""
+    from bounding.gait.family import gait_family
+
+    curves = bd.special_curves(model="gait", kt="50:1000", E0="250:450", xdot=0.0, thetadot=0.0,
+                               kinds=["floquet_-1"], seeds=1)
+    (low,) = [c for c in curves if any(e["kt"] <= 50 + 1e-9 for e in c.ends)]
+    (top,) = [e for e in low.ends if e["E0"] == pytest.approx(450.0)]
+    fam = gait_family(450.0, 0.0, 0.0, kt_min=105, kt_max=135, points=3)
+    lower, upper = sorted(s["kt"] for s in fam.special_points if s["test"] == "floquet_-1")
+    assert abs(top["kt"] - lower) <= 1e-6 * lower and upper - lower > 5.0
+    assert all(abs(p["defining"]) <= 1e-8 and p["member"].found for p in low.points)
+
+
 def test_the_atlas_curves_pass_through_every_floquet_crossing_its_lines_locate_and_are_drawn(tmp_path):
     """Fig. A1's check on a small atlas (three energies, eight k_t): its lines locate their Floquet crossings
     one energy at a time; the curves continued in E from other energies pass through each to 1e-6 in k_t,

@@ -154,6 +154,11 @@ def trace(system, X0, *, lo, hi, direction=+1, tests=(), tol=1e-10, ds=0.05, ds_
           max_steps=2000, level=0, max_level=0, feasible=None, max_folds=12, show=None, scale=None) -> Curve:
     """Pseudo-arclength continuation from X0 until u = X[-1] leaves [lo, hi].
 
+    The predictor is second order: a step ds along the tangent t plus ds^2 / 2 times the tangent's change per
+    unit step over the last step (the curve's bend), in the scaled unknowns. Against the tangent alone: Fig. B1's
+    case-2 panel 45.6 -> 30.5 s in one process, a grazing curve's corrector 6.3 -> 5.9 iterations a point and 25
+    -> 15 points; and it goes on through a crossing of two curves of one defining function where the tangent
+    step had turned onto the other (docs/validation.md, errata 11).
     system(X, level) -> (G, J = [G_z, G_u]). Where the corrector stalls close to the curve (its residual
     stops falling below newton.STALL_BELOW), the level (the model's discretization) is raised at once, up to
     max_level; where it fails otherwise, the step is halved, and the level raised once the step is below
@@ -176,11 +181,11 @@ def trace(system, X0, *, lo, hi, direction=+1, tests=(), tol=1e-10, ds=0.05, ds_
     points, levels, values = [X.copy()], [level], [[f.fn(X, level, t) for f in tests]]
     curve = Curve(np.zeros((0, X.size)), [])
     end = f"left the range [{show(lo)}, {show(hi)}]"
-    steps = 0
+    steps, bend = 0, None
     while steps < max_steps and lo - 1e-12 <= X[-1] <= hi + 1e-12:
         check()
         steps += 1
-        Xp = X + ds * t * scale
+        Xp = X + (ds * t if bend is None else ds * t + 0.5 * ds**2 * bend) * scale
         out = _correct(system, Xp.copy(), Xp, t, scale, level, tol)
         if out.stalled and level < max_level:  # the flow, not the step, is too coarse here
             level += 1
@@ -239,6 +244,7 @@ def trace(system, X0, *, lo, hi, direction=+1, tests=(), tol=1e-10, ds=0.05, ds_
             points.append(X.copy())
             levels.append(level)
             break
+        bend = (t_new - t) / ds
         X, t = Y, t_new
         points.append(X.copy())
         levels.append(level)

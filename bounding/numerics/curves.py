@@ -243,7 +243,8 @@ def traced(kind, system, member, X0, level, plane: Plane) -> SpecialCurve:
         else:
             specials = half.specials
         for sp in specials:
-            if sp.kind == "fold":  # the curve turns back in u
+            if sp.kind == "fold" and u_lo <= sp.X[-1] <= u_hi:  # the curve turns back in u, inside the box (a last
+                # step may cross the box's edge in u and turn beyond it)
                 curve.codim2.append(({"kind": "cusp", "reason": "two folds of the k_t family meet and vanish"}
                                      if kind == "fold" else {"kind": "turn", "reason": "two special points of "
                                                              "the k_t family meet and vanish"}) | plane.at(sp.X))
