@@ -257,6 +257,29 @@ def test_seeds_of_different_kinds_are_traced_side_by_side_and_give_the_curves_of
     assert parallel[1].at(0.5) == pytest.approx([math.exp(5.0 - 0.125)], rel=1e-9)  # its system set up again
 
 
+def test_a_turn_located_beyond_the_boxs_edge_is_not_listed(monkeypatch):
+    """A trace's last step crosses the box's edge in u, and a fold located on that step can lie beyond it (case
+    2's Fig. B1 panel listed a turn at 472.6 J with its box ending at 450 J): numerics.curves.traced lists the
+    turns inside the box only (two halves of a toy line, each with a fold found on its last step: at u = 0.5,
+    inside, and at u = 1.2, beyond the edge at 1)."""
+    from bounding.numerics import curves as NC
+    from bounding.numerics.continuation import Curve, SpecialPoint
+
+    def fake_trace(system, X0, *, direction, **kw):
+        u = np.array([0.0, 0.6, 1.1]) * direction
+        X = np.column_stack([u, 5.0 + u, u])
+        turn = SpecialPoint("fold", "fold", np.array([0.0, 5.0, 0.5 if direction < 0 else 1.2]), 0, "a fold", 0.5, 1)
+        return Curve(X, [0, 0, 0], [turn], "left the range")
+    monkeypatch.setattr(NC, "trace", fake_trace)
+    system = SimpleNamespace(values=lambda X, level: np.zeros(2))
+    plane = NC.Plane("u", (math.exp(3.0), math.exp(7.0)), (-1.0, 1.0), to_u=float, from_u=float)
+    member = lambda X, level: SimpleNamespace(success=True, as_dict=dict)  # noqa: E731
+    monkeypatch.setattr(NC, "on_level", lambda system, Xa, Xb, u, level: Xa.copy() if Xb[-1] == Xa[-1]
+                        else Xa + (Xb - Xa) * (u - Xa[-1]) / (Xb[-1] - Xa[-1]))  # the chord's point at u
+    curve = NC.traced("floquet_-1", system, member, np.array([0.0, 5.0, 0.0]), 0, plane)
+    assert [c["u"] for c in curve.codim2] == [0.5]
+
+
 def test_the_hops_period_doubling_curve_has_a_multiplier_at_minus_one_and_meets_the_family_elsewhere():
     """The hop's Floquet -1 crossing (k_t 396.8 at 300 J, Fig. 7) continued over E0 in [298, 302] J: each
     member's own multipliers (from its confirmation) hold -1, and the curve meets the crossing the family
