@@ -146,8 +146,8 @@ def _workers(pid):
             "resource_tracker" not in " ".join(p.cmdline())]
 
 
-def _start(store, workers=2, env=None):
-    return subprocess.Popen([sys.executable, "-m", "bounding.cli", "atlas", *GRID, "--store", store, "--workers",
+def _start(store, workers=2, env=None, grid=GRID):
+    return subprocess.Popen([sys.executable, "-m", "bounding.cli", "atlas", *grid, "--store", store, "--workers",
                              str(workers), "--json"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             env=env)
 
@@ -171,28 +171,33 @@ def _wait_for_a_line(store, timeout=120):
     raise AssertionError("no line was written")
 
 
-def test_a_worker_that_dies_at_start_up_and_one_killed_mid_run_are_survived(reference, tmp_path):
+def test_a_worker_that_dies_at_start_up_and_one_killed_mid_run_are_survived(tmp_path):
     """Two faults in one run. The first worker to start dies during its start-up (a Dask preload that exits
     the process once, before the worker has joined): the cluster's start fails ('Nanny failed to start'),
     is begun again with one line on stderr. Then, once a line is in the store and the others are in
     flight, a worker is SIGKILLed: its task is retried. The atlas equals the one computed without faults,
-    and stderr holds nothing but the start-up's line."""
+    and stderr holds nothing but the start-up's line. Nine lines (energies): with GRID's three, the run could
+    end between the first line's write and the kill, leaving no worker to kill (1 run in 3 of the suite)."""
     preload, marker = tmp_path / "die_once.py", tmp_path / "died"
     preload.write_text(f"import os, pathlib\nmarker = pathlib.Path({str(marker)!r})\nif not marker.exists():\n"
                        "    marker.touch()\n    os._exit(1)\n")
-    store = str(tmp_path / "faults.zarr")
-    proc = _start(store, workers=2, env=os.environ | {"DASK_DISTRIBUTED__WORKER__PRELOAD": json.dumps([str(preload)])})
+    store, grid = str(tmp_path / "faults.zarr"), GRID[:5] + ["260:340:9"] + GRID[6:]
+    proc = _start(store, workers=2, env=os.environ | {"DASK_DISTRIBUTED__WORKER__PRELOAD": json.dumps([str(preload)])},
+                  grid=grid)
     _wait_for_workers(proc, 2)
     _wait_for_a_line(store)  # the cluster is up; the other lines are in flight on the workers
-    victim = _workers(proc.pid)[0]
-    victim.kill()
+    victims = _workers(proc.pid)
+    assert victims, "the run ended before a worker could be killed"
+    victims[0].kill()
     out, err = proc.communicate(timeout=240)
     assert marker.exists() and proc.returncode == 0, err
     summary = json.loads(out)
-    assert summary["computed"] == 15 and summary["failed"] == 0
+    assert summary["computed"] == 45 and summary["failed"] == 0
     lines = err.splitlines()
     assert len(lines) == 1 and "a worker died while the Dask cluster started" in lines[0] and "(2 of 3)" in lines[0], err
-    _same(_values(store), _values(reference))
+    path = str(tmp_path / "reference.zarr")  # the same nine lines with Dask's synchronous scheduler
+    AT.build(AT.spec_from_args(parser().parse_args(["atlas", *grid, "--store", path])), path, scheduler="synchronous")
+    _same(_values(store), _values(path))
 
 
 def test_a_worker_killed_while_the_writer_writes_a_line_is_survived(reference, tmp_path, monkeypatch):
