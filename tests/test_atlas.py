@@ -184,12 +184,19 @@ def test_a_worker_that_dies_at_start_up_and_one_killed_mid_run_are_survived(tmp_
     store, grid = str(tmp_path / "faults.zarr"), GRID[:5] + ["260:340:9"] + GRID[6:]
     proc = _start(store, workers=2, env=os.environ | {"DASK_DISTRIBUTED__WORKER__PRELOAD": json.dumps([str(preload)])},
                   grid=grid)
-    _wait_for_workers(proc, 2)
-    _wait_for_a_line(store)  # the cluster is up; the other lines are in flight on the workers
-    victims = _workers(proc.pid)
-    assert victims, "the run ended before a worker could be killed"
-    victims[0].kill()
-    out, err = proc.communicate(timeout=240)
+    try:
+        _wait_for_workers(proc, 2)
+        _wait_for_a_line(store)  # the cluster is up; the other lines are in flight on the workers
+        victims = _workers(proc.pid)
+        assert victims, "the run ended before a worker could be killed"
+        victims[0].kill()
+        out, err = proc.communicate(timeout=240)
+    finally:  # a failed wait leaves no atlas command or worker running
+        if proc.poll() is None:
+            for child in _descendants(proc.pid):
+                child.kill()
+            proc.kill()
+            proc.wait()
     assert marker.exists() and proc.returncode == 0, err
     summary = json.loads(out)
     assert summary["computed"] == 45 and summary["failed"] == 0
