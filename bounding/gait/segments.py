@@ -122,7 +122,7 @@ def _poincare(kind, segments, steps, looped, name, asymmetric=False):
     Xs = compose(Looped(mdl) if looped else mdl, segments, ca.vertcat(s0, ca.MX.zeros(2 + NQUAD)), tau, p, gm,
                  steps, guards)
     C, Sx = ca.vertcat(*guards), mdl.section(Xs[:mdl.nx])
-    J = ca.jacobian(ca.vertcat(Sx, C), ca.vertcat(sec, tau))  # one sweep of AD for the four blocks
+    J = _jacobian(ca.vertcat(Sx, C), ca.vertcat(sec, tau), by_columns=not looped)  # the four blocks at once
     ns, n = Sx.shape[0], len(on)
     blocks = ca.Function("blocks", [sec, rest, gm, tau, p], [J[:ns, :n], J[:ns, n:], J[ns:, :n], J[ns:, n:]])
     full = ca.MX.sym("s0", mdl.nx)
@@ -143,7 +143,7 @@ def full_shooting(kind: str, segments: tuple, steps: int, asymmetric: bool = Fal
 
     def build():  # the newton and residual functions from one symbolic cycle; the Poincare map at its own steps
         cycle, at = _cycle(kind, segments, steps, looped, asymmetric), poincare_steps(steps)
-        newton = _newton(cycle, f"gait_shooting_{tag}")
+        newton = _newton(cycle, f"gait_shooting_{tag}", by_columns=not looped)
         check()  # each piece's Jacobian is an uninterruptible tenth of a second or more: the budget between them
         poincare = _poincare(kind, segments, at, looped, f"gait_poincare_{_tag(kind, segments, at, asymmetric)}",
                              asymmetric)
@@ -180,18 +180,35 @@ def _residual(cycle, name):
     return ca.Function(name, [w, cond, p], [G, T], ["w", "cond", "p"], ["G", "T"])
 
 
-def _newton(cycle, name):
-    """(w, cond, p, d) -> (G, G_w, G_d, X_end) of the full-cycle shooting (a _cycle; see full_shooting)."""
+def _newton(cycle, name, by_columns=False):
+    """(w, cond, p, d) -> (G, G_w, G_d, X_end) of the full-cycle shooting (a _cycle; see full_shooting); by_columns:
+    see _jacobian."""
     w, cond, p, G, X, _ = cycle
     d = ca.MX.sym("d", p.shape[0])
-    return ca.Function(name, [w, cond, p, d], [G, ca.jacobian(G, w), ca.jtimes(G, p, d), X],
+    return ca.Function(name, [w, cond, p, d], [G, _jacobian(G, w, by_columns), ca.jtimes(G, p, d), X],
                        ["w", "cond", "p", "d"], ["G", "G_w", "G_d", "X_end"])
+
+
+COLUMNS = 4  # _jacobian(by_columns=True): forward directions a sweep
+
+
+def _jacobian(f, x, by_columns=False):
+    """df/dx in one AD call, or (by_columns) in forward sweeps of COLUMNS directions with the time budget checked
+    between them: an unrolled graph's (the virtual machine's) whole Jacobian is one uninterruptible build of
+    up to 1.75 s (an asymmetric family's _newton, measured), which let a 1.5 s command run 3.75 s under load."""
+    if not by_columns:
+        return ca.jacobian(f, x)
+    eye, blocks = np.eye(x.shape[0]), []
+    for k in range(0, x.shape[0], COLUMNS):
+        check()
+        blocks.append(ca.jtimes(f, x, ca.DM(eye[:, k:k + COLUMNS])))
+    return ca.horzcat(*blocks)
 
 
 def shooting_once(kind: str, segments: tuple, steps: int, asymmetric: bool = False) -> ca.Function:
     """full_shooting's first function on CasADi's virtual machine, built but never compiled: for a
     segment list evaluated once (cheaper than compiling it)."""
-    return _newton(_cycle(kind, segments, steps, False, asymmetric), "gait_shooting_once")
+    return _newton(_cycle(kind, segments, steps, False, asymmetric), "gait_shooting_once", by_columns=True)
 
 
 @functools.lru_cache(maxsize=None)
