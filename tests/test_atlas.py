@@ -37,12 +37,17 @@ def _same(a, b):
         assert np.array_equal(a[k], b[k], equal_nan=True), k
 
 
+def _synchronous(grid, path) -> dict:
+    """The atlas of `grid` computed in this process into `path` with Dask's synchronous scheduler; its summary."""
+    return AT.build(AT.spec_from_args(parser().parse_args(["atlas", *grid, "--store", path])), path,
+                    scheduler="synchronous")
+
+
 @pytest.fixture(scope="module")
 def reference(tmp_path_factory):
     """The grid computed in this process with Dask's synchronous scheduler."""
     path = str(tmp_path_factory.mktemp("atlas") / "reference.zarr")
-    spec = AT.spec_from_args(parser().parse_args(["atlas", *GRID, "--store", path]))
-    summary = AT.build(spec, path, scheduler="synchronous")
+    summary = _synchronous(GRID, path)
     assert summary["computed"] == summary["points"] == 15 and summary["failed"] == 0
     return path
 
@@ -203,7 +208,7 @@ def test_a_worker_that_dies_at_start_up_and_one_killed_mid_run_are_survived(tmp_
     lines = err.splitlines()
     assert len(lines) == 1 and "a worker died while the Dask cluster started" in lines[0] and "(2 of 3)" in lines[0], err
     path = str(tmp_path / "reference.zarr")  # the same nine lines with Dask's synchronous scheduler
-    AT.build(AT.spec_from_args(parser().parse_args(["atlas", *grid, "--store", path])), path, scheduler="synchronous")
+    _synchronous(grid, path)
     _same(_values(store), _values(path))
 
 
