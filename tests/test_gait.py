@@ -187,25 +187,44 @@ def test_bounding_gait_matches_an_independent_scipy_simulation(bounds):
     assert np.max(np.abs(mdl.section(x1) - mdl.section(x0))) < 1e-7
 
 
-def test_bounding_floquet_multipliers_match_the_scipy_apex_map_by_central_differences(bounds):
-    """The multipliers of the apex-to-apex map (touchdown angles fixed) against the eigenvalues of its
-    Jacobian by central differences of the SciPy model's map (DOP853 with events, rtol 1e-12), along the
-    section's coordinates: an independent check of the compiled Poincare map and its step count."""
+def _scipy_multipliers(g, kt, E0, xdot, thetadot):
+    """(ours, the SciPy model's) multipliers of gait g's apex map, sorted: the eigenvalues of its Jacobian by
+    central differences of the SciPy model's map (DOP853 with events, rtol 1e-12, bench.gait_baseline) along the
+    section's coordinates."""
     from bench import gait_baseline as GB
     from bounding.gait.model import section_indices
 
-    g = bounds[(0.5, -0.2)]
-    mdl, p = GT.model("flexible"), PAPER.vector(250.0)
-    x0 = np.array(mdl.apex(g.w[0], 300.0, 0.5, -0.2, p)).ravel()
+    mdl, p = GT.model("flexible"), PAPER.vector(kt)
+    x0 = np.array(mdl.apex(g.w[0], E0, xdot, thetadot, p)).ravel()
     on, h = section_indices(4), 1e-5
     columns = []
     for i in on:
         ends = [mdl.section(GB.next_apex(x0 + s * h * np.eye(x0.size)[i], p, g.touchdown_angles)[0]) for s in (1, -1)]
         columns.append((ends[0] - ends[1]) / (2 * h))
-    fd = np.sort_complex(np.linalg.eigvals(np.column_stack(columns)))
-    ours = np.sort_complex(np.asarray(g.floquet))
-    assert ours.size == fd.size == len(on) and np.max(np.abs(ours - fd)) < 1e-6  # 3e-8 measured
+    return np.sort_complex(np.asarray(g.floquet)), np.sort_complex(np.linalg.eigvals(np.column_stack(columns)))
+
+
+def test_bounding_floquet_multipliers_match_the_scipy_apex_map_by_central_differences(bounds):
+    """The multipliers of the apex-to-apex map (touchdown angles fixed) against the eigenvalues of its
+    Jacobian by central differences of the SciPy model's map: an independent check of the compiled Poincare
+    map and its step count."""
+    ours, fd = _scipy_multipliers(bounds[(0.5, -0.2)], 250.0, 300.0, 0.5, -0.2)
+    assert ours.size == fd.size == 6 and np.max(np.abs(ours - fd)) < 1e-6  # 3e-8 measured
     assert np.min(np.abs(fd - 1)) < 1e-5  # energy's trivial 1 among them
+
+
+@pytest.mark.parametrize("kt, E0", [(250.0, 300.0), (70.2206, 400.0)])
+def test_the_hops_multipliers_match_the_scipy_apex_map_whose_perturbations_part_its_touchdowns(kt, E0):
+    """The hop's multipliers against central differences of the SciPy model's apex map, as for bounding above. A
+    perturbation that pitches the hop parts its simultaneous touchdowns and liftoffs; the map is smooth there
+    (each leg's force is zero at its event), and its Jacobian is that of the events split. With both events on
+    one duration (their least-squares time) the multipliers were 0.9999 and 1.04 +- 0.73i at k_t 70.2206, 400 J,
+    a +1 crossing that is not there: the map has 0.42 +- 0.53i and 1.85; and with the map at half the shooting's
+    steps they were 1.4e-4 off there (errata 12)."""
+    ours, fd = _scipy_multipliers(GT.solve_gait(kt, E0, 0.0, 0.0), kt, E0, 0.0, 0.0)
+    assert ours.size == fd.size == 6 and np.max(np.abs(ours - fd)) < 1e-5, (ours, fd)
+    if E0 == 400.0:  # where a +1 crossing had been located: one multiplier at 1 (energy's), the next 0.79 away
+        assert np.sort(np.abs(fd - 1))[1] > 0.5
 
 
 def test_bounding_sensitivities_match_central_finite_differences(bounds):

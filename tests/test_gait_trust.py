@@ -187,14 +187,14 @@ def test_a_branch_goes_through_a_sequence_change():
 
 
 @pytest.mark.parametrize("E0,xdot,thetadot,kt", [
-    (300.0, 0.0, 0.0, 396.80), (300.0, 1.0, -0.4, 331.94), (400.0, 0.0, 0.0, 70.22), (400.0, 0.0, 0.0, 88.09),
+    (300.0, 0.0, 0.0, 397.85), (300.0, 1.0, -0.4, 331.94), (400.0, 0.0, 0.0, 61.61), (400.0, 0.0, 0.0, 88.09),
     (400.0, 0.5, -0.2, 338.82), (400.0, 1.0, -0.4, 83.80), (400.0, 0.5, -0.2, 62.16), (400.0, 1.0, -0.4, 62.20)])
 def test_fig7_floquet_crossings_are_where_their_test_is_zero(E0, xdot, thetadot, kt):
-    """Fig. 7's Floquet crossings, one or two of each case and energy (the +1 ones: the hop's at 70.22 and both
+    """Fig. 7's Floquet crossings, one or two of each case and energy (the +1 ones: the hop's at 61.61 and both
     bounding cases' at 62.16 and 62.20, 400 J; the others are -1; case 2's at 316.88 is test_switch.py's): the located gait's test (det(DP -+ I) on the
     non-trivial multipliers) is zero, and gaits solved 1 N m/rad to either side (from the located one, each
     confirmed by the event-located simulation) have it of opposite signs, a thousand times larger. Fig. 7's
-    other five (hop 100.82 and 419.57, case 2 84.06, case 3 351.22 at 400 J) are located by the same code;
+    other five (hop 100.82 and 418.35, case 2 84.06, case 3 351.22 at 400 J) are located by the same code;
     `make paper` lists them all in fig7.csv (model "special")."""
     from bounding.numerics.sensitivity import crossing_tests
 

@@ -85,65 +85,63 @@ def test_at_the_plus_one_crossing_no_other_branch_passes_at_its_touchdown_angles
     assert again.kind == "branch" and not again.success and again.message.startswith("no other branch passes")
 
 
-def test_at_the_hops_plus_one_crossing_the_gaits_at_its_angles_are_the_hops(capsys):
-    """The hop at 400 J, k_t 70.2206: a multiplier passes through +1. At its touchdown angles (legs vertical) the
-    one-stride system, its columns of unit length, has a one-dimensional null space (the next singular values
-    2e-3 of the largest, the same at k_t 70.72: nothing vanishes at the crossing; with the unknowns' scale
-    alone, whose floor of 1e-2 shortens the hop's zero speed and pitch-rate columns, they were 1e-6 and read as
-    a three-dimensional one): the curve through it is the hop family, both neighbours hops (zero speed and
-    pitch rate, to 1e-7: case 2 has 0.5 m/s and -0.2 rad/s), each returning to its apex in the simulation."""
-    code = main(["gait-family", "--E0", "400", "--xdot", "0", "--thetadot", "0", "--kt-min", "65", "--kt-max", "75",
+def test_at_the_hops_plus_one_crossing_a_branch_parting_its_touchdowns_is_born(capsys):
+    """The hop at 400 J, k_t 61.6059: a multiplier passes through +1 (its eigenvector pitches the body). In the hop's
+    own phase sequence the gaits at its touchdown angles (legs vertical) are the hop family alone; with its
+    simultaneous touchdowns and liftoffs parted (the inserted phases of duration 0) the system's null space is
+    two-dimensional, and a branch of bounding gaits at those angles is born there, going down in k_t: forward
+    (fore leg first, xdot > 0) in one half, its mirror image backward in the other. Each member returns to its
+    apex in the event-located simulation after one stride, through the branch's five phases, not the hop's three."""
+    code = main(["gait-family", "--E0", "400", "--xdot", "0", "--thetadot", "0", "--kt-min", "55", "--kt-max", "68",
                  "--points", "2", "--switch", "--json"])
     out = json.loads(capsys.readouterr().out)
     assert code == 0
     (b,) = out["switched"]
-    assert b["kind"] == "branch" and not b["success"] and b["at"]["kt"] == pytest.approx(70.2206, abs=1e-3)
-    assert b["message"].startswith("no other branch passes"), b["message"]
-    kts = sorted(e["kt"] for e in b["ends"])
-    assert len(kts) == 2 and kts[0] < b["at"]["kt"] < kts[1]
-    for e in b["ends"]:
-        m = e["member"]
-        assert e["success"] and abs(m["xdot"]) < 1e-7 and abs(m["thetadot"]) < 1e-7  # zero to the solve's tolerance
+    assert b["kind"] == "branch" and b["success"] and b["at"]["kt"] == pytest.approx(61.6059, abs=1e-3)
+    assert b["message"].startswith("a branch parting the simultaneous events is born"), b["message"]
+    assert len(b["neighbours"]) == 2 and all(abs(e["member"]["xdot"]) < 1e-7 for e in b["neighbours"])  # hops
+    assert sorted(e["reason"][:14] for e in b["ends"]) == ["left the range"] * 2  # both halves reach --kt-min
+    first = {(m["phase_sequence"][0], m["xdot"] > 0) for m in b["members"] if abs(m["xdot"]) > 1e-3}
+    assert first == {("fore_touchdown", True), ("hind_touchdown", False)}  # forward and its mirror
+    for m in b["members"]:
+        assert m["success"] and m["strides"] == 1 and m["kt"] <= b["at"]["kt"] + 1e-6
+        assert np.allclose(m["touchdown_angles"], b["touchdown_angles"], rtol=0, atol=1e-9)
         x0 = np.array(m["apex_state"])
         run = simulate(x0, m["touchdown_angles"], m["kt"], PAPER, h=1e-3, t_max=1.0, strides=1)
         assert run.status == "apex" and np.max(np.abs(run.X[-1][1:8] - x0[1:8])[[0, 1, 2, 3, 5, 6]]) < 1e-6
+        assert len(run.phases) == 5  # the touchdowns parted
+    low = min(b["members"], key=lambda m: m["kt"])
+    assert low["kt"] < 56 and abs(low["xdot"]) > 0.5 and low["thetadot"] * low["xdot"] < 0  # pitching as it bounds
 
 
-def test_at_the_hops_minus_one_pair_no_period_two_gait_is_born_in_its_phase_sequence(capsys):
-    """The hop at 300 J, k_t 396.80 (Fig. 7): a pair of multipliers meets at -1 and leaves onto the unit circle.
-    At its touchdown angles the two-stride system keeps its rank there (its second-smallest singular value,
-    columns of unit length, 1.45e-4 of the largest, as at k_t 394 and 380): no period-2 gait of the hop's
-    phase sequence is born, said at once. The pair's eigenvector (the whole body's pitch rate) parts the
-    hop's simultaneous touchdowns: from the apex moved along it the event-located simulation's stride has
-    another phase sequence, which a period-2 gait born along it would have."""
-    from bounding.gait import solve_gait
-    from bounding.gait.model import section_indices
-    from bounding.gait.segments import located_poincare
-    from bounding.numerics.buffered import buffered
-    from bounding.numerics.sensitivity import return_map_jacobian
-
-    code = main(["gait-family", "--E0", "300", "--xdot", "0", "--thetadot", "0", "--kt-min", "390", "--kt-max",
-                 "400", "--points", "2", "--switch", "--json"])
+def test_at_the_hops_minus_one_crossing_period_two_gaits_rocking_fore_and_aft_are_born(capsys):
+    """The hop at 300 J, k_t 397.852 (Fig. 7): a multiplier crosses -1 (then meets another and leaves onto the unit
+    circle). In the hop's phase sequence the two-stride system keeps its rank (no period-2 gait of that sequence);
+    its eigenvector pitches the body, and with the hop's simultaneous events parted the system's null space is
+    two-dimensional: period-2 gaits are born there, going down in k_t, whose strides part the events in opposite
+    orders (one leads with the hind leg, the next with the fore leg: the body rocks, its pitch rate changing sign
+    from stride to stride, forward speed near 0), a half and its mirror image. From each member's apex the
+    event-located simulation returns after two strides, through ten phases, and not after one."""
+    code = main(["gait-family", "--E0", "300", "--xdot", "0", "--thetadot", "0", "--kt-min", "395", "--kt-max",
+                 "399", "--points", "2", "--switch", "--json"])
     out = json.loads(capsys.readouterr().out)
     assert code == 0
     (b,) = out["switched"]
-    assert b["kind"] == "period_doubled" and not b["success"] and not b["members"]
-    assert b["at"]["kt"] == pytest.approx(396.801, abs=1e-3) and "keeps its rank" in b["message"], b["message"]
-    g = solve_gait(b["at"]["kt"], 300.0, 0.0, 0.0)
-    K, mdl, on = len(g.segments), g.dynamics, section_indices(g.dynamics.nq)
-    cond, p = np.array([g.E0, 0.0, 0.0]), mdl.vector(g.params, g.kt)
-    x0 = np.array(mdl.apex_of(g.w, K, cond, p)).ravel()
-    DP = return_map_jacobian(*buffered(located_poincare(g.model, tuple(g.segments), g.steps))(x0, g.w[1:3],
-                                                                                             g.w[3:3 + K], p))
-    values, vectors = np.linalg.eig(DP)
-    pair = np.argsort(np.abs(values + 1))[:2]
-    assert np.all(np.abs(values[pair] + 1) < 2e-3)  # the pair at -1
-    v = vectors[:, pair[0]].real
-    assert abs(v[4]) > 0.7 and abs(v[5]) > 0.7 and v[4] * v[5] > 0  # thetadot1 = thetadot2: the body's pitch rate
-    x = x0.copy()
-    x[on] += 1e-2 * v
-    run = simulate(x, list(g.w[1:3]), g.kt, PAPER, h=1e-3, t_max=1.0, strides=1)
-    assert run.status == "apex" and len(run.segments) > K  # the touchdowns parted: more phases than the hop's
+    assert b["kind"] == "period_doubled" and b["success"] and b["at"]["kt"] == pytest.approx(397.852, abs=1e-3)
+    assert b["message"].startswith("a branch parting the simultaneous events is born"), b["message"]
+    assert sorted(e["reason"][:14] for e in b["ends"]) == ["left the range"] * 2  # both halves reach --kt-min
+    assert {tuple(m["phase_sequence"][:2]) for m in b["members"]} == {("hind_touchdown", "fore_touchdown"),
+                                                                       ("fore_touchdown", "hind_touchdown")}
+    section = [1, 4, 6]  # y_c, xdot_c, thetadot1 of the apex state
+    for m in b["members"]:
+        assert m["success"] and m["strides"] == 2 and m["kt"] <= b["at"]["kt"] + 1e-6
+        x0 = np.array(m["apex_state"])
+        one = simulate(x0, m["touchdown_angles"], m["kt"], PAPER, h=1e-3, t_max=1.0, strides=1)
+        two = simulate(x0, m["touchdown_angles"], m["kt"], PAPER, h=1e-3, t_max=1.0, strides=2)
+        assert one.status == two.status == "apex" and len(two.phases) == 10
+        assert np.max(np.abs(two.X[-1][1:8] - x0[1:8])[[0, 1, 2, 3, 5, 6]]) < 1e-6
+        if abs(m["thetadot"]) > 0.1:  # away from the crossing: after one stride the pitch rate has changed sign
+            assert one.X[-1][6] * x0[6] < 0 and np.max(np.abs(one.X[-1][section] - x0[section])) > 0.1
 
 
 def test_the_hops_period_two_point_at_400_j_is_told_from_the_period_one_by_its_first_strides_closure():
@@ -156,7 +154,8 @@ def test_the_hops_period_two_point_at_400_j_is_told_from_the_period_one_by_its_f
     import math
 
     from bounding.gait import solve_gait
-    from bounding.gait.switch import _period_two, period_two_direction
+    from bounding.gait.crossing import is_period_two
+    from bounding.gait.switch import period_two_direction
     from bounding.numerics.newton import solve
 
     g = solve_gait(88.0850444140726, 400.0, 0.0, 0.0)
@@ -172,5 +171,5 @@ def test_the_hops_period_two_point_at_400_j_is_told_from_the_period_one_by_its_f
     X = sol.x
     assert sol.residual < 1e-8 and abs(X[n + 1]) > 1e-5 and X[n + 1] == pytest.approx(-X[n - 1], rel=1e-6)
     assert np.max(np.abs(X[3:3 + K] - X[3 + K:3 + 2 * K])) < 1e-6  # durations alike
-    assert _period_two(one, X[:n], X[n:n + 2], math.exp(X[-1]))  # yet the first stride does not close
-    assert not _period_two(one, two.w, (0.0, 0.0), g.kt)  # the period-1 gait run twice closes
+    assert is_period_two(one, X[:n], X[n:n + 2], math.exp(X[-1]))  # yet the first stride does not close
+    assert not is_period_two(one, two.w, (0.0, 0.0), g.kt)  # the period-1 gait run twice closes

@@ -293,7 +293,8 @@ def build(description: str) -> argparse.ArgumentParser:
     p.add_argument("--switch", action="store_true",
                    help='also "switched": the period-2 gaits born at each Floquet -1 crossing (two strides, at the '
                         "crossing's touchdown angles), traced over the k_t range, and at each +1 crossing (kind "
-                        "branch) whether another branch of gaits passes at its touchdown angles, with the evidence; "
+                        "branch) whether another branch of gaits passes at its touchdown angles (at a gait whose events "
+                        "are simultaneous, the hop, the branch that parts them, traced), with the evidence; "
                         "implies --special-points' JSON")
     _gait_args(p)
     _add_params(p, leg=True)

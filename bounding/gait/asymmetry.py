@@ -30,8 +30,7 @@ from bounding.numerics.buffered import Buffered, buffered
 from bounding.numerics.continuation import tangent, trace
 from bounding.gait.branch import as_guess, duration_tests, grazing_tests, on_curve
 from bounding.gait.result import Gait
-from bounding.gait.segments import after_event, durations, full_shooting, shooting_once, swap
-from bounding.numerics.hybrid import Segment
+from bounding.gait.segments import full_shooting, shooting_once, split, swap
 from bounding.gait.shooting import TOLERANCE, bordered, extra_rows, shoot
 from bounding.parameters import GAIT_INDEX, PAIRED, Parameters
 from bounding.results import Status
@@ -43,24 +42,6 @@ def parameters_of(vector) -> Parameters:
     v = {name: float(vector[i]) for name, i in GAIT_INDEX.items()}
     means = {n: (v[n + "1"] + v[n + "2"]) / 2 for n in PAIRED}
     return Parameters(**means, g=v["g"], **{k: x for k, x in v.items() if k[-1] in "12"})
-
-
-def split(segments, w, flips=(), keep=()):
-    """(segments, w) with every segment that ends on two events at once split in two (the second of
-    duration 0); flips: the indices of those segments whose second event goes first; keep: those left
-    whole."""
-    new, taus, zero = [], [], []
-    tau = durations(w, segments)
-    for k, seg in enumerate(segments):
-        if len(seg.guards) == 2 and k not in keep:
-            a, b = seg.guards[::-1] if k in flips else seg.guards
-            new += [Segment(seg.mode, (a,)), Segment(after_event(seg.mode, a), (b,))]
-            taus += [tau[k], 0.0]
-            zero.append((k, len(new) - 1))
-        else:
-            new.append(seg)
-            taus.append(tau[k])
-    return tuple(new), np.r_[w[:3], taus, w[3 + len(segments):]], zero
 
 
 def lifted(gait: Gait) -> Gait:

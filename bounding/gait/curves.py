@@ -117,9 +117,10 @@ def floquet_test(gait, kind, axis: Axis, poincare_of):
 
 
 def _coarse_poincare(model, segments, steps, asymmetric):
-    """The Poincare pieces of the 16-step shooting (8 steps a phase; segments.full_shooting, multipliers to 1e-8)
-    for a Floquet curve's differenced row at any of its steps: the row's error slows the corrector only (case 2's
-    low-k_t -1 curve at 32 steps: 45 -> 57 corrector iterations at 127 instead of 218 ms, 10.5 -> 8.0 s)."""
+    """The Poincare pieces of the 16-step shooting (segments.full_shooting) for a Floquet curve's differenced row
+    at any of its steps: the row's error slows the corrector only, and a point at 32 steps costs the 16-step
+    map, not the 32-step one (case 2's low-k_t -1 curve, with the map then at 8 steps: 45 -> 57 corrector
+    iterations at 127 instead of 218 ms, 10.5 -> 8.0 s)."""
     return full_shooting(model, segments, min(steps, 16), asymmetric)[1]
 
 

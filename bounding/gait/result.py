@@ -8,7 +8,6 @@ import numpy as np
 
 from bounding.gait.model import EVENTS, STATE_KEYS
 from bounding.gait.model import model as model_of
-from bounding.gait.segments import poincare_steps
 from bounding.parameters import Parameters
 from bounding.results import Status, Verdict, discipline, finite_or_none
 
@@ -169,7 +168,8 @@ class Gait(Verdict):
             "apex_state": [float(v) for v in self.apex_state()] if found else None,
             "apex_state_keys": list(STATE_KEYS[self.model]),
             "parameters": self.params.gait_dict(self.kt), "asymmetric": self.asymmetric,
-            "strides": self.strides, "steps_per_phase": self.steps, "floquet_steps_per_phase": poincare_steps(self.steps) if found else None,
+            "strides": self.strides, "steps_per_phase": self.steps,
+            "floquet_steps_per_phase": self.steps if found else None,
             **discipline(self),
         }
 

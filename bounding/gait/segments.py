@@ -110,23 +110,31 @@ def _cycle(kind, segments, steps, looped, asymmetric=False):
 def _poincare(kind, segments, steps, looped, name, asymmetric=False):
     """(s0, gamma, tau, p) -> (S_s, S_t, C_s, C_t): the apex-to-apex map's Jacobian blocks at the apex state
     s0, differentiated along the apex section's coordinates only (section_indices: not x_c, to which nothing
-    is sensitive, nor ydot_c, zero on the section; 11 AD directions instead of 13, a fifth faster)."""
+    is sensitive, nor ydot_c, zero on the section; 11 AD directions instead of 13, a fifth faster).
+    A segment that ends on two events at once (the hop's touchdowns, its liftoffs) is composed split in two, the
+    second of duration 0 (split), so that each event has its own time: a perturbed state parts the events, as
+    the flow does. With both events on one duration, their least-squares time (C_t has more rows than columns)
+    gave the hop's pitching multipliers wrong (docs/validation.md, errata 12)."""
     mdl = model_of(kind, asymmetric)
     on = section_indices(mdl.nq)
     off = [i for i in range(mdl.nx) if i not in on]
     sec, rest = ca.MX.sym("section", len(on)), ca.MX.sym("rest", len(off))
     parts = dict(zip(on, ca.vertsplit(sec))) | dict(zip(off, ca.vertsplit(rest)))
     s0 = ca.vertcat(*(parts[i] for i in range(mdl.nx)))
-    tau, gm, p = ca.MX.sym("tau", len(segments)), ca.MX.sym("gamma", 2), ca.MX.sym("p", mdl.np)
+    parted, _, zero = split(segments, np.zeros(3 + len(segments)))  # each event its own time
+    tau, gm, p = ca.MX.sym("tau", len(parted)), ca.MX.sym("gamma", 2), ca.MX.sym("p", mdl.np)
     guards = []
-    Xs = compose(Looped(mdl) if looped else mdl, segments, ca.vertcat(s0, ca.MX.zeros(2 + NQUAD)), tau, p, gm,
+    Xs = compose(Looped(mdl) if looped else mdl, parted, ca.vertcat(s0, ca.MX.zeros(2 + NQUAD)), tau, p, gm,
                  steps, guards)
     C, Sx = ca.vertcat(*guards), mdl.section(Xs[:mdl.nx])
     J = _jacobian(ca.vertcat(Sx, C), ca.vertcat(sec, tau), by_columns=not looped)  # the four blocks at once
     ns, n = Sx.shape[0], len(on)
     blocks = ca.Function("blocks", [sec, rest, gm, tau, p], [J[:ns, :n], J[:ns, n:], J[ns:, :n], J[ns:, n:]])
-    full = ca.MX.sym("s0", mdl.nx)
-    return ca.Function(name, [full, gm, tau, p], blocks(full[on], full[off], gm, tau, p),
+    full, given = ca.MX.sym("s0", mdl.nx), ca.MX.sym("tau", len(segments))
+    inserted = {j for _, j in zero}
+    rest_of = iter(ca.vertsplit(given))
+    taus = ca.vertcat(*(ca.MX(0) if j in inserted else next(rest_of) for j in range(len(parted))))
+    return ca.Function(name, [full, gm, given, p], blocks(full[on], full[off], gm, taus, p),
                        ["s0", "gamma", "tau", "p"], ["S_s", "S_t", "C_s", "C_t"])
 
 
@@ -135,42 +143,32 @@ def full_shooting(kind: str, segments: tuple, steps: int, asymmetric: bool = Fal
     """The hot functions of the full-cycle shooting G(w; cond = [E0, xdot_c, thetadot1], p): the residual,
     its Jacobian and its derivative along a direction d of p (G, G_w, G_d, X_end; d = e_kt for k_t, the
     homotopy's direction for asymmetry), the apex-to-apex map's Jacobian pieces at fixed angles
-    (S_s, S_t, C_s, C_t, at poincare_steps), and the residual G with the events' crossing rates T
-    (_transversality) without derivatives, compiled to C where
-    that is possible (bounding.numerics.compiled), with the steps as loops."""
+    (S_s, S_t, C_s, C_t, at the shooting's own steps: _poincare), and the residual G with the events' crossing
+    rates T (_transversality) without derivatives, compiled to C where that is possible
+    (bounding.numerics.compiled), with the steps as loops.
+
+    The Poincare map has the shooting's steps because at half of them its multipliers were up to 1.3e-3 off at
+    400 J and low k_t (the hop at k_t 50, 60, 70.22: 1.3e-3, 2.7e-4, 1.4e-4 against 32 steps; case 2 and 3 at
+    k_t 60: 1.4e-4, 1.7e-4), periods of 0.31-0.39 s; at 16 steps they agree with 32 to 3.6e-7 there (at k_t 50;
+    1e-7 at 60 and 70.22)."""
     looped = CC.active()
     tag = _tag(kind, segments, steps, asymmetric)
 
-    def build():  # the newton and residual functions from one symbolic cycle; the Poincare map at its own steps
-        cycle, at = _cycle(kind, segments, steps, looped, asymmetric), poincare_steps(steps)
+    def build():  # the newton and residual functions from one symbolic cycle; the Poincare map at its steps
+        cycle = _cycle(kind, segments, steps, looped, asymmetric)
         newton = _newton(cycle, f"gait_shooting_{tag}", by_columns=not looped)
         check()  # each piece's Jacobian is an uninterruptible tenth of a second or more: the budget between them
-        poincare = _poincare(kind, segments, at, looped, f"gait_poincare_{_tag(kind, segments, at, asymmetric)}",
-                             asymmetric)
+        poincare = _poincare(kind, segments, steps, looped, f"gait_poincare_{tag}", asymmetric)
         check()
         return newton, poincare, _residual(cycle, f"gait_residual_{tag}")
 
     return CC.cached_many(f"gait_{tag}", build)
 
 
-def poincare_steps(steps: int) -> int:
-    """Steps per phase of the Poincare map's Jacobian for a gait shot with `steps`: half of them (at least 4). Its
-    multipliers then differ from those at four times the steps by 2.5e-11 to 2.6e-8 (measured on eleven
-    gaits, flexible and rigid: hops and bounding at 0.3-1.0 m/s, k_t 50-1000; 5.7e-9 for a fore/hind
-    asymmetric one, m1 : m2 = 1.05 : 0.95; 4.6e-13 for one shot at 32 steps; with the shooting's own 16
-    steps, 1e-13 to 1.5e-12 against 32), for half the time (5-6 against 10-11 ms a bounding gait)."""
-    return max(4, steps // 2)
-
-
-@functools.lru_cache(maxsize=None)
 def located_poincare(kind: str, segments: tuple, steps: int, asymmetric: bool = False) -> ca.Function:
-    """The Poincare map (_poincare) at the shooting's own steps, its multipliers to about 1e-12: for locating
-    Floquet crossings along a family, whose k_t is wanted to continuation.SPECIAL_TOLERANCE (poincare_steps'
-    multipliers, 1e-8 off, moved a slow crossing of +1 on Fig. 7 by 1.7e-6 in k_t). Its own library, built
-    on first use."""
-    tag = _tag(kind, segments, steps, asymmetric)
-    return CC.cached(f"gait_poincare_located_{tag}",
-                     lambda: _poincare(kind, segments, steps, CC.active(), f"gait_poincare_{tag}", asymmetric))
+    """The Poincare map of the shooting at `steps` (full_shooting's), for locating Floquet crossings along a
+    family, whose k_t is wanted to continuation.SPECIAL_TOLERANCE."""
+    return full_shooting(kind, segments, steps, asymmetric)[1]
 
 
 def _residual(cycle, name):
@@ -294,3 +292,21 @@ def swap(segments, w, k):
     w = np.array(w, float)
     w[3 + k] = 0.0
     return tuple(new), w
+
+
+def split(segments, w, flips=(), keep=()):
+    """(segments, w) with every segment that ends on two events at once split in two (the second of
+    duration 0); flips: the indices of those segments whose second event goes first; keep: those left
+    whole."""
+    new, taus, zero = [], [], []
+    tau = durations(w, segments)
+    for k, seg in enumerate(segments):
+        if len(seg.guards) == 2 and k not in keep:
+            a, b = seg.guards[::-1] if k in flips else seg.guards
+            new += [Segment(seg.mode, (a,)), Segment(after_event(seg.mode, a), (b,))]
+            taus += [tau[k], 0.0]
+            zero.append((k, len(new) - 1))
+        else:
+            new.append(seg)
+            taus.append(tau[k])
+    return tuple(new), np.r_[w[:3], taus, w[3 + len(segments):]], zero

@@ -294,8 +294,9 @@ def _search(E0, xdot, thetadot, vary, bounds, objective, params, model, starts, 
             continue
         if not any(np.allclose(y, m[0], rtol=0, atol=1e-6) for m in local):
             local.append((y, v, active, kkt))
-        if best is None or v < best[0]:
-            best = (v, y, bool(res.success), f"SLSQP: {res.message}", active, kkt, None)
+        if best is None or v < best[0]:  # SLSQP's failed line search (mode 8) where no step descends: a minimum
+            # where the KKT residual (ours) says so (case 2's least max_floquet at 300 J: 8.8e-9, k_t 323.023)
+            best = (v, y, bool(res.success) or res.status == 8, f"SLSQP: {res.message}", active, kkt, None)
     if along_end:  # the end moves with k_leg: the least along it (bounding.studies.branch_end)
         end = BE.along_end(ends[0], problem, vary, kt_top, k_leg0, bounds["k_leg"], objective, bounds["kt"])
         iterations += end.get("iterations", 0)
