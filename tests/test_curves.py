@@ -281,7 +281,7 @@ def test_a_turn_located_beyond_the_boxs_edge_is_not_listed(monkeypatch):
 
 
 def test_the_hops_period_doubling_curve_has_a_multiplier_at_minus_one_and_meets_the_family_elsewhere():
-    """The hop's Floquet -1 crossing (k_t 396.8 at 300 J, Fig. 7) continued over E0 in [298, 302] J: each
+    """The hop's Floquet -1 crossing (k_t 397.85 at 300 J, Fig. 7) continued over E0 in [298, 302] J: each
     member's own multipliers (from its confirmation) hold -1, and the curve meets the crossing the family
     locates at 301 J by bisection on its members."""
     from bounding.gait.family import gait_family
