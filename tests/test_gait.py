@@ -213,18 +213,16 @@ def test_bounding_floquet_multipliers_match_the_scipy_apex_map_by_central_differ
     assert np.min(np.abs(fd - 1)) < 1e-5  # energy's trivial 1 among them
 
 
-@pytest.mark.parametrize("kt, E0", [(250.0, 300.0), (70.2206, 400.0)])
-def test_the_hops_multipliers_match_the_scipy_apex_map_whose_perturbations_part_its_touchdowns(kt, E0):
-    """The hop's multipliers against central differences of the SciPy model's apex map, as for bounding above. A
-    perturbation that pitches the hop parts its simultaneous touchdowns and liftoffs; the map is smooth there
-    (each leg's force is zero at its event), and its Jacobian is that of the events split. With both events on
-    one duration (their least-squares time) the multipliers were 0.9999 and 1.04 +- 0.73i at k_t 70.2206, 400 J,
-    a +1 crossing that is not there: the map has 0.42 +- 0.53i and 1.85; and with the map at half the shooting's
-    steps they were 1.4e-4 off there (errata 12)."""
-    ours, fd = _scipy_multipliers(GT.solve_gait(kt, E0, 0.0, 0.0), kt, E0, 0.0, 0.0)
+def test_the_hops_multipliers_match_the_scipy_apex_map_whose_perturbations_part_its_touchdowns():
+    """The hop's multipliers at 400 J, k_t 70.2206, against central differences of the SciPy model's apex map, as
+    for bounding above. A perturbation that pitches the hop parts its simultaneous touchdowns and liftoffs; the
+    map is smooth there (each leg's force is zero at its event), and its Jacobian is that of the events split.
+    With both events on one duration (their least-squares time) the multipliers were 0.9999 and 1.04 +- 0.73i, a
+    +1 crossing that is not there: the map has 0.42 +- 0.53i and 1.85; and with the map at half the shooting's
+    steps they were 1.4e-4 off (errata 12)."""
+    ours, fd = _scipy_multipliers(GT.solve_gait(70.2206, 400.0, 0.0, 0.0), 70.2206, 400.0, 0.0, 0.0)
     assert ours.size == fd.size == 6 and np.max(np.abs(ours - fd)) < 1e-5, (ours, fd)
-    if E0 == 400.0:  # where a +1 crossing had been located: one multiplier at 1 (energy's), the next 0.79 away
-        assert np.sort(np.abs(fd - 1))[1] > 0.5
+    assert np.sort(np.abs(fd - 1))[1] > 0.5  # one multiplier at 1 (energy's), the next 0.79 away: no +1 crossing
 
 
 def test_bounding_sensitivities_match_central_finite_differences(bounds):

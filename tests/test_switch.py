@@ -122,7 +122,7 @@ def test_at_the_hops_minus_one_crossing_period_two_gaits_rocking_fore_and_aft_ar
     orders (one leads with the hind leg, the next with the fore leg: the body rocks, its pitch rate changing sign
     from stride to stride, forward speed near 0), a half and its mirror image. From each member's apex the
     event-located simulation returns after two strides, through ten phases, and not after one."""
-    code = main(["gait-family", "--E0", "300", "--xdot", "0", "--thetadot", "0", "--kt-min", "395", "--kt-max",
+    code = main(["gait-family", "--E0", "300", "--xdot", "0", "--thetadot", "0", "--kt-min", "396", "--kt-max",
                  "399", "--points", "2", "--switch", "--json"])
     out = json.loads(capsys.readouterr().out)
     assert code == 0

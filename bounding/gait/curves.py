@@ -20,7 +20,7 @@ import numpy as np
 from bounding.gait.branch import MAX_LEVEL, as_guess
 from bounding.gait.family import gait_family
 from bounding.gait.model import EVENTS, validate
-from bounding.gait.segments import full_shooting, kt_direction, located_poincare, transversal_events
+from bounding.gait.segments import coarse_poincare, full_shooting, kt_direction, located_poincare, transversal_events
 from bounding.gait.shooting import bordered, extra_rows, shoot
 from bounding.numerics.buffered import buffered
 from bounding.numerics.curves import REUSE, Plane, Seed, SpecialCurves, augmented, bordered_fold, trace_seeds
@@ -117,11 +117,10 @@ def floquet_test(gait, kind, axis: Axis, poincare_of):
 
 
 def _coarse_poincare(model, segments, steps, asymmetric):
-    """The Poincare pieces of the 16-step shooting (segments.full_shooting) for a Floquet curve's differenced row
-    at any of its steps: the row's error slows the corrector only, and a point at 32 steps costs the 16-step
-    map, not the 32-step one (case 2's low-k_t -1 curve, with the map then at 8 steps: 45 -> 57 corrector
+    """The Poincare pieces at segments.COARSE_STEPS a phase for a Floquet curve's differenced row at any of its
+    steps: the row's error slows the corrector only (case 2's low-k_t -1 curve at 32 steps: 45 -> 57 corrector
     iterations at 127 instead of 218 ms, 10.5 -> 8.0 s)."""
-    return full_shooting(model, segments, min(steps, 16), asymmetric)[1]
+    return coarse_poincare(model, segments, asymmetric)
 
 
 def _member(gait, axis: Axis):

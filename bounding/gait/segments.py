@@ -171,6 +171,19 @@ def located_poincare(kind: str, segments: tuple, steps: int, asymmetric: bool = 
     return full_shooting(kind, segments, steps, asymmetric)[1]
 
 
+COARSE_STEPS = 8  # steps per phase of coarse_poincare
+
+
+@functools.lru_cache(maxsize=None)
+def coarse_poincare(kind: str, segments: tuple, asymmetric: bool = False) -> ca.Function:
+    """The Poincare map at COARSE_STEPS a phase (its multipliers 1e-8 to 1e-3 off, full_shooting), for a Floquet
+    curve's differenced row, whose error slows the corrector only: at the shooting's 16 steps Fig. B1's three
+    panels took 101 s against 65 s. Its own library, built on first use."""
+    tag = _tag(kind, segments, COARSE_STEPS, asymmetric)
+    return CC.cached(f"gait_poincare_coarse_{tag}",
+                     lambda: _poincare(kind, segments, COARSE_STEPS, CC.active(), f"gait_poincare_{tag}", asymmetric))
+
+
 def _residual(cycle, name):
     """(w, cond, p) -> (G, T) of the full-cycle shooting (a _cycle), without derivatives: a start checked at a
     ninth of the cost; T the events' crossing rates (_transversality), for the branch's grazing tests."""

@@ -186,10 +186,11 @@ def _first_stride(two: Gait) -> Gait:
                 steps=two.steps, asymmetric=two.asymmetric)
 
 
-def switched(fam, members: int = 5, progress: bool = False) -> list:
+def switched(fam, members: int = 5, progress: bool = False, within: float | None = None) -> list:
     """The branches born at a family's period doublings (its Floquet -1 crossings), each traced over the
-    family's k_t range, and what is born at its +1 crossings (branched: a fold of the gaits at fixed angles,
-    said with its evidence, or a branch point whose other branch is not started). progress: a bar of the
+    family's k_t range (within: only over the crossing's k_t times 1 -+ within, inside it), and what is born at
+    its +1 crossings (branched: a fold of the gaits at fixed angles, said with its evidence, a branch that parts
+    simultaneous events, or a branch point whose other branch is not started). progress: a bar of the
     crossings on a terminal, naming the one being switched at."""
     lo, hi = float(fam.kts[0]), float(fam.kts[-1])
     crossings = [(test, gait) for test, _, _, gait in fam.located if test in ("floquet_-1", "floquet_+1")]
@@ -200,8 +201,9 @@ def switched(fam, members: int = 5, progress: bool = False) -> list:
             bar.set_postfix_str(f"{test} at k_t {gait.kt:.6g}")
         at = next((sp for sp in fam.special_points if sp.get("test") == test and abs(sp["kt"] - gait.kt) <= 1e-9
                    * gait.kt), {"kind": "floquet_crossing", "kt": gait.kt, "test": test})
-        out.append(period_doubled(gait, lo, hi, members, at=at) if test == "floquet_-1" else
-                   branched(gait, at, lo, hi, members))
+        a, b = (lo, hi) if within is None else (max(lo, gait.kt * (1 - within)), min(hi, gait.kt * (1 + within)))
+        out.append(period_doubled(gait, a, b, members, at=at) if test == "floquet_-1" else
+                   branched(gait, at, a, b, members))
         if bar is not None:
             bar.update(1)
     if bar is not None:

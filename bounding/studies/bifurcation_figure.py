@@ -1,6 +1,7 @@
-"""Fig. B2: the period doublings of Fig. 7's E0 = 300 J bounding branches (cases 2 and 3) with the period-2
-gaits born there (bounding.gait.switch), against k_t near each crossing: the hind leg's vertical impulse and
-the period and the largest Floquet modulus (stability: above 1 unstable), each per stride."""
+"""Fig. B2: the period doublings of Fig. 7's E0 = 300 J branches (the hop and cases 2 and 3) with the period-2
+gaits born there (bounding.gait.switch; the hop's part its simultaneous events, bounding.gait.parting), against
+k_t near each crossing: the hind leg's vertical impulse and the period and the largest Floquet modulus
+(stability: above 1 unstable), each per stride."""
 from __future__ import annotations
 
 import math
@@ -14,13 +15,15 @@ from bounding.numerics.pool import parallel_map
 from bounding.studies import figure_io
 
 ZOOM = 0.015  # the panels' k_t range: the crossing's k_t times 1 -+ ZOOM
+TRACED = 0.05  # each period-2 branch traced over the crossing's k_t times 1 -+ TRACED (the bounding cases' end
+# within 2.4 %: case 3's upper one at 339.63 for its crossing at 331.94)
 PERIOD_ONE = 9  # period-1 gaits solved across it, from the crossing's gait
 
 
 def _branches(fam):
     """(the family's Floquet -1 crossing gaits, their switched branches, period-1 gaits near each)."""
     out = []
-    for b in switched(fam, members=8):
+    for b in switched(fam, members=8, within=TRACED):
         gait = b.gait
         near = [shoot(float(kt), gait.E0, gait.xdot, gait.thetadot, params=gait.params, model=gait.model, guess=gait)
                 for kt in gait.kt * np.linspace(1 - ZOOM, 1 + ZOOM, PERIOD_ONE)]
@@ -37,14 +40,14 @@ def _per_stride(g):
 
 def fig_b2(out: pathlib.Path, params, families: dict, cases) -> pathlib.Path:
     """families: (xdot, thetadot) -> the E0 = 300 J gait family of Fig. 7 (with its Floquet crossings located);
-    cases: Fig. 7's (xdot, thetadot, color, label) of the bounding cases. PNG and CSV; the PNG's path."""
+    cases: Fig. 7's (xdot, thetadot, color, label) of its cases, one row each. PNG and CSV; the PNG's path."""
     plt = figure_io.plt()
-    bounding = [c for c in cases if c[0] != 0.0]
-    results = parallel_map(_branches, [families[(xd, thd)] for xd, thd, _, _ in bounding])
-    fig, axes = plt.subplots(len(bounding), 3, figsize=(15, 4.2 * len(bounding)), squeeze=False)
+    shown = list(cases)  # the hop too: its period-2 gaits part its touchdowns
+    results = parallel_map(_branches, [families[(xd, thd)] for xd, thd, _, _ in shown])
+    fig, axes = plt.subplots(len(shown), 3, figsize=(15, 4.2 * len(shown)), squeeze=False)
     rows = []
     labels = ("hind vertical impulse per stride [N s]", "period per stride [s]", "largest Floquet modulus per stride")
-    for r, ((xd, thd, color, label), found) in enumerate(zip(bounding, results)):
+    for r, ((xd, thd, color, label), found) in enumerate(zip(shown, results)):
         if not found:
             axes[r, 0].text(0.5, 0.5, "no Floquet -1 crossing located on this branch", transform=axes[r, 0].transAxes,
                             ha="center")
@@ -70,8 +73,8 @@ def fig_b2(out: pathlib.Path, params, families: dict, cases) -> pathlib.Path:
             axes[r, k].set_ylabel(labels[k])
             axes[r, k].set_title(f"{label.split(':')[0]}, E0 = 300 J", fontsize=10)
         axes[r, 0].legend(fontsize=8)
-    fig.suptitle("Fig. B2: period doubling of the bounding branches (Fig. 7, 300 J) and the period-2 gaits born "
-                 "there, at the crossing's touchdown angles")
+    fig.suptitle("Fig. B2: period doubling of Fig. 7's branches at 300 J and the period-2 gaits born there, at the "
+                 "crossing's touchdown angles")
     fig.tight_layout()
     png = figure_io.save(plt, fig, out, "figB2", None, None, dpi=110)
     with figure_io.atomic(out / "figB2.csv") as tmp:
