@@ -15,7 +15,7 @@ from bounding.numerics.pool import parallel_map
 from bounding.studies import figure_io
 
 ZOOM = 0.015  # the panels' k_t range: the crossing's k_t times 1 -+ ZOOM
-TRACED = 0.05  # each period-2 branch traced over the crossing's k_t times 1 -+ TRACED (the bounding cases' end
+TRACED = 0.03  # each period-2 branch traced over the crossing's k_t times 1 -+ TRACED (the bounding cases' end
 # within 2.4 %: case 3's upper one at 339.63 for its crossing at 331.94)
 PERIOD_ONE = 9  # period-1 gaits solved across it, from the crossing's gait
 
