@@ -97,7 +97,9 @@ def switch_branch(special_point, *, kt_min=None, kt_max=None, members=5, params=
     """The branch born at a special point of a gait family (`gait-family --switch`; bounding.gait.switch): at a
     Floquet -1 crossing (special_point as in GaitFamily.special_points, or its JSON), the period-2 gaits at
     its touchdown angles, traced over [kt_min, kt_max] (default: half to twice its k_t); at a +1 crossing,
-    whether another branch passes at its touchdown angles (switch.branched), with the evidence."""
+    whether another branch passes at its touchdown angles (switch.branched), with the evidence. At a crossing of a
+    gait whose events are simultaneous (the hop), the branch that parts them (bounding.gait.parting; at a +1
+    crossing traced over [kt_min, kt_max], default its k_t -+ 20 %)."""
     import math
 
     from bounding.gait.shooting import shoot
@@ -115,7 +117,7 @@ def switch_branch(special_point, *, kt_min=None, kt_max=None, members=5, params=
     if special_point["test"] == "floquet_+1":
         if not gait.found:
             raise ValueError(f"no gait at k_t = {m['kt']:.6g}: {gait.message}")
-        return branched(gait, at=special_point)
+        return branched(gait, at=special_point, kt_lo=kt_min, kt_hi=kt_max, members=members)
     if not gait.found or not any(abs(complex(v) + 1) < 1e-4 for v in gait.floquet):
         raise ValueError(f"no gait with a Floquet multiplier at -1 at k_t = {m['kt']:.6g}: {gait.message}")
     kt = gait.kt
