@@ -21,14 +21,13 @@ s = 0, and the order of the two events is the one in which that duration grows a
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from bounding.numerics.buffered import Buffered, buffered
 from bounding.numerics.continuation import tangent, trace
-from bounding.gait.branch import as_guess, duration_tests, grazing_tests, on_curve
+from bounding.gait.branch import angles_in_range, as_guess, duration_tests, grazing_tests, on_curve
 from bounding.gait.result import Gait
 from bounding.gait.segments import full_shooting, shooting_once, split, swap
 from bounding.gait.shooting import TOLERANCE, bordered, extra_rows, shoot
@@ -137,7 +136,7 @@ def trace_homotopy(start: Gait, line: Homotopy, s_values, max_folds: int = 12) -
         tests = duration_tests(gait) + grazing_tests(gait, line.at)  # a phase or a crossing rate through zero
         ds, ds_max = line.steps()
         curve = trace(_system(gait, line), X0, lo=-1e-9, hi=hi, tests=tests, tol=TOLERANCE, ds=ds, ds_max=ds_max,
-                      feasible=_angles_in_range, max_level=1, show=lambda u: f"s = {u:.6g}", max_folds=max_folds)
+                      feasible=angles_in_range, max_level=1, show=lambda u: f"s = {u:.6g}", max_folds=max_folds)
         pieces.append((gait, curve))
         terminal = [sp for sp in curve.specials if sp.kind in ("branch_end", "grazing")]
         if terminal:  # the located end belongs to the curve: members up to it are interpolated from it
@@ -159,10 +158,6 @@ def trace_homotopy(start: Gait, line: Homotopy, s_values, max_folds: int = 12) -
         X0 = np.r_[swapped[1], ends[-1].X[-1]]
     members = [start if s == 0 else _member(pieces, line, float(s)) for s in s_values]
     return AsymmetryBranch(line, s_values, members, specials, pieces)
-
-
-def _angles_in_range(X) -> bool:
-    return bool(np.all(np.abs(X[1:3]) < math.pi / 2))
 
 
 def _with(gait, segments, w) -> Gait:

@@ -79,10 +79,14 @@ def grazing_tests(gait, p_of=None):
 MAX_SEQUENCE_CHANGES = 4  # phase-sequence changes followed along one direction of a branch
 
 
+def angles_in_range(X) -> bool:
+    """Are the touchdown angles of the unknowns X (w[1:3] first) inside (-pi/2, pi/2), where a leg can land?"""
+    return bool(np.all(np.abs(X[1:3]) < math.pi / 2))
+
+
 def _traced(gait: Gait, X0, lo, hi, direction):
     """One direction of the branch of gait's phase sequence from X0 = [w, log k_t]; a located end closes the
     curve (the grid points before it are answered from the curve). The curve knows its gait (`gait`)."""
-    angles_in_range = lambda X: bool(np.all(np.abs(X[1:3]) < math.pi / 2))  # noqa: E731
     c = trace(_system(gait), X0, lo=lo - 1e-9, hi=hi + 1e-9, direction=direction, tol=TOLERANCE, ds_max=0.3,
               tests=duration_tests(gait) + grazing_tests(gait), feasible=angles_in_range, max_level=MAX_LEVEL)
     ends = [sp for sp in c.specials if sp.kind in ("branch_end", "grazing") and sp.after == len(c.X) - 1]

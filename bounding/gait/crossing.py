@@ -13,12 +13,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from bounding.gait.branch import angles_in_range, duration_tests
 from bounding.gait.result import Gait
 from bounding.gait.model import section_indices
 from bounding.gait.segments import full_shooting, kt_direction, residual_once
-from bounding.gait.shooting import residual_slope, shoot
+from bounding.gait.shooting import TOLERANCE, residual_slope, shoot
 from bounding.numerics.buffered import buffered
-from bounding.numerics.continuation import arclength_scale
+from bounding.numerics.continuation import arclength_scale, trace
 
 RANK_DROP = 1e-5  # the two-stride Jacobian's second-smallest singular value, relative, at a period doubling
 GIVE_UP = (8, 1e-6)  # a first point beside a crossing whose Newton iteration is still above 1e-6 after 8 steps is
@@ -151,3 +152,37 @@ def on_switched(test, n):
     from dataclasses import replace
 
     return replace(test, fn=lambda X, level, t, f=test.fn: f(np.r_[X[:n], X[-1]], level, t))
+
+
+def along(system, X0, v, scale):
+    """(Y, step, level) -> the fixed-angle system bordered by v . (Y - X*) / scale = step: for a first point
+    beside the crossing X* in the direction v (scaled unknowns), by bounding.numerics.newton.solve."""
+    def bordered_along(Y, step, level):
+        H, JY = system(Y, level)
+        return np.r_[H, v @ ((Y - X0) / scale) - step], np.vstack([JY, v / scale]), None
+    return bordered_along
+
+
+def traced_half(system, shot: Gait, angles, X0, X1, toward, scale, base: Gait, kt_lo, kt_hi, keep, members, *,
+                level, ds, ds_max, max_level):
+    """(curve, its end: end_of, its members) of one half of the branch born at X*: from its first point X1
+    (solved at `level`, on the side `toward` points to) traced in k_t away from the crossing over [kt_lo, kt_hi]
+    with the duration tests of `shot` (its system's gait), X1 its first point; `members` gaits along it, evenly by
+    its points, solved and confirmed, those that keep(g) holds for."""
+    n = len(shot.w)
+    t = np.linalg.svd(system(X1, level)[1] * scale)[2][-1]
+    direction = 1 if (t if t @ toward >= 0 else -t)[-1] >= 0 else -1  # away from the crossing
+    curve = trace(system, X1, lo=math.log(kt_lo) - 1e-9, hi=math.log(kt_hi) + 1e-9, direction=direction,
+                  tol=TOLERANCE, ds=ds, ds_max=ds_max, tests=[on_switched(test, n) for test in duration_tests(shot)],
+                  level=level, feasible=angles_in_range, max_level=max_level,
+                  scale=arclength_scale_at(X1, X0, n, base))
+    shift = 0
+    if not np.allclose(curve.X[0], X1):
+        curve.X, curve.levels, shift = np.vstack([X1, curve.X]), [level] + list(curve.levels), 1
+    end = end_of(curve, lambda i: member_at_point(shot, angles, curve.X[i + shift], curve.levels[i + shift], n))
+    found = []
+    for i in np.unique(np.linspace(0, len(curve.X) - 1, min(members, len(curve.X))).round().astype(int)):
+        g = member_at_point(shot, angles, curve.X[i], curve.levels[i], n)
+        if g.found and keep(g):
+            found.append(g)
+    return curve, end, found

@@ -14,18 +14,14 @@ phase's duration vanishes or the range ends; its members are solved and confirme
 simulation like every gait."""
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
-from bounding.gait.branch import duration_tests
-from bounding.gait.crossing import (FOLD_STEP, GIVE_UP, RANK_DROP, SwitchedBranch, arclength_scale_at, at_crossing,
-                                    end_of, member_at_point, on_switched)
+from bounding.gait.branch import angles_in_range
+from bounding.gait.crossing import FOLD_STEP, GIVE_UP, RANK_DROP, SwitchedBranch, along, at_crossing, traced_half
 from bounding.gait.model import EVENTS
 from bounding.gait.result import Gait
 from bounding.gait.segments import split
 from bounding.gait.shooting import TOLERANCE
-from bounding.numerics.continuation import trace
 from bounding.numerics.newton import solve
 
 PARTED = 1e-9  # s: a member whose inserted phases are all longer than this parts the events (SIMULTANEOUS's scale)
@@ -71,38 +67,24 @@ def parted_branches(out: SwitchedBranch, base: Gait, kt_lo: float, kt_hi: float,
                         f"values {values}): no branch parting them is born here")
         return False
     _, inserted, ks = _parted(base)
-    n, sequences, ends, found = len(shot.w), [], [], []
-    feasible = lambda Y: bool(np.all(np.abs(Y[1:3]) < math.pi / 2))  # noqa: E731
+    sequences, ends, found = [], [], []
     for side in (+1, -1):
         flips = tuple(k for k, j in zip(ks, inserted) if side * (d * scale)[j] < 0)
         shot, system, X0, scale, _, v = _direction(base, gait, angles, flips)
         if v is None or np.any((v * scale)[inserted] <= 0):
             continue  # not all inserted phases grow on this side in one order
 
-        def on_branch(Y, step, level, v=v, system=system, X0=X0, scale=scale):
-            H, JY = system(Y, level)
-            return np.r_[H, v @ ((Y - X0) / scale) - step], np.vstack([JY, v / scale]), None
-
+        on_branch = along(system, X0, v, scale)
         sol = solve(lambda Y: on_branch(Y, FOLD_STEP, 0), X0 + FOLD_STEP * v * scale, tol=TOLERANCE, max_iter=40,
-                    feasible=feasible, give_up=GIVE_UP)
+                    feasible=angles_in_range, give_up=GIVE_UP)
         if not sol.converged or np.any(sol.x[inserted] <= 0):
             continue
-        X1 = sol.x
-        t = np.linalg.svd(system(X1, 0)[1] * scale)[2][-1]
-        direction = 1 if (t if t @ v >= 0 else -t)[-1] >= 0 else -1  # away from the crossing
-        curve = trace(system, X1, lo=math.log(kt_lo) - 1e-9, hi=math.log(kt_hi) + 1e-9, direction=direction,
-                      tol=TOLERANCE, ds=0.05, ds_max=0.3, tests=[on_switched(test, n) for test in duration_tests(shot)],
-                      feasible=feasible, max_level=1, scale=arclength_scale_at(X1, X0, n, base))
-        shift = 0
-        if not np.allclose(curve.X[0], X1):
-            curve.X, curve.levels, shift = np.vstack([X1, curve.X]), [0] + list(curve.levels), 1
+        curve, end, kept = traced_half(system, shot, angles, X0, sol.x, v, scale, base, kt_lo, kt_hi,
+                                       lambda g, sh=shot: bool(np.all(g.w[inserted] > PARTED)) and keep(g, sh),
+                                       members, level=0, ds=0.05, ds_max=0.3, max_level=1)
         out.curves.append(curve)
-        ends.append(end_of(curve, lambda i, c=curve, k=shift, sh=shot: member_at_point(sh, angles, c.X[i + k],
-                                                                                      c.levels[i + k], n)))
-        for i in np.unique(np.linspace(0, len(curve.X) - 1, min(members, len(curve.X))).round().astype(int)):
-            g = member_at_point(shot, angles, curve.X[i], curve.levels[i], n)
-            if g.found and np.all(g.w[inserted] > PARTED) and keep(g, shot):
-                found.append(g)
+        ends.append(end)
+        found += kept
         sequences.append(" -> ".join(EVENTS[e] for seg in shot.segments for e in seg.guards))
     if not sequences:
         out.message += (f"; with its simultaneous events parted the system's null space is two-dimensional (its "

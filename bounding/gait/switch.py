@@ -21,13 +21,12 @@ import math
 import numpy as np
 
 from bounding.gait.asymmetry import lifted
-from bounding.gait.branch import duration_tests
-from bounding.gait.crossing import (FOLD_STEP, GIVE_UP, RANK_DROP, SwitchedBranch, arclength_scale_at, at_crossing,
-                                    doubled, end_of, is_period_two, member_at_point, on_switched)
+from bounding.gait.branch import angles_in_range
+from bounding.gait.crossing import (FOLD_STEP, GIVE_UP, RANK_DROP, SwitchedBranch, along, at_crossing, doubled,
+                                    is_period_two, member_at_point, traced_half)
 from bounding.gait.parting import parted_branches, simultaneous
 from bounding.gait.result import Gait
 from bounding.gait.shooting import TOLERANCE
-from bounding.numerics.continuation import trace
 from bounding.numerics.newton import solve
 from bounding.numerics.progress import progress as progress_bar
 
@@ -36,9 +35,9 @@ STEPS = (1e-2, 2e-2, 5e-3)  # v . (X - X*) of the first period-2 point (X scaled
 
 def period_two_direction(gait: Gait):
     """(the gait in the two-stride system's model, its two-stride form, the system (fixed_angle_system), X*, the
-    unknowns' scale, the singular values (unit columns), v) at `gait`'s -1 crossing: v the period-2 branch's direction in
-    the scaled unknowns, None where the system keeps its rank (second-smallest singular value above
-    RANK_DROP)."""
+    unknowns' scale, the singular values (unit columns), v) at `gait`'s -1 crossing: v the period-2 branch's
+    direction in the scaled unknowns, None where the system keeps its rank (second-smallest singular value
+    above RANK_DROP)."""
     # the flexible body's apex in the asymmetric model's unknowns: theta2(0), thetadot2(0) free of (31), whose
     # R-symmetric apex a period-2 gait need not have (with them, and xdot, thetadot1, the whole energy level)
     one, K = lifted(gait) if gait.model == "flexible" else gait, len(gait.segments)
@@ -62,7 +61,7 @@ def period_doubled(gait: Gait, kt_lo: float, kt_hi: float, members: int = 5, at:
     out = SwitchedBranch("period_doubled", at or {"kind": "floquet_crossing", "kt": gait.kt, "test": "floquet_-1"},
                          angles=tuple(float(a) for a in angles), gait=gait)
     one, two, system, X0, scale, s, v = period_two_direction(gait)
-    K, n = len(gait.segments), len(two.w)
+    n = len(two.w)
     if v is None:
         out.message = (f"the two-stride system keeps its rank at k_t = {gait.kt:.6g} (its second-smallest singular "
                        f"value is {s[-2] / s[0]:.2e} of the largest, its columns of unit length): no period-2 branch "
@@ -72,19 +71,15 @@ def period_doubled(gait: Gait, kt_lo: float, kt_hi: float, members: int = 5, at:
                 _first_stride(shot), g.w, (g.xdot, g.thetadot), g.kt))
         return out
 
-    def on_branch(Y, step, level):
-        H, JY = system(Y, level)
-        return np.r_[H, v @ ((Y - X0) / scale) - step], np.vstack([JY, v / scale]), None
-
-    feasible = lambda Y: bool(np.all(np.abs(Y[1:3]) < math.pi / 2))  # noqa: E731
+    on_branch = along(system, X0, v, scale)
     messages = []
     for side in (+1, -1):  # the branch on both sides of the crossing, each traced away from it
         # near the crossing the system is nearly singular: a step further off where Newton does not converge,
         # the flow's steps doubled where it leaves a residual floor above the tolerance
         for level, step in ((0, STEPS[0]), (1, STEPS[0]), (0, STEPS[1]), (1, STEPS[1]), (1, STEPS[2])):
             sol = solve(lambda Y: on_branch(Y, side * step, level), X0 + side * step * v * scale, tol=TOLERANCE,
-                        max_iter=40, feasible=feasible, give_up=GIVE_UP)  # Gauss-Newton: two or three steps where
-            # it converges (case 2's: two)
+                        max_iter=40, feasible=angles_in_range, give_up=GIVE_UP)  # Gauss-Newton: two or three
+            # steps where it converges (case 2's: two)
             if sol.converged:
                 break
         if not sol.converged:
@@ -95,20 +90,12 @@ def period_doubled(gait: Gait, kt_lo: float, kt_hi: float, members: int = 5, at:
         if not is_period_two(one, X1[:n], X1[n:n + 2], math.exp(X1[-1])):
             messages.append(f"the gait solved beside k_t = {gait.kt:.6g} is the period-1 gait run twice")
             continue
-        t = np.linalg.svd(system(X1, level)[1] * scale)[2][-1]
-        direction = 1 if (t if t @ (side * v) >= 0 else -t)[-1] >= 0 else -1  # away from the crossing
-        curve = trace(system, X1, lo=math.log(kt_lo) - 1e-9, hi=math.log(kt_hi) + 1e-9, direction=direction,
-                      tol=TOLERANCE, ds=0.2, ds_max=1.0, tests=[on_switched(test, n) for test in duration_tests(two)],
-                      level=level, feasible=feasible, max_level=2, scale=arclength_scale_at(X1, X0, n, one))
-        shift = 0
-        if not np.allclose(curve.X[0], X1):
-            curve.X, curve.levels, shift = np.vstack([X1, curve.X]), [level] + list(curve.levels), 1
+        curve, end, found = traced_half(system, two, angles, X0, X1, side * v, scale, one, kt_lo, kt_hi,
+                                        lambda g: is_period_two(one, g.w, (g.xdot, g.thetadot), g.kt), members,
+                                        level=level, ds=0.2, ds_max=1.0, max_level=2)
         out.curves.append(curve)
-        out.ends.append(end_of(curve, lambda i, c=curve, k=shift: member_at_point(two, angles, c.X[i + k], c.levels[i + k], n)))
-        for i in np.unique(np.linspace(0, len(curve.X) - 1, min(members, len(curve.X))).round().astype(int)):
-            g = member_at_point(two, angles, curve.X[i], curve.levels[i], n)
-            if g.found and is_period_two(one, g.w, (g.xdot, g.thetadot), g.kt):
-                out.members.append(g)
+        out.ends.append(end)
+        out.members += found
     out.members.sort(key=lambda g: g.kt)
     out.message = "; ".join(messages)
     return out
@@ -143,15 +130,11 @@ def branched(gait: Gait, at: dict | None = None, kt_lo: float | None = None, kt_
     v = Vt[-1]
     tangent_kt = float(v[-1] / np.linalg.norm(v))
 
-    def on_curve(Y, step, level):
-        H, JY = system(Y, level)
-        return np.r_[H, v @ ((Y - X0) / scale) - step], np.vstack([JY, v / scale]), None
-
-    feasible = lambda Y: bool(np.all(np.abs(Y[1:3]) < math.pi / 2))  # noqa: E731
+    on_curve = along(system, X0, v, scale)
     sides = []  # the gait solved and confirmed at each side's curve point, None where the point was not solved
     for side in (+1, -1):
         sol = solve(lambda Y: on_curve(Y, side * FOLD_STEP, 0), X0 + side * FOLD_STEP * v * scale, tol=TOLERANCE,
-                    max_iter=40, feasible=feasible, give_up=GIVE_UP)
+                    max_iter=40, feasible=angles_in_range, give_up=GIVE_UP)
         sides.append(member_at_point(one, angles, sol.x, 0, n) if sol.converged else None)
     kts = [g.kt for g in sides if g is not None and g.success]  # confirmed by the simulation
     same_side = len(kts) == 2 and (kts[0] - gait.kt) * (kts[1] - gait.kt) > 0

@@ -42,12 +42,11 @@ def fig_b2(out: pathlib.Path, params, families: dict, cases) -> pathlib.Path:
     """families: (xdot, thetadot) -> the E0 = 300 J gait family of Fig. 7 (with its Floquet crossings located);
     cases: Fig. 7's (xdot, thetadot, color, label) of its cases, one row each. PNG and CSV; the PNG's path."""
     plt = figure_io.plt()
-    shown = list(cases)  # the hop too: its period-2 gaits part its touchdowns
-    results = parallel_map(_branches, [families[(xd, thd)] for xd, thd, _, _ in shown])
-    fig, axes = plt.subplots(len(shown), 3, figsize=(15, 4.2 * len(shown)), squeeze=False)
+    results = parallel_map(_branches, [families[(xd, thd)] for xd, thd, _, _ in cases])
+    fig, axes = plt.subplots(len(cases), 3, figsize=(15, 4.2 * len(cases)), squeeze=False)
     rows = []
     labels = ("hind vertical impulse per stride [N s]", "period per stride [s]", "largest Floquet modulus per stride")
-    for r, ((xd, thd, color, label), found) in enumerate(zip(shown, results)):
+    for r, ((xd, thd, color, label), found) in enumerate(zip(cases, results)):
         if not found:
             axes[r, 0].text(0.5, 0.5, "no Floquet -1 crossing located on this branch", transform=axes[r, 0].transAxes,
                             ha="center")
