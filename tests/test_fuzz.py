@@ -107,33 +107,39 @@ def test_a_spent_budget_is_one_line_and_exit_3_within_a_second_of_it():
     assert code == 3 and out == "" and len(err.strip().splitlines()) == 1 and seconds < 2.0
 
 
-def test_an_unrolled_jacobian_keeps_the_time_budget_while_it_is_built():
-    """The virtual machine's shooting Jacobian of a long unrolled graph is built in forward sweeps of a few
-    directions with the budget checked between them (segments._jacobian): a budget that runs out during the
-    build stops it within a second, where one AD call over the whole graph took 1.75 s unchecked (a 1.5 s
-    gait-family command, fore/hind asymmetric, ran 3.75 s under load)."""
+def test_an_unrolled_jacobian_keeps_the_time_budget_while_it_is_built(monkeypatch):
+    """The virtual machine's shooting Jacobian of a long unrolled graph is built in forward sweeps of COLUMNS
+    directions with the budget checked before each (segments._jacobian), so no uninterruptible piece is more
+    than a sweep: one AD call over the whole graph took 1.75 s unchecked (a 1.5 s gait-family command,
+    fore/hind asymmetric, ran 3.75 s under load). Counted, not timed: a budget that runs out after the first
+    sweep stops the build there, and the swept Jacobian equals the whole one."""
     import casadi as ca
     import numpy as np
 
-    from bounding.gait.segments import _jacobian
-    from bounding.numerics.budget import BudgetExceeded, time_limit
+    from bounding.gait import segments
+    from bounding.numerics.budget import BudgetExceeded
 
     x = ca.MX.sym("x", 12)
     f = x
     for k in range(400):  # a long graph, as an unrolled flow is
         f = ca.sin(f) * ca.cos(ca.sum1(f)) + x * (k % 3)
-    t0 = time.perf_counter()
-    whole = ca.jacobian(f, x)
-    once = time.perf_counter() - t0
-    t0 = time.perf_counter()
+    checks, sweeps, jtimes = [], [], ca.jtimes
+
+    def expiring():  # the deadline passes once the first sweep is built
+        checks.append(len(sweeps))
+        if sweeps:
+            raise BudgetExceeded(0.0)
+
+    monkeypatch.setattr(segments, "check", expiring)
+    monkeypatch.setattr(ca, "jtimes", lambda *a: sweeps.append(1) or jtimes(*a))
     try:
-        with time_limit(0.3 * once):
-            _jacobian(f, x, by_columns=True)
+        segments._jacobian(f, x, by_columns=True)
         raise AssertionError("the budget did not stop the build")
     except BudgetExceeded:
         pass
-    assert time.perf_counter() - t0 < 0.75 * once + 0.1
-    fn = ca.Function("j", [x], [whole, _jacobian(f, x, by_columns=True)])
+    assert checks == [0, 1] and len(sweeps) == 1  # stopped before the second of 12 / COLUMNS = 3 sweeps
+    monkeypatch.setattr(segments, "check", lambda: None)
+    fn = ca.Function("j", [x], [ca.jacobian(f, x), segments._jacobian(f, x, by_columns=True)])
     a, b = fn(np.linspace(-1, 1, 12))
     assert np.allclose(np.array(a), np.array(b), rtol=1e-12, atol=1e-12)
 
