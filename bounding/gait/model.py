@@ -135,9 +135,12 @@ class GaitModel:
         once per model (12 s of gcc for the flexible body, 2 s for the rigid one), instead of a step in
         CasADi's MX in each system's library (the case-2 gait's Newton function 100M -> 54M instructions a
         call, 14 -> 9 ms; its Poincare map 68M -> 32M; the same numbers to the bit). The fore/hind asymmetric
-        models keep the MX step: their kernels took 48 s (flexible) and 13 s (rigid) of gcc."""
+        models' kernel is their MX step (_step_mx, calling the right-hand side) compiled as it is: expanded into
+        straight-line C it took 48 s (flexible) and 13 s (rigid) of gcc; as MX, 0.6 s, and a flexible
+        asymmetric gait's library, compiled then at GLUE_FLAGS around it, 1.3 s instead of 2.3-6.8 s, as fast to
+        call and the same numbers to the bit."""
         if self.asymmetric:
-            return self._step_mx
+            return CC.kernel(f"gait_step_{self._tag}", self._step_mx, expand=False)
         return CC.kernel(f"gait_step_{self._tag}", self.step)
 
     @functools.cached_property

@@ -93,11 +93,12 @@ def compiled(fn: ca.Function) -> ca.Function:
     return fn if path is None else _load(fn.name(), path)
 
 
-def kernel(name: str, fn: ca.Function) -> ca.Function:
-    """fn (an SX function) and its forward derivative in one direction in a library of their own, loaded back
-    as an External named name_<hash of their C source>: a library whose graph calls it (a loop over fn) links
-    against this one (_build) instead of holding fn's code, so the shooting systems of one model compile
-    fn once between them. fn itself where compilation is off or fails."""
+def kernel(name: str, fn: ca.Function, expand: bool = True) -> ca.Function:
+    """fn (an SX function; with expand=False an MX one) and its forward derivative in one direction in a library
+    of their own, loaded back as an External named name_<hash of their C source>: a library whose graph calls it
+    (a loop over fn) links against this one (_build) instead of holding fn's code, so the shooting systems of
+    one model compile fn once between them. fn itself where compilation is off or fails. expand=False: fn's MX
+    graph as it is (its calls to other functions kept as calls), not its straight-line SX expansion."""
     if not active():
         return fn
     known = _kernels.get((name, str(cache_dir())))
@@ -105,8 +106,8 @@ def kernel(name: str, fn: ca.Function) -> ca.Function:
         return _load(*known)
 
     def named(label):
-        sx = fn.sx_in()
-        return ca.Function(label, sx, fn.call(sx), fn.name_in(), fn.name_out(), {"max_num_dir": 1})
+        sym = fn.sx_in() if expand else fn.mx_in()
+        return ca.Function(label, sym, fn.call(sym), fn.name_in(), fn.name_out(), {"max_num_dir": 1})
 
     probe = named(name)
     key = hashlib.sha256(_source([probe, probe.forward(1)]).encode()).hexdigest()[:10]
