@@ -9,9 +9,9 @@ import pathlib
 
 import numpy as np
 
+from bounding.gait.family import gait_family
 from bounding.gait.shooting import shoot
 from bounding.gait.switch import switched
-from bounding.numerics.pool import parallel_map
 from bounding.studies import figure_io
 
 ZOOM = 0.015  # the panels' k_t range: the crossing's k_t times 1 -+ ZOOM
@@ -31,6 +31,14 @@ def _branches(fam):
     return out
 
 
+def family_and_branches(**family):
+    """A sweep task (bounding.studies.sweep): the E0 = 300 J gait family of one of Fig. 7's cases, its Floquet
+    crossings located (gait_family's keywords), and what Fig. B2 draws from it (_branches), in one worker, so
+    that the branches (14-20 s a case) run beside the other figures' tasks rather than after them."""
+    fam = gait_family(**family)
+    return fam, _branches(fam)
+
+
 def _per_stride(g):
     """Hind vertical impulse, period and largest Floquet modulus per stride (a two-stride map's multipliers
     are a stride's squared, so its modulus is taken to the power 1/2)."""
@@ -38,11 +46,10 @@ def _per_stride(g):
             g.largest_floquet_modulus ** (1.0 / g.strides))
 
 
-def fig_b2(out: pathlib.Path, params, families: dict, cases) -> pathlib.Path:
-    """families: (xdot, thetadot) -> the E0 = 300 J gait family of Fig. 7 (with its Floquet crossings located);
-    cases: Fig. 7's (xdot, thetadot, color, label) of its cases, one row each. PNG and CSV; the PNG's path."""
+def fig_b2(out: pathlib.Path, results: list, cases) -> pathlib.Path:
+    """results: for each of cases, Fig. 7's (xdot, thetadot, color, label), one row each, the branches of its
+    E0 = 300 J family (family_and_branches). PNG and CSV; the PNG's path."""
     plt = figure_io.plt()
-    results = parallel_map(_branches, [families[(xd, thd)] for xd, thd, _, _ in cases])
     fig, axes = plt.subplots(len(cases), 3, figsize=(15, 4.2 * len(cases)), squeeze=False)
     rows = []
     labels = ("hind vertical impulse per stride [N s]", "period per stride [s]", "largest Floquet modulus per stride")

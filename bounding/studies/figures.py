@@ -222,14 +222,15 @@ def family_tasks(params: Parameters, quick=False):
     return tasks
 
 
-def gait_tasks(params: Parameters, quick=False):
+def gait_tasks(params: Parameters, quick=False, b2=False):
     """The gaits behind Fig. 6 (k_t = 250, E0 = 300 J) and the k_t families of Fig. 7 (the rigid body's gait
-    does not depend on k_t: one per case and energy)."""
+    does not depend on k_t: one per case and energy); b2: the 300 J families with Fig. B2's branches, first."""
     tasks = [(("fig6", xd, thd), ("gait", dict(kt=250.0, E0=300.0, xdot=xd, thetadot=thd, params=params)))
              for xd, thd, _, _ in GAIT_CASES]
     for E0 in (300.0, 400.0):
         for xd, thd, _, _ in GAIT_CASES:
-            tasks.append(((E0, xd, thd, "flexible"), ("gait_family", dict(
+            kind = "period_doublings" if b2 and E0 == 300.0 else "gait_family"
+            tasks.insert(0 if kind == "period_doublings" else len(tasks), ((E0, xd, thd, "flexible"), (kind, dict(
                 E0=E0, xdot=xd, thetadot=thd, kt_min=FIG7_KT[0], kt_max=FIG7_KT[1], points=FIG7_POINTS, params=params,
                 floquet_crossings=not quick))))
             tasks.append(((E0, xd, thd, "rigid"), ("gait", dict(kt=FIG7_KT[0], E0=E0, xdot=xd, thetadot=thd,
@@ -254,7 +255,7 @@ def make_all(out_dir, params: Parameters = PAPER, quick=False, which=FIGURES):
     if "C1" in which:
         tasks += control_figure.tasks(params, GAIT_CASES)
     if {6, 7, "B2"} & set(which):
-        tasks += gait_tasks(params, quick)
+        tasks += gait_tasks(params, quick, "B2" in which)
     if {3, 4} & set(which):
         tasks += [(key, ("family", kw)) for key, kw in family_tasks(params, quick)]
     t0 = start = time.perf_counter()
@@ -263,6 +264,8 @@ def make_all(out_dir, params: Parameters = PAPER, quick=False, which=FIGURES):
         _say(f"computing the families and gaits of Figs. {named} ({len(tasks)} sweeps)")
     results = sweep([task for _, task in tasks], workers=1 if quick else None, desc="families and gaits")
     found = {key: res for (key, _), res in zip(tasks, results)}
+    for key in [key for key, (kind, _) in tasks if kind == "period_doublings"]:  # (the family, its B2 branches)
+        found[key], found[("B2", *key[1:3])] = found[key]
     if tasks:
         _say(f"families and gaits done in {time.perf_counter() - t0:.1f} s")
     created = not out.exists()
@@ -273,7 +276,8 @@ def make_all(out_dir, params: Parameters = PAPER, quick=False, which=FIGURES):
             7: lambda: fig7(out, params, found), 8: lambda: _fig8(out, params, found, quick),
             "A1": lambda: _fig_a1(out, params, quick),
             "B1": lambda: existence_figure.from_sweep(out, found),
-            "B2": lambda: _fig_b2(out, params, found),
+            "B2": lambda: bifurcation_figure.fig_b2(out, [found[("B2", xd, thd)] for xd, thd, _, _ in GAIT_CASES],
+                                                    GAIT_CASES),
             "C1": lambda: control_figure.fig_c1(out, found, GAIT_CASES)}
     written = []
     try:
@@ -408,11 +412,6 @@ def _fig8(out, params, found, quick):
     if quick:
         return AF.fig8(out, params, AF.quick_cases(GAIT_CASES), splits, kts=(AF.SPLIT_KT,))
     return AF.fig8(out, params, GAIT_CASES, splits)
-
-
-def _fig_b2(out, params, found):
-    return bifurcation_figure.fig_b2(out, params, {(xd, thd): found[(300.0, xd, thd, "flexible")]
-                                                   for xd, thd, _, _ in GAIT_CASES}, GAIT_CASES)
 
 
 def _fig_a1(out, params, quick):

@@ -8,9 +8,9 @@ from bounding.numerics.progress import progress
 
 def run_task(task):
     """One task of a sweep: ("family", kwargs), ("gait", kwargs), ("gait_family", kwargs), ("control", kwargs)
-    (Fig. C1's controller of one case), ("existence", kwargs) (Fig. B1's curves of one panel) or
-    ("asymmetry", kwargs): a split of fore/hind parameters
-    (bounding.studies.asymmetry_figure)."""
+    (Fig. C1's controller of one case), ("existence", kwargs) (Fig. B1's curves of one panel),
+    ("period_doublings", kwargs) (a gait family and Fig. B2's branches on it) or ("asymmetry", kwargs): a split of
+    fore/hind parameters (bounding.studies.asymmetry_figure)."""
     kind, kwargs = task
     if kind == "family":
         from bounding.flexible.family import family
@@ -32,6 +32,10 @@ def run_task(task):
         from bounding.studies.existence_figure import curves_task
 
         return curves_task(**kwargs)
+    if kind == "period_doublings":
+        from bounding.studies.bifurcation_figure import family_and_branches
+
+        return family_and_branches(**kwargs)
     if kind == "asymmetry":
         from bounding.studies.asymmetry_figure import members_along_split
 
