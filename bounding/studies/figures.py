@@ -260,7 +260,7 @@ def make_all(out_dir, params: Parameters = PAPER, quick=False, which=FIGURES):
         tasks += [(key, ("family", kw)) for key, kw in family_tasks(params, quick)]
     t0 = start = time.perf_counter()
     if tasks:
-        named = ", ".join(str(k) for k in sorted(which, key=str) if k in (3, 4, 6, 7, 8, "B1", "C1"))
+        named = ", ".join(str(k) for k in sorted(which, key=str) if k in (3, 4, 6, 7, 8, "B1", "B2", "C1"))
         _say(f"computing the families and gaits of Figs. {named} ({len(tasks)} sweeps)")
     results = sweep([task for _, task in tasks], workers=1 if quick else None, desc="families and gaits")
     found = {key: res for (key, _), res in zip(tasks, results)}
