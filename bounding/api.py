@@ -93,17 +93,17 @@ def gait_family(E0, xdot, thetadot, *, kt_min, kt_max, points=10, model="flexibl
                   model=model, progress=progress, floquet_crossings=floquet_crossings)
 
 
-def switch_branch(special_point, *, kt_min=None, kt_max=None, members=5, params=None, **values):
+def switch_branch(special_point, *, kt_min=None, kt_max=None, members=5, params=None, progress=False, **values):
     """The branch born at a special point of a gait family (`gait-family --switch`; bounding.gait.switch): at a
     Floquet -1 crossing (special_point as in GaitFamily.special_points, or its JSON), the period-2 gaits at
     its touchdown angles, traced over [kt_min, kt_max] (default: half to twice its k_t); at a +1 crossing,
     whether another branch passes at its touchdown angles (switch.branched), with the evidence. At a crossing of a
     gait whose events are simultaneous (the hop), the branch that parts them (bounding.gait.parting; at a +1
-    crossing traced over [kt_min, kt_max], default its k_t -+ 20 %)."""
-    import math
-
+    crossing traced over [kt_min, kt_max], default its k_t -+ 20 %). progress: a bar on a terminal naming the k_t
+    the branch is traced to."""
     from bounding.gait.shooting import shoot
-    from bounding.gait.switch import branched, period_doubled
+    from bounding.gait.switch import branched, period_doubled, traced_to
+    from bounding.numerics.progress import progress as progress_bar
 
     if special_point.get("test") not in ("floquet_-1", "floquet_+1"):
         raise ValueError("switch_branch starts at a Floquet crossing (test 'floquet_-1': the period-2 branch; "
@@ -114,14 +114,20 @@ def switch_branch(special_point, *, kt_min=None, kt_max=None, members=5, params=
     p = parameters(params, **values)
     gait = shoot(m["kt"], m["E0"], m["xdot"], m["thetadot"], params=p, model=m["model"],
                  guess=(theta1, *m["touchdown_angles"]))
-    if special_point["test"] == "floquet_+1":
-        if not gait.found:
-            raise ValueError(f"no gait at k_t = {m['kt']:.6g}: {gait.message}")
-        return branched(gait, at=special_point, kt_lo=kt_min, kt_hi=kt_max, members=members)
-    if not gait.found or not any(abs(complex(v) + 1) < 1e-4 for v in gait.floquet):
+    if not gait.found:
+        raise ValueError(f"no gait at k_t = {m['kt']:.6g}: {gait.message}")
+    if special_point["test"] == "floquet_-1" and not any(abs(complex(v) + 1) < 1e-4 for v in gait.floquet):
         raise ValueError(f"no gait with a Floquet multiplier at -1 at k_t = {m['kt']:.6g}: {gait.message}")
-    kt = gait.kt
-    return period_doubled(gait, kt_min or kt / 2, kt_max or min(2 * kt, 1e5), members, at=special_point)
+    bar = progress_bar(1, "branch switching") if progress else None
+    tell = None if bar is None else traced_to(bar, f"{special_point['test']} at k_t {gait.kt:.6g}")
+    try:
+        if special_point["test"] == "floquet_+1":
+            return branched(gait, at=special_point, kt_lo=kt_min, kt_hi=kt_max, members=members, on_point=tell)
+        return period_doubled(gait, kt_min or gait.kt / 2, kt_max or min(2 * gait.kt, 1e5), members,
+                              at=special_point, on_point=tell)
+    finally:
+        if bar is not None:
+            bar.close()
 
 
 def plot_gait(gait, path, samples=400):

@@ -85,19 +85,41 @@ def test_at_the_plus_one_crossing_no_other_branch_passes_at_its_touchdown_angles
     assert again.kind == "branch" and not again.success and again.message.startswith("no other branch passes")
 
 
-def test_at_the_hops_plus_one_crossing_a_branch_parting_its_touchdowns_is_born(capsys):
+class _Bar:
+    """A progress bar that records its postfixes (bounding.numerics.progress's, on a terminal)."""
+
+    def __init__(self, *args):
+        self.postfixes = []
+
+    def set_postfix_str(self, text):
+        self.postfixes.append(text)
+
+    def update(self, n):
+        pass
+
+    def close(self):
+        pass
+
+
+def test_at_the_hops_plus_one_crossing_a_branch_parting_its_touchdowns_is_born(capsys, monkeypatch):
     """The hop at 400 J, k_t 61.6059: a multiplier passes through +1 (its eigenvector pitches the body). In the hop's
     own phase sequence the gaits at its touchdown angles (legs vertical) are the hop family alone; with its
     simultaneous touchdowns and liftoffs parted (the inserted phases of duration 0) the system's null space is
     two-dimensional, and a branch of bounding gaits at those angles is born there, going down in k_t: forward
     (fore leg first, xdot > 0) in one half, its mirror image backward in the other. Each member returns to its
     apex in the event-located simulation after one stride, through the branch's five phases, not the hop's three."""
+    import bounding.gait.switch as switch
+
+    bars = []
+    monkeypatch.setattr(switch, "progress_bar", lambda *a: bars.append(_Bar()) or bars[-1])
     code = main(["gait-family", "--E0", "400", "--xdot", "0", "--thetadot", "0", "--kt-min", "55", "--kt-max", "68",
                  "--points", "2", "--switch", "--json"])
     out = json.loads(capsys.readouterr().out)
     assert code == 0
     (b,) = out["switched"]
     assert b["kind"] == "branch" and b["success"] and b["at"]["kt"] == pytest.approx(61.6059, abs=1e-3)
+    traced = [float(p.split("traced to k_t ")[1]) for p in bars[0].postfixes if "traced to" in p]  # the bar's k_t
+    assert bars[0].postfixes[0].startswith("floquet_+1 at k_t 61.60") and len(traced) > 5 and min(traced) < 56
     assert b["message"].startswith("a branch parting the simultaneous events is born"), b["message"]
     assert len(b["neighbours"]) == 2 and all(abs(e["member"]["xdot"]) < 1e-7 for e in b["neighbours"])  # hops
     assert sorted(e["reason"][:14] for e in b["ends"]) == ["left the range"] * 2  # both halves reach --kt-min

@@ -168,18 +168,18 @@ def along(system, X0, v, scale):
 
 
 def traced_half(system, shot: Gait, angles, X0, X1, toward, scale, base: Gait, kt_lo, kt_hi, keep, members, *,
-                level, ds, ds_max, max_level):
+                level, ds, ds_max, max_level, on_point=None):
     """(curve, its end: end_of, its members) of one half of the branch born at X*: from its first point X1
     (solved at `level`, on the side `toward` points to) traced in k_t away from the crossing over [kt_lo, kt_hi]
     with the duration tests of `shot` (its system's gait), X1 its first point; `members` gaits along it, evenly by
-    its points, solved and confirmed, those that keep(g) holds for."""
+    its points, solved and confirmed, those that keep(g) holds for. on_point(X): at every traced point."""
     n = len(shot.w)
     t = np.linalg.svd(system(X1, level)[1] * scale)[2][-1]
     direction = 1 if (t if t @ toward >= 0 else -t)[-1] >= 0 else -1  # away from the crossing
     curve = trace(system, X1, lo=math.log(kt_lo) - 1e-9, hi=math.log(kt_hi) + 1e-9, direction=direction,
                   tol=TOLERANCE, ds=ds, ds_max=ds_max, tests=[on_switched(test, n) for test in duration_tests(shot)],
                   level=level, feasible=angles_in_range, max_level=max_level,
-                  scale=arclength_scale_at(X1, X0, n, base))
+                  scale=arclength_scale_at(X1, X0, n, base), on_point=on_point)
     shift = 0
     if not np.allclose(curve.X[0], X1):
         curve.X, curve.levels, shift = np.vstack([X1, curve.X]), [level] + list(curve.levels), 1

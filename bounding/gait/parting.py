@@ -55,11 +55,13 @@ def _direction(base: Gait, gait: Gait, angles, flips=(), once=False):
     return shot, system, X0, scale, s, (d if (d * scale)[inserted[0]] > 0 else -d)
 
 
-def parted_branches(out: SwitchedBranch, base: Gait, kt_lo: float, kt_hi: float, members: int, keep) -> bool:
+def parted_branches(out: SwitchedBranch, base: Gait, kt_lo: float, kt_hi: float, members: int, keep,
+                    on_point=None) -> bool:
     """The branch parting `base`'s simultaneous events at out's crossing (module doc): base the crossing gait in
     the fixed-angle system's model, one stride (a +1 crossing) or two (doubled, a -1 crossing). keep(g, shot):
     whether a solved member g of the split sequence `shot` belongs (e.g. is of period 2). Sets out's members,
-    curves and ends where a side is traced, and adds the evidence to out.message; True where one was."""
+    curves and ends where a side is traced, and adds the evidence to out.message; True where one was. on_point(X):
+    at every traced point."""
     gait, angles = out.gait, np.array(out.angles)
     shot, system, X0, scale, s, d = _direction(base, gait, angles, once=True)  # the sides' orders are traced
     values = ", ".join(f"{v / s[0]:.1e}" for v in s[-3:]) + " of the largest"
@@ -82,7 +84,7 @@ def parted_branches(out: SwitchedBranch, base: Gait, kt_lo: float, kt_hi: float,
             continue
         curve, end, kept = traced_half(system, shot, angles, X0, sol.x, v, scale, base, kt_lo, kt_hi,
                                        lambda g, sh=shot: bool(np.all(g.w[inserted] > PARTED)) and keep(g, sh),
-                                       members, level=0, ds=0.05, ds_max=0.3, max_level=1)
+                                       members, level=0, ds=0.05, ds_max=0.3, max_level=1, on_point=on_point)
         out.curves.append(curve)
         ends.append(end)
         found += kept

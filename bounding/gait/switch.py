@@ -53,10 +53,12 @@ def period_two_direction(gait: Gait):
     return one, two, system, X0, scale, s, null @ np.array([-c[1], c[0]])
 
 
-def period_doubled(gait: Gait, kt_lo: float, kt_hi: float, members: int = 5, at: dict | None = None) -> SwitchedBranch:
+def period_doubled(gait: Gait, kt_lo: float, kt_hi: float, members: int = 5, at: dict | None = None,
+                   on_point=None) -> SwitchedBranch:
     """The branch of period-2 gaits born where `gait` (found, with a Floquet multiplier at -1) period-doubles,
     at its touchdown angles, traced over [kt_lo, kt_hi] (module doc); `members` gaits along it, evenly by
-    its points, each solved and confirmed (those that are period-1 gaits run twice left out)."""
+    its points, each solved and confirmed (those that are period-1 gaits run twice left out). on_point(X): at
+    every traced point (traced_half)."""
     angles = np.array(gait.w[1:3], float)
     out = SwitchedBranch("period_doubled", at or {"kind": "floquet_crossing", "kt": gait.kt, "test": "floquet_-1"},
                          angles=tuple(float(a) for a in angles), gait=gait)
@@ -68,7 +70,7 @@ def period_doubled(gait: Gait, kt_lo: float, kt_hi: float, members: int = 5, at:
                        "is born here at its touchdown angles in its phase sequence")
         if simultaneous(one):  # the hop: a period-2 gait born here parts its events (bounding.gait.parting)
             parted_branches(out, two, kt_lo, kt_hi, members, lambda g, shot: is_period_two(
-                _first_stride(shot), g.w, (g.xdot, g.thetadot), g.kt))
+                _first_stride(shot), g.w, (g.xdot, g.thetadot), g.kt), on_point)
         return out
 
     on_branch = along(system, X0, v, scale)
@@ -92,7 +94,7 @@ def period_doubled(gait: Gait, kt_lo: float, kt_hi: float, members: int = 5, at:
             continue
         curve, end, found = traced_half(system, two, angles, X0, X1, side * v, scale, one, kt_lo, kt_hi,
                                         lambda g: is_period_two(one, g.w, (g.xdot, g.thetadot), g.kt), members,
-                                        level=level, ds=0.2, ds_max=1.0, max_level=2)
+                                        level=level, ds=0.2, ds_max=1.0, max_level=2, on_point=on_point)
         out.curves.append(curve)
         out.ends.append(end)
         out.members += found
@@ -102,7 +104,7 @@ def period_doubled(gait: Gait, kt_lo: float, kt_hi: float, members: int = 5, at:
 
 
 def branched(gait: Gait, at: dict | None = None, kt_lo: float | None = None, kt_hi: float | None = None,
-             members: int = 5) -> SwitchedBranch:
+             members: int = 5, on_point=None) -> SwitchedBranch:
     """What is born where a Floquet multiplier of `gait` (found) crosses +1 along its k_t branch: the gaits at
     its touchdown angles gamma* (period_doubled's unknowns and rows, one stride) solve a system whose
     Jacobian at the crossing has a null space of dimension one or more. One: those gaits form one curve
@@ -158,7 +160,8 @@ def branched(gait: Gait, at: dict | None = None, kt_lo: float | None = None, kt_
                        f"system's null space is one-dimensional, its smallest singular values {values}), but "
                        f"{2 - len(kts)} of its two neighbours along it was not solved and confirmed")
     if simultaneous(one):  # the hop: the branch born here parts its events (bounding.gait.parting)
-        parted_branches(out, one, kt_lo or 0.8 * gait.kt, kt_hi or 1.2 * gait.kt, members, lambda g, shot: True)
+        parted_branches(out, one, kt_lo or 0.8 * gait.kt, kt_hi or 1.2 * gait.kt, members, lambda g, shot: True,
+                        on_point)
     return out
 
 
@@ -169,24 +172,29 @@ def _first_stride(two: Gait) -> Gait:
                 steps=two.steps, asymmetric=two.asymmetric)
 
 
+def traced_to(bar, crossing: str):
+    """on_point for a progress bar: its postfix names the crossing and the k_t its branch is traced to."""
+    bar.set_postfix_str(crossing)
+    return lambda X: bar.set_postfix_str(f"{crossing}: traced to k_t {math.exp(X[-1]):.6g}")
+
+
 def switched(fam, members: int = 5, progress: bool = False, within: float | None = None) -> list:
     """The branches born at a family's period doublings (its Floquet -1 crossings), each traced over the
     family's k_t range (within: only over the crossing's k_t times 1 -+ within, inside it), and what is born at
     its +1 crossings (branched: a fold of the gaits at fixed angles, said with its evidence, a branch that parts
     simultaneous events, or a branch point whose other branch is not started). progress: a bar of the
-    crossings on a terminal, naming the one being switched at."""
+    crossings on a terminal, naming the one being switched at and how far its branch is traced."""
     lo, hi = float(fam.kts[0]), float(fam.kts[-1])
     crossings = [(test, gait) for test, _, _, gait in fam.located if test in ("floquet_-1", "floquet_+1")]
     bar = progress_bar(len(crossings), "branch switching") if progress and crossings else None
     out = []
     for test, gait in crossings:
-        if bar is not None:
-            bar.set_postfix_str(f"{test} at k_t {gait.kt:.6g}")
+        tell = None if bar is None else traced_to(bar, f"{test} at k_t {gait.kt:.6g}")
         at = next((sp for sp in fam.special_points if sp.get("test") == test and abs(sp["kt"] - gait.kt) <= 1e-9
                    * gait.kt), {"kind": "floquet_crossing", "kt": gait.kt, "test": test})
         a, b = (lo, hi) if within is None else (max(lo, gait.kt * (1 - within)), min(hi, gait.kt * (1 + within)))
-        out.append(period_doubled(gait, a, b, members, at=at) if test == "floquet_-1" else
-                   branched(gait, at, a, b, members))
+        out.append(period_doubled(gait, a, b, members, at=at, on_point=tell) if test == "floquet_-1" else
+                   branched(gait, at, a, b, members, on_point=tell))
         if bar is not None:
             bar.update(1)
     if bar is not None:

@@ -151,7 +151,8 @@ def arclength_scale(X) -> np.ndarray:
 
 
 def trace(system, X0, *, lo, hi, direction=+1, tests=(), tol=1e-10, ds=0.05, ds_max=0.2, ds_min=1e-6,
-          max_steps=2000, level=0, max_level=0, feasible=None, max_folds=12, show=None, scale=None) -> Curve:
+          max_steps=2000, level=0, max_level=0, feasible=None, max_folds=12, show=None, scale=None,
+          on_point=None) -> Curve:
     """Pseudo-arclength continuation from X0 until u = X[-1] leaves [lo, hi].
 
     The predictor is second order: a step ds along the tangent t plus ds^2 / 2 times the tangent's change per
@@ -168,6 +169,7 @@ def trace(system, X0, *, lo, hi, direction=+1, tests=(), tol=1e-10, ds=0.05, ds_
     body's families do near the energy floor) is traced no further: the branch ends there, with that reason.
     show: u as the user reads it, in messages (default k_t = exp(u)).
     scale: the unknowns' scale in the arclength (default arclength_scale(X0)).
+    on_point(X): called at every accepted point (a progress bar's).
     """
     show = show or (lambda u: f"{math.exp(u):.6g}")
     tests = (FOLD,) + tuple(tests)
@@ -249,6 +251,8 @@ def trace(system, X0, *, lo, hi, direction=+1, tests=(), tol=1e-10, ds=0.05, ds_
         points.append(X.copy())
         levels.append(level)
         values.append(vals)
+        if on_point is not None:
+            on_point(X)
         if its <= 3:
             ds = min(ds * 1.5, ds_max)
     curve.X, curve.levels, curve.end = np.array(points), levels, end
