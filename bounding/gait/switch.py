@@ -121,7 +121,7 @@ def branched(gait: Gait, at: dict | None = None, kt_lo: float | None = None, kt_
                          angles=tuple(float(a) for a in angles), gait=gait)
     one = lifted(gait) if gait.model == "flexible" else gait
     n = len(one.w)
-    system, X0, scale, s, Vt = at_crossing(one, gait, angles, once=simultaneous(one))
+    system, X0, scale, s, Vt = at_crossing(one, gait, angles)  # compiled: its curve's neighbours are solved on it
     null = int(np.sum(s < RANK_DROP * s[0]))
     values = ", ".join(f"{v / s[0]:.1e}" for v in s[-3:]) + " of the largest, its columns of unit length"
     if null != 1:
