@@ -16,7 +16,7 @@ import numpy as np
 from bounding.gait.branch import angles_in_range, duration_tests
 from bounding.gait.result import Gait
 from bounding.gait.model import section_indices
-from bounding.gait.segments import full_shooting, kt_direction, residual_once, shooting_once
+from bounding.gait.segments import full_shooting, kt_direction, residual_once
 from bounding.gait.shooting import TOLERANCE, residual_slope, shoot
 from bounding.numerics.buffered import buffered
 from bounding.numerics.continuation import arclength_scale, trace
@@ -99,11 +99,10 @@ def is_period_two(one: Gait, w, conditions, kt) -> bool:
     return float(np.max(np.abs(np.asarray(residual(w1, np.r_[one.E0, conditions], p)[0])))) > CLOSES
 
 
-def fixed_angle_system(two: Gait, angles, once: bool = False):
+def fixed_angle_system(two: Gait, angles):
     """(X, level) -> ([G; w[1:3] - angles], J) of the two-stride shooting at X = [w, xdot, thetadot, log k_t]
     without y_c's closure (the apex conditions' columns by central differences of the compiled residual); the
-    event-located simulation of each member checks the whole closure. once: on CasADi's virtual machine,
-    nothing compiled, for a system evaluated once (segments.shooting_once)."""
+    event-located simulation of each member checks the whole closure."""
     e_kt, n = kt_direction(two.dynamics), len(two.w)
     height = len(section_indices(two.dynamics.nq))  # the closure rows, y_c's first
     rows = np.zeros((2, n + 3))
@@ -111,8 +110,7 @@ def fixed_angle_system(two: Gait, angles, once: bool = False):
 
     def system(X, level):
         w, cond, kt = X[:n], np.r_[two.E0, X[n:n + 2]], math.exp(X[-1])
-        key = two.model, tuple(two.segments), two.steps * 2**level, two.asymmetric
-        newton, _, residual = (shooting_once(*key), None, residual_once(*key)) if once else full_shooting(*key)
+        newton, _, residual = full_shooting(two.model, tuple(two.segments), two.steps * 2**level, two.asymmetric)
         p = two.dynamics.vector(two.params, kt, domain=False)
         G, Gw, Gkt, _ = buffered(newton)(w, cond, p, e_kt)
         cols = [residual_slope(residual, w, lambda t, e=np.eye(3)[j]: cond + t * e, 0.0, p,
@@ -134,18 +132,16 @@ def member_at_point(two, angles, X, level, n):
     return shoot(kt, two.E0, xdot, thetadot, params=two.params, model=two.model, guess=guess)
 
 
-def at_crossing(shot: Gait, gait: Gait, angles, once: bool = False):
+def at_crossing(shot: Gait, gait: Gait, angles):
     """(system, X*, the unknowns' scale, singular values, V^T) of `shot`'s system (fixed_angle_system, at the angles) at
     the crossing gait: V^T that of its Jacobian in the continuation's scaled unknowns, the singular values
     those of the Jacobian with its columns of unit length (a rank that does not hang on the unknowns' scale,
     whose floor of 1e-2 makes an unknown that is zero at the crossing, the hop's speed and pitch rates, a
-    column 100 times too short), with the zeros of a system with fewer rows than unknowns. once: J evaluated on
-    CasADi's virtual machine, for a sequence likely to keep its rank (one with simultaneous events: its
-    library, 6-7 s of gcc for the hop's two strides, against 1 s, is built only if the system is called)."""
+    column 100 times too short), with the zeros of a system with fewer rows than unknowns."""
     system = fixed_angle_system(shot, angles)
     X0 = np.r_[shot.w, gait.xdot, gait.thetadot, math.log(gait.kt)]
     scale = arclength_scale(X0)
-    _, J = (fixed_angle_system(shot, angles, once=True) if once else system)(X0, 0)
+    _, J = system(X0, 0)
     Vt = np.linalg.svd(J * scale)[2]
     s = np.linalg.svd(J / np.linalg.norm(J, axis=0), compute_uv=False)
     return system, X0, scale, np.r_[s, np.zeros(Vt.shape[0] - s.size)], Vt

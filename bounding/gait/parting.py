@@ -41,13 +41,12 @@ def _parted(base: Gait, flips=()):
     return shot, [3 + j for _, j in zero], [k for k, _ in zero]
 
 
-def _direction(base: Gait, gait: Gait, angles, flips=(), once=False):
+def _direction(base: Gait, gait: Gait, angles, flips=()):
     """(shot, system, X*, scale, singular values, d) of the split sequence `flips` at the crossing gait: d the
     direction of the null space's last two (the family's tangent and the branch's) that moves the inserted
-    phases most, its first inserted phase growing; None where the null space is one-dimensional. once: the
-    system evaluated on CasADi's virtual machine (at_crossing), for a sequence that is not traced."""
+    phases most, its first inserted phase growing; None where the null space is one-dimensional."""
     shot, inserted, _ = _parted(base, flips)
-    system, X0, scale, s, Vt = at_crossing(shot, gait, angles, once)
+    system, X0, scale, s, Vt = at_crossing(shot, gait, angles)
     if s[-2] > RANK_DROP * s[0]:
         return shot, system, X0, scale, s, None
     null = Vt[-2:].T
@@ -63,7 +62,7 @@ def parted_branches(out: SwitchedBranch, base: Gait, kt_lo: float, kt_hi: float,
     curves and ends where a side is traced, and adds the evidence to out.message; True where one was. on_point(X):
     at every traced point."""
     gait, angles = out.gait, np.array(out.angles)
-    shot, system, X0, scale, s, d = _direction(base, gait, angles, once=True)  # the sides' orders are traced
+    shot, system, X0, scale, s, d = _direction(base, gait, angles)
     values = ", ".join(f"{v / s[0]:.1e}" for v in s[-3:]) + " of the largest"
     if d is None:
         out.message += (f"; with its simultaneous events parted the system keeps its rank too (its smallest singular "

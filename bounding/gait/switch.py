@@ -42,7 +42,7 @@ def period_two_direction(gait: Gait):
     # R-symmetric apex a period-2 gait need not have (with them, and xdot, thetadot1, the whole energy level)
     one, K = lifted(gait) if gait.model == "flexible" else gait, len(gait.segments)
     two = doubled(one)
-    system, X0, scale, s, Vt = at_crossing(two, gait, np.array(gait.w[1:3], float), once=simultaneous(one))
+    system, X0, scale, s, Vt = at_crossing(two, gait, np.array(gait.w[1:3], float))
     if s[-2] > RANK_DROP * s[0]:
         return one, two, system, X0, scale, s, None
     null = Vt[-2:].T  # the period-1 family's tangent and the period-2 branch's direction, mixed
@@ -121,7 +121,7 @@ def branched(gait: Gait, at: dict | None = None, kt_lo: float | None = None, kt_
                          angles=tuple(float(a) for a in angles), gait=gait)
     one = lifted(gait) if gait.model == "flexible" else gait
     n = len(one.w)
-    system, X0, scale, s, Vt = at_crossing(one, gait, angles)  # compiled: its curve's neighbours are solved on it
+    system, X0, scale, s, Vt = at_crossing(one, gait, angles)
     null = int(np.sum(s < RANK_DROP * s[0]))
     values = ", ".join(f"{v / s[0]:.1e}" for v in s[-3:]) + " of the largest, its columns of unit length"
     if null != 1:
