@@ -122,9 +122,13 @@ def switch_branch(special_point, *, kt_min=None, kt_max=None, members=5, params=
     tell = None if bar is None else traced_to(bar, f"{special_point['test']} at k_t {gait.kt:.6g}")
     try:
         if special_point["test"] == "floquet_+1":
-            return branched(gait, at=special_point, kt_lo=kt_min, kt_hi=kt_max, members=members, on_point=tell)
-        return period_doubled(gait, kt_min or gait.kt / 2, kt_max or min(2 * gait.kt, 1e5), members,
-                              at=special_point, on_point=tell)
+            out = branched(gait, at=special_point, kt_lo=kt_min, kt_hi=kt_max, members=members, on_point=tell)
+        else:
+            out = period_doubled(gait, kt_min or gait.kt / 2, kt_max or min(2 * gait.kt, 1e5), members,
+                                 at=special_point, on_point=tell)
+        if bar is not None:
+            bar.update(1)
+        return out
     finally:
         if bar is not None:
             bar.close()

@@ -225,17 +225,17 @@ def family_tasks(params: Parameters, quick=False):
 def gait_tasks(params: Parameters, quick=False, b2=False):
     """The gaits behind Fig. 6 (k_t = 250, E0 = 300 J) and the k_t families of Fig. 7 (the rigid body's gait
     does not depend on k_t: one per case and energy); b2: the 300 J families with Fig. B2's branches, first."""
-    tasks = [(("fig6", xd, thd), ("gait", dict(kt=250.0, E0=300.0, xdot=xd, thetadot=thd, params=params)))
-             for xd, thd, _, _ in GAIT_CASES]
+    first, tasks = [], [(("fig6", xd, thd), ("gait", dict(kt=250.0, E0=300.0, xdot=xd, thetadot=thd, params=params)))
+                        for xd, thd, _, _ in GAIT_CASES]
     for E0 in (300.0, 400.0):
         for xd, thd, _, _ in GAIT_CASES:
             kind = "period_doublings" if b2 and E0 == 300.0 else "gait_family"
-            tasks.insert(0 if kind == "period_doublings" else len(tasks), ((E0, xd, thd, "flexible"), (kind, dict(
+            (first if kind == "period_doublings" else tasks).append(((E0, xd, thd, "flexible"), (kind, dict(
                 E0=E0, xdot=xd, thetadot=thd, kt_min=FIG7_KT[0], kt_max=FIG7_KT[1], points=FIG7_POINTS, params=params,
                 floquet_crossings=not quick))))
             tasks.append(((E0, xd, thd, "rigid"), ("gait", dict(kt=FIG7_KT[0], E0=E0, xdot=xd, thetadot=thd,
                                                                 params=params, model="rigid"))))
-    return tasks
+    return first + tasks
 
 
 FIGURES = (2, 3, 4, 5, 6, 7, 8, "A1", "B1", "B2", "C1")
