@@ -324,7 +324,7 @@ def optimize_designs() -> float:
 
 
 def first_use_compilation() -> float:
-    """Seconds of `make compile` (bounding.cli.precompile: the 15 most used libraries) into an empty cache."""
+    """Seconds of `make compile` (bounding.cli.precompile: the most used libraries and graphs) into an empty cache."""
     with tempfile.TemporaryDirectory() as cache:
         t0 = time.perf_counter()
         subprocess.run([sys.executable, "-m", "bounding.cli.precompile"], env=os.environ | {"BOUNDING_CACHE": cache},
@@ -416,7 +416,7 @@ def goals(got):
          "the scan in k_t (its cold start 2 s), the local searches from the scan's interior minima to the end, "
          "and the march along the end (case 3: 120 gait solves)"),
         ("first-use compilation, all models (make compile)", f"{got['compile']:.1f} s", "<= 30 s in all, then 0",
-         got["compile"] <= 30, "15 libraries over the cores"),
+         got["compile"] <= 30, "the kernels, simulations and flexible body libraries over the cores"),
         ("make paper", "not timed here", "<= 60 s", None,
          "it prints its own total"),
     ]

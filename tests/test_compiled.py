@@ -101,34 +101,57 @@ def test_a_cached_recipe_loads_its_library_without_building_the_function_again(t
     assert len(built) == 2
 
 
-def test_a_library_that_loops_over_a_kernel_links_against_it_and_gives_the_same_numbers(tmp_path, monkeypatch):
-    """A loop over a kernel (CC.kernel: a function and its forward derivative in a library of their own) with
-    the loop's Jacobian, compiled: the numbers of the same loop over the plain function on CasADi's virtual
-    machine, to the bit; the loop's library needs the kernel's (by its path) and holds none of its code."""
+_PROBE = """
+import casadi as ca
+from bounding.numerics import compiled as CC
+
+
+def step():
+    x, h = ca.SX.sym("x", 2), ca.SX.sym("h")
+    return ca.Function("probe_step", [x, h], [x + h * ca.vertcat(x[1], -ca.sin(x[0]) * x[1] ** 2)])
+
+
+def loop(f):
+    X0, H = ca.MX.sym("X0", 2), ca.MX.sym("H")
+    X = f.fold(10)(X0, ca.repmat(H, 1, 10))
+    return ca.Function("probe_loop", [X0, H], [X, ca.jacobian(X, X0)])
+"""
+_ARGS = (([0.3, 0.1], 0.05), ([-1.2, 2.0], 0.1))
+
+
+def test_a_graph_over_a_kernel_is_stored_loaded_in_another_process_and_gives_the_same_numbers(tmp_path, monkeypatch):
+    """A loop over a kernel (CC.kernel: a function and its forward derivative in a library of their own) with the
+    loop's Jacobian, kept as a graph (CC.graphs), not compiled: the numbers of the same loop over the plain
+    function on CasADi's virtual machine, to the bit. It is stored in the cache: another process loads it
+    without building it, with the same numbers; a damaged file is built again."""
     if not CC.active():
         pytest.skip("no C compiler on this machine, or BOUNDING_COMPILE=0")
-    import casadi as ca
-
     monkeypatch.setenv("BOUNDING_CACHE", str(tmp_path))
-    x, h = ca.SX.sym("x", 2), ca.SX.sym("h")
-    step = ca.Function("probe_step", [x, h], [x + h * ca.vertcat(x[1], -ca.sin(x[0]) * x[1] ** 2)])
+    probe = {}
+    exec(_PROBE, probe)
+    built = []
 
-    def loop(f):
-        X0, H = ca.MX.sym("X0", 2), ca.MX.sym("H")
-        X = f.fold(10)(X0, ca.repmat(H, 1, 10))
-        return ca.Function("probe_loop", [X0, H], [X, ca.jacobian(X, X0)])
+    def build():
+        built.append(1)
+        return (probe["loop"](CC.kernel("probe_step", probe["step"]())),)
 
-    compiled = CC.compiled(loop(CC.kernel("probe_step", step)))
-    assert "External" in compiled.class_name()  # not the virtual machine's fallback
-    for args in (([0.3, 0.1], 0.05), ([-1.2, 2.0], 0.1)):
-        for got, want in zip(compiled(*args), loop(step)(*args)):
-            assert np.array_equal(np.array(got), np.array(want)) and np.any(np.array(want) != 0)
-    (lib,), (kernel,) = tmp_path.glob("probe_loop-*.so"), tmp_path.glob("probe_step_*.so")
-    needed = subprocess.run(["readelf", "-d", str(lib)], capture_output=True, text=True, check=True).stdout
-    assert f"[{kernel}]" in needed
-    symbols = subprocess.run(["nm", "-D", "--defined-only", str(lib)], capture_output=True, text=True,
-                             check=True).stdout
-    assert "fwd1_probe_step" not in symbols  # the kernel's derivative is called, not compiled again
+    (graph,) = CC.graphs("probe_loop", build)
+    assert graph.class_name() == "MXFunction"  # a graph, not a compiled library's External
+    want = [[np.array(v) for v in probe["loop"](probe["step"]())(*a)] for a in _ARGS]
+    got = [[np.array(v) for v in graph(*a)] for a in _ARGS]
+    assert all(np.array_equal(g, w) and np.any(w != 0) for gs, ws in zip(got, want) for g, w in zip(gs, ws))
+    (stored,) = tmp_path.glob("probe_loop-*.casadi")
+    assert [p.name.split("-")[0] for p in tmp_path.glob("*.so")] == [CC._kernels[("probe_step", str(tmp_path))][0]]
+    code = (_PROBE + "import json, numpy as np\n"
+            "(g,) = CC.graphs('probe_loop', lambda: 1 / 0)\n"  # built, it would raise
+            f"print(json.dumps([[np.array(v).tolist() for v in g(*a)] for a in {_ARGS!r}]))\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120,
+                         env=os.environ | {"BOUNDING_CACHE": str(tmp_path)})
+    assert out.returncode == 0, out.stderr
+    assert all(np.array_equal(np.array(g), w) for gs, ws in zip(json.loads(out.stdout), want) for g, w in zip(gs, ws))
+    stored.write_bytes(b"damaged")
+    CC.graphs("probe_loop", build)
+    assert len(built) == 2 and not list(tmp_path.glob(".graphs-*"))
 
 
 def test_without_a_compiler_the_flexible_body_shooting_gives_the_same_numbers(tmp_path):

@@ -1,8 +1,9 @@
-"""`make compile`: build the 15 most used compiled libraries (bounding.numerics.compiled), over all cores: the
-gait models' step kernels, the flexible body's shooting at 16-128 macro steps (n = 1 at step levels 0-3,
-n = 2 at 0-1) and its event step, and the gaits' by solving them once (the hop and both bounding cases at
-k_t = 250 N m/rad, E0 = 300 J, flexible and rigid). Later processes load them from the cache without calling
-the compiler; two processes that need one library build it once (bounding.numerics.compiled's locks)."""
+"""`make compile`: build the most used compiled libraries (bounding.numerics.compiled), over all cores: the
+gait models' step kernels and simulations, the flexible body's shooting at 16-128 macro steps (n = 1 at step
+levels 0-3, n = 2 at 0-1) and its event step; and store the gaits' shooting graphs by solving them once (the
+hop and both bounding cases at k_t = 250 N m/rad, E0 = 300 J, flexible and rigid). Later processes load them
+from the cache without calling the compiler; two processes that need one library build it once
+(bounding.numerics.compiled's locks)."""
 from __future__ import annotations
 
 import os
@@ -12,8 +13,8 @@ from concurrent.futures import ProcessPoolExecutor
 from bounding.numerics import compiled as CC
 
 CASES = ((0.0, 0.0), (0.5, -0.2), (1.0, -0.4))
-# the gait models' step kernels first (the flexible body's takes 12 s), built while the flexible body's
-# libraries are: every gait's libraries link against its model's kernel
+# the gait models' step kernels first (the flexible body's takes 10-12 s), built while the flexible body's
+# libraries are: every gait's shooting graphs call its model's kernel
 TASKS = [("kernel", "flexible")] + [("flexible_shooting", steps) for steps in (16, 32, 64, 128)] + [
     ("kernel", "rigid")] + [("gait", (model, *case)) for model in ("flexible", "rigid") for case in CASES]
 
@@ -47,8 +48,9 @@ def main():
     with ProcessPoolExecutor(max_workers=os.cpu_count() or 1) as pool:
         for line in pool.map(build, TASKS):
             print(f"{line} ({time.perf_counter() - t0:.1f} s)")
-    libs = sorted(CC.cache_dir().glob("*.so"))
-    print(f"{len(libs)} compiled libraries in {CC.cache_dir()} ({time.perf_counter() - t0:.1f} s)")
+    libs, graphs = sorted(CC.cache_dir().glob("*.so")), sorted(CC.cache_dir().glob("*.casadi"))
+    print(f"{len(libs)} compiled libraries and {len(graphs)} stored graphs in {CC.cache_dir()} "
+          f"({time.perf_counter() - t0:.1f} s)")
 
 
 if __name__ == "__main__":

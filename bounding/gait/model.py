@@ -129,16 +129,14 @@ class GaitModel:
         return X
 
     def step_kernel(self) -> ca.Function:
-        """The step the compiled shooting systems loop over. For the paper's two models, `step` and its forward
-        derivative (one AD direction at a time) compiled into a library of their own (bounding.numerics.
-        compiled.kernel), which every system of the model links against: straight-line C for the step, built
-        once per model (12 s of gcc for the flexible body, 2 s for the rigid one), instead of a step in
-        CasADi's MX in each system's library (the case-2 gait's Newton function 100M -> 54M instructions a
-        call, 14 -> 9 ms; its Poincare map 68M -> 32M; the same numbers to the bit). The fore/hind asymmetric
-        models' kernel is their MX step (_step_mx, calling the right-hand side) compiled as it is: expanded into
-        straight-line C it took 48 s (flexible) and 13 s (rigid) of gcc; as MX, 0.6 s, and a flexible
-        asymmetric gait's library, compiled then at GLUE_FLAGS around it, 1.3 s instead of 2.3-6.8 s, as fast to
-        call and the same numbers to the bit."""
+        """The step the shooting systems loop over (their graphs: bounding.numerics.compiled.graphs). For the
+        paper's two models, `step` and its forward derivative (one AD direction at a time) compiled into a library
+        of their own (bounding.numerics.compiled.kernel): straight-line C for the step, built once per model (10-12
+        s of gcc for the flexible body, 2 s for the rigid one), instead of a step in CasADi's MX in each system
+        (the case-2 gait's Newton function 100M -> 54M instructions a call, 14 -> 9 ms; its Poincare map 68M ->
+        32M; the same numbers to the bit). The fore/hind asymmetric models' kernel is their MX step (_step_mx,
+        calling the right-hand side) compiled as it is: expanded into straight-line C it took 48 s (flexible) and
+        13 s (rigid) of gcc; as MX, 0.6 s, as fast to call and the same numbers to the bit."""
         if self.asymmetric:
             return CC.kernel(f"gait_step_{self._tag}", self._step_mx, expand=False)
         return CC.kernel(f"gait_step_{self._tag}", self.step)

@@ -144,8 +144,8 @@ def full_shooting(kind: str, segments: tuple, steps: int, asymmetric: bool = Fal
     its Jacobian and its derivative along a direction d of p (G, G_w, G_d, X_end; d = e_kt for k_t, the
     homotopy's direction for asymmetry), the apex-to-apex map's Jacobian pieces at fixed angles
     (S_s, S_t, C_s, C_t, at the shooting's own steps: _poincare), and the residual G with the events' crossing
-    rates T (_transversality) without derivatives, compiled to C where that is possible
-    (bounding.numerics.compiled), with the steps as loops.
+    rates T (_transversality) without derivatives: loops over the model's compiled step kernel where a compiler
+    exists, stored as graphs (bounding.numerics.compiled.graphs).
 
     The Poincare map has the shooting's steps because at half of them its multipliers were up to 1.3e-3 off at
     400 J and low k_t (the hop at k_t 50, 60, 70.22: 1.3e-3, 2.7e-4, 1.4e-4 against 32 steps; case 2 and 3 at
@@ -162,7 +162,7 @@ def full_shooting(kind: str, segments: tuple, steps: int, asymmetric: bool = Fal
         check()
         return newton, poincare, _residual(cycle, f"gait_residual_{tag}")
 
-    return CC.cached_many(f"gait_{tag}", build)
+    return CC.graphs(f"gait_{tag}", build)
 
 
 def located_poincare(kind: str, segments: tuple, steps: int, asymmetric: bool = False) -> ca.Function:
@@ -178,10 +178,10 @@ COARSE_STEPS = 8  # steps per phase of coarse_poincare
 def coarse_poincare(kind: str, segments: tuple, asymmetric: bool = False) -> ca.Function:
     """The Poincare map at COARSE_STEPS a phase (its multipliers 1e-8 to 1e-3 off, full_shooting), for a Floquet
     curve's differenced row, whose error slows the corrector only: at the shooting's 16 steps Fig. B1's three
-    panels took 101 s against 65 s. Its own library, built on first use."""
+    panels took 101 s against 65 s. Its own graph, stored on first use."""
     tag = _tag(kind, segments, COARSE_STEPS, asymmetric)
-    return CC.cached(f"gait_poincare_coarse_{tag}",
-                     lambda: _poincare(kind, segments, COARSE_STEPS, CC.active(), f"gait_poincare_{tag}", asymmetric))
+    build = functools.partial(_poincare, kind, segments, COARSE_STEPS, CC.active(), f"gait_poincare_{tag}", asymmetric)
+    return CC.graphs(f"gait_poincare_coarse_{tag}", lambda: (build(),))[0]
 
 
 def _residual(cycle, name):
@@ -237,9 +237,10 @@ def kt_direction(model) -> np.ndarray:
 @functools.lru_cache(maxsize=None)
 def shooting_sensitivity(kind: str, segments: tuple, steps: int, asymmetric: bool = False) -> ca.Function:
     """(G_w, G_p, I, I_w, I_p, G_cond, I_cond) of the full-cycle shooting, I the GRF quadratures, cond =
-    [E0, xdot_c(0), thetadot1(0)]: for `gait_sensitivities` (the design searches' gradients), its own compiled
-    library built on first use. One forward sweep for [G; I] in [w, p, cond] together: 32 ms a case-2 gait
-    (377 ms on CasADi's virtual machine; 65 ms with a sweep for each Jacobian), the same numbers to the bit."""
+    [E0, xdot_c(0), thetadot1(0)]: for `gait_sensitivities` (the design searches' gradients), its own graph
+    stored on first use. One forward sweep for [G; I] in [w, p, cond] together: 32 ms a case-2 gait
+    (377 ms unrolled on CasADi's virtual machine; 65 ms with a sweep for each Jacobian), the same numbers to the
+    bit."""
     tag = _tag(kind, segments, steps, asymmetric)
 
     def build():
@@ -251,7 +252,7 @@ def shooting_sensitivity(kind: str, segments: tuple, steps: int, asymmetric: boo
                            [J[:nG, :nw], J[:nG, nw:nw + n_p], quad, J[nG:, :nw], J[nG:, nw:nw + n_p],
                             J[:nG, nw + n_p:], J[nG:, nw + n_p:]],
                            ["w", "cond", "p"], ["G_w", "G_p", "I", "I_w", "I_p", "G_cond", "I_cond"])
-    return CC.cached(f"gait_sensitivity_{tag}", build)
+    return CC.graphs(f"gait_sensitivity_{tag}", lambda: (build(),))[0]
 
 
 @functools.lru_cache(maxsize=None)
@@ -273,14 +274,14 @@ def half_shooting(kind: str, key: str, steps: int):
         res.append(X[nx] + X[nx + 1] - 2 * X[0])
         return w, cond, p, ca.vertcat(*res)
 
-    def build():  # the symbolic system only when the library must be built
+    def build():  # the symbolic system only when its graphs are not stored
         w, cond, p, G = system()
         return tuple(ca.Function(name, [w, cond, p], outputs, ["w", "cond", "p"], names) for name, outputs, names in (
             (f"half_cycle_{tag}", [G], ["G"]),
             (f"half_cycle_jacobian_{tag}", [G, ca.jacobian(G, w)], ["G", "G_w"]),
             (f"half_cycle_directions_{tag}", [ca.jacobian(G, w), ca.jacobian(G, cond)], ["G_w", "G_cond"])))
 
-    return CC.cached_many(f"half_cycle_{tag}", build)
+    return CC.graphs(f"half_cycle_{tag}", build)
 
 
 def after_event(mode, event):

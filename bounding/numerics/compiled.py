@@ -1,7 +1,9 @@
 """Generated C, compiled once and cached: a CasADi Function emitted as C by CasADi's code generator,
 compiled with the system C compiler into a shared library and loaded back with the same signature
-(`ca.external`). A kernel (a function that many libraries call, such as a model's integration step) has a
-library of its own, which theirs link against by its path.
+(`ca.external`). A kernel (a function that many graphs call, such as a model's integration step) has a
+library of its own. The graphs that call kernels (a gait's shooting systems: loops over the step, impact maps,
+guards) are not compiled: they are stored in the cache serialized (`graphs`) and run on CasADi's virtual
+machine, as fast as compiled, since the kernels are their arithmetic.
 
 The cache lives in $BOUNDING_CACHE (default: $XDG_CACHE_HOME/bounding or ~/.cache/bounding), one
 library per hash of its C source, the compiler flags and the CasADi version, so a second process
@@ -22,6 +24,7 @@ import subprocess
 import sys
 import tempfile
 import time
+import zlib
 from typing import Callable
 
 import casadi as ca
@@ -32,14 +35,9 @@ from bounding.numerics.budget import check, remaining
 # 10.8 -> 7.2 s of gcc), 0-8 % slower calls (its Newton step 18-19 ms either way; a family 4 % slower), the same
 # numbers to the bit (no FMA contraction at either level); -O1 was as fast as -O2 and faster than -O3 (measured)
 FLAGS = ("-Og", "-fPIC", "-shared")
-# A library that calls a kernel (its arithmetic in the kernel's library, linked) is glue: loops, impact maps,
-# guards and the AD sweeps' bookkeeping, compiled at -O0 in a third less time (a case-2 gait's shooting
-# library 2.1 -> 1.4 s of gcc; its half cycles 1.0 -> 0.6 s) and as fast to call (a case-2 family 2.17 s either
-# way; its Newton solve 13-19 ms either way: the step kernel is the time), the same numbers to the bit
-GLUE_FLAGS = ("-O0", "-fPIC", "-shared")
 _warned: set = set()
 _loaded: dict = {}
-_kernels: dict = {}  # (kernel's name, cache folder) -> (its function's name, its library): kernel, _build
+_kernels: dict = {}  # (kernel's name, cache folder) -> (its function's name, its library)
 
 
 def cache_dir() -> pathlib.Path:
@@ -95,10 +93,10 @@ def compiled(fn: ca.Function) -> ca.Function:
 
 def kernel(name: str, fn: ca.Function, expand: bool = True) -> ca.Function:
     """fn (an SX function; with expand=False an MX one) and its forward derivative in one direction in a library
-    of their own, loaded back as an External named name_<hash of their C source>: a library whose graph calls it
-    (a loop over fn) links against this one (_build) instead of holding fn's code, so the shooting systems of
-    one model compile fn once between them. fn itself where compilation is off or fails. expand=False: fn's MX
-    graph as it is (its calls to other functions kept as calls), not its straight-line SX expansion."""
+    of their own, loaded back as an External named name_<hash of their C source>, which the graphs of one model
+    (`graphs`: loops over fn) call, so that fn is compiled once between them. fn itself where compilation is off
+    or fails. expand=False: fn's MX graph as it is (its calls to other functions kept as calls), not its
+    straight-line SX expansion."""
     if not active():
         return fn
     known = _kernels.get((name, str(cache_dir())))
@@ -142,6 +140,40 @@ def cached_many(name: str, build: Callable[[], tuple]) -> tuple:
         return _from_recipe(name, recipe, build)
 
 
+def graphs(name: str, build: Callable[[], tuple]) -> tuple:
+    """build()'s functions, graphs whose arithmetic is in kernels (`kernel`: a gait's shooting systems, loops
+    over its model's step kernel), not compiled but stored in the cache serialized (CasADi's serializer), so
+    that a later process loads them (0.03 s) without building them (0.35 s for a case-2 gait's). They run on
+    CasADi's virtual machine as fast as compiled, the kernels being their arithmetic: a case-2 gait's Newton
+    function 9.6 ms either way, its Poincare map 11.8 against 11.3 ms, its residual 0.6 ms, the same numbers to
+    the bit; compiled, each gait's took 1-4 s of gcc. build() itself where compilation is off."""
+    if not active():
+        return tuple(build())
+    path = cache_dir() / f"{name}-{_code_key()}.casadi"
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with open(path.parent / f".{path.name}.lock", "w") as lock:
+            _wait_for(lock)  # one process builds the graphs; the others wait, then load them
+            return _stored(path, build)
+    except OSError:
+        return tuple(build())
+
+
+def _stored(path: pathlib.Path, build: Callable[[], tuple]) -> tuple:
+    """The graphs stored at path, else build()'s, stored there (written under a temporary name, renamed)."""
+    try:
+        return tuple(ca.StringDeserializer(zlib.decompress(path.read_bytes()).decode()).unpack())
+    except (OSError, zlib.error, UnicodeDecodeError, RuntimeError):  # none yet, damaged, or a kernel gone
+        pass
+    fns = tuple(build())
+    packed = ca.StringSerializer()
+    packed.pack(list(fns))
+    with tempfile.NamedTemporaryFile("wb", dir=path.parent, prefix=".graphs-", delete=False) as fh:
+        fh.write(zlib.compress(packed.encode().encode(), 1))  # its hexadecimal text 12 times smaller
+    os.replace(fh.name, path)
+    return fns
+
+
 def _from_recipe(name: str, recipe: pathlib.Path, build: Callable[[], tuple]) -> tuple:
     try:
         lib, *names = recipe.read_text().split()
@@ -167,7 +199,7 @@ def _from_recipe(name: str, recipe: pathlib.Path, build: Callable[[], tuple]) ->
 def _code_key() -> str:
     """A hash of every source file of the runtime and of generated/, CasADi's version and the flags."""
     root = pathlib.Path(__file__).resolve().parents[1]  # bounding/
-    h = hashlib.sha256(" ".join([ca.__version__, *FLAGS, *GLUE_FLAGS]).encode())
+    h = hashlib.sha256(" ".join([ca.__version__, *FLAGS]).encode())
     for folder in (root, root.parent / "generated"):
         for f in sorted(folder.rglob("*.py")):
             h.update(f.name.encode() + f.read_bytes())
@@ -185,7 +217,7 @@ def _library(fns, name: str) -> pathlib.Path | None:
     built if missing; None where compiling fails (said once on stderr)."""
     try:
         source = _source(fns)
-        flags = " ".join(_flags(source))
+        flags = " ".join(FLAGS)
         key = hashlib.sha256("\n".join([source, flags, ca.__version__]).encode()).hexdigest()[:20]
         path = cache_dir() / f"{name}-{key}.so"
         if not path.exists():
@@ -212,25 +244,13 @@ def _wait_for(lock):
             time.sleep(0.05)
 
 
-def _linked(source: str) -> list:
-    """The libraries of the kernels the source calls (declared in it, defined in their own libraries)."""
-    return [str(p) for n, p in _kernels.values()
-            if f"int {n}(const casadi_real** arg" in source and f"CASADI_SYMBOL_EXPORT int {n}(" not in source]
-
-
-def _flags(source: str) -> tuple:
-    """GLUE_FLAGS for a library that calls a kernel, else FLAGS."""
-    return GLUE_FLAGS if _linked(source) else FLAGS
-
-
 def _build(source: str, path: pathlib.Path):
     """Compile source into the library at path, under a temporary name in its folder, renamed into place."""
-    kernels = _linked(source)  # linked by their paths
     with tempfile.TemporaryDirectory(dir=path.parent, prefix=".build-") as tmp:
         src, lib = pathlib.Path(tmp, "f.c"), pathlib.Path(tmp, "f.so")
         src.write_text(source)
         try:  # within the command's time budget (bounding.numerics.budget): the compiler is killed at the deadline
-            subprocess.run([compiler(), *_flags(source), str(src), "-o", str(lib), *kernels, "-lm"], check=True,
+            subprocess.run([compiler(), *FLAGS, str(src), "-o", str(lib), "-lm"], check=True,
                            capture_output=True, timeout=max(0.01, min(600.0, remaining())))
         except subprocess.TimeoutExpired:
             check()  # the budget ran out: BudgetExceeded, and the half-built library goes with tmp
