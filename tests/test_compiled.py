@@ -141,7 +141,7 @@ def test_a_graph_over_a_kernel_is_stored_loaded_in_another_process_and_gives_the
     got = [[np.array(v) for v in graph(*a)] for a in _ARGS]
     assert all(np.array_equal(g, w) and np.any(w != 0) for gs, ws in zip(got, want) for g, w in zip(gs, ws))
     (stored,) = tmp_path.glob("probe_loop-*.casadi")
-    assert [p.name.split("-")[0] for p in tmp_path.glob("*.so")] == [CC._kernels[("probe_step", str(tmp_path))][0]]
+    assert [p.name.split("-")[0] for p in tmp_path.glob("*.so")] == ["probe_step"]  # the kernel alone compiled
     code = (_PROBE + "import json, numpy as np\n"
             "(g,) = CC.graphs('probe_loop', lambda: 1 / 0)\n"  # built, it would raise
             f"print(json.dumps([[np.array(v).tolist() for v in g(*a)] for a in {_ARGS!r}]))\n")

@@ -37,7 +37,6 @@ from bounding.numerics.budget import check, remaining
 FLAGS = ("-Og", "-fPIC", "-shared")
 _warned: set = set()
 _loaded: dict = {}
-_kernels: dict = {}  # (kernel's name, cache folder) -> (its function's name, its library)
 
 
 def cache_dir() -> pathlib.Path:
@@ -93,28 +92,19 @@ def compiled(fn: ca.Function) -> ca.Function:
 
 def kernel(name: str, fn: ca.Function, expand: bool = True) -> ca.Function:
     """fn (an SX function; with expand=False an MX one) and its forward derivative in one direction in a library
-    of their own, loaded back as an External named name_<hash of their C source>, which the graphs of one model
-    (`graphs`: loops over fn) call, so that fn is compiled once between them. fn itself where compilation is off
-    or fails. expand=False: fn's MX graph as it is (its calls to other functions kept as calls), not its
-    straight-line SX expansion."""
+    of their own (`cached_many`: loaded by a later process without generating its C again, 0.4 s for a gait
+    model's step), loaded back as the External `name`, which the graphs of one model (`graphs`: loops over fn)
+    call, so that fn is compiled once between them. fn itself where compilation is off. expand=False: fn's MX
+    graph as it is (its calls to other functions kept as calls), not its straight-line SX expansion."""
     if not active():
         return fn
-    known = _kernels.get((name, str(cache_dir())))
-    if known and known[1].is_file():
-        return _load(*known)
 
-    def named(label):
+    def build():
         sym = fn.sx_in() if expand else fn.mx_in()
-        return ca.Function(label, sym, fn.call(sym), fn.name_in(), fn.name_out(), {"max_num_dir": 1})
+        named = ca.Function(name, sym, fn.call(sym), fn.name_in(), fn.name_out(), {"max_num_dir": 1})
+        return named, named.forward(1)
 
-    probe = named(name)
-    key = hashlib.sha256(_source([probe, probe.forward(1)]).encode()).hexdigest()[:10]
-    final = named(f"{name}_{key}")
-    path = _library([final, final.forward(1)], final.name())
-    if path is None:
-        return fn
-    _kernels[(name, str(cache_dir()))] = (final.name(), path)
-    return _load(final.name(), path)
+    return cached_many(name, build)[0]
 
 
 def cached(name: str, build: Callable[[], ca.Function]) -> ca.Function:
