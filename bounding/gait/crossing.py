@@ -101,7 +101,7 @@ def is_period_two(one: Gait, w, conditions, kt) -> bool:
 
 def fixed_angle_system(two: Gait, angles):
     """(X, level) -> ([G; w[1:3] - angles], J) of the two-stride shooting at X = [w, xdot, thetadot, log k_t]
-    without y_c's closure (the apex conditions' columns by central differences of the compiled residual); the
+    without y_c's closure (the apex conditions' columns by central differences of the shooting's residual); the
     event-located simulation of each member checks the whole closure."""
     e_kt, n = kt_direction(two.dynamics), len(two.w)
     height = len(section_indices(two.dynamics.nq))  # the closure rows, y_c's first

@@ -6,7 +6,7 @@ whose crossing rate falls to zero) or have a Floquet multiplier at +1 or -1, eac
 parameter (bounding.numerics.curves) from the special points of gait families at a few of its values.
 
 X = [w, log k_t, u] with u = log E0, xdot_c(0) or log k_leg; the system is the gait's full-cycle shooting with
-its well-posedness rows (as along a branch), its u column by central differences of the compiled residual.
+its well-posedness rows (as along a branch), its u column by central differences of the shooting's residual.
 The defining functions: the bordered fold function; the duration w[3 + k]; the crossing rate T_j of the
 event (segments.transversality); for Floquet crossings q(+1) and q(-1) of the apex return map's
 characteristic polynomial p(l) = (l - 1) q(l) (the trivial 1 of energy divided out: q(+1) = p'(1),
@@ -72,7 +72,7 @@ def _shooting(gait, axis: Axis):
         w, kt, u = X[:-2], math.exp(X[-2]), X[-1]
         newton, _, residual = full_shooting(gait.model, tuple(gait.segments), gait.steps * 2**level, gait.asymmetric)
         G, Gw, Gkt, _ = buffered(newton)(w, axis.conditions(u), axis.p(X), e_kt)
-        h, e = 1e-6 * max(1.0, abs(u)), np.eye(X.size)[-1]  # G_u: central differences of the compiled residual
+        h, e = 1e-6 * max(1.0, abs(u)), np.eye(X.size)[-1]  # G_u: central differences of the shooting's residual
         side = [np.ravel(buffered(residual)(w, axis.conditions(Y[-1]), axis.p(Y))[0]) for Y in (X + h * e, X - h * e)]
         H, J = bordered(G, Gw, Gkt * kt, rows, w)
         return H, np.column_stack([J, np.r_[(side[0] - side[1]) / (2 * h), np.zeros(len(rows))]])

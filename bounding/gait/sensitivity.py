@@ -97,11 +97,11 @@ def floquet_sensitivities(gait, parameters=("k_t", "k_leg"),
     """(|lambda_i|, {name: d|lambda_i|/d name}) of the nontrivial Floquet multipliers of the apex return map
     at fixed touchdown angles (those of gait.floquet_nontrivial, in their order), at fixed E0, xdot_c(0),
     thetadot1(0) (and along E0, "E0" among `parameters`, at fixed p; its column of G by central differences of
-    the compiled residual; and along `directions`, name: a vector in the gait's p, as in gait_sensitivities).
+    the shooting's residual; and along `directions`, name: a vector in the gait's p, as in gait_sensitivities).
     The tangent (dw, dp) of the gait along each parameter comes from the implicit function theorem on the
     shooting system; a simple multiplier moves by u^H dDP v / u^H v (v, u its right and left
     eigenvectors) and its modulus by Re(conj(lambda) dlambda) / |lambda|. dDP, the derivative of the return
-    map's Jacobian along the tangent, is a central difference of the compiled Poincare blocks at
+    map's Jacobian along the tangent, is a central difference of the shooting's Poincare blocks at
     w +- h dw, p +- h dp (h = FLOQUET_STEP of the parameter; no gait is re-solved): their own derivative by
     AD, on CasADi's virtual machine, took 2.9 s a direction against 20 ms."""
     if not gait.found or not gait.floquet_nontrivial.size:
@@ -123,7 +123,7 @@ def floquet_sensitivities(gait, parameters=("k_t", "k_leg"),
     dirs, columns = [], []  # per parameter: (dp, dcond, h) and G's derivative along it
     Gw = None
     for name in parameters:
-        if name == "E0":  # along cond's E0: G's column by central differences of the compiled residual
+        if name == "E0":  # along cond's E0: G's column by central differences of the shooting's residual
             dp, dc, h = np.zeros_like(p), np.eye(3)[0], FLOQUET_STEP * max(1.0, gait.E0)
             columns.append((residual(gait.w, cond + h * dc, p)[0] - residual(gait.w, cond - h * dc, p)[0]) / (2 * h))
         else:
