@@ -81,15 +81,6 @@ def _source(fns) -> str:
         return pathlib.Path(tmp, "f.c").read_text()
 
 
-def compiled(fn: ca.Function) -> ca.Function:
-    """fn as a compiled library (built on first use, then loaded from the cache); fn itself where
-    compilation is off, impossible or fails (said once on stderr)."""
-    if not active():
-        return fn
-    path = _library([fn], fn.name())
-    return fn if path is None else _load(fn.name(), path)
-
-
 def kernel(name: str, fn: ca.Function, expand: bool = True) -> ca.Function:
     """fn (an SX function; with expand=False an MX one) and its forward derivative in one direction in a library
     of their own (`cached_many`: loaded by a later process without generating its C again, 0.4 s for a gait
@@ -108,9 +99,10 @@ def kernel(name: str, fn: ca.Function, expand: bool = True) -> ca.Function:
 
 
 def cached(name: str, build: Callable[[], ca.Function]) -> ca.Function:
-    """compiled(build()), where build() makes the function `name`; when this toolkit's code (bounding/,
-    generated/), CasADi and the flags are those that built its library before, the library is loaded
-    without calling build (building the symbolic graph and its Jacobians is most of a cold start). A
+    """build()'s function `name` as a compiled library, built on first use, then loaded from the cache (build()
+    itself where compilation is off, impossible or fails, said once on stderr). When this toolkit's code
+    (bounding/, generated/), CasADi and the flags are those that built its library before, the library is
+    loaded without calling build (building the symbolic graph and its Jacobians is most of a cold start). A
     small recipe file in the cache names the library (itself keyed by its C source)."""
     return cached_many(name, lambda: (build(),))[0]
 
