@@ -123,7 +123,7 @@ def test_a_graph_over_a_kernel_is_stored_loaded_in_another_process_and_gives_the
     """A loop over a kernel (CC.kernel: a function and its forward derivative in a library of their own) with the
     loop's Jacobian, kept as a graph (CC.graphs), not compiled: the numbers of the same loop over the plain
     function on CasADi's virtual machine, to the bit. It is stored in the cache: another process loads it
-    without building it, with the same numbers; a damaged file is built again."""
+    without building it, with the same numbers; a damaged file is built again; on a full disk it serves unstored."""
     if not CC.active():
         pytest.skip("no C compiler on this machine, or BOUNDING_COMPILE=0")
     monkeypatch.setenv("BOUNDING_CACHE", str(tmp_path))
@@ -152,6 +152,14 @@ def test_a_graph_over_a_kernel_is_stored_loaded_in_another_process_and_gives_the
     stored.write_bytes(b"damaged")
     CC.graphs("probe_loop", build)
     assert len(built) == 2 and not list(tmp_path.glob(".graphs-*"))
+    stored.unlink()
+
+    def full(*args):
+        raise OSError(28, "No space left on device")
+    monkeypatch.setattr(CC.os, "replace", full)  # a full disk: the graphs serve unstored, no part of a file left
+    (unstored,) = CC.graphs("probe_loop", build)
+    assert len(built) == 3 and np.array_equal(np.array(unstored(*_ARGS[0])[0]), want[0][0])
+    assert not list(tmp_path.glob(".graphs-*")) and not list(tmp_path.glob("probe_loop-*.casadi"))
 
 
 def test_without_a_compiler_the_flexible_body_shooting_gives_the_same_numbers(tmp_path):

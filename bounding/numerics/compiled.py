@@ -150,9 +150,13 @@ def _stored(path: pathlib.Path, build: Callable[[], tuple]) -> tuple:
     fns = tuple(build())
     packed = ca.StringSerializer()
     packed.pack(list(fns))
-    with tempfile.NamedTemporaryFile("wb", dir=path.parent, prefix=".graphs-", delete=False) as fh:
-        fh.write(zlib.compress(packed.encode().encode(), 1))  # its hexadecimal text 12 times smaller
-    os.replace(fh.name, path)
+    fh = tempfile.NamedTemporaryFile("wb", dir=path.parent, prefix=".graphs-", delete=False)
+    try:
+        with fh:
+            fh.write(zlib.compress(packed.encode().encode(), 1))  # its hexadecimal text 12 times smaller
+        os.replace(fh.name, path)
+    except OSError:  # a full disk: the graphs serve this process unstored, and no part of a file is left
+        pathlib.Path(fh.name).unlink(missing_ok=True)
     return fns
 
 
