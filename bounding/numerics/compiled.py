@@ -113,13 +113,7 @@ def cached_many(name: str, build: Callable[[], tuple]) -> tuple:
     if not active():
         return tuple(build())
     recipe = cache_dir() / f"{name}-{_code_key()}.recipe"
-    try:
-        recipe.parent.mkdir(parents=True, exist_ok=True)
-        with open(recipe.parent / f".{recipe.name}.lock", "w") as lock:
-            _wait_for(lock)  # one process builds a recipe; the others wait, then load what it built
-            return _from_recipe(name, recipe, build)
-    except OSError:
-        return _from_recipe(name, recipe, build)
+    return _locked(recipe, lambda: _from_recipe(name, recipe, build))
 
 
 def graphs(name: str, build: Callable[[], tuple]) -> tuple:
@@ -132,13 +126,20 @@ def graphs(name: str, build: Callable[[], tuple]) -> tuple:
     if not active():
         return tuple(build())
     path = cache_dir() / f"{name}-{_code_key()}.casadi"
+    return _locked(path, lambda: _stored(path, build))
+
+
+def _locked(path: pathlib.Path, make: Callable[[], tuple]) -> tuple:
+    """make() under the lock of the cache file at path: one process builds what it names, the others wait,
+    then load what it built; without a lock (a read-only cache), make() alone."""
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        with open(path.parent / f".{path.name}.lock", "w") as lock:
-            _wait_for(lock)  # one process builds the graphs; the others wait, then load them
-            return _stored(path, build)
+        lock = open(path.parent / f".{path.name}.lock", "w")
     except OSError:
-        return tuple(build())
+        return make()
+    with lock:
+        _wait_for(lock)
+        return make()
 
 
 def _stored(path: pathlib.Path, build: Callable[[], tuple]) -> tuple:
@@ -150,13 +151,15 @@ def _stored(path: pathlib.Path, build: Callable[[], tuple]) -> tuple:
     fns = tuple(build())
     packed = ca.StringSerializer()
     packed.pack(list(fns))
-    fh = tempfile.NamedTemporaryFile("wb", dir=path.parent, prefix=".graphs-", delete=False)
+    tmp = None
     try:
-        with fh:
+        with tempfile.NamedTemporaryFile("wb", dir=path.parent, prefix=".graphs-", delete=False) as fh:
+            tmp = fh.name
             fh.write(zlib.compress(packed.encode().encode(), 1))  # its hexadecimal text 12 times smaller
-        os.replace(fh.name, path)
-    except OSError:  # a full disk: the graphs serve this process unstored, and no part of a file is left
-        pathlib.Path(fh.name).unlink(missing_ok=True)
+        os.replace(tmp, path)
+    except OSError:  # a full disk or a read-only cache: the graphs serve this process unstored, no part of a file left
+        if tmp is not None:
+            pathlib.Path(tmp).unlink(missing_ok=True)
     return fns
 
 
