@@ -212,6 +212,32 @@ def test_a_worker_that_dies_at_start_up_and_one_killed_mid_run_are_survived(tmp_
     _same(_values(store), _values(path))
 
 
+def test_a_worker_whose_start_up_hangs_ends_the_run_with_one_line_and_leaves_no_process(tmp_path):
+    """A Dask preload that never returns: the worker it starts never joins. The atlas waits for it WORKER_START
+    seconds (5 here, 60 by default), then ends with exit 3 and one line naming the hang, without starting the
+    cluster again; no worker is left running. It had waited forever."""
+    hang, pids = tmp_path / "hang.py", tmp_path / "pids"
+    hang.write_text(f"import os, time\nwith open({str(pids)!r}, 'a') as f:\n    f.write(f'{{os.getpid()}}\\n')\n"
+                    "time.sleep(10**6)\n")
+    code = ("import sys\nimport bounding.studies.cluster as C\nC.WORKER_START = 5.0\n"
+            "from bounding.cli.main import main\n"
+            f"sys.exit(main(['atlas', *{GRID!r}, '--store', {str(tmp_path / 'hang.zarr')!r}, '--workers', '2']))\n")
+    t0 = time.monotonic()
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120,
+                         env=os.environ | {"DASK_DISTRIBUTED__WORKER__PRELOAD": json.dumps([str(hang)])})
+    assert out.returncode == 3 and time.monotonic() - t0 < 60, out.stderr
+    assert out.stderr.splitlines() == ["bounding: a Dask worker did not start within 5 s: its start-up hangs (a preload, "
+                                       "an unreachable file system?); no result, nothing half-written"], out.stderr
+    started = [int(v) for v in pids.read_text().split()]
+    alive = []
+    for pid in started:
+        try:
+            alive.append(psutil.Process(pid))
+        except psutil.NoSuchProcess:
+            pass
+    assert started and not psutil.wait_procs(alive, timeout=10)[1]  # each gone (at most a moment after the run)
+
+
 def test_a_worker_killed_while_the_writer_writes_a_line_is_survived(reference, tmp_path, monkeypatch):
     """The third moment: a worker SIGKILLed by the writer itself between two chunk files of the first line it
     writes (that line half on disk, the other lines in flight on the workers). The write goes on, the lost

@@ -317,6 +317,7 @@ def _on_sigterm(signum, frame):
 def main(argv=None) -> int:
     from bounding.numerics.budget import BudgetExceeded, iteration_limit, time_limit
     from bounding.flexible.orbit import ConvergenceError
+    from bounding.studies.cluster import ClusterError
 
     import signal
     import threading
@@ -350,6 +351,9 @@ def main(argv=None) -> int:
         return 2
     except ConvergenceError as exc:
         print(f"bounding: not converged: {exc}", file=sys.stderr)
+        return 3
+    except ClusterError as exc:
+        print(f"bounding: {exc}; no result, nothing half-written", file=sys.stderr)
         return 3
     except BudgetExceeded as exc:
         print(f"bounding: stopped: {exc} (--max-seconds {args.max_seconds:g}); no result, nothing half-written",

@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from bounding.studies.atlas_store import KINDS, SPECIAL, LineWriter, StoreBusy, StoreMismatch, open_or_create, write_line
+from bounding.studies.cluster import QUIET_CLUSTER, local_cluster
 from bounding.parameters import SIDES, Parameters
 from bounding.results import Status
 
@@ -296,38 +297,6 @@ def build(spec: AtlasSpec, path: str, *, workers: int | None = None, scheduler: 
     return summary
 
 
-# The embedded cluster's housekeeping, which shares the cores with the lines: the workers' statistical profiler
-# (it samples the running task's stack every 10 ms), the event loops' 20 ms tick monitor, the 0.5 s system
-# monitor. With the defaults, two idle workers and the scheduler took 0.25-0.3 s of CPU a second; with these,
-# 0.15 s (measured over 100 sleeping tasks).
-QUIET_CLUSTER = {"distributed.worker.profile.enabled": False, "distributed.admin.tick.interval": "1s",
-                 "distributed.admin.system-monitor.interval": "2s"}
-
-
-CLUSTER_STARTS = 3  # a worker that dies while the embedded cluster starts ends that start: up to this many
-
-
-def _cluster(workers, show):
-    """The embedded LocalCluster, started again (after one line on stderr) where a worker died while it
-    started ("Nanny failed to start"); a worker that dies later is the scheduler's to replace."""
-    import logging
-
-    from dask.distributed import LocalCluster
-
-    for attempt in range(1, CLUSTER_STARTS + 1):
-        try:
-            # ":0": the scheduler's HTTP server on a free port (the default 8787 would warn on stderr whenever
-            # another cluster holds it); the dashboard (bokeh) on it only where someone can look at it
-            return LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                                dashboard_address=":0", scheduler_kwargs={"dashboard": show},
-                                silence_logs=logging.CRITICAL)
-        except RuntimeError as exc:  # the cluster closed what it had started before raising
-            if attempt == CLUSTER_STARTS:
-                raise RuntimeError(f"the Dask cluster failed to start {CLUSTER_STARTS} times: {exc}") from None
-            print(f"bounding: a worker died while the Dask cluster started ({exc}); starting it again "
-                  f"({attempt + 1} of {CLUSTER_STARTS})", file=sys.stderr)
-
-
 def _distributed(spec, todo, workers, scheduler, finished, errors, progress):
     import contextlib
 
@@ -340,7 +309,7 @@ def _distributed(spec, todo, workers, scheduler, finished, errors, progress):
             client = stack.enter_context(Client(scheduler, timeout=30))
         else:
             stack.enter_context(dask.config.set(QUIET_CLUSTER))
-            cluster = stack.enter_context(_cluster(workers, show))
+            cluster = stack.enter_context(local_cluster(workers, show))
             client = stack.enter_context(Client(cluster))
         if show:
             import importlib.util
