@@ -6,6 +6,8 @@ import os
 import sys
 import time
 
+from bounding.numerics.budget import check, remaining
+
 # The embedded cluster's housekeeping, which shares the cores with the lines: the workers' statistical profiler
 # (it samples the running task's stack every 10 ms), the event loops' 20 ms tick monitor, the 0.5 s system
 # monitor. With the defaults, two idle workers and the scheduler took 0.25-0.3 s of CPU a second; with these,
@@ -28,9 +30,7 @@ def local_cluster(workers, show):
     start-up hangs ends the run after WORKER_START s (within the time budget), and is not started again."""
     import logging
 
-    from dask.distributed import LocalCluster
-
-    from bounding.numerics.budget import check, remaining
+    from dask.distributed import LocalCluster  # with the cluster only: 0.6 s to import (2.2 s cold)
 
     for attempt in range(1, CLUSTER_STARTS + 1):
         limit, t0 = min(WORKER_START, max(remaining(), 0.1)), time.monotonic()
